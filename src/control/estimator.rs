@@ -1,0 +1,194 @@
+//! State estimator: the torso's forward speed, height and pitch from the robot's own sensors.
+//!
+//! Reads: [`Sensors`] (encoders, IMU, calf accelerometers). Emits: [`Estimate`], the torso's
+//! state and each leg's joints in the paper's coordinates.
+//!
+//! - Pitch and its rate: the IMU's attitude (twist about +y) and gyro.
+//! - Leg angles: crus absolute angle theta0 + theta1 = pi/2 - beta - q_hip - q_knee,
+//!   theta2 = q_knee, theta1 = q_wheel (the URDF's joint angles about +y equal the paper's
+//!   theta1..3 because the paper's chain runs the other way, wheel to torso, and its angles
+//!   count about the leg plane's z = -y: the two sign flips cancel).
+//! - Forward speed, wheel odometry plus leg kinematics: axle speed omega_wheel r (rolling
+//!   without slip), plus the hip's velocity relative to the axle (Eq. 9's J), plus the CoM's
+//!   relative to the hip (-z_1 cos(beta) beta'). Averaged over both legs. A slipping wheel
+//!   makes this wrong, as on a real robot: the metrics measure the engine's true speed.
+//! - Height: wheel radius plus the hip's height over the axle minus z_1 cos(beta) (flat ground).
+//! - Forward acceleration of the torso: the IMU's specific force rotated into the world, plus
+//!   gravity. Of the axle: the calf accelerometer likewise.
+//! - Joint accelerations: differences of encoder rates, one tick old.
+
+use super::torso::TorsoState;
+use crate::model::leg::{self, LegJoints};
+use crate::model::RobotModel;
+use crate::sensors::{joint_index, Sensors, HIP, KNEE, WHEEL};
+use glam::{DQuat, DVec3};
+use std::f64::consts::FRAC_PI_2;
+
+/// One leg as the estimator sees it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LegEstimate {
+    pub joints: LegJoints,
+    /// theta0'' + theta1'' (rad/s^2), one tick old.
+    pub ddth01_radps2: f64,
+    /// theta2'' (rad/s^2), one tick old.
+    pub ddth2_radps2: f64,
+    /// The wheel axle's forward acceleration a (m/s^2), from the calf accelerometer.
+    pub axle_accel_mps2: f64,
+    /// The axle's forward speed by odometry (m/s).
+    pub axle_speed_mps: f64,
+}
+
+/// The estimator's output for one tick.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Estimate {
+    pub torso: TorsoState,
+    pub legs: [LegEstimate; 2],
+}
+
+/// The estimator's memory: last tick's rates, for the joint accelerations.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Estimator {
+    prev: Option<[[f64; 2]; 2]>,
+}
+
+/// Pitch about +y of an attitude (the twist about +y), in (-pi, pi].
+pub fn pitch_of(world_from_torso: DQuat) -> f64 {
+    let q = world_from_torso;
+    let a = 2.0 * q.y.atan2(q.w);
+    if a > std::f64::consts::PI {
+        a - 2.0 * std::f64::consts::PI
+    } else if a <= -std::f64::consts::PI {
+        a + 2.0 * std::f64::consts::PI
+    } else {
+        a
+    }
+}
+
+impl Estimator {
+    pub fn reset(&mut self) {
+        self.prev = None;
+    }
+
+    pub fn update(&mut self, model: &RobotModel, s: &Sensors, dt_s: f64) -> Estimate {
+        let g = model.torso.g_mps2;
+        let gravity = DVec3::new(0.0, 0.0, -g);
+        let beta = pitch_of(s.imu.world_from_torso);
+        let beta_rate = s.imu.gyro_radps.y;
+        let z1 = model.hip_z_in_torso_m();
+        let (sb, cb) = beta.sin_cos();
+        let torso_accel_world = s.imu.world_from_torso * s.imu.accel_mps2 + gravity;
+
+        let mut legs = [LegEstimate::default(); 2];
+        let mut speed = 0.0;
+        let mut height = 0.0;
+        let mut height_rate = 0.0;
+        let mut rates = [[0.0; 2]; 2];
+        for (i, leg_est) in legs.iter_mut().enumerate() {
+            let p = &model.legs[i];
+            let hip = s.encoders[joint_index(i, HIP)];
+            let knee = s.encoders[joint_index(i, KNEE)];
+            let wheel = s.encoders[joint_index(i, WHEEL)];
+            let dth01 = -beta_rate - hip.rate_radps - knee.rate_radps;
+            let joints = LegJoints {
+                th01_rad: FRAC_PI_2 - beta - hip.angle_rad - knee.angle_rad,
+                th2_rad: knee.angle_rad,
+                dth0_radps: dth01 - wheel.rate_radps,
+                dth1_radps: wheel.rate_radps,
+                dth2_radps: knee.rate_radps,
+            };
+            rates[i] = [dth01, knee.rate_radps];
+            let (dd01, dd2) = match self.prev {
+                Some(prev) => (
+                    (dth01 - prev[i][0]) / dt_s,
+                    (knee.rate_radps - prev[i][1]) / dt_s,
+                ),
+                None => (0.0, 0.0),
+            };
+            let j = leg::jacobian(p, &joints);
+            let hip_rel = leg::hip_in_wheel_m(p, &joints);
+            let hip_rel_rate = [
+                j[0][0] * dth01 + j[0][1] * joints.dth2_radps,
+                j[1][0] * dth01 + j[1][1] * joints.dth2_radps,
+            ];
+            let axle_speed = -joints.dth0_radps * p.wheel_radius_m;
+            let world_from_crus = s.imu.world_from_torso
+                * DQuat::from_rotation_y(hip.angle_rad + knee.angle_rad);
+            let axle_accel = (world_from_crus * s.calf_accel_mps2[i] + gravity).x;
+            speed += axle_speed + hip_rel_rate[0] - z1 * cb * beta_rate;
+            height += p.wheel_radius_m + hip_rel[1] - z1 * cb;
+            height_rate += hip_rel_rate[1] + z1 * sb * beta_rate;
+            *leg_est = LegEstimate {
+                joints,
+                ddth01_radps2: dd01,
+                ddth2_radps2: dd2,
+                axle_accel_mps2: axle_accel,
+                axle_speed_mps: axle_speed,
+            };
+        }
+        self.prev = Some(rates);
+        Estimate {
+            torso: TorsoState {
+                speed_mps: speed / 2.0,
+                accel_mps2: torso_accel_world.x,
+                height_m: height / 2.0,
+                height_rate_mps: height_rate / 2.0,
+                pitch_rad: beta,
+                pitch_rate_radps: beta_rate,
+            },
+            legs,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::RobotDescription;
+    use crate::sensors::Encoder;
+
+    /// A standing robot at the 27-degree stance: height r + 2 L cos(27 deg) - z_1, no speed.
+    #[test]
+    fn standing_posture_gives_the_kinematic_height() {
+        let model = RobotModel::from_description(&RobotDescription::paper());
+        let a = 27f64.to_radians();
+        let mut s = Sensors::default();
+        s.imu.accel_mps2 = DVec3::new(0.0, 0.0, 9.81);
+        for leg in 0..2 {
+            s.encoders[joint_index(leg, HIP)] = Encoder {
+                angle_rad: -a,
+                rate_radps: 0.0,
+            };
+            s.encoders[joint_index(leg, KNEE)] = Encoder {
+                angle_rad: 2.0 * a,
+                rate_radps: 0.0,
+            };
+            s.calf_accel_mps2[leg] = DQuat::from_rotation_y(a).inverse() * DVec3::new(0.0, 0.0, 9.81);
+        }
+        let e = Estimator::default().update(&model, &s, 0.001);
+        let expect = 0.15 + 2.0 * 0.5 * a.cos() + 0.1;
+        assert!((e.torso.height_m - expect).abs() < 1e-12, "{}", e.torso.height_m);
+        assert_eq!(e.torso.speed_mps, 0.0);
+        assert!(e.torso.accel_mps2.abs() < 1e-12);
+        assert!(e.legs[0].axle_accel_mps2.abs() < 1e-12);
+        assert!((e.legs[1].joints.th01_rad - (FRAC_PI_2 - a)).abs() < 1e-12);
+    }
+
+    /// Rolling forward with a rigid posture: the wheel turns +v/r about +y; the estimate is v.
+    #[test]
+    fn rolling_wheel_gives_forward_speed() {
+        let model = RobotModel::from_description(&RobotDescription::paper());
+        let mut s = Sensors::default();
+        for leg in 0..2 {
+            s.encoders[joint_index(leg, WHEEL)].rate_radps = 2.0 / 0.15;
+        }
+        let e = Estimator::default().update(&model, &s, 0.001);
+        assert!((e.torso.speed_mps - 2.0).abs() < 1e-12);
+        assert!(e.legs[0].joints.dth0_radps < 0.0, "rolling forward: theta0' < 0");
+    }
+
+    #[test]
+    fn pitch_is_the_twist_about_y() {
+        assert!((pitch_of(DQuat::from_rotation_y(0.3)) - 0.3).abs() < 1e-12);
+        assert!((pitch_of(DQuat::from_rotation_y(-2.0)) + 2.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,187 @@
+//! The whole-body controller (Xin et al. 2019, Section III, Fig. 3): estimator, torso
+//! controller (Eq. 12-21), two torque solvers (Eq. 22), slippage predictor (Eq. 23-26) and
+//! online trajectory generator (Eq. 27-30).
+//!
+//! Reads: [`Sensors`] each tick, the time, the tunable [`ControllerConfig`] (which the UI may
+//! change between ticks). Emits: six joint torques in [`crate::sensors::JOINT_NAMES`] order
+//! (N m about +y, on the child link; the parent gets the opposite) and a [`TickTrace`] of
+//! everything it computed. No simulator, renderer or UI here.
+//!
+//! Order within a tick: estimate -> reference (using last tick's predictor flag) -> torso
+//! wrench -> torque solvers -> predictor (on the wrench just commanded) -> flag for the next
+//! tick.
+
+pub mod estimator;
+pub mod params;
+pub mod slip;
+pub mod solver;
+pub mod torso;
+pub mod trajectory;
+
+use crate::model::leg::{self, ContactForce};
+use crate::model::RobotModel;
+use crate::sensors::{joint_index, Sensors, HIP, KNEE, WHEEL};
+use estimator::{Estimate, Estimator};
+pub use params::{Gains, Range, RangeError, SlipParams};
+use torso::{SmcMemory, TorsoOutput, TorsoReference};
+use trajectory::{Phase, Segment, SpeedReference, TrajectoryGenerator};
+
+/// The reference's settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceParams {
+    /// Nominal torso CoM height (m).
+    pub height_m: f64,
+    /// The speed plan.
+    pub segments: Vec<Segment>,
+    /// L_max of Eq. 30: the leg's reach, hip to axle (m).
+    pub leg_reach_m: f64,
+}
+
+/// Everything tunable the controller reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerConfig {
+    pub gains: Gains,
+    pub slip: SlipParams,
+    pub reference: ReferenceParams,
+}
+
+/// One tick's record: what the controller saw, planned and commanded.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TickTrace {
+    pub reference: TorsoReference,
+    pub phase: u8,
+    pub a_max_mps2: f64,
+    pub replanned: bool,
+    pub decel_started: bool,
+    pub height_replanned: bool,
+    pub estimate: Estimate,
+    pub torso: TorsoOutput,
+    /// Eq. 11's estimate per wheel, from the commanded wrench.
+    pub contact_est: [ContactForce; 2],
+    /// The predictor's flag (Eq. 26 broken at either wheel).
+    pub slip_flag: bool,
+    pub torques_nm: [f64; 6],
+}
+
+/// The controller: constant model, tunable config, explicit memory.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    model: RobotModel,
+    config: ControllerConfig,
+    estimator: Estimator,
+    smc: SmcMemory,
+    trajectory: TrajectoryGenerator,
+    flag: bool,
+}
+
+impl Controller {
+    pub fn new(model: RobotModel, config: ControllerConfig) -> Self {
+        let trajectory = TrajectoryGenerator::new(config.reference.segments.clone(), 0.0);
+        let smc = SmcMemory {
+            c_hat: config.gains.c0,
+        };
+        Controller {
+            model,
+            config,
+            estimator: Estimator::default(),
+            smc,
+            trajectory,
+            flag: false,
+        }
+    }
+
+    pub fn model(&self) -> &RobotModel {
+        &self.model
+    }
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+    /// Gains and settings, editable between ticks. A new speed plan takes effect through
+    /// [`Controller::set_segments`].
+    pub fn config_mut(&mut self) -> &mut ControllerConfig {
+        &mut self.config
+    }
+    /// Replaces the speed plan from time `t_s` on, starting at the current reference speed.
+    pub fn set_segments(&mut self, segments: Vec<Segment>, t_s: f64) {
+        self.config.reference.segments = segments.clone();
+        self.trajectory.set_segments(segments, t_s);
+    }
+    /// c-hat now (N).
+    pub fn c_hat(&self) -> f64 {
+        self.smc.c_hat
+    }
+
+    /// One control tick at time `t_s`.
+    pub fn tick(&mut self, t_s: f64, dt_s: f64, sensors: &Sensors) -> TickTrace {
+        let cfg = &self.config;
+        let est = self.estimator.update(&self.model, sensors, dt_s);
+        let speed: SpeedReference = self.trajectory.update(
+            t_s,
+            dt_s,
+            self.flag,
+            est.torso.accel_mps2,
+            cfg.slip.t_para_s,
+            cfg.slip.enabled,
+        );
+        // Eq. 30 on the hip's height over the axle (the paper's y_b: see the README).
+        let z1 = self.model.hip_z_in_torso_m();
+        let r = 0.5 * (self.model.legs[0].wheel_radius_m + self.model.legs[1].wheel_radius_m);
+        let hip_nominal = cfg.reference.height_m - r + z1;
+        let (hip_height, height_replanned) = trajectory::replan_height(
+            hip_nominal,
+            speed.accel_mps2,
+            self.model.torso.g_mps2,
+            cfg.reference.leg_reach_m,
+        );
+        let reference = TorsoReference {
+            speed_mps: speed.speed_mps,
+            accel_mps2: speed.accel_mps2,
+            height_m: hip_height + r - z1,
+        };
+        let out = torso::torso_wrench(
+            &self.model.torso,
+            &cfg.gains,
+            &est.torso,
+            &reference,
+            &mut self.smc,
+            dt_s,
+        );
+        let mut torques = [0.0; 6];
+        let mut contact_est = [ContactForce::default(); 2];
+        for (i, leg_est) in est.legs.iter().enumerate() {
+            let p = &self.model.legs[i];
+            let w_leg = solver::leg_wrench(&out.w_d, 0.5);
+            let tau = solver::leg_torques(p, &leg_est.joints, w_leg, cfg.gains.k_g, None);
+            torques[joint_index(i, WHEEL)] = tau[0];
+            torques[joint_index(i, KNEE)] = tau[1];
+            torques[joint_index(i, HIP)] = tau[2];
+            contact_est[i] = leg::contact_force(
+                p,
+                &leg_est.joints,
+                leg_est.axle_accel_mps2,
+                leg_est.ddth01_radps2,
+                leg_est.ddth2_radps2,
+                [w_leg[0], w_leg[1]],
+            );
+        }
+        self.flag = slip::predict_slip(&contact_est, cfg.slip.mu, cfg.slip.eps);
+        TickTrace {
+            reference,
+            phase: speed.phase.code(),
+            a_max_mps2: speed.a_max_mps2,
+            replanned: speed.replanned,
+            decel_started: speed.decel_started,
+            height_replanned,
+            estimate: est,
+            torso: out,
+            contact_est,
+            slip_flag: self.flag,
+            torques_nm: torques,
+        }
+    }
+
+    /// Whether the reference has finished its plan.
+    pub fn plan_done(&self, trace: &TickTrace) -> bool {
+        trace.phase == Phase::Done.code()
+    }
+}

@@ -1,0 +1,9 @@
+//! wlr-studio: a tuning studio for the whole-body controller of a two wheel-legged robot,
+//! after Xin et al., "Speed and Acceleration Control for a Two Wheel-Leg Robot Based on
+//! Distributed Dynamic Model and Whole-Body Control", IEEE Access 7 (2019).
+//!
+//! See ARCHITECTURE.md for what each module owns and may not import.
+
+pub mod control;
+pub mod model;
+pub mod sensors;

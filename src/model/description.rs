@@ -1,0 +1,451 @@
+//! The robot's description: masses, lengths and radii read from the URDF in `assets/`.
+//!
+//! Constant during a run (MuJoCo's `mjModel`, Drake's System structure): the simulation and the
+//! controller's model are both built from one [`RobotDescription`], so an edit of the URDF (or a
+//! scenario's `[robot]` override) changes both.
+//!
+//! Frames: ROS REP-103, x forward, y left, z up; every joint turns about +y.
+
+use glam::DVec3;
+use std::path::Path;
+
+/// Why a robot description could not be loaded. Each message names the element or field and
+/// the allowed range.
+#[derive(Debug, thiserror::Error)]
+pub enum DescriptionError {
+    #[error("cannot read robot description {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("robot description {path} is not valid XML: {message}")]
+    Xml { path: String, message: String },
+    #[error("robot description: {0}")]
+    Invalid(String),
+}
+
+/// A solid shape, used for inertia, collision and drawing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    /// A box with these full side lengths along the link's x, y, z (metres).
+    Box { size_m: DVec3 },
+    /// A cylinder whose axis runs along the link's z after `rpy` (URDF convention).
+    Cylinder { radius_m: f64, length_m: f64 },
+}
+
+/// One rigid link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    pub name: String,
+    pub mass_kg: f64,
+    /// Centre of mass in the link frame (m).
+    pub com_in_link_m: DVec3,
+    /// Principal moments of inertia about the CoM, in the link frame (kg m^2), derived from the
+    /// shape and the mass (the URDF's `<inertia>` is not read: see the module docs).
+    pub inertia_kgm2: DVec3,
+    pub shape: Shape,
+    /// Where the shape sits in the link frame (m).
+    pub shape_origin_m: DVec3,
+    /// Whether the shape's axis is turned from z onto y (URDF `rpy="1.5708 0 0"`, the wheels).
+    pub shape_axis_y: bool,
+}
+
+/// One leg's links and joint offsets, in the order of the paper's chain
+/// (wheel = link 0, crus = link 1, thigh = link 2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegDescription {
+    pub thigh: Link,
+    pub crus: Link,
+    pub wheel: Link,
+    /// Hip joint in the torso frame: the paper's bP_i (m).
+    pub hip_in_torso_m: DVec3,
+    /// Knee joint in the thigh frame (m): its length is the thigh length L2.
+    pub knee_in_thigh_m: DVec3,
+    /// Wheel joint in the crus frame (m): its z is minus the crus length L1.
+    pub wheel_in_crus_m: DVec3,
+}
+
+impl LegDescription {
+    /// Thigh length L2 (m): hip to knee.
+    pub fn thigh_length_m(&self) -> f64 {
+        self.knee_in_thigh_m.z.abs()
+    }
+    /// Crus length L1 (m): knee to wheel axle, in the sagittal plane.
+    pub fn crus_length_m(&self) -> f64 {
+        self.wheel_in_crus_m.z.abs()
+    }
+    /// Wheel radius r (m).
+    pub fn wheel_radius_m(&self) -> f64 {
+        match self.wheel.shape {
+            Shape::Cylinder { radius_m, .. } => radius_m,
+            Shape::Box { size_m } => size_m.z / 2.0,
+        }
+    }
+}
+
+/// The whole robot: a torso and two legs (index 0 left, 1 right).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotDescription {
+    pub torso: Link,
+    pub legs: [LegDescription; 2],
+}
+
+/// Values a scenario's `[robot]` table may override (all optional).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RobotOverrides {
+    pub torso_mass_kg: Option<f64>,
+    pub thigh_mass_kg: Option<f64>,
+    pub crus_mass_kg: Option<f64>,
+    pub wheel_mass_kg: Option<f64>,
+    pub thigh_length_m: Option<f64>,
+    pub crus_length_m: Option<f64>,
+    pub wheel_radius_m: Option<f64>,
+}
+
+/// Solid box inertia about its centre (kg m^2).
+pub fn box_inertia(mass_kg: f64, size_m: DVec3) -> DVec3 {
+    let (x2, y2, z2) = (size_m.x.powi(2), size_m.y.powi(2), size_m.z.powi(2));
+    DVec3::new(y2 + z2, x2 + z2, x2 + y2) * (mass_kg / 12.0)
+}
+
+/// Solid cylinder inertia about its centre, axis along z (kg m^2).
+pub fn cylinder_inertia_z(mass_kg: f64, radius_m: f64, length_m: f64) -> DVec3 {
+    let t = mass_kg * (3.0 * radius_m * radius_m + length_m * length_m) / 12.0;
+    DVec3::new(t, t, 0.5 * mass_kg * radius_m * radius_m)
+}
+
+impl Link {
+    fn recompute_inertia(&mut self) {
+        self.inertia_kgm2 = match self.shape {
+            Shape::Box { size_m } => box_inertia(self.mass_kg, size_m),
+            Shape::Cylinder {
+                radius_m,
+                length_m,
+            } => {
+                let i = cylinder_inertia_z(self.mass_kg, radius_m, length_m);
+                if self.shape_axis_y {
+                    DVec3::new(i.x, i.z, i.y)
+                } else {
+                    i
+                }
+            }
+        };
+    }
+}
+
+impl RobotDescription {
+    /// Loads the URDF at `path`.
+    pub fn from_urdf_file(path: &Path) -> Result<Self, DescriptionError> {
+        let text = std::fs::read_to_string(path).map_err(|source| DescriptionError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_urdf_str(&text).map_err(|e| match e {
+            DescriptionError::Xml { message, .. } => DescriptionError::Xml {
+                path: path.display().to_string(),
+                message,
+            },
+            other => other,
+        })
+    }
+
+    /// The robot that ships in `assets/wlr.urdf` (compiled in, so tests and the benchmark need
+    /// no working directory).
+    pub fn paper() -> Self {
+        Self::from_urdf_str(include_str!("../../assets/wlr.urdf"))
+            .expect("assets/wlr.urdf is valid (checked by a test)")
+    }
+
+    /// Parses URDF text. Needs links `torso`, `thigh_{l,r}`, `crus_{l,r}`, `wheel_{l,r}` and
+    /// joints `hip_{l,r}`, `knee_{l,r}`, `wheel_{l,r}`.
+    pub fn from_urdf_str(text: &str) -> Result<Self, DescriptionError> {
+        let doc = roxmltree::Document::parse(text).map_err(|e| DescriptionError::Xml {
+            path: "<string>".into(),
+            message: e.to_string(),
+        })?;
+        let root = doc.root_element();
+        let link = |name: &str| -> Result<Link, DescriptionError> {
+            let node = root
+                .children()
+                .find(|n| n.has_tag_name("link") && n.attribute("name") == Some(name))
+                .ok_or_else(|| DescriptionError::Invalid(format!("link `{name}` is missing")))?;
+            parse_link(name, node)
+        };
+        let joint_origin = |name: &str| -> Result<DVec3, DescriptionError> {
+            let node = root
+                .children()
+                .find(|n| n.has_tag_name("joint") && n.attribute("name") == Some(name))
+                .ok_or_else(|| DescriptionError::Invalid(format!("joint `{name}` is missing")))?;
+            let axis = child(node, "axis")
+                .and_then(|a| a.attribute("xyz"))
+                .map(|s| parse_vec3(s, &format!("joint `{name}` <axis xyz>")))
+                .transpose()?
+                .unwrap_or(DVec3::X);
+            if (axis - DVec3::Y).length() > 1e-9 {
+                return Err(DescriptionError::Invalid(format!(
+                    "joint `{name}` <axis xyz> must be \"0 1 0\" (all joints pitch about +y), got {axis:?}"
+                )));
+            }
+            origin_xyz(node, &format!("joint `{name}`"))
+        };
+        let leg = |side: &str| -> Result<LegDescription, DescriptionError> {
+            Ok(LegDescription {
+                thigh: link(&format!("thigh_{side}"))?,
+                crus: link(&format!("crus_{side}"))?,
+                wheel: link(&format!("wheel_{side}"))?,
+                hip_in_torso_m: joint_origin(&format!("hip_{side}"))?,
+                knee_in_thigh_m: joint_origin(&format!("knee_{side}"))?,
+                wheel_in_crus_m: joint_origin(&format!("wheel_{side}"))?,
+            })
+        };
+        let desc = RobotDescription {
+            torso: link("torso")?,
+            legs: [leg("l")?, leg("r")?],
+        };
+        desc.validate()?;
+        Ok(desc)
+    }
+
+    /// Applies a scenario's `[robot]` overrides; inertias follow the new masses and lengths.
+    pub fn with_overrides(mut self, o: &RobotOverrides) -> Result<Self, DescriptionError> {
+        if let Some(m) = o.torso_mass_kg {
+            self.torso.mass_kg = m;
+        }
+        for leg in &mut self.legs {
+            if let Some(m) = o.thigh_mass_kg {
+                leg.thigh.mass_kg = m;
+            }
+            if let Some(m) = o.crus_mass_kg {
+                leg.crus.mass_kg = m;
+            }
+            if let Some(m) = o.wheel_mass_kg {
+                leg.wheel.mass_kg = m;
+            }
+            if let Some(l) = o.thigh_length_m {
+                set_rod_length(&mut leg.thigh, &mut leg.knee_in_thigh_m, l);
+            }
+            if let Some(l) = o.crus_length_m {
+                set_rod_length(&mut leg.crus, &mut leg.wheel_in_crus_m, l);
+            }
+            if let Some(r) = o.wheel_radius_m {
+                if let Shape::Cylinder { radius_m, .. } = &mut leg.wheel.shape {
+                    *radius_m = r;
+                }
+            }
+            for l in [&mut leg.thigh, &mut leg.crus, &mut leg.wheel] {
+                l.recompute_inertia();
+            }
+        }
+        self.torso.recompute_inertia();
+        self.validate()?;
+        Ok(self)
+    }
+
+    fn validate(&self) -> Result<(), DescriptionError> {
+        let check = |what: String, v: f64, lo: f64, hi: f64| {
+            if v.is_finite() && v > lo && v <= hi {
+                Ok(())
+            } else {
+                Err(DescriptionError::Invalid(format!(
+                    "{what} = {v} is out of range: allowed ({lo}, {hi}]"
+                )))
+            }
+        };
+        let links = std::iter::once(&self.torso).chain(
+            self.legs
+                .iter()
+                .flat_map(|l| [&l.thigh, &l.crus, &l.wheel].into_iter()),
+        );
+        for l in links {
+            check(format!("link `{}` mass (kg)", l.name), l.mass_kg, 0.0, 1e4)?;
+        }
+        for leg in &self.legs {
+            check(
+                format!("thigh length of `{}` (m)", leg.thigh.name),
+                leg.thigh_length_m(),
+                0.0,
+                10.0,
+            )?;
+            check(
+                format!("crus length of `{}` (m)", leg.crus.name),
+                leg.crus_length_m(),
+                0.0,
+                10.0,
+            )?;
+            check(
+                format!("wheel radius of `{}` (m)", leg.wheel.name),
+                leg.wheel_radius_m(),
+                0.0,
+                5.0,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Total mass (kg).
+    pub fn total_mass_kg(&self) -> f64 {
+        self.torso.mass_kg
+            + self
+                .legs
+                .iter()
+                .map(|l| l.thigh.mass_kg + l.crus.mass_kg + l.wheel.mass_kg)
+                .sum::<f64>()
+    }
+
+    /// The torso's full side lengths (m).
+    pub fn torso_size_m(&self) -> DVec3 {
+        match self.torso.shape {
+            Shape::Box { size_m } => size_m,
+            Shape::Cylinder {
+                radius_m,
+                length_m,
+            } => DVec3::new(2.0 * radius_m, 2.0 * radius_m, length_m),
+        }
+    }
+}
+
+/// Changes a rod-like link's length: the shape, its centre, the CoM and the distal joint follow.
+fn set_rod_length(link: &mut Link, distal_joint: &mut DVec3, length_m: f64) {
+    if let Shape::Cylinder { length_m: l, .. } = &mut link.shape {
+        *l = length_m;
+    }
+    link.shape_origin_m.z = -length_m / 2.0;
+    link.com_in_link_m.z = -length_m / 2.0;
+    distal_joint.z = -length_m;
+}
+
+fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+    node.children().find(|n| n.has_tag_name(tag))
+}
+
+fn parse_f64(s: &str, what: &str) -> Result<f64, DescriptionError> {
+    s.trim()
+        .parse::<f64>()
+        .map_err(|_| DescriptionError::Invalid(format!("{what}: `{s}` is not a number")))
+}
+
+fn parse_vec3(s: &str, what: &str) -> Result<DVec3, DescriptionError> {
+    let v: Vec<f64> = s
+        .split_whitespace()
+        .map(|x| parse_f64(x, what))
+        .collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [x, y, z] => Ok(DVec3::new(*x, *y, *z)),
+        _ => Err(DescriptionError::Invalid(format!(
+            "{what}: expected three numbers, got `{s}`"
+        ))),
+    }
+}
+
+fn origin_xyz(node: roxmltree::Node, what: &str) -> Result<DVec3, DescriptionError> {
+    match child(node, "origin").and_then(|o| o.attribute("xyz")) {
+        Some(s) => parse_vec3(s, &format!("{what} <origin xyz>")),
+        None => Ok(DVec3::ZERO),
+    }
+}
+
+fn parse_link(name: &str, node: roxmltree::Node) -> Result<Link, DescriptionError> {
+    let what = format!("link `{name}`");
+    let inertial = child(node, "inertial")
+        .ok_or_else(|| DescriptionError::Invalid(format!("{what} has no <inertial>")))?;
+    let mass_kg = child(inertial, "mass")
+        .and_then(|m| m.attribute("value"))
+        .ok_or_else(|| DescriptionError::Invalid(format!("{what} has no <mass value>")))
+        .and_then(|s| parse_f64(s, &format!("{what} <mass value>")))?;
+    let com_in_link_m = origin_xyz(inertial, &format!("{what} <inertial>"))?;
+    let collision = child(node, "collision")
+        .ok_or_else(|| DescriptionError::Invalid(format!("{what} has no <collision>")))?;
+    let geometry = child(collision, "geometry")
+        .ok_or_else(|| DescriptionError::Invalid(format!("{what} <collision> has no <geometry>")))?;
+    let shape = if let Some(b) = child(geometry, "box") {
+        Shape::Box {
+            size_m: parse_vec3(
+                b.attribute("size").unwrap_or(""),
+                &format!("{what} <box size>"),
+            )?,
+        }
+    } else if let Some(c) = child(geometry, "cylinder") {
+        Shape::Cylinder {
+            radius_m: parse_f64(
+                c.attribute("radius").unwrap_or(""),
+                &format!("{what} <cylinder radius>"),
+            )?,
+            length_m: parse_f64(
+                c.attribute("length").unwrap_or(""),
+                &format!("{what} <cylinder length>"),
+            )?,
+        }
+    } else {
+        return Err(DescriptionError::Invalid(format!(
+            "{what} <collision> must be a <box> or a <cylinder>"
+        )));
+    };
+    let shape_origin_m = origin_xyz(collision, &format!("{what} <collision>"))?;
+    let rpy = child(collision, "origin")
+        .and_then(|o| o.attribute("rpy"))
+        .map(|s| parse_vec3(s, &format!("{what} <collision><origin rpy>")))
+        .transpose()?
+        .unwrap_or(DVec3::ZERO);
+    let shape_axis_y = (rpy.x.abs() - std::f64::consts::FRAC_PI_2).abs() < 1e-3;
+    let mut link = Link {
+        name: name.to_string(),
+        mass_kg,
+        com_in_link_m,
+        inertia_kgm2: DVec3::ZERO,
+        shape,
+        shape_origin_m,
+        shape_axis_y,
+    };
+    link.recompute_inertia();
+    Ok(link)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_urdf_has_the_papers_numbers() {
+        let d = RobotDescription::paper();
+        assert_eq!(d.torso.mass_kg, 40.0);
+        assert_eq!(d.torso_size_m(), DVec3::new(0.3, 0.2, 0.2));
+        for leg in &d.legs {
+            assert_eq!(leg.thigh_length_m(), 0.5);
+            assert_eq!(leg.crus_length_m(), 0.5);
+            assert_eq!(leg.wheel_radius_m(), 0.15);
+            assert_eq!(leg.wheel.mass_kg, 2.0);
+            assert_eq!(leg.hip_in_torso_m.z, -0.1);
+        }
+        assert!((d.total_mass_kg() - 48.0).abs() < 1e-12);
+        // Wheel: solid cylinder about its axle (y): m r^2 / 2.
+        assert!((d.legs[0].wheel.inertia_kgm2.y - 0.0225).abs() < 1e-12);
+    }
+
+    #[test]
+    fn overrides_change_lengths_and_inertias() {
+        let d = RobotDescription::paper()
+            .with_overrides(&RobotOverrides {
+                thigh_length_m: Some(0.6),
+                wheel_radius_m: Some(0.2),
+                ..Default::default()
+            })
+            .unwrap();
+        assert_eq!(d.legs[1].thigh_length_m(), 0.6);
+        assert_eq!(d.legs[1].thigh.com_in_link_m.z, -0.3);
+        assert!((d.legs[0].wheel.inertia_kgm2.y - 0.5 * 2.0 * 0.04).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_urdf_names_the_element() {
+        let text = include_str!("../../assets/wlr.urdf").replace(
+            "<mass value=\"40.0\"/>",
+            "<mass value=\"-4\"/>",
+        );
+        let e = RobotDescription::from_urdf_str(&text).unwrap_err().to_string();
+        assert!(e.contains("torso") && e.contains("mass") && e.contains("(0, "), "{e}");
+        let e = RobotDescription::from_urdf_str("<robot>")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("XML"), "{e}");
+    }
+}
