@@ -7,3 +7,6 @@
 pub mod control;
 pub mod model;
 pub mod sensors;
+pub mod scenario;
+pub mod session;
+pub mod sim;

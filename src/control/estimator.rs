@@ -8,10 +8,14 @@
 //!   theta2 = q_knee, theta1 = q_wheel (the URDF's joint angles about +y equal the paper's
 //!   theta1..3 because the paper's chain runs the other way, wheel to torso, and its angles
 //!   count about the leg plane's z = -y: the two sign flips cancel).
-//! - Forward speed, wheel odometry plus leg kinematics: axle speed omega_wheel r (rolling
-//!   without slip), plus the hip's velocity relative to the axle (Eq. 9's J), plus the CoM's
-//!   relative to the hip (-z_1 cos(beta) beta'). Averaged over both legs. A slipping wheel
-//!   makes this wrong, as on a real robot: the metrics measure the engine's true speed.
+//! - Forward speed: a complementary filter of the IMU's integrated forward acceleration
+//!   (short term) and wheel odometry with leg kinematics (long term, time constant
+//!   [`ODOMETRY_BLEND_S`]). Odometry per leg: axle speed omega_wheel r (rolling without slip),
+//!   plus the hip's velocity relative to the axle (Eq. 9's J), plus the CoM's relative to the
+//!   hip (-z_1 cos(beta) beta'). A leg whose odometry disagrees with the prediction by more
+//!   than [`SLIP_GATE_MPS`] is slipping and left out until it agrees again. Without that gate
+//!   a slipping wheel reads as speed, the speed controller brakes, which (through Eq. 22's
+//!   wheel row) spins the wheel faster: on ice that loop spun the wheels out in 20 ms.
 //! - Height: wheel radius plus the hip's height over the axle minus z_1 cos(beta) (flat ground).
 //! - Forward acceleration of the torso: the IMU's specific force rotated into the world, plus
 //!   gravity. Of the axle: the calf accelerometer likewise.
@@ -36,6 +40,10 @@ pub struct LegEstimate {
     pub axle_accel_mps2: f64,
     /// The axle's forward speed by odometry (m/s).
     pub axle_speed_mps: f64,
+    /// The torso's forward speed by this leg's odometry (m/s).
+    pub odometry_speed_mps: f64,
+    /// This leg's odometry was rejected as slipping this tick.
+    pub odometry_slipping: bool,
 }
 
 /// The estimator's output for one tick.
@@ -45,10 +53,16 @@ pub struct Estimate {
     pub legs: [LegEstimate; 2],
 }
 
-/// The estimator's memory: last tick's rates, for the joint accelerations.
+/// Time constant of the odometry correction in the speed filter (s).
+pub const ODOMETRY_BLEND_S: f64 = 0.1;
+/// Odometry further than this from the IMU's prediction is a slipping wheel (m/s).
+pub const SLIP_GATE_MPS: f64 = 0.05;
+
+/// The estimator's memory: last tick's rates (for the joint accelerations) and speed.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Estimator {
     prev: Option<[[f64; 2]; 2]>,
+    speed_mps: Option<f64>,
 }
 
 /// Pitch about +y of an attitude (the twist about +y), in (-pi, pi].
@@ -67,6 +81,7 @@ pub fn pitch_of(world_from_torso: DQuat) -> f64 {
 impl Estimator {
     pub fn reset(&mut self) {
         self.prev = None;
+        self.speed_mps = None;
     }
 
     pub fn update(&mut self, model: &RobotModel, s: &Sensors, dt_s: f64) -> Estimate {
@@ -79,7 +94,6 @@ impl Estimator {
         let torso_accel_world = s.imu.world_from_torso * s.imu.accel_mps2 + gravity;
 
         let mut legs = [LegEstimate::default(); 2];
-        let mut speed = 0.0;
         let mut height = 0.0;
         let mut height_rate = 0.0;
         let mut rates = [[0.0; 2]; 2];
@@ -114,7 +128,7 @@ impl Estimator {
             let world_from_crus = s.imu.world_from_torso
                 * DQuat::from_rotation_y(hip.angle_rad + knee.angle_rad);
             let axle_accel = (world_from_crus * s.calf_accel_mps2[i] + gravity).x;
-            speed += axle_speed + hip_rel_rate[0] - z1 * cb * beta_rate;
+            let odometry = axle_speed + hip_rel_rate[0] - z1 * cb * beta_rate;
             height += p.wheel_radius_m + hip_rel[1] - z1 * cb;
             height_rate += hip_rel_rate[1] + z1 * sb * beta_rate;
             *leg_est = LegEstimate {
@@ -123,12 +137,36 @@ impl Estimator {
                 ddth2_radps2: dd2,
                 axle_accel_mps2: axle_accel,
                 axle_speed_mps: axle_speed,
+                odometry_speed_mps: odometry,
+                odometry_slipping: false,
             };
         }
         self.prev = Some(rates);
+        let speed = match self.speed_mps {
+            None => 0.5 * (legs[0].odometry_speed_mps + legs[1].odometry_speed_mps),
+            Some(prev) => {
+                let predicted = prev + torso_accel_world.x * dt_s;
+                let mut sum = 0.0;
+                let mut n = 0;
+                for l in &mut legs {
+                    l.odometry_slipping = (l.odometry_speed_mps - predicted).abs() > SLIP_GATE_MPS;
+                    if !l.odometry_slipping {
+                        sum += l.odometry_speed_mps;
+                        n += 1;
+                    }
+                }
+                if n > 0 {
+                    let k = (dt_s / ODOMETRY_BLEND_S).min(1.0);
+                    predicted + k * (sum / n as f64 - predicted)
+                } else {
+                    predicted
+                }
+            }
+        };
+        self.speed_mps = Some(speed);
         Estimate {
             torso: TorsoState {
-                speed_mps: speed / 2.0,
+                speed_mps: speed,
                 accel_mps2: torso_accel_world.x,
                 height_m: height / 2.0,
                 height_rate_mps: height_rate / 2.0,

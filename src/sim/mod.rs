@@ -1,0 +1,678 @@
+//! The simulated robot: a rapier3d world built from the [`RobotDescription`], stepped at a
+//! fixed rate with commanded joint torques, producing [`Sensors`] readings and the engine's
+//! true state (for metrics and drawing, never for the controller).
+//!
+//! Representation, chosen to pass the physics checks in `tests/physics.rs`:
+//! - seven free rigid bodies joined by impulse revolute joints about +y (multibody joints gave
+//!   wrong friction here: TECH_NOTES.md);
+//! - cylinder wheels on a half-space ground (a cylinder on a cuboid drives itself);
+//! - Coulomb friction per contact point; the contact's mu is the wheel collider's friction
+//!   with the `Min` combine rule against a ground of friction 1e3, set every step from the
+//!   friction patch under the wheel;
+//! - joint torques: +tau on the child and -tau on the parent about the joint's world axis;
+//! - no damping, no sleeping; robot parts collide with the ground only.
+//!
+//! Frames: world x forward, y left, z up; gravity -z.
+
+use crate::model::description::{LegDescription, Link, RobotDescription, Shape};
+use crate::model::GRAVITY_MPS2;
+use crate::sensors::{joint_index, Encoder, Imu, Sensors, HIP, KNEE, WHEEL};
+use glam::{DQuat, DVec3, Quat, Vec3};
+use rapier3d::prelude::*;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// A stretch of ground with its own friction (ice), between two x positions.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionPatch {
+    pub from_m: f64,
+    pub to_m: f64,
+    pub mu: f64,
+}
+
+/// The ground: a flat plane at z = 0 with friction mu, and optional patches.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ground {
+    pub mu: f64,
+    pub patches: Vec<FrictionPatch>,
+}
+
+impl Ground {
+    /// The friction coefficient at forward position `x_m` (the last matching patch wins).
+    pub fn mu_at(&self, x_m: f64) -> f64 {
+        self.patches
+            .iter()
+            .rev()
+            .find(|p| x_m >= p.from_m.min(p.to_m) && x_m <= p.from_m.max(p.to_m))
+            .map_or(self.mu, |p| p.mu)
+    }
+}
+
+/// Simulation settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimParams {
+    /// Physics step (s); the controller ticks once per step.
+    pub dt_s: f64,
+    /// Rapier's solver iterations (substeps). 4: fewer broke the ice case (TECH_NOTES.md).
+    pub solver_iterations: usize,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        SimParams {
+            dt_s: 0.001,
+            solver_iterations: 4,
+        }
+    }
+}
+
+/// Where the robot starts: a posture and the torso's CoM height. The wheels touch the ground.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InitialPose {
+    /// Joint angles in [`crate::sensors::JOINT_NAMES`] order (rad).
+    pub joint_angles_rad: [f64; 6],
+    /// The torso's CoM, world (m).
+    pub torso_com_m: DVec3,
+}
+
+/// The engine's true contact force on one wheel, world frame (N).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WheelContact {
+    /// Forward (x) friction force on the wheel.
+    pub friction_n: f64,
+    /// Lateral (y) friction force on the wheel.
+    pub lateral_n: f64,
+    /// Normal (z) force on the wheel.
+    pub normal_n: f64,
+    pub in_contact: bool,
+    /// Contact point's x (m), the mean of the contact points.
+    pub point_x_m: f64,
+}
+
+/// The engine's true state, for metrics and drawing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Truth {
+    pub torso_com_m: DVec3,
+    pub torso_vel_mps: DVec3,
+    pub torso_accel_mps2: DVec3,
+    pub world_from_torso: DQuat,
+    pub pitch_rad: f64,
+    /// Whole-robot CoM (m).
+    pub com_m: DVec3,
+    pub contacts: [WheelContact; 2],
+    /// Wheel centre forward speed minus omega r, per wheel (m/s): slip.
+    pub slip_speed_mps: [f64; 2],
+    /// Poses of the links, world: torso, then thigh, crus, wheel of the left and right leg.
+    pub link_poses: [(DVec3, DQuat); 7],
+}
+
+/// What can go wrong at run time.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimFault {
+    #[error("the physics state is not finite (NaN or infinity) at t = {t_s:.3} s")]
+    NotFinite { t_s: f64 },
+    #[error("the robot fell at t = {t_s:.3} s: {reason}")]
+    Fell { t_s: f64, reason: String },
+}
+
+struct LegHandles {
+    thigh: RigidBodyHandle,
+    crus: RigidBodyHandle,
+    wheel: RigidBodyHandle,
+    wheel_collider: ColliderHandle,
+}
+
+/// The simulation.
+pub struct Sim {
+    world: PhysicsWorld,
+    params: SimParams,
+    ground: Ground,
+    ground_collider: ColliderHandle,
+    torso: RigidBodyHandle,
+    legs: [LegHandles; 2],
+    description: RobotDescription,
+    torques_nm: [f64; 6],
+    /// Extra force on the torso's CoM (N), world, for pushes.
+    push_n: DVec3,
+    wheel_angle_rad: [f64; 2],
+    wheel_raw_rad: [f64; 2],
+    prev_torso_vel: DVec3,
+    prev_axle_vel: [DVec3; 2],
+    torso_accel_world: DVec3,
+    axle_accel_world: [DVec3; 2],
+    time_s: f64,
+    steps: u64,
+}
+
+fn v3(v: DVec3) -> Vec3 {
+    v.as_vec3()
+}
+fn d3(v: Vec3) -> DVec3 {
+    v.as_dvec3()
+}
+fn dq(q: Quat) -> DQuat {
+    q.as_dquat()
+}
+
+/// Collision groups: the ground is group 1, the robot group 2; robot parts touch only the ground.
+fn robot_groups() -> InteractionGroups {
+    InteractionGroups::new(Group::GROUP_2, Group::GROUP_1, InteractionTestMode::And)
+}
+
+fn link_collider(link: &Link) -> ColliderBuilder {
+    let builder = match link.shape {
+        Shape::Box { size_m } => {
+            ColliderBuilder::cuboid(size_m.x as f32 / 2.0, size_m.y as f32 / 2.0, size_m.z as f32 / 2.0)
+        }
+        Shape::Cylinder { radius_m, length_m } => {
+            if link.shape_axis_y {
+                // rapier's cylinders run along +y: the wheels
+                ColliderBuilder::cylinder(length_m as f32 / 2.0, radius_m as f32)
+            } else {
+                ColliderBuilder::capsule_z(
+                    ((length_m / 2.0 - radius_m).max(0.0)) as f32,
+                    radius_m as f32,
+                )
+            }
+        }
+    };
+    builder
+        .translation(v3(link.shape_origin_m))
+        .density(0.0)
+        .collision_groups(robot_groups())
+        .friction(0.5)
+        .friction_combine_rule(CoefficientCombineRule::Min)
+}
+
+fn body_for(link: &Link, pos: DVec3, rot: DQuat) -> RigidBodyBuilder {
+    RigidBodyBuilder::dynamic()
+        .pose(Pose::from_parts(v3(pos), rot.as_quat()))
+        .additional_mass_properties(MassProperties::new(
+            v3(link.com_in_link_m),
+            link.mass_kg as f32,
+            v3(link.inertia_kgm2),
+        ))
+        .can_sleep(false)
+        .linear_damping(0.0)
+        .angular_damping(0.0)
+}
+
+/// The posture that puts the hips `hip_height_m` above the axles with the whole robot's CoM
+/// over the contact points, knees forward, torso level: the robot stands still without
+/// friction. Returns joint angles in [`crate::sensors::JOINT_NAMES`] order and the torso
+/// CoM's offset ahead of the axle.
+pub fn balanced_posture(d: &RobotDescription, hip_height_m: f64) -> ([f64; 6], f64) {
+    let leg = &d.legs[0];
+    let (l1, l2) = (leg.crus_length_m(), leg.thigh_length_m());
+    let (m1, m2) = (leg.crus.mass_kg, leg.thigh.mass_kg);
+    let m_b_half = d.torso.mass_kg / 2.0;
+    let z1 = leg.hip_in_torso_m.z;
+    let h = hip_height_m.min(0.999 * (l1 + l2));
+    // For a hip offset `dx` ahead of the axle: absolute crus and thigh angles (knee forward).
+    let ik = |dx: f64| {
+        let dist = (dx * dx + h * h).sqrt().min(0.999 * (l1 + l2));
+        let to_hip = h.atan2(dx);
+        // angle at the axle between the axle-hip line and the crus
+        let cos_a = ((l1 * l1 + dist * dist - l2 * l2) / (2.0 * l1 * dist)).clamp(-1.0, 1.0);
+        let phi1 = to_hip - cos_a.acos();
+        let knee = DVec3::new(l1 * phi1.cos(), 0.0, l1 * phi1.sin());
+        let phi2 = (h - knee.z).atan2(dx - knee.x);
+        (phi1, phi2)
+    };
+    let moment = |dx: f64| {
+        let (phi1, phi2) = ik(dx);
+        let x1 = l1 / 2.0 * phi1.cos();
+        let x2 = l1 * phi1.cos() + l2 / 2.0 * phi2.cos();
+        m_b_half * dx + m1 * x1 + m2 * x2
+    };
+    let (mut lo, mut hi) = (-0.3, 0.3);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if moment(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let dx = 0.5 * (lo + hi);
+    let (phi1, phi2) = ik(dx);
+    // phi2 = pi/2 - beta - q_hip, phi1 = phi2 - q_knee (see control::estimator), beta = 0
+    let q_hip = FRAC_PI_2 - phi2;
+    let q_knee = phi2 - phi1;
+    let _ = z1;
+    ([q_hip, q_knee, 0.0, q_hip, q_knee, 0.0], dx)
+}
+
+impl Sim {
+    /// Builds the world with the robot standing in `pose` on `ground`.
+    pub fn new(description: &RobotDescription, ground: Ground, pose: InitialPose, params: SimParams) -> Self {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vec3::new(0.0, 0.0, -GRAVITY_MPS2 as f32);
+        world.integration_parameters.dt = params.dt_s as f32;
+        world.integration_parameters.num_solver_iterations = params.solver_iterations;
+        world.integration_parameters.friction_model = FrictionModel::Coulomb;
+
+        let ground_body = world.insert_body(RigidBodyBuilder::fixed());
+        let ground_collider = world.insert_collider(
+            ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z))
+                .friction(1.0e3)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .collision_groups(InteractionGroups::new(
+                    Group::GROUP_1,
+                    Group::GROUP_2,
+                    InteractionTestMode::And,
+                )),
+            Some(ground_body),
+        );
+
+        let torso_rot = DQuat::IDENTITY;
+        let torso_pos = pose.torso_com_m - torso_rot * description.torso.com_in_link_m;
+        let torso = world.insert_body(body_for(&description.torso, torso_pos, torso_rot));
+        world.insert_collider(link_collider(&description.torso), Some(torso));
+
+        let mut make_leg = |i: usize, leg: &LegDescription| -> LegHandles {
+            let q_hip = pose.joint_angles_rad[joint_index(i, HIP)];
+            let q_knee = pose.joint_angles_rad[joint_index(i, KNEE)];
+            let q_wheel = pose.joint_angles_rad[joint_index(i, WHEEL)];
+            let hip_pos = torso_pos + torso_rot * leg.hip_in_torso_m;
+            let thigh_rot = torso_rot * DQuat::from_rotation_y(q_hip);
+            let knee_pos = hip_pos + thigh_rot * leg.knee_in_thigh_m;
+            let crus_rot = thigh_rot * DQuat::from_rotation_y(q_knee);
+            let axle_pos = knee_pos + crus_rot * leg.wheel_in_crus_m;
+            let wheel_rot = crus_rot * DQuat::from_rotation_y(q_wheel);
+            let thigh = world.insert_body(body_for(&leg.thigh, hip_pos, thigh_rot));
+            let crus = world.insert_body(body_for(&leg.crus, knee_pos, crus_rot));
+            let wheel = world.insert_body(body_for(&leg.wheel, axle_pos, wheel_rot));
+            world.insert_collider(link_collider(&leg.thigh), Some(thigh));
+            world.insert_collider(link_collider(&leg.crus), Some(crus));
+            let wheel_collider = world.insert_collider(
+                link_collider(&leg.wheel).friction(ground.mu_at(axle_pos.x) as f32),
+                Some(wheel),
+            );
+            let joint = |a1: DVec3| {
+                RevoluteJointBuilder::new(Vector::Y)
+                    .local_anchor1(v3(a1))
+                    .local_anchor2(Vec3::ZERO)
+                    .contacts_enabled(false)
+            };
+            world.insert_impulse_joint(torso, thigh, joint(leg.hip_in_torso_m));
+            world.insert_impulse_joint(thigh, crus, joint(leg.knee_in_thigh_m));
+            world.insert_impulse_joint(crus, wheel, joint(leg.wheel_in_crus_m));
+            LegHandles {
+                thigh,
+                crus,
+                wheel,
+                wheel_collider,
+            }
+        };
+        let legs = [
+            make_leg(0, &description.legs[0]),
+            make_leg(1, &description.legs[1]),
+        ];
+        let mut sim = Sim {
+            world,
+            params,
+            ground,
+            ground_collider,
+            torso,
+            legs,
+            description: description.clone(),
+            torques_nm: [0.0; 6],
+            push_n: DVec3::ZERO,
+            wheel_angle_rad: [0.0; 2],
+            wheel_raw_rad: [0.0; 2],
+            prev_torso_vel: DVec3::ZERO,
+            prev_axle_vel: [DVec3::ZERO; 2],
+            torso_accel_world: DVec3::ZERO,
+            axle_accel_world: [DVec3::ZERO; 2],
+            time_s: 0.0,
+            steps: 0,
+        };
+        for i in 0..2 {
+            sim.wheel_raw_rad[i] = sim.relative_angle(sim.legs[i].crus, sim.legs[i].wheel);
+            sim.wheel_angle_rad[i] = sim.wheel_raw_rad[i];
+        }
+        sim
+    }
+
+    /// The standing start used by every scenario: hips at the height that puts the torso's
+    /// CoM at `torso_height_m`, balanced over the wheels, wheels touching the ground.
+    pub fn standing(description: &RobotDescription, ground: Ground, torso_height_m: f64, params: SimParams) -> Self {
+        Self::new(description, ground, Self::standing_pose(description, torso_height_m), params)
+    }
+
+    /// The pose [`Sim::standing`] uses.
+    pub fn standing_pose(description: &RobotDescription, torso_height_m: f64) -> InitialPose {
+        let leg = &description.legs[0];
+        let r = leg.wheel_radius_m();
+        let z1 = leg.hip_in_torso_m.z;
+        let hip_height = torso_height_m - r + z1;
+        let (angles, dx) = balanced_posture(description, hip_height);
+        let (l1, l2) = (leg.crus_length_m(), leg.thigh_length_m());
+        let h = hip_height.min(0.999 * (l1 + l2));
+        InitialPose {
+            joint_angles_rad: angles,
+            torso_com_m: DVec3::new(dx, 0.0, r + h - z1),
+        }
+    }
+
+    pub fn params(&self) -> SimParams {
+        self.params
+    }
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    pub fn description(&self) -> &RobotDescription {
+        &self.description
+    }
+    pub fn ground(&self) -> &Ground {
+        &self.ground
+    }
+    /// Changes the ground's friction (applied from the next step).
+    pub fn set_ground(&mut self, ground: Ground) {
+        self.ground = ground;
+    }
+
+    /// Commands joint torques (N m) in [`crate::sensors::JOINT_NAMES`] order, held until the
+    /// next call.
+    pub fn set_torques(&mut self, torques_nm: [f64; 6]) {
+        self.torques_nm = torques_nm;
+    }
+
+    /// Locks the torso's rotation (a test rig: "the robot held upright"), or frees it.
+    pub fn hold_torso_upright(&mut self, hold: bool) {
+        self.world.bodies[self.torso].lock_rotations(hold, true);
+    }
+
+    /// A force on the torso's CoM (N, world), held until changed; zero to release.
+    pub fn set_push(&mut self, force_n: DVec3) {
+        self.push_n = force_n;
+    }
+
+    fn body(&self, h: RigidBodyHandle) -> &RigidBody {
+        &self.world.bodies[h]
+    }
+
+    /// The angle of `child` relative to `parent` about +y (twist), in (-pi, pi].
+    fn relative_angle(&self, parent: RigidBodyHandle, child: RigidBodyHandle) -> f64 {
+        let rel = dq(*self.body(parent).rotation()).inverse() * dq(*self.body(child).rotation());
+        let a = 2.0 * rel.y.atan2(rel.w);
+        wrap(a)
+    }
+
+    fn relative_rate(&self, parent: RigidBodyHandle, child: RigidBodyHandle) -> f64 {
+        let axis = dq(*self.body(parent).rotation()) * DVec3::Y;
+        (d3(self.body(child).angvel()) - d3(self.body(parent).angvel())).dot(axis)
+    }
+
+    fn joint_pairs(&self) -> [(RigidBodyHandle, RigidBodyHandle); 6] {
+        let l = &self.legs;
+        [
+            (self.torso, l[0].thigh),
+            (l[0].thigh, l[0].crus),
+            (l[0].crus, l[0].wheel),
+            (self.torso, l[1].thigh),
+            (l[1].thigh, l[1].crus),
+            (l[1].crus, l[1].wheel),
+        ]
+    }
+
+    fn axle_velocity(&self, i: usize) -> DVec3 {
+        d3(self.body(self.legs[i].wheel).translation()).into_velocity_of(self.body(self.legs[i].wheel))
+    }
+
+    /// One physics step of `dt_s` with the commanded torques.
+    pub fn step(&mut self) -> Result<(), SimFault> {
+        // friction under each wheel, from the patch it is on
+        for i in 0..2 {
+            let x = self.body(self.legs[i].wheel).translation().x as f64;
+            let mu = self.ground.mu_at(x) as f32;
+            self.world.colliders[self.legs[i].wheel_collider].set_friction(mu);
+        }
+        let pairs = self.joint_pairs();
+        for (parent, child) in pairs {
+            self.world.bodies[parent].reset_torques(false);
+            self.world.bodies[child].reset_torques(false);
+        }
+        self.world.bodies[self.torso].reset_forces(false);
+        for (k, (parent, child)) in pairs.into_iter().enumerate() {
+            let axis = *self.world.bodies[parent].rotation() * Vec3::Y;
+            let tau = self.torques_nm[k] as f32;
+            self.world.bodies[child].add_torque(axis * tau, true);
+            self.world.bodies[parent].add_torque(axis * -tau, true);
+        }
+        self.world.bodies[self.torso].add_force(v3(self.push_n), true);
+
+        self.prev_torso_vel = d3(self.body(self.torso).linvel());
+        self.prev_axle_vel = [self.axle_velocity(0), self.axle_velocity(1)];
+        self.world.step();
+        self.steps += 1;
+        self.time_s = self.steps as f64 * self.params.dt_s;
+
+        let dt = self.params.dt_s;
+        self.torso_accel_world = (d3(self.body(self.torso).linvel()) - self.prev_torso_vel) / dt;
+        for i in 0..2 {
+            self.axle_accel_world[i] = (self.axle_velocity(i) - self.prev_axle_vel[i]) / dt;
+            let raw = self.relative_angle(self.legs[i].crus, self.legs[i].wheel);
+            self.wheel_angle_rad[i] += wrap(raw - self.wheel_raw_rad[i]);
+            self.wheel_raw_rad[i] = raw;
+        }
+        let torso = self.body(self.torso);
+        let finite = torso.translation().is_finite()
+            && torso.linvel().is_finite()
+            && torso.angvel().is_finite()
+            && self.legs.iter().all(|l| self.body(l.wheel).linvel().is_finite());
+        if !finite {
+            return Err(SimFault::NotFinite { t_s: self.time_s });
+        }
+        Ok(())
+    }
+
+    /// The robot's sensors now.
+    pub fn sensors(&self) -> Sensors {
+        let g = DVec3::new(0.0, 0.0, -GRAVITY_MPS2);
+        let torso = self.body(self.torso);
+        let world_from_torso = dq(*torso.rotation());
+        let mut encoders = [Encoder::default(); 6];
+        for (k, (parent, child)) in self.joint_pairs().into_iter().enumerate() {
+            let angle = if k % 3 == WHEEL {
+                self.wheel_angle_rad[k / 3]
+            } else {
+                self.relative_angle(parent, child)
+            };
+            encoders[k] = Encoder {
+                angle_rad: angle,
+                rate_radps: self.relative_rate(parent, child),
+            };
+        }
+        let calf_accel_mps2 = std::array::from_fn(|i| {
+            let crus_rot = dq(*self.body(self.legs[i].crus).rotation());
+            crus_rot.inverse() * (self.axle_accel_world[i] - g)
+        });
+        Sensors {
+            encoders,
+            imu: Imu {
+                world_from_torso,
+                gyro_radps: world_from_torso.inverse() * d3(torso.angvel()),
+                accel_mps2: world_from_torso.inverse() * (self.torso_accel_world - g),
+            },
+            calf_accel_mps2,
+        }
+    }
+
+    /// The engine's contact force on wheel `i` over the last step.
+    pub fn wheel_contact(&self, i: usize) -> WheelContact {
+        let wheel_collider = self.legs[i].wheel_collider;
+        let Some(pair) = self
+            .world
+            .narrow_phase
+            .contact_pair(self.ground_collider, wheel_collider)
+        else {
+            return WheelContact::default();
+        };
+        let wheel_is_first = pair.collider1 == wheel_collider;
+        let dt = self.params.dt_s;
+        let mut force_on_first = DVec3::ZERO;
+        let mut xsum = 0.0;
+        let mut n = 0usize;
+        for m in pair.solver_manifolds() {
+            // The solver pushes body 1 along force_dir1 = -normal and applies the friction
+            // impulse in the basis (t1, force_dir1 x t1) built from force_dir1 alone
+            // (rapier's compute_tangent_contact_directions): rebuilt here.
+            let force_dir1 = -d3(m.data.normal);
+            let t1 = orthonormal_vector(force_dir1);
+            let t2 = force_dir1.cross(t1);
+            for p in &m.points {
+                if p.data.impulse == 0.0 && p.data.tangent_impulse.norm() == 0.0 {
+                    continue;
+                }
+                let ti = p.data.tangent_impulse;
+                force_on_first += force_dir1 * p.data.impulse as f64
+                    + t1 * ti[0] as f64
+                    + t2 * ti[1] as f64;
+                let world_pt = if wheel_is_first {
+                    self.body(self.legs[i].wheel).position() * p.local_p1
+                } else {
+                    self.body(self.legs[i].wheel).position() * p.local_p2
+                };
+                xsum += world_pt.x as f64;
+                n += 1;
+            }
+        }
+        let f = if wheel_is_first {
+            force_on_first / dt
+        } else {
+            -force_on_first / dt
+        };
+        WheelContact {
+            friction_n: f.x,
+            lateral_n: f.y,
+            normal_n: f.z,
+            in_contact: n > 0 && f.z > 0.0,
+            point_x_m: if n > 0 { xsum / n as f64 } else { f64::NAN },
+        }
+    }
+
+    /// The engine's true state now.
+    pub fn truth(&self) -> Truth {
+        let torso = self.body(self.torso);
+        let world_from_torso = dq(*torso.rotation());
+        let pose = |h: RigidBodyHandle| {
+            let b = self.body(h);
+            (d3(b.translation()), dq(*b.rotation()))
+        };
+        let mut link_poses = [pose(self.torso); 7];
+        let mut com = d3(torso.center_of_mass()) * self.description.torso.mass_kg;
+        let mut mass = self.description.torso.mass_kg;
+        let mut slip = [0.0; 2];
+        for (i, leg) in self.legs.iter().enumerate() {
+            let d = &self.description.legs[i];
+            for (j, (h, link)) in [(leg.thigh, &d.thigh), (leg.crus, &d.crus), (leg.wheel, &d.wheel)]
+                .into_iter()
+                .enumerate()
+            {
+                link_poses[1 + 3 * i + j] = pose(h);
+                com += d3(self.body(h).center_of_mass()) * link.mass_kg;
+                mass += link.mass_kg;
+            }
+            let w = self.body(leg.wheel);
+            slip[i] = w.linvel().x as f64 - w.angvel().y as f64 * d.wheel_radius_m();
+        }
+        let c = d3(torso.center_of_mass());
+        Truth {
+            torso_com_m: c,
+            torso_vel_mps: d3(torso.linvel()),
+            torso_accel_mps2: self.torso_accel_world,
+            world_from_torso,
+            pitch_rad: crate::control::estimator::pitch_of(world_from_torso),
+            com_m: com / mass,
+            contacts: [self.wheel_contact(0), self.wheel_contact(1)],
+            slip_speed_mps: slip,
+            link_poses,
+        }
+    }
+
+    /// Whether the robot has fallen: torso tilted past 60 degrees, or its CoM below the
+    /// wheel's top, or a link other than a wheel touching the ground.
+    pub fn fall_check(&self) -> Result<(), SimFault> {
+        let t = self.truth();
+        let r = self.description.legs[0].wheel_radius_m();
+        if t.pitch_rad.abs() > PI / 3.0 {
+            return Err(SimFault::Fell {
+                t_s: self.time_s,
+                reason: format!("torso pitched {:.1} degrees", t.pitch_rad.to_degrees()),
+            });
+        }
+        if t.torso_com_m.z < 2.0 * r {
+            return Err(SimFault::Fell {
+                t_s: self.time_s,
+                reason: format!("torso CoM down to {:.3} m", t.torso_com_m.z),
+            });
+        }
+        for (h, c) in self.world.colliders.iter() {
+            if h == self.ground_collider || self.legs.iter().any(|l| l.wheel_collider == h) {
+                continue;
+            }
+            if let Some(pair) = self.world.narrow_phase.contact_pair(self.ground_collider, h) {
+                if pair.has_any_active_contact() {
+                    let name = c
+                        .parent()
+                        .map(|b| self.link_name(b))
+                        .unwrap_or("a link");
+                    return Err(SimFault::Fell {
+                        t_s: self.time_s,
+                        reason: format!("{name} touched the ground"),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn link_name(&self, b: RigidBodyHandle) -> &str {
+        if b == self.torso {
+            return "torso";
+        }
+        for (i, l) in self.legs.iter().enumerate() {
+            let d = &self.description.legs[i];
+            if b == l.thigh {
+                return &d.thigh.name;
+            }
+            if b == l.crus {
+                return &d.crus.name;
+            }
+        }
+        "a link"
+    }
+}
+
+/// Wraps an angle to (-pi, pi].
+fn wrap(a: f64) -> f64 {
+    let mut a = a % (2.0 * PI);
+    if a > PI {
+        a -= 2.0 * PI;
+    } else if a <= -PI {
+        a += 2.0 * PI;
+    }
+    a
+}
+
+/// rapier's `OrthonormalBasis::orthonormal_vector` (Pixar's branchless basis), in f64.
+fn orthonormal_vector(v: DVec3) -> DVec3 {
+    let sign = 1f64.copysign(v.z);
+    let a = -1.0 / (sign + v.z);
+    let b = v.x * v.y * a;
+    DVec3::new(b, sign + v.y * v.y * a, -v.y)
+}
+
+trait IntoVelocityOf {
+    fn into_velocity_of(self, body: &RigidBody) -> DVec3;
+}
+impl IntoVelocityOf for DVec3 {
+    fn into_velocity_of(self, body: &RigidBody) -> DVec3 {
+        d3(body.velocity_at_point(v3(self)))
+    }
+}
