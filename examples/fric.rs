@@ -6,7 +6,7 @@ fn main() {
     let rate: f64 = args[2].parse().unwrap(); // N m per s ramp of each wheel torque
     let iters: usize = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(4);
     let d = RobotDescription::paper();
-    let mut sim = Sim::standing(&d, Ground { mu, patches: vec![] }, 1.14, SimParams { dt_s: 0.001, solver_iterations: iters });
+    let mut sim = Sim::standing(&d, Ground { mu, patches: vec![] }, 1.14, SimParams { solver_iterations: iters, ..Default::default() });
     sim.hold_torso_upright(true);
     let q0 = sim.sensors();
     for k in 0..6000 {

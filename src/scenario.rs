@@ -107,6 +107,8 @@ impl Default for SlipTable {
 struct SimTable {
     dt_s: Option<f64>,
     solver_iterations: Option<usize>,
+    pgs_iterations: Option<usize>,
+    warmstart_joints: Option<bool>,
 }
 
 /// A validated scenario, ready to run.
@@ -213,6 +215,8 @@ impl Scenario {
             sim: SimParams {
                 dt_s: file.sim.dt_s.unwrap_or(defaults.dt_s),
                 solver_iterations: file.sim.solver_iterations.unwrap_or(defaults.solver_iterations),
+                pgs_iterations: file.sim.pgs_iterations.unwrap_or(defaults.pgs_iterations),
+                warmstart_joints: file.sim.warmstart_joints.unwrap_or(defaults.warmstart_joints),
             },
             source: path.to_path_buf(),
         })
@@ -283,6 +287,9 @@ impl ScenarioFile {
         }
         if let Some(n) = self.sim.solver_iterations {
             Range::closed(1.0, 64.0).check("sim.solver_iterations", n as f64)?;
+        }
+        if let Some(n) = self.sim.pgs_iterations {
+            Range::closed(1.0, 64.0).check("sim.pgs_iterations", n as f64)?;
         }
         Ok(())
     }

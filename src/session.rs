@@ -29,18 +29,16 @@ pub struct Session {
     pub controller: Controller,
 }
 
+/// How long the robot stands before t = 0 (s): the wheels settle into the ground contact and
+/// the joints into their load, so a run starts from rest rather than from a contact transient
+/// (which fired the slippage predictor in the first tick). Not recorded.
+pub const SETTLE_S: f64 = 0.3;
+
 impl Session {
     pub fn new(scenario: Scenario) -> Self {
-        let sim = Sim::standing(
-            &scenario.description,
-            scenario.ground.clone(),
-            scenario.controller.reference.height_m,
-            scenario.sim,
-        );
-        let controller = Controller::new(
-            RobotModel::from_description(&scenario.description),
-            scenario.controller.clone(),
-        );
+        let config = scenario.controller.clone();
+        let ground = scenario.ground.clone();
+        let (sim, controller) = Self::start(&scenario, ground, config);
         Session {
             scenario,
             sim,
@@ -48,18 +46,37 @@ impl Session {
         }
     }
 
+    /// The robot standing still at t = 0: built, then held by the controller with a zero
+    /// speed plan for [`SETTLE_S`], then handed to a fresh controller with `config`.
+    fn start(scenario: &Scenario, ground: crate::sim::Ground, config: crate::control::ControllerConfig) -> (Sim, Controller) {
+        let model = RobotModel::from_description(&scenario.description);
+        let mut sim = Sim::standing(&scenario.description, ground, config.reference.height_m, scenario.sim);
+        let mut hold_config = config.clone();
+        hold_config.reference.segments.clear();
+        hold_config.slip.enabled = false;
+        let mut hold = Controller::new(model, hold_config);
+        let dt = scenario.sim.dt_s;
+        let settle_steps = (SETTLE_S / dt).round() as u64;
+        for _ in 0..settle_steps {
+            let sensors = sim.sensors();
+            let trace = hold.tick(sim.time_s(), dt, &sensors);
+            sim.set_torques(trace.torques_nm);
+            if sim.step().is_err() {
+                break;
+            }
+        }
+        sim.restart_clock();
+        (sim, Controller::new(model, config))
+    }
+
     /// Restarts from the scenario's start, keeping the controller's current gains and
-    /// settings.
+    /// settings and the ground's current friction.
     pub fn reset(&mut self) {
         let config = self.controller.config().clone();
         let ground = self.sim.ground().clone();
-        self.sim = Sim::standing(
-            &self.scenario.description,
-            ground,
-            config.reference.height_m,
-            self.scenario.sim,
-        );
-        self.controller = Controller::new(*self.controller.model(), config);
+        let (sim, controller) = Self::start(&self.scenario, ground, config);
+        self.sim = sim;
+        self.controller = controller;
     }
 
     /// One tick without reading the engine's truth (the benchmark's loop).

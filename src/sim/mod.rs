@@ -55,6 +55,10 @@ pub struct SimParams {
     pub dt_s: f64,
     /// Rapier's solver iterations (substeps). 4: fewer broke the ice case (TECH_NOTES.md).
     pub solver_iterations: usize,
+    /// PGS iterations inside each substep.
+    pub pgs_iterations: usize,
+    /// Warm-start the joint impulses from the last step.
+    pub warmstart_joints: bool,
 }
 
 impl Default for SimParams {
@@ -62,6 +66,8 @@ impl Default for SimParams {
         SimParams {
             dt_s: 0.001,
             solver_iterations: 4,
+            pgs_iterations: 1,
+            warmstart_joints: false,
         }
     }
 }
@@ -250,6 +256,8 @@ impl Sim {
         world.gravity = Vec3::new(0.0, 0.0, -GRAVITY_MPS2 as f32);
         world.integration_parameters.dt = params.dt_s as f32;
         world.integration_parameters.num_solver_iterations = params.solver_iterations;
+        world.integration_parameters.num_internal_pgs_iterations = params.pgs_iterations;
+        world.integration_parameters.warmstart_joints = params.warmstart_joints;
         world.integration_parameters.friction_model = FrictionModel::Coulomb;
 
         let ground_body = world.insert_body(RigidBodyBuilder::fixed());
@@ -354,6 +362,12 @@ impl Sim {
             joint_angles_rad: angles,
             torso_com_m: DVec3::new(dx, 0.0, r + h - z1),
         }
+    }
+
+    /// Sets the clock back to t = 0 (after a settling phase), keeping the state.
+    pub fn restart_clock(&mut self) {
+        self.steps = 0;
+        self.time_s = 0.0;
     }
 
     pub fn params(&self) -> SimParams {
