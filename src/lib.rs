@@ -4,7 +4,9 @@
 //!
 //! See ARCHITECTURE.md for what each module owns and may not import.
 
+pub mod bench;
 pub mod control;
+pub mod headless;
 pub mod model;
 pub mod sensors;
 pub mod scenario;

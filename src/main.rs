@@ -1,1 +1,145 @@
-fn main() {}
+//! The `wlr-studio` command line: `run`, `bench`, `gui`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use wlr_studio::{bench, headless, scenario::Scenario};
+
+const USAGE: &str = "\
+wlr-studio: tune the whole-body controller of a two wheel-legged robot (Xin et al. 2019)
+
+usage:
+  wlr-studio run SCENARIO.toml [--set KEY=VALUE]... [--out DIR]
+        run a scenario headless as fast as it goes; write DIR/trace.csv and
+        DIR/metrics.json (DIR defaults to out/<scenario name>)
+  wlr-studio bench [--json] [--runs N]
+        simulation steps per second and controller time per tick (medians)
+  wlr-studio help
+
+  --set KEY=VALUE   override a scenario key: a dotted key (ground.mu, gains.lambda,
+                    duration_s) and a TOML value (0.3, false, '[{to_mps=3.0,over_s=2.0}]')
+exit status: 0 done (a fall is reported in the metrics), 2 bad input, 1 run-time failure";
+
+/// A command-line mistake: printed with the usage, exit status 2.
+struct Usage(String);
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match dispatch(&args) {
+        Ok(code) => code,
+        Err(Usage(msg)) => {
+            eprintln!("error: {msg}\n\n{USAGE}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn dispatch(args: &[String]) -> Result<ExitCode, Usage> {
+    match args.first().map(String::as_str) {
+        Some("run") => cmd_run(&args[1..]),
+        Some("bench") => cmd_bench(&args[1..]),
+        Some("help" | "--help" | "-h") | None => {
+            println!("{USAGE}");
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(other) => Err(Usage(format!("unknown command `{other}`"))),
+    }
+}
+
+fn value<'a>(args: &'a [String], i: &mut usize, flag: &str) -> Result<&'a str, Usage> {
+    *i += 1;
+    args.get(*i)
+        .map(String::as_str)
+        .ok_or_else(|| Usage(format!("{flag} needs a value")))
+}
+
+fn cmd_run(args: &[String]) -> Result<ExitCode, Usage> {
+    let mut scenario_path: Option<PathBuf> = None;
+    let mut sets = Vec::new();
+    let mut out: Option<PathBuf> = None;
+    let mut i = 0;
+    while i < args.len() {
+        match args[i].as_str() {
+            "--set" => sets.push(value(args, &mut i, "--set")?.to_string()),
+            "--out" => out = Some(PathBuf::from(value(args, &mut i, "--out")?)),
+            a if a.starts_with("--") => return Err(Usage(format!("unknown option `{a}`"))),
+            a => {
+                if scenario_path.is_some() {
+                    return Err(Usage(format!("unexpected argument `{a}`")));
+                }
+                scenario_path = Some(PathBuf::from(a));
+            }
+        }
+        i += 1;
+    }
+    let path = scenario_path.ok_or_else(|| Usage("run needs a SCENARIO.toml".into()))?;
+    let scenario = match Scenario::load(&path, &sets) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
+    let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    if let Err(e) = headless::prepare_out_dir(&out) {
+        eprintln!("error: {e}");
+        return Ok(ExitCode::from(1));
+    }
+    let result = headless::simulate(scenario, |_, _| {});
+    let m = &result.metrics;
+    let csv = headless::trace_csv(&result.trace);
+    let json = serde_json::to_string_pretty(m).expect("metrics serialize");
+    for (name, bytes) in [("trace.csv", csv.as_bytes()), ("metrics.json", json.as_bytes())] {
+        if let Err(e) = headless::write_atomic(&out.join(name), bytes) {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(1));
+        }
+    }
+    print!("{}", headless::summary(m));
+    println!("wrote {} and {}", out.join("trace.csv").display(), out.join("metrics.json").display());
+    if m.fell {
+        eprintln!("warning: {}", m.fault.as_deref().unwrap_or("the robot fell"));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_bench(args: &[String]) -> Result<ExitCode, Usage> {
+    let mut json = false;
+    let mut runs = 7;
+    let mut i = 0;
+    while i < args.len() {
+        match args[i].as_str() {
+            "--json" => json = true,
+            "--runs" => {
+                let v = value(args, &mut i, "--runs")?;
+                runs = v
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|n| (1..=1000).contains(n))
+                    .ok_or_else(|| Usage(format!("--runs: `{v}` is not a count in [1, 1000]")))?;
+            }
+            a => return Err(Usage(format!("unknown option `{a}`"))),
+        }
+        i += 1;
+    }
+    let r = bench::run(runs);
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "steps_per_s": r.steps_per_s,
+                "controller_tick_ns": r.controller_tick_ns,
+                "steps_per_s_min": r.steps_per_s_min,
+                "steps_per_s_max": r.steps_per_s_max,
+                "runs": r.runs,
+                "steps_per_run": r.steps_per_run,
+            })
+        );
+    } else {
+        println!(
+            "simulation with controller: {:.0} steps/s (median of {} runs of {} steps; min {:.0}, max {:.0})",
+            r.steps_per_s, r.runs, r.steps_per_run, r.steps_per_s_min, r.steps_per_s_max
+        );
+        println!("controller alone: {:.0} ns per tick (median)", r.controller_tick_ns);
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -89,6 +89,7 @@ struct SlipTable {
     eps: Option<f64>,
     t_para: f64,
     mu: Option<f64>,
+    blend_s: f64,
 }
 
 impl Default for SlipTable {
@@ -98,6 +99,7 @@ impl Default for SlipTable {
             eps: None,
             t_para: DEFAULT_T_PARA_S,
             mu: None,
+            blend_s: crate::control::trajectory::DEFAULT_BLEND_S,
         }
     }
 }
@@ -192,6 +194,7 @@ impl Scenario {
             mu: mu_assumed,
             eps: file.slip.eps.unwrap_or(DEFAULT_EPS_FRACTION_OF_MU * mu_assumed),
             t_para_s: file.slip.t_para,
+            blend_s: file.slip.blend_s,
         };
         slip.validate("slip").map_err(err)?;
         let defaults = SimParams::default();

@@ -113,6 +113,7 @@ impl Controller {
 
     /// One control tick at time `t_s`.
     pub fn tick(&mut self, t_s: f64, dt_s: f64, sensors: &Sensors) -> TickTrace {
+        self.trajectory.set_blend_s(self.config.slip.blend_s);
         let cfg = &self.config;
         let est = self.estimator.update(&self.model, sensors, dt_s);
         let speed: SpeedReference = self.trajectory.update(

@@ -114,7 +114,11 @@ impl Default for Gains {
             boundary_layer: 12.0,
             adapt_rate: 50.0,
             c_max: 120.0,
-            c0: 0.0,
+            // c-hat starts at its bound. Eq. 19 only grows c-hat (|s| >= 0), so adaptation is
+            // a start-up transient: from 0 it takes 0.5 s, during which the rising gain makes
+            // the robot catch up on its lag faster than the reference asks, and on ice that
+            // extra friction slipped the wheels. `c0 = 0` shows the adaptation.
+            c0: 120.0,
             kp_z: 4000.0,
             kd_z: 400.0,
             kp_pitch: 550.0,
@@ -195,6 +199,9 @@ pub struct SlipParams {
     pub eps: f64,
     /// T_para of Eq. 28-29 (s): duration of the deceleration phase.
     pub t_para_s: f64,
+    /// Beyond the paper: time to blend the reference's acceleration into x_bmax'' (s);
+    /// 0 switches at once as the paper does (see `trajectory`).
+    pub blend_s: f64,
 }
 
 /// Default eps as a fraction of mu.
@@ -214,6 +221,7 @@ impl SlipParams {
             mu,
             eps: DEFAULT_EPS_FRACTION_OF_MU * mu,
             t_para_s: DEFAULT_T_PARA_S,
+            blend_s: super::trajectory::DEFAULT_BLEND_S,
         }
     }
 
@@ -226,6 +234,7 @@ impl SlipParams {
                 range: format!("[0, mu) = [0, {})", self.mu),
             });
         }
-        Range::open_min(0.0, 60.0).check(&format!("{prefix}.t_para"), self.t_para_s)
+        Range::open_min(0.0, 60.0).check(&format!("{prefix}.t_para"), self.t_para_s)?;
+        Range::closed(0.0, 5.0).check(&format!("{prefix}.blend_s"), self.blend_s)
     }
 }

@@ -17,9 +17,16 @@
 //! - x_bmax'' is the measured acceleration clamped to [A_FLOOR, |current reference
 //!   acceleration|] in the direction of travel: a measured acceleration of the wrong sign
 //!   (a transient) would otherwise stop the robot short of its target forever.
-//! - While the flag stays set in the max-acceleration phase, x_bmax'' only decreases (to the
-//!   measured acceleration); a replanning event is logged on each rising edge of the flag.
-//!   Flags during the deceleration ramp are ignored: its acceleration already falls.
+//! - x_bmax'' is set on the flag's rising edge; a later rising edge in the max-acceleration
+//!   phase may lower it (never raise it), each logged as a replanning event. (Following the
+//!   measured acceleration on every flagged tick made a_ref equal the measured acceleration,
+//!   which cancels e' in Eq. 16 and removed the speed loop's damping.) Flags during the
+//!   deceleration ramp are ignored: its acceleration already falls.
+//! - The switch to x_bmax'' is blended over `blend_s` (a cubic Hermite in acceleration from
+//!   the quintic's acceleration and jerk to x_bmax'' with zero jerk). The robot's lean (the
+//!   hip's offset ahead of the wheel, which must grow with acceleration) is a lightly damped
+//!   2-3 Hz mode driven by f_x; the paper's instant switch is a jerk step that rang it hard
+//!   enough to slip on ice. `blend_s = 0` is the paper's switch.
 
 /// One nominal segment: reach `to_mps` in `over_s`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -28,6 +35,32 @@ pub struct Segment {
     pub to_mps: f64,
     pub over_s: f64,
 }
+
+/// Default blend from the quintic into x_bmax'' (s); about one period of the lean mode.
+pub const DEFAULT_BLEND_S: f64 = 0.3;
+
+/// Cubic Hermite from value `a0` with slope `j0` to `a1` with slope 0 over `t_total_s`, at
+/// `t_s` (clamped to the end).
+pub fn hermite_blend(a0: f64, j0: f64, a1: f64, t_total_s: f64, t_s: f64) -> f64 {
+    if t_total_s <= 0.0 || t_s >= t_total_s {
+        return a1;
+    }
+    let u = (t_s / t_total_s).max(0.0);
+    let (u2, u3) = (u * u, u * u * u);
+    (2.0 * u3 - 3.0 * u2 + 1.0) * a0 + (u3 - 2.0 * u2 + u) * t_total_s * j0 + (3.0 * u2 - 2.0 * u3) * a1
+}
+
+/// The quintic speed profile's jerk (m/s^3), see [`quintic_speed`].
+pub fn quintic_jerk(v0: f64, v1: f64, t_total_s: f64, t_s: f64) -> f64 {
+    if !(0.0..t_total_s).contains(&t_s) {
+        return 0.0;
+    }
+    let u = t_s / t_total_s;
+    (v1 - v0) * (6.0 - 12.0 * u) / (t_total_s * t_total_s)
+}
+
+/// How long the predictor's flag must stay off before a new firing counts (s).
+pub const FLAG_REARM_S: f64 = 0.05;
 
 /// Lowest x_bmax'' a replanning may set (m/s^2).
 pub const A_FLOOR_MPS2: f64 = 0.1;
@@ -86,6 +119,11 @@ pub struct TrajectoryGenerator {
     decel_start_s: f64,
     decel_v0_mps: f64,
     prev_flag: bool,
+    flag_off_since_s: f64,
+    blend_start_s: f64,
+    blend_a0_mps2: f64,
+    blend_j0_mps3: f64,
+    blend_s: f64,
 }
 
 /// The quintic speed profile from `v0` to `v1` over `t_total_s`, at `t_s` from its start:
@@ -152,7 +190,17 @@ impl TrajectoryGenerator {
             decel_start_s: 0.0,
             decel_v0_mps: 0.0,
             prev_flag: false,
+            flag_off_since_s: f64::NEG_INFINITY,
+            blend_start_s: 0.0,
+            blend_a0_mps2: 0.0,
+            blend_j0_mps3: 0.0,
+            blend_s: DEFAULT_BLEND_S,
         }
+    }
+
+    /// Sets the blend time into x_bmax'' (s); 0 switches at once, as the paper does.
+    pub fn set_blend_s(&mut self, blend_s: f64) {
+        self.blend_s = blend_s.max(0.0);
     }
 
     /// The segments still to come (for the UI and the trace).
@@ -164,6 +212,7 @@ impl TrajectoryGenerator {
     pub fn set_segments(&mut self, segments: Vec<Segment>, t_s: f64) {
         *self = TrajectoryGenerator {
             segment_start_s: t_s,
+            blend_s: self.blend_s,
             ..TrajectoryGenerator::new(segments, self.v_ref_mps)
         };
     }
@@ -197,7 +246,12 @@ impl TrajectoryGenerator {
         t_para_s: f64,
         replanning: bool,
     ) -> SpeedReference {
-        let rising = flag && !self.prev_flag;
+        // A firing is a new event only after the flag was off for FLAG_REARM_S: the
+        // predictor's flag flickers for a few ticks at the cone's edge.
+        let rising = flag && !self.prev_flag && t_s - self.flag_off_since_s >= FLAG_REARM_S;
+        if !flag && self.prev_flag {
+            self.flag_off_since_s = t_s;
+        }
         self.prev_flag = flag;
         let mut replanned = false;
         let mut decel_started = false;
@@ -212,13 +266,25 @@ impl TrajectoryGenerator {
                     let cap = (self.a_ref_mps2 * dir).max(A_FLOOR_MPS2);
                     self.a_max_mps2 = dir * measured_along.clamp(A_FLOOR_MPS2, cap);
                     self.phase = Phase::MaxAccel;
+                    let seg = self.segments[self.index];
+                    // a_ref_mps2 is last tick's value: the blend starts there
+                    self.blend_start_s = t_s - dt_s;
+                    self.blend_a0_mps2 = self.a_ref_mps2;
+                    self.blend_j0_mps3 =
+                        quintic_jerk(self.segment_v0_mps, seg.to_mps, seg.over_s, t_s - dt_s - self.segment_start_s);
                     replanned = true;
                 }
-                Phase::MaxAccel => {
+                Phase::MaxAccel if rising => {
                     let lowered = measured_along.clamp(A_FLOOR_MPS2, self.a_max_mps2.abs());
-                    self.a_max_mps2 = dir * lowered;
-                    replanned = rising;
+                    if lowered < self.a_max_mps2.abs() {
+                        self.blend_start_s = t_s - dt_s;
+                        self.blend_a0_mps2 = self.a_ref_mps2;
+                        self.blend_j0_mps3 = 0.0;
+                        self.a_max_mps2 = dir * lowered;
+                    }
+                    replanned = true;
                 }
+                Phase::MaxAccel => {}
                 Phase::Decel | Phase::Done => {}
             }
         }
@@ -236,7 +302,14 @@ impl TrajectoryGenerator {
                 self.a_ref_mps2 = a;
             }
             Phase::MaxAccel => {
-                if deceleration_due(target, self.v_ref_mps, t_para_s, self.a_max_mps2) {
+                let a_now = hermite_blend(
+                    self.blend_a0_mps2,
+                    self.blend_j0_mps3,
+                    self.a_max_mps2,
+                    self.blend_s,
+                    t_s - self.blend_start_s,
+                );
+                if deceleration_due(target, self.v_ref_mps, t_para_s, a_now) {
                     self.phase = Phase::Decel;
                     self.decel_start_s = t_s;
                     self.decel_v0_mps = self.v_ref_mps;
@@ -244,8 +317,8 @@ impl TrajectoryGenerator {
                     decel_started = true;
                     self.a_ref_mps2 = self.decel_a0_mps2;
                 } else {
-                    self.a_ref_mps2 = self.a_max_mps2;
-                    self.v_ref_mps += self.a_max_mps2 * dt_s;
+                    self.a_ref_mps2 = a_now;
+                    self.v_ref_mps += a_now * dt_s;
                 }
             }
             Phase::Decel => {
@@ -340,6 +413,7 @@ mod tests {
         let dt = 0.001;
         let t_para = 1.8;
         let mut g = TrajectoryGenerator::new(vec![Segment { to_mps: 3.0, over_s: 2.0 }], 0.0);
+        g.set_blend_s(0.0); // the paper's instant switch
         let mut fired_at = None;
         let mut decel_at = None;
         let mut last = None;
@@ -377,6 +451,37 @@ mod tests {
         let last = last.unwrap();
         assert!((last.speed_mps - 3.0).abs() < 1e-9 && last.accel_mps2 == 0.0);
         assert_eq!(last.phase, Phase::Done);
+    }
+
+    /// With a blend, the acceleration leaves the quintic with its value and jerk and reaches
+    /// x_bmax'' after blend_s with zero jerk: continuous in acceleration and jerk.
+    #[test]
+    fn the_switch_to_a_max_is_blended_smoothly() {
+        let dt = 0.001;
+        let mut g = TrajectoryGenerator::new(vec![Segment { to_mps: 3.0, over_s: 2.0 }], 0.0);
+        g.set_blend_s(0.3);
+        let mut prev: Option<(f64, f64)> = None; // (accel, jerk)
+        let mut max_jerk_step: f64 = 0.0;
+        for k in 0..1200 {
+            let t = k as f64 * dt;
+            let flag = k == 500;
+            let r = g.update(t, dt, flag, 0.8, 1.8, true);
+            if let Some((a_prev, j_prev)) = prev {
+                let j = (r.accel_mps2 - a_prev) / dt;
+                if k > 1 {
+                    max_jerk_step = max_jerk_step.max((j - j_prev).abs());
+                }
+                prev = Some((r.accel_mps2, j));
+            } else {
+                prev = Some((r.accel_mps2, 0.0));
+            }
+            if k == 500 + 300 {
+                assert!((r.accel_mps2 - 0.8).abs() < 1e-9, "at x_bmax after the blend");
+            }
+        }
+        // Quintic jerk changes by 36 dv / T^3 * dt per tick = 1.35e-2; the Hermite's jerk
+        // changes by at most ~6 |a1 - a0| / T_b^2 * dt ~ 0.06 per tick here: no step.
+        assert!(max_jerk_step < 0.1, "jerk step {max_jerk_step}");
     }
 
     #[test]

@@ -65,7 +65,7 @@ impl Default for SimParams {
     fn default() -> Self {
         SimParams {
             dt_s: 0.001,
-            solver_iterations: 4,
+            solver_iterations: 3,
             pgs_iterations: 1,
             warmstart_joints: false,
         }

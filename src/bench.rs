@@ -1,0 +1,97 @@
+//! `wlr-studio bench`: the simulation's steps per second with the controller running and no
+//! logging or rendering (the free-running robot of `paper_velocity`), and the controller's
+//! time per tick, as medians of several runs.
+
+use crate::control::Controller;
+use crate::model::RobotModel;
+use crate::scenario::Scenario;
+use crate::sensors::Sensors;
+use crate::session::Session;
+use std::time::Instant;
+
+/// The scenario the benchmark runs, compiled in so it needs no working directory.
+pub const BENCH_SCENARIO: &str = include_str!("../assets/scenarios/paper_velocity.toml");
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BenchResult {
+    /// Median over runs of physics + controller steps per second.
+    pub steps_per_s: f64,
+    pub steps_per_s_min: f64,
+    pub steps_per_s_max: f64,
+    /// Median over runs of the controller's time per tick (ns).
+    pub controller_tick_ns: f64,
+    pub runs: usize,
+    pub steps_per_run: u64,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    let n = v.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Runs the benchmark `runs` times.
+pub fn run(runs: usize) -> BenchResult {
+    let scenario = Scenario::from_str(
+        BENCH_SCENARIO,
+        std::path::Path::new("assets/scenarios/paper_velocity.toml"),
+        &[],
+    )
+    .expect("the shipped paper_velocity scenario is valid (tested)");
+    let steps = (scenario.duration_s / scenario.sim.dt_s).round() as u64;
+    let runs = runs.max(1);
+    let mut rates = Vec::with_capacity(runs);
+    let mut sensors_log: Vec<Sensors> = Vec::new();
+    for run in 0..runs {
+        let mut session = Session::new(scenario.clone());
+        let start = Instant::now();
+        for _ in 0..steps {
+            if session.step_fast().is_err() {
+                break;
+            }
+        }
+        rates.push(steps as f64 / start.elapsed().as_secs_f64());
+        if run == 0 {
+            // sensor readings for the controller-only timing, taken outside the timed loop
+            let mut s = Session::new(scenario.clone());
+            for _ in 0..steps {
+                sensors_log.push(s.sim.sensors());
+                if s.step_fast().is_err() {
+                    break;
+                }
+            }
+        }
+    }
+    let model = RobotModel::from_description(&scenario.description);
+    let dt = scenario.sim.dt_s;
+    let mut tick_ns = Vec::with_capacity(runs);
+    let mut sink = 0.0;
+    for _ in 0..runs {
+        let mut controller = Controller::new(model, scenario.controller.clone());
+        let start = Instant::now();
+        for (k, s) in sensors_log.iter().enumerate() {
+            let t = controller.tick(k as f64 * dt, dt, s);
+            sink += t.torques_nm[1];
+        }
+        tick_ns.push(start.elapsed().as_nanos() as f64 / sensors_log.len().max(1) as f64);
+    }
+    std::hint::black_box(sink);
+    let (min, max) = rates
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
+    BenchResult {
+        steps_per_s: median(&mut rates),
+        steps_per_s_min: min,
+        steps_per_s_max: max,
+        controller_tick_ns: median(&mut tick_ns),
+        runs,
+        steps_per_run: steps,
+    }
+}

@@ -1,0 +1,472 @@
+//! Headless runs: a scenario as fast as it goes, its trace to `trace.csv`, its metrics to
+//! `metrics.json`, a summary beside the paper's numbers on stdout.
+
+use crate::control::trajectory::Phase;
+use crate::scenario::Scenario;
+use crate::session::{Session, TickRecord};
+use crate::sim::SimFault;
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// One trace column: its name (documented in the README) and how to read it from a tick.
+type Column = (&'static str, fn(&TickRecord) -> f64);
+
+fn b(v: bool) -> f64 {
+    if v {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+/// The columns of `trace.csv`, in order. Units are in the names; "est" is the controller's
+/// estimate from its sensors, "true" the engine's state; l and r the left and right leg.
+pub const TRACE_COLUMNS: &[Column] = &[
+    ("t_s", |r| r.t_s),
+    ("v_ref_mps", |r| r.control.reference.speed_mps),
+    ("a_ref_mps2", |r| r.control.reference.accel_mps2),
+    ("z_ref_m", |r| r.control.reference.height_m),
+    ("pitch_ref_rad", |_| 0.0),
+    ("phase", |r| r.control.phase as f64),
+    ("a_max_mps2", |r| r.control.a_max_mps2),
+    ("replan_event", |r| b(r.control.replanned)),
+    ("decel_event", |r| b(r.control.decel_started)),
+    ("height_replanned", |r| b(r.control.height_replanned)),
+    ("v_est_mps", |r| r.control.estimate.torso.speed_mps),
+    ("a_est_mps2", |r| r.control.estimate.torso.accel_mps2),
+    ("z_est_m", |r| r.control.estimate.torso.height_m),
+    ("pitch_est_rad", |r| r.control.estimate.torso.pitch_rad),
+    ("v_true_mps", |r| r.truth.torso_vel_mps.x),
+    ("a_true_mps2", |r| r.truth.torso_accel_mps2.x),
+    ("z_true_m", |r| r.truth.torso_com_m.z),
+    ("pitch_true_rad", |r| r.truth.pitch_rad),
+    ("e_v_mps", |r| r.truth.torso_vel_mps.x - r.control.reference.speed_mps),
+    ("e_z_m", |r| r.truth.torso_com_m.z - r.control.reference.height_m),
+    ("e_pitch_rad", |r| r.truth.pitch_rad),
+    ("s_mps2", |r| r.control.torso.s),
+    ("c_hat_n", |r| r.control.torso.c_hat),
+    ("wd_fx_n", |r| r.control.torso.w_d.fx_n),
+    ("wd_fz_n", |r| r.control.torso.w_d.fz_n),
+    ("wd_ny_nm", |r| r.control.torso.w_d.ny_nm),
+    ("waux_fx_n", |r| r.control.torso.w_aux.fx_n),
+    ("waux_fz_n", |r| r.control.torso.w_aux.fz_n),
+    ("waux_ny_nm", |r| r.control.torso.w_aux.ny_nm),
+    ("wc_fx_n", |r| r.control.torso.w_c.fx_n),
+    ("wc_fz_n", |r| r.control.torso.w_c.fz_n),
+    ("wc_ny_nm", |r| r.control.torso.w_c.ny_nm),
+    ("tau_hip_l_nm", |r| r.control.torques_nm[0]),
+    ("tau_knee_l_nm", |r| r.control.torques_nm[1]),
+    ("tau_wheel_l_nm", |r| r.control.torques_nm[2]),
+    ("tau_hip_r_nm", |r| r.control.torques_nm[3]),
+    ("tau_knee_r_nm", |r| r.control.torques_nm[4]),
+    ("tau_wheel_r_nm", |r| r.control.torques_nm[5]),
+    ("p_hip_l_w", |r| r.control.torques_nm[0] * r.joint_rates_radps[0]),
+    ("p_knee_l_w", |r| r.control.torques_nm[1] * r.joint_rates_radps[1]),
+    ("p_wheel_l_w", |r| r.control.torques_nm[2] * r.joint_rates_radps[2]),
+    ("p_hip_r_w", |r| r.control.torques_nm[3] * r.joint_rates_radps[3]),
+    ("p_knee_r_w", |r| r.control.torques_nm[4] * r.joint_rates_radps[4]),
+    ("p_wheel_r_w", |r| r.control.torques_nm[5] * r.joint_rates_radps[5]),
+    ("f_est_l_n", |r| r.control.contact_est[0].friction_n),
+    ("n_est_l_n", |r| r.control.contact_est[0].normal_n),
+    ("f_est_r_n", |r| r.control.contact_est[1].friction_n),
+    ("n_est_r_n", |r| r.control.contact_est[1].normal_n),
+    ("f_true_l_n", |r| r.truth.contacts[0].friction_n),
+    ("n_true_l_n", |r| r.truth.contacts[0].normal_n),
+    ("f_true_r_n", |r| r.truth.contacts[1].friction_n),
+    ("n_true_r_n", |r| r.truth.contacts[1].normal_n),
+    ("slip_flag", |r| b(r.control.slip_flag)),
+    ("slip_speed_l_mps", |r| r.truth.slip_speed_mps[0]),
+    ("slip_speed_r_mps", |r| r.truth.slip_speed_mps[1]),
+    ("com_x_m", |r| r.truth.com_m.x),
+    // mean of the two wheel axles' x: the support point below them
+    ("support_x_m", |r| 0.5 * (r.truth.link_poses[3].0.x + r.truth.link_poses[6].0.x)),
+];
+
+/// What a run measured. Errors are the engine's true state minus the reference.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Metrics {
+    pub scenario: String,
+    pub fell: bool,
+    pub fall_time_s: Option<f64>,
+    pub fault: Option<String>,
+    pub duration_s: f64,
+    pub speed_error_max_abs_mps: f64,
+    /// Of the peak reference speed.
+    pub speed_error_max_pct: f64,
+    pub speed_error_at_1_5_s_mps: Option<f64>,
+    pub speed_error_at_4_5_s_mps: Option<f64>,
+    pub height_error_min_m: f64,
+    pub height_error_max_m: f64,
+    pub pitch_error_min_rad: f64,
+    pub pitch_error_max_rad: f64,
+    /// Engine-measured |F|/N, either wheel, while in contact.
+    pub friction_ratio_max: f64,
+    /// The estimator's (Eq. 11) demanded |F|/N.
+    pub friction_ratio_est_max: f64,
+    /// Largest |wheel centre speed - omega r| while in contact (m/s).
+    pub slip_speed_max_mps: f64,
+    /// RMS of estimated minus engine-measured normal force, both wheels, in contact (N).
+    pub contact_force_est_error_rms_n: f64,
+    pub replan_times_s: Vec<f64>,
+    pub decel_start_times_s: Vec<f64>,
+    /// When the reference's plan ended at its last target (s).
+    pub reference_done_s: Option<f64>,
+    /// First time the true speed is within 2 % (at least 0.02 m/s) of the final target and
+    /// stays there to the end (s).
+    pub target_reached_s: Option<f64>,
+    pub knee_torque_mean_first_0_2_s_nm: f64,
+    /// Peak mechanical power per joint over the run (W), hip, knee, wheel of the left leg.
+    pub peak_power_w: PeakPower,
+    pub steps: u64,
+    pub wall_s: f64,
+    pub steps_per_s: f64,
+    /// The renderer's adapter, when screenshots were taken.
+    pub adapter: Option<serde_json::Value>,
+}
+
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+pub struct PeakPower {
+    pub hip_w: f64,
+    pub knee_w: f64,
+    pub wheel_w: f64,
+}
+
+/// Below this normal force a wheel counts as out of contact for the ratios (N).
+pub const CONTACT_MIN_N: f64 = 5.0;
+
+/// Accumulates the metrics tick by tick.
+#[derive(Debug, Clone)]
+pub struct MetricsBuilder {
+    m: Metrics,
+    peak_ref_speed: f64,
+    n_err_sq: f64,
+    n_err_count: u64,
+    final_target: f64,
+    last_outside_s: f64,
+    knee_sum: f64,
+    knee_count: u64,
+}
+
+impl MetricsBuilder {
+    pub fn new(scenario: &Scenario) -> Self {
+        MetricsBuilder {
+            m: Metrics {
+                scenario: scenario.name.clone(),
+                fell: false,
+                fall_time_s: None,
+                fault: None,
+                duration_s: scenario.duration_s,
+                speed_error_max_abs_mps: 0.0,
+                speed_error_max_pct: 0.0,
+                speed_error_at_1_5_s_mps: None,
+                speed_error_at_4_5_s_mps: None,
+                height_error_min_m: 0.0,
+                height_error_max_m: 0.0,
+                pitch_error_min_rad: 0.0,
+                pitch_error_max_rad: 0.0,
+                friction_ratio_max: 0.0,
+                friction_ratio_est_max: 0.0,
+                slip_speed_max_mps: 0.0,
+                contact_force_est_error_rms_n: 0.0,
+                replan_times_s: vec![],
+                decel_start_times_s: vec![],
+                reference_done_s: None,
+                target_reached_s: None,
+                knee_torque_mean_first_0_2_s_nm: 0.0,
+                peak_power_w: PeakPower::default(),
+                steps: 0,
+                wall_s: 0.0,
+                steps_per_s: 0.0,
+                adapter: None,
+            },
+            peak_ref_speed: 0.0,
+            n_err_sq: 0.0,
+            n_err_count: 0,
+            final_target: scenario.final_target_mps(),
+            last_outside_s: 0.0,
+            knee_sum: 0.0,
+            knee_count: 0,
+        }
+    }
+
+    pub fn add(&mut self, r: &TickRecord) {
+        let m = &mut self.m;
+        let c = &r.control;
+        let ev = r.truth.torso_vel_mps.x - c.reference.speed_mps;
+        let ez = r.truth.torso_com_m.z - c.reference.height_m;
+        let ep = r.truth.pitch_rad;
+        m.speed_error_max_abs_mps = m.speed_error_max_abs_mps.max(ev.abs());
+        self.peak_ref_speed = self.peak_ref_speed.max(c.reference.speed_mps.abs());
+        if (r.t_s - 1.5).abs() < 1e-9 {
+            m.speed_error_at_1_5_s_mps = Some(ev);
+        }
+        if (r.t_s - 4.5).abs() < 1e-9 {
+            m.speed_error_at_4_5_s_mps = Some(ev);
+        }
+        m.height_error_min_m = m.height_error_min_m.min(ez);
+        m.height_error_max_m = m.height_error_max_m.max(ez);
+        m.pitch_error_min_rad = m.pitch_error_min_rad.min(ep);
+        m.pitch_error_max_rad = m.pitch_error_max_rad.max(ep);
+        for w in 0..2 {
+            let t = &r.truth.contacts[w];
+            if t.in_contact && t.normal_n > CONTACT_MIN_N {
+                m.friction_ratio_max = m.friction_ratio_max.max(t.friction_n.abs() / t.normal_n);
+                m.slip_speed_max_mps = m.slip_speed_max_mps.max(r.truth.slip_speed_mps[w].abs());
+                self.n_err_sq += (c.contact_est[w].normal_n - t.normal_n).powi(2);
+                self.n_err_count += 1;
+            }
+            let e = &c.contact_est[w];
+            if e.normal_n > CONTACT_MIN_N {
+                m.friction_ratio_est_max = m.friction_ratio_est_max.max(e.friction_n.abs() / e.normal_n);
+            }
+        }
+        if c.replanned {
+            m.replan_times_s.push(r.t_s);
+        }
+        if c.decel_started {
+            m.decel_start_times_s.push(r.t_s);
+        }
+        if m.reference_done_s.is_none() && c.phase == Phase::Done.code() {
+            m.reference_done_s = Some(r.t_s);
+        }
+        let tol = (0.02 * self.final_target.abs()).max(0.02);
+        if (r.truth.torso_vel_mps.x - self.final_target).abs() > tol || c.phase != Phase::Done.code() {
+            self.last_outside_s = r.t_s;
+            m.target_reached_s = None;
+        } else if m.target_reached_s.is_none() {
+            m.target_reached_s = Some(r.t_s);
+        }
+        if r.t_s < 0.2 {
+            self.knee_sum += 0.5 * (c.torques_nm[1] + c.torques_nm[4]);
+            self.knee_count += 1;
+        }
+        let p = |k: usize| (c.torques_nm[k] * r.joint_rates_radps[k]).abs();
+        let pp = &mut m.peak_power_w;
+        pp.hip_w = pp.hip_w.max(p(0)).max(p(3));
+        pp.knee_w = pp.knee_w.max(p(1)).max(p(4));
+        pp.wheel_w = pp.wheel_w.max(p(2)).max(p(5));
+        m.steps += 1;
+    }
+
+    pub fn fault(&mut self, f: &SimFault) {
+        match f {
+            SimFault::Fell { t_s, .. } => {
+                self.m.fell = true;
+                self.m.fall_time_s = Some(*t_s);
+            }
+            SimFault::NotFinite { t_s } => {
+                self.m.fell = true;
+                self.m.fall_time_s = Some(*t_s);
+            }
+        }
+        self.m.fault = Some(f.to_string());
+        self.m.target_reached_s = None;
+    }
+
+    pub fn finish(mut self, wall_s: f64) -> Metrics {
+        let m = &mut self.m;
+        m.speed_error_max_pct = if self.peak_ref_speed > 0.0 {
+            100.0 * m.speed_error_max_abs_mps / self.peak_ref_speed
+        } else {
+            0.0
+        };
+        m.contact_force_est_error_rms_n = if self.n_err_count > 0 {
+            (self.n_err_sq / self.n_err_count as f64).sqrt()
+        } else {
+            0.0
+        };
+        m.knee_torque_mean_first_0_2_s_nm = if self.knee_count > 0 {
+            self.knee_sum / self.knee_count as f64
+        } else {
+            0.0
+        };
+        m.wall_s = wall_s;
+        m.steps_per_s = if wall_s > 0.0 { m.steps as f64 / wall_s } else { 0.0 };
+        self.m
+    }
+}
+
+/// Why a run could not write its results.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error("cannot write {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+}
+
+/// A run's results in memory.
+pub struct RunResult {
+    pub metrics: Metrics,
+    pub trace: Vec<TickRecord>,
+}
+
+/// Runs `scenario` to its end or to a fault, calling `each` after every tick (for
+/// screenshots). A fall ends the run and is reported in the metrics.
+pub fn simulate(scenario: Scenario, mut each: impl FnMut(&Session, &TickRecord)) -> RunResult {
+    let steps = (scenario.duration_s / scenario.sim.dt_s).round() as u64;
+    let mut metrics = MetricsBuilder::new(&scenario);
+    let mut session = Session::new(scenario);
+    let mut trace = Vec::with_capacity(steps as usize);
+    let start = std::time::Instant::now();
+    for _ in 0..steps {
+        match session.step() {
+            Ok(rec) => {
+                metrics.add(&rec);
+                each(&session, &rec);
+                trace.push(rec);
+                if let Err(f) = session.sim.fall_check() {
+                    metrics.fault(&f);
+                    break;
+                }
+            }
+            Err(f) => {
+                metrics.fault(&f);
+                break;
+            }
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    RunResult {
+        metrics: metrics.finish(wall),
+        trace,
+    }
+}
+
+/// The trace as CSV text: a header, then one row per control tick. Numbers are printed in
+/// Rust's shortest round-trip form, so equal runs give equal bytes.
+pub fn trace_csv(trace: &[TickRecord]) -> String {
+    let mut out = String::with_capacity(trace.len() * TRACE_COLUMNS.len() * 12);
+    let names: Vec<&str> = TRACE_COLUMNS.iter().map(|c| c.0).collect();
+    out.push_str(&names.join(","));
+    out.push('\n');
+    for r in trace {
+        for (i, (_, f)) in TRACE_COLUMNS.iter().enumerate() {
+            if i > 0 {
+                out.push(',');
+            }
+            let v = f(r);
+            use std::fmt::Write as _;
+            let _ = write!(out, "{v}");
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename, so a reader never sees half
+/// a file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    let err = |source| OutputError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let tmp = path.with_extension("partial");
+    let mut f = std::fs::File::create(&tmp).map_err(err)?;
+    f.write_all(bytes).map_err(err)?;
+    f.sync_all().map_err(err)?;
+    std::fs::rename(&tmp, path).map_err(err)
+}
+
+/// Creates the output directory (checked before the run, so a bad path fails early).
+pub fn prepare_out_dir(dir: &Path) -> Result<PathBuf, OutputError> {
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    // Probe that it is writable now rather than after a long run.
+    let probe = dir.join(".wlr-studio-write-test");
+    std::fs::write(&probe, b"").map_err(|source| OutputError::Io {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(dir.to_path_buf())
+}
+
+/// The summary table printed after a run, beside the paper's figures where it has them.
+pub fn summary(m: &Metrics) -> String {
+    let mut s = String::new();
+    let mm = |v: f64| format!("{:+.2} mm", v * 1000.0);
+    let rows: Vec<(String, String, &str)> = vec![
+        ("fell".into(), format!("{}", m.fell), "no"),
+        (
+            "speed error max".into(),
+            format!("{:.4} m/s ({:.3} % of peak)", m.speed_error_max_abs_mps, m.speed_error_max_pct),
+            "2.656 % (A)",
+        ),
+        (
+            "speed error at 1.5 s / 4.5 s".into(),
+            format!(
+                "{} / {}",
+                m.speed_error_at_1_5_s_mps.map_or("-".into(), |v| format!("{v:+.4}")),
+                m.speed_error_at_4_5_s_mps.map_or("-".into(), |v| format!("{v:+.4}"))
+            ),
+            "-0.1204 / +0.1328 m/s (A)",
+        ),
+        (
+            "height error".into(),
+            format!("{} .. {}", mm(m.height_error_min_m), mm(m.height_error_max_m)),
+            "-2.573 .. +4.84 mm (A)",
+        ),
+        (
+            "pitch error".into(),
+            format!("{:+.4} .. {:+.4} rad", m.pitch_error_min_rad, m.pitch_error_max_rad),
+            "-0.0184 .. +0.0169 rad (A)",
+        ),
+        (
+            "knee torque standing".into(),
+            format!("{:.1} N m", m.knee_torque_mean_first_0_2_s_nm.abs()),
+            "about 45 N m (A)",
+        ),
+        (
+            "peak power hip/knee/wheel".into(),
+            format!(
+                "{:.0} / {:.0} / {:.0} W",
+                m.peak_power_w.hip_w, m.peak_power_w.knee_w, m.peak_power_w.wheel_w
+            ),
+            "10 / 100 / 300 W motors (A)",
+        ),
+        (
+            "|F|/N max engine / estimated".into(),
+            format!("{:.4} / {:.4}", m.friction_ratio_max, m.friction_ratio_est_max),
+            "within mu = 0.15 (B)",
+        ),
+        ("slip speed max".into(), format!("{:.4} m/s", m.slip_speed_max_mps), "-"),
+        (
+            "first replanning".into(),
+            m.replan_times_s.first().map_or("-".into(), |t| format!("{t:.3} s")),
+            "1.115 s (B)",
+        ),
+        (
+            "deceleration starts".into(),
+            m.decel_start_times_s.first().map_or("-".into(), |t| format!("{t:.3} s")),
+            "1.719 s (B)",
+        ),
+        (
+            "reference at target".into(),
+            m.reference_done_s.map_or("-".into(), |t| format!("{t:.3} s")),
+            "3.522 s (B)",
+        ),
+        (
+            "N estimate error rms".into(),
+            format!("{:.2} N", m.contact_force_est_error_rms_n),
+            "-",
+        ),
+        (
+            "speed".into(),
+            format!("{} steps in {:.2} s ({:.0} steps/s)", m.steps, m.wall_s, m.steps_per_s),
+            "-",
+        ),
+    ];
+    s.push_str(&format!("{:<32} {:<40} {}\n", "metric", "this run", "paper (Xin et al. 2019)"));
+    for (a, b, c) in rows {
+        s.push_str(&format!("{a:<32} {b:<40} {c}\n"));
+    }
+    if let Some(f) = &m.fault {
+        s.push_str(&format!("fault: {f}\n"));
+    }
+    s
+}
