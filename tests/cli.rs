@@ -1,0 +1,142 @@
+//! The command line as a user meets it: bad input is refused with the field and the allowed
+//! range, a non-zero exit, no panic and nothing written; a good run writes its files.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_wlr-studio");
+
+const GOOD: &str = r#"
+name = "cli-test"
+duration_s = 0.3
+[ground]
+mu = 1.0
+[reference]
+height_m = 1.14
+segments = [ { to_mps = 0.5, over_s = 0.3 } ]
+"#;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("wlr-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs `wlr-studio run` on `text` (with extra args) and returns (status, stderr, out dir).
+fn run_text(name: &str, text: &str, extra: &[&str]) -> (i32, String, PathBuf) {
+    let dir = tmp(name);
+    let file = dir.join("s.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let o = Command::new(BIN)
+        .arg("run")
+        .arg(&file)
+        .args(extra)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned(), out)
+}
+
+fn assert_refused(name: &str, text: &str, extra: &[&str], must_contain: &[&str]) {
+    let (code, err, out) = run_text(name, text, extra);
+    assert_eq!(code, 2, "{name}: exit {code}, stderr: {err}");
+    assert!(!err.contains("panicked"), "{name}: panicked: {err}");
+    for m in must_contain {
+        assert!(err.contains(m), "{name}: stderr lacks `{m}`: {err}");
+    }
+    assert!(!out.exists(), "{name}: wrote {out:?} although the input was bad");
+}
+
+#[test]
+fn bad_scenarios_are_refused_with_field_and_range() {
+    assert_refused("unknown-key", GOOD, &["--set", "gains.lamda=3"], &["lamda", "unknown field"]);
+    assert_refused("wrong-type", GOOD, &["--set", "gains.lambda=\"fast\""], &["gains.lambda", "invalid type"]);
+    assert_refused("nan", GOOD, &["--set", "gains.kp_z=nan"], &["gains.kp_z", "allowed [0, 100000]"]);
+    assert_refused("negative-mass", GOOD, &["--set", "robot.torso_mass_kg=-40"], &["robot.torso_mass_kg", "allowed (0, 10000]"]);
+    assert_refused("mu-zero", GOOD, &["--set", "ground.mu=0"], &["ground.mu", "allowed (0, 10]"]);
+    assert_refused("eps-ge-mu", GOOD, &["--set", "slip.eps=1.0"], &["slip.eps", "[0, mu)"]);
+    assert_refused("t-para", GOOD, &["--set", "slip.t_para=0"], &["slip.t_para", "allowed (0, 60]"]);
+    assert_refused("boundary-layer", GOOD, &["--set", "gains.boundary_layer=-1"], &["gains.boundary_layer", "allowed (0, 1000]"]);
+    assert_refused("empty-segments", GOOD, &["--set", "reference.segments=[]"], &["reference.segments", "at least one"]);
+    assert_refused("bad-segment", GOOD, &["--set", "reference.segments=[{to_mps=1.0}]"], &["reference.segments", "over_s"]);
+    assert_refused("syntax", "name = \"x\"\nduration_s = [", &[], &["not valid TOML"]);
+    assert_refused("missing-table", "name = \"x\"\nduration_s = 1.0\n", &[], &["ground"]);
+    assert_refused("height", GOOD, &["--set", "reference.height_m=3.0"], &["reference.height_m", "allowed"]);
+    assert_refused("set-syntax", GOOD, &["--set", "ground.mu"], &["KEY=VALUE"]);
+    assert_refused("set-value", GOOD, &["--set", "ground.mu=fast"], &["not a TOML value"]);
+    assert_refused("negative-duration", GOOD, &["--set", "duration_s=-1"], &["duration_s", "allowed (0, 3600]"]);
+}
+
+#[test]
+fn missing_and_unreadable_files_are_refused() {
+    let dir = tmp("missing");
+    for (name, path) in [("missing", dir.join("nope.toml")), ("directory", dir.clone())] {
+        let out = dir.join(format!("out-{name}"));
+        let o = Command::new(BIN).arg("run").arg(&path).arg("--out").arg(&out).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains("cannot read scenario") && !err.contains("panicked"), "{name}: {err}");
+        assert!(!out.exists());
+    }
+    // a URDF that is not there, named by the scenario
+    let (code, err, out) = run_text("urdf", &format!("urdf = \"missing.urdf\"\n{GOOD}"), &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("missing.urdf") && !out.exists(), "{err}");
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    for args in [vec!["frobnicate"], vec!["run"], vec!["run", "a.toml", "--bogus"], vec!["bench", "--runs", "0"]] {
+        let o = Command::new(BIN).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("usage:") && !err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_good_run_writes_trace_and_metrics() {
+    let (code, err, out) = run_text("good", GOOD, &["--set", "ground.mu=0.8"]);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    // header + one row per control tick: 0.3 s at 1 kHz
+    assert_eq!(csv.lines().count(), 1 + 300);
+    assert!(csv.starts_with("t_s,v_ref_mps,"));
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    for key in [
+        "fell", "fall_time_s", "speed_error_max_abs_mps", "speed_error_max_pct", "height_error_min_m",
+        "height_error_max_m", "pitch_error_min_rad", "pitch_error_max_rad", "friction_ratio_max",
+        "friction_ratio_est_max", "slip_speed_max_mps", "contact_force_est_error_rms_n", "replan_times_s",
+        "decel_start_times_s", "target_reached_s", "steps", "wall_s", "steps_per_s",
+    ] {
+        assert!(m.get(key).is_some(), "metrics.json lacks {key}");
+    }
+    assert_eq!(m["steps"], 300);
+    assert!(!Path::new(&out.join("trace.partial")).exists());
+}
+
+#[test]
+fn an_unwritable_output_fails_before_running() {
+    let dir = tmp("unwritable");
+    let file = dir.join("s.toml");
+    std::fs::write(&file, GOOD).unwrap();
+    // a regular file where the output directory should be
+    let blocker = dir.join("blocker");
+    std::fs::write(&blocker, b"x").unwrap();
+    let o = Command::new(BIN).arg("run").arg(&file).arg("--out").arg(blocker.join("sub")).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot write") && !err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn bench_prints_json_with_both_numbers() {
+    let o = Command::new(BIN).args(["bench", "--json", "--runs", "1"]).output().unwrap();
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_str(String::from_utf8_lossy(&o.stdout).trim()).unwrap();
+    assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
+    assert!(v["controller_tick_ns"].as_f64().unwrap() > 0.0);
+}
