@@ -41,8 +41,12 @@ pub const TRACE_COLUMNS: &[Column] = &[
     ("a_true_mps2", |r| r.truth.torso_accel_mps2.x),
     ("z_true_m", |r| r.truth.torso_com_m.z),
     ("pitch_true_rad", |r| r.truth.pitch_rad),
-    ("e_v_mps", |r| r.truth.torso_vel_mps.x - r.control.reference.speed_mps),
-    ("e_z_m", |r| r.truth.torso_com_m.z - r.control.reference.height_m),
+    ("e_v_mps", |r| {
+        r.truth.torso_vel_mps.x - r.control.reference.speed_mps
+    }),
+    ("e_z_m", |r| {
+        r.truth.torso_com_m.z - r.control.reference.height_m
+    }),
     ("e_pitch_rad", |r| r.truth.pitch_rad),
     ("s_mps2", |r| r.control.torso.s),
     ("c_hat_n", |r| r.control.torso.c_hat),
@@ -61,12 +65,24 @@ pub const TRACE_COLUMNS: &[Column] = &[
     ("tau_hip_r_nm", |r| r.control.torques_nm[3]),
     ("tau_knee_r_nm", |r| r.control.torques_nm[4]),
     ("tau_wheel_r_nm", |r| r.control.torques_nm[5]),
-    ("p_hip_l_w", |r| r.control.torques_nm[0] * r.joint_rates_radps[0]),
-    ("p_knee_l_w", |r| r.control.torques_nm[1] * r.joint_rates_radps[1]),
-    ("p_wheel_l_w", |r| r.control.torques_nm[2] * r.joint_rates_radps[2]),
-    ("p_hip_r_w", |r| r.control.torques_nm[3] * r.joint_rates_radps[3]),
-    ("p_knee_r_w", |r| r.control.torques_nm[4] * r.joint_rates_radps[4]),
-    ("p_wheel_r_w", |r| r.control.torques_nm[5] * r.joint_rates_radps[5]),
+    ("p_hip_l_w", |r| {
+        r.control.torques_nm[0] * r.joint_rates_radps[0]
+    }),
+    ("p_knee_l_w", |r| {
+        r.control.torques_nm[1] * r.joint_rates_radps[1]
+    }),
+    ("p_wheel_l_w", |r| {
+        r.control.torques_nm[2] * r.joint_rates_radps[2]
+    }),
+    ("p_hip_r_w", |r| {
+        r.control.torques_nm[3] * r.joint_rates_radps[3]
+    }),
+    ("p_knee_r_w", |r| {
+        r.control.torques_nm[4] * r.joint_rates_radps[4]
+    }),
+    ("p_wheel_r_w", |r| {
+        r.control.torques_nm[5] * r.joint_rates_radps[5]
+    }),
     ("f_est_l_n", |r| r.control.contact_est[0].friction_n),
     ("n_est_l_n", |r| r.control.contact_est[0].normal_n),
     ("f_est_r_n", |r| r.control.contact_est[1].friction_n),
@@ -80,7 +96,9 @@ pub const TRACE_COLUMNS: &[Column] = &[
     ("slip_speed_r_mps", |r| r.truth.slip_speed_mps[1]),
     ("com_x_m", |r| r.truth.com_m.x),
     // mean of the two wheel axles' x: the support point below them
-    ("support_x_m", |r| 0.5 * (r.truth.link_poses[3].0.x + r.truth.link_poses[6].0.x)),
+    ("support_x_m", |r| {
+        0.5 * (r.truth.link_poses[3].0.x + r.truth.link_poses[6].0.x)
+    }),
 ];
 
 /// What a run measured. Errors are the engine's true state minus the reference.
@@ -218,7 +236,9 @@ impl MetricsBuilder {
             }
             let e = &c.contact_est[w];
             if e.normal_n > CONTACT_MIN_N {
-                m.friction_ratio_est_max = m.friction_ratio_est_max.max(e.friction_n.abs() / e.normal_n);
+                m.friction_ratio_est_max = m
+                    .friction_ratio_est_max
+                    .max(e.friction_n.abs() / e.normal_n);
             }
         }
         if c.replanned {
@@ -231,7 +251,9 @@ impl MetricsBuilder {
             m.reference_done_s = Some(r.t_s);
         }
         let tol = (0.02 * self.final_target.abs()).max(0.02);
-        if (r.truth.torso_vel_mps.x - self.final_target).abs() > tol || c.phase != Phase::Done.code() {
+        if (r.truth.torso_vel_mps.x - self.final_target).abs() > tol
+            || c.phase != Phase::Done.code()
+        {
             self.last_outside_s = r.t_s;
             m.target_reached_s = None;
         } else if m.target_reached_s.is_none() {
@@ -282,7 +304,11 @@ impl MetricsBuilder {
             0.0
         };
         m.wall_s = wall_s;
-        m.steps_per_s = if wall_s > 0.0 { m.steps as f64 / wall_s } else { 0.0 };
+        m.steps_per_s = if wall_s > 0.0 {
+            m.steps as f64 / wall_s
+        } else {
+            0.0
+        };
         self.m
     }
 }
@@ -394,26 +420,38 @@ pub fn summary(m: &Metrics) -> String {
         ("fell".into(), format!("{}", m.fell), "no"),
         (
             "speed error max".into(),
-            format!("{:.4} m/s ({:.3} % of peak)", m.speed_error_max_abs_mps, m.speed_error_max_pct),
+            format!(
+                "{:.4} m/s ({:.3} % of peak)",
+                m.speed_error_max_abs_mps, m.speed_error_max_pct
+            ),
             "2.656 % (A)",
         ),
         (
             "speed error at 1.5 s / 4.5 s".into(),
             format!(
                 "{} / {}",
-                m.speed_error_at_1_5_s_mps.map_or("-".into(), |v| format!("{v:+.4}")),
-                m.speed_error_at_4_5_s_mps.map_or("-".into(), |v| format!("{v:+.4}"))
+                m.speed_error_at_1_5_s_mps
+                    .map_or("-".into(), |v| format!("{v:+.4}")),
+                m.speed_error_at_4_5_s_mps
+                    .map_or("-".into(), |v| format!("{v:+.4}"))
             ),
             "-0.1204 / +0.1328 m/s (A)",
         ),
         (
             "height error".into(),
-            format!("{} .. {}", mm(m.height_error_min_m), mm(m.height_error_max_m)),
+            format!(
+                "{} .. {}",
+                mm(m.height_error_min_m),
+                mm(m.height_error_max_m)
+            ),
             "-2.573 .. +4.84 mm (A)",
         ),
         (
             "pitch error".into(),
-            format!("{:+.4} .. {:+.4} rad", m.pitch_error_min_rad, m.pitch_error_max_rad),
+            format!(
+                "{:+.4} .. {:+.4} rad",
+                m.pitch_error_min_rad, m.pitch_error_max_rad
+            ),
             "-0.0184 .. +0.0169 rad (A)",
         ),
         (
@@ -431,23 +469,35 @@ pub fn summary(m: &Metrics) -> String {
         ),
         (
             "|F|/N max engine / estimated".into(),
-            format!("{:.4} / {:.4}", m.friction_ratio_max, m.friction_ratio_est_max),
+            format!(
+                "{:.4} / {:.4}",
+                m.friction_ratio_max, m.friction_ratio_est_max
+            ),
             "within mu = 0.15 (B)",
         ),
-        ("slip speed max".into(), format!("{:.4} m/s", m.slip_speed_max_mps), "-"),
+        (
+            "slip speed max".into(),
+            format!("{:.4} m/s", m.slip_speed_max_mps),
+            "-",
+        ),
         (
             "first replanning".into(),
-            m.replan_times_s.first().map_or("-".into(), |t| format!("{t:.3} s")),
+            m.replan_times_s
+                .first()
+                .map_or("-".into(), |t| format!("{t:.3} s")),
             "1.115 s (B)",
         ),
         (
             "deceleration starts".into(),
-            m.decel_start_times_s.first().map_or("-".into(), |t| format!("{t:.3} s")),
+            m.decel_start_times_s
+                .first()
+                .map_or("-".into(), |t| format!("{t:.3} s")),
             "1.719 s (B)",
         ),
         (
             "reference at target".into(),
-            m.reference_done_s.map_or("-".into(), |t| format!("{t:.3} s")),
+            m.reference_done_s
+                .map_or("-".into(), |t| format!("{t:.3} s")),
             "3.522 s (B)",
         ),
         (
@@ -457,11 +507,17 @@ pub fn summary(m: &Metrics) -> String {
         ),
         (
             "speed".into(),
-            format!("{} steps in {:.2} s ({:.0} steps/s)", m.steps, m.wall_s, m.steps_per_s),
+            format!(
+                "{} steps in {:.2} s ({:.0} steps/s)",
+                m.steps, m.wall_s, m.steps_per_s
+            ),
             "-",
         ),
     ];
-    s.push_str(&format!("{:<32} {:<40} {}\n", "metric", "this run", "paper (Xin et al. 2019)"));
+    s.push_str(&format!(
+        "{:<32} {:<40} {}\n",
+        "metric", "this run", "paper (Xin et al. 2019)"
+    ));
     for (a, b, c) in rows {
         s.push_str(&format!("{a:<32} {b:<40} {c}\n"));
     }

@@ -8,7 +8,7 @@ pub mod bench;
 pub mod control;
 pub mod headless;
 pub mod model;
-pub mod sensors;
 pub mod scenario;
+pub mod sensors;
 pub mod session;
 pub mod sim;

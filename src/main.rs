@@ -88,16 +88,26 @@ fn cmd_run(args: &[String]) -> Result<ExitCode, Usage> {
     let m = &result.metrics;
     let csv = headless::trace_csv(&result.trace);
     let json = serde_json::to_string_pretty(m).expect("metrics serialize");
-    for (name, bytes) in [("trace.csv", csv.as_bytes()), ("metrics.json", json.as_bytes())] {
+    for (name, bytes) in [
+        ("trace.csv", csv.as_bytes()),
+        ("metrics.json", json.as_bytes()),
+    ] {
         if let Err(e) = headless::write_atomic(&out.join(name), bytes) {
             eprintln!("error: {e}");
             return Ok(ExitCode::from(1));
         }
     }
     print!("{}", headless::summary(m));
-    println!("wrote {} and {}", out.join("trace.csv").display(), out.join("metrics.json").display());
+    println!(
+        "wrote {} and {}",
+        out.join("trace.csv").display(),
+        out.join("metrics.json").display()
+    );
     if m.fell {
-        eprintln!("warning: {}", m.fault.as_deref().unwrap_or("the robot fell"));
+        eprintln!(
+            "warning: {}",
+            m.fault.as_deref().unwrap_or("the robot fell")
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -139,7 +149,10 @@ fn cmd_bench(args: &[String]) -> Result<ExitCode, Usage> {
             "simulation with controller: {:.0} steps/s (median of {} runs of {} steps; min {:.0}, max {:.0})",
             r.steps_per_s, r.runs, r.steps_per_run, r.steps_per_s_min, r.steps_per_s_max
         );
-        println!("controller alone: {:.0} ns per tick (median)", r.controller_tick_ns);
+        println!(
+            "controller alone: {:.0} ns per tick (median)",
+            r.controller_tick_ns
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

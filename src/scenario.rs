@@ -3,7 +3,9 @@
 //! README; anything unknown, mistyped or out of range is an error naming the field and the
 //! allowed range, found before anything runs or is written.
 
-use crate::control::params::{Gains, Range, RangeError, SlipParams, DEFAULT_EPS_FRACTION_OF_MU, DEFAULT_T_PARA_S};
+use crate::control::params::{
+    Gains, Range, RangeError, SlipParams, DEFAULT_EPS_FRACTION_OF_MU, DEFAULT_T_PARA_S,
+};
 use crate::control::trajectory::Segment;
 use crate::control::{ControllerConfig, ReferenceParams};
 use crate::model::description::{DescriptionError, RobotDescription, RobotOverrides};
@@ -142,22 +144,33 @@ impl Scenario {
     /// Parses scenario text; `path` names it in errors and anchors a relative `urdf`.
     pub fn from_str(text: &str, path: &Path, sets: &[String]) -> Result<Scenario, ScenarioError> {
         let shown = path.display().to_string();
-        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| ScenarioError::Syntax {
-            path: shown.clone(),
-            message: e.to_string().trim().replace('\n', " "),
-        })?;
+        let mut table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| ScenarioError::Syntax {
+                    path: shown.clone(),
+                    message: e.to_string().trim().replace('\n', " "),
+                })?;
         for arg in sets {
             apply_set(&mut table, arg)?;
         }
-        let file: ScenarioFile = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-            let field = e.path().to_string();
-            ScenarioError::Field {
-                path: shown.clone(),
-                field,
-                message: e.into_inner().to_string().trim().to_string(),
-            }
-        })?;
-        file.validate(path).map_err(|e| ScenarioError::Range(e, shown.clone()))?;
+        let file: ScenarioFile = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| {
+                let field = e.path().to_string();
+                ScenarioError::Field {
+                    path: shown.clone(),
+                    field,
+                    message: e
+                        .into_inner()
+                        .to_string()
+                        .lines()
+                        .next()
+                        .unwrap_or("")
+                        .trim()
+                        .to_string(),
+                }
+            })?;
+        file.validate(path)
+            .map_err(|e| ScenarioError::Range(e, shown.clone()))?;
         let description = match &file.urdf {
             Some(u) => {
                 let p = path.parent().unwrap_or(Path::new(".")).join(u);
@@ -184,7 +197,10 @@ impl Scenario {
         Range::open_min(rr + 0.2 * reach - z1, rr + 0.999 * reach - z1)
             .check("reference.height_m", file.reference.height_m)
             .map_err(err)?;
-        let leg_reach_m = file.reference.leg_reach_m.unwrap_or(DEFAULT_LEG_REACH_FRACTION * reach);
+        let leg_reach_m = file
+            .reference
+            .leg_reach_m
+            .unwrap_or(DEFAULT_LEG_REACH_FRACTION * reach);
         Range::open_min(0.2 * reach, reach)
             .check("reference.leg_reach_m", leg_reach_m)
             .map_err(err)?;
@@ -192,7 +208,10 @@ impl Scenario {
         let slip = SlipParams {
             enabled: file.slip.enabled,
             mu: mu_assumed,
-            eps: file.slip.eps.unwrap_or(DEFAULT_EPS_FRACTION_OF_MU * mu_assumed),
+            eps: file
+                .slip
+                .eps
+                .unwrap_or(DEFAULT_EPS_FRACTION_OF_MU * mu_assumed),
             t_para_s: file.slip.t_para,
             blend_s: file.slip.blend_s,
         };
@@ -217,9 +236,15 @@ impl Scenario {
             },
             sim: SimParams {
                 dt_s: file.sim.dt_s.unwrap_or(defaults.dt_s),
-                solver_iterations: file.sim.solver_iterations.unwrap_or(defaults.solver_iterations),
+                solver_iterations: file
+                    .sim
+                    .solver_iterations
+                    .unwrap_or(defaults.solver_iterations),
                 pgs_iterations: file.sim.pgs_iterations.unwrap_or(defaults.pgs_iterations),
-                warmstart_joints: file.sim.warmstart_joints.unwrap_or(defaults.warmstart_joints),
+                warmstart_joints: file
+                    .sim
+                    .warmstart_joints
+                    .unwrap_or(defaults.warmstart_joints),
             },
             source: path.to_path_buf(),
         })
@@ -237,7 +262,11 @@ impl Scenario {
 
     /// The last segment's target speed (m/s).
     pub fn final_target_mps(&self) -> f64 {
-        self.controller.reference.segments.last().map_or(0.0, |s| s.to_mps)
+        self.controller
+            .reference
+            .segments
+            .last()
+            .map_or(0.0, |s| s.to_mps)
     }
 }
 
@@ -268,7 +297,8 @@ impl ScenarioFile {
         for (i, p) in self.ground.patch.iter().enumerate() {
             Range::open_min(0.0, 10.0).check(&format!("ground.patch[{i}].mu"), p.mu)?;
             Range::closed(-1e6, 1e6).check(&format!("ground.patch[{i}].from_m"), p.from_m)?;
-            Range::closed(p.from_m, 1e6).check(&format!("ground.patch[{i}].to_m (>= from_m)"), p.to_m)?;
+            Range::closed(p.from_m, 1e6)
+                .check(&format!("ground.patch[{i}].to_m (>= from_m)"), p.to_m)?;
         }
         if self.reference.segments.is_empty() {
             return Err(RangeError {
@@ -278,8 +308,10 @@ impl ScenarioFile {
             });
         }
         for (i, s) in self.reference.segments.iter().enumerate() {
-            Range::closed(-20.0, 20.0).check(&format!("reference.segments[{i}].to_mps"), s.to_mps)?;
-            Range::open_min(0.0, 3600.0).check(&format!("reference.segments[{i}].over_s"), s.over_s)?;
+            Range::closed(-20.0, 20.0)
+                .check(&format!("reference.segments[{i}].to_mps"), s.to_mps)?;
+            Range::open_min(0.0, 3600.0)
+                .check(&format!("reference.segments[{i}].over_s"), s.over_s)?;
         }
         self.gains.validate("gains")?;
         if let Some(mu) = self.slip.mu {
@@ -312,9 +344,11 @@ fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
     if key.is_empty() || key.split('.').any(|k| k.is_empty()) {
         return Err(set_err(format!("`{key}` is not a dotted key")));
     }
-    let parsed: toml::Table = format!("v = {value}")
-        .parse()
-        .map_err(|_| set_err(format!("`{value}` is not a TOML value (strings need quotes)")))?;
+    let parsed: toml::Table = format!("v = {value}").parse().map_err(|_| {
+        set_err(format!(
+            "`{value}` is not a TOML value (strings need quotes)"
+        ))
+    })?;
     let value = parsed["v"].clone();
     let parts: Vec<&str> = key.split('.').collect();
     let mut cur = table;
@@ -374,7 +408,13 @@ segments = [ { to_mps = 1.0, over_s = 1.0 } ]
         .unwrap();
         assert_eq!(s.ground.mu, 0.15);
         assert_eq!(s.duration_s, 3.0);
-        assert_eq!(s.controller.reference.segments, vec![Segment { to_mps: 3.0, over_s: 2.0 }]);
+        assert_eq!(
+            s.controller.reference.segments,
+            vec![Segment {
+                to_mps: 3.0,
+                over_s: 2.0
+            }]
+        );
         assert!(!s.controller.slip.enabled);
         assert_eq!(s.description.torso.mass_kg, 30.0);
         // eps follows the overridden mu
@@ -386,7 +426,10 @@ segments = [ { to_mps = 1.0, over_s = 1.0 } ]
         let e = load(MIN, &["gains.lambdaa=3"]).unwrap_err().to_string();
         assert!(e.contains("lambdaa") && e.contains("unknown field"), "{e}");
         let e = load(MIN, &["gains.lambda=\"x\""]).unwrap_err().to_string();
-        assert!(e.contains("gains.lambda") && e.contains("invalid type"), "{e}");
+        assert!(
+            e.contains("gains.lambda") && e.contains("invalid type"),
+            "{e}"
+        );
         let e = load(MIN, &["slip.eps=1.5"]).unwrap_err().to_string();
         assert!(e.contains("slip.eps") && e.contains("[0, mu)"), "{e}");
         let e = load(MIN, &["gains.c0=500"]).unwrap_err().to_string();

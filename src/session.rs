@@ -48,9 +48,18 @@ impl Session {
 
     /// The robot standing still at t = 0: built, then held by the controller with a zero
     /// speed plan for [`SETTLE_S`], then handed to a fresh controller with `config`.
-    fn start(scenario: &Scenario, ground: crate::sim::Ground, config: crate::control::ControllerConfig) -> (Sim, Controller) {
+    fn start(
+        scenario: &Scenario,
+        ground: crate::sim::Ground,
+        config: crate::control::ControllerConfig,
+    ) -> (Sim, Controller) {
         let model = RobotModel::from_description(&scenario.description);
-        let mut sim = Sim::standing(&scenario.description, ground, config.reference.height_m, scenario.sim);
+        let mut sim = Sim::standing(
+            &scenario.description,
+            ground,
+            config.reference.height_m,
+            scenario.sim,
+        );
         let mut hold_config = config.clone();
         hold_config.reference.segments.clear();
         hold_config.slip.enabled = false;

@@ -37,7 +37,11 @@ fn run_text(name: &str, text: &str, extra: &[&str]) -> (i32, String, PathBuf) {
         .arg(&out)
         .output()
         .unwrap();
-    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned(), out)
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out,
+    )
 }
 
 fn assert_refused(name: &str, text: &str, extra: &[&str], must_contain: &[&str]) {
@@ -47,38 +51,128 @@ fn assert_refused(name: &str, text: &str, extra: &[&str], must_contain: &[&str])
     for m in must_contain {
         assert!(err.contains(m), "{name}: stderr lacks `{m}`: {err}");
     }
-    assert!(!out.exists(), "{name}: wrote {out:?} although the input was bad");
+    assert!(
+        !out.exists(),
+        "{name}: wrote {out:?} although the input was bad"
+    );
 }
 
 #[test]
 fn bad_scenarios_are_refused_with_field_and_range() {
-    assert_refused("unknown-key", GOOD, &["--set", "gains.lamda=3"], &["lamda", "unknown field"]);
-    assert_refused("wrong-type", GOOD, &["--set", "gains.lambda=\"fast\""], &["gains.lambda", "invalid type"]);
-    assert_refused("nan", GOOD, &["--set", "gains.kp_z=nan"], &["gains.kp_z", "allowed [0, 100000]"]);
-    assert_refused("negative-mass", GOOD, &["--set", "robot.torso_mass_kg=-40"], &["robot.torso_mass_kg", "allowed (0, 10000]"]);
-    assert_refused("mu-zero", GOOD, &["--set", "ground.mu=0"], &["ground.mu", "allowed (0, 10]"]);
-    assert_refused("eps-ge-mu", GOOD, &["--set", "slip.eps=1.0"], &["slip.eps", "[0, mu)"]);
-    assert_refused("t-para", GOOD, &["--set", "slip.t_para=0"], &["slip.t_para", "allowed (0, 60]"]);
-    assert_refused("boundary-layer", GOOD, &["--set", "gains.boundary_layer=-1"], &["gains.boundary_layer", "allowed (0, 1000]"]);
-    assert_refused("empty-segments", GOOD, &["--set", "reference.segments=[]"], &["reference.segments", "at least one"]);
-    assert_refused("bad-segment", GOOD, &["--set", "reference.segments=[{to_mps=1.0}]"], &["reference.segments", "over_s"]);
-    assert_refused("syntax", "name = \"x\"\nduration_s = [", &[], &["not valid TOML"]);
-    assert_refused("missing-table", "name = \"x\"\nduration_s = 1.0\n", &[], &["ground"]);
-    assert_refused("height", GOOD, &["--set", "reference.height_m=3.0"], &["reference.height_m", "allowed"]);
+    assert_refused(
+        "unknown-key",
+        GOOD,
+        &["--set", "gains.lamda=3"],
+        &["lamda", "unknown field"],
+    );
+    assert_refused(
+        "wrong-type",
+        GOOD,
+        &["--set", "gains.lambda=\"fast\""],
+        &["gains.lambda", "invalid type"],
+    );
+    assert_refused(
+        "nan",
+        GOOD,
+        &["--set", "gains.kp_z=nan"],
+        &["gains.kp_z", "allowed [0, 100000]"],
+    );
+    assert_refused(
+        "negative-mass",
+        GOOD,
+        &["--set", "robot.torso_mass_kg=-40"],
+        &["robot.torso_mass_kg", "allowed (0, 10000]"],
+    );
+    assert_refused(
+        "mu-zero",
+        GOOD,
+        &["--set", "ground.mu=0"],
+        &["ground.mu", "allowed (0, 10]"],
+    );
+    assert_refused(
+        "eps-ge-mu",
+        GOOD,
+        &["--set", "slip.eps=1.0"],
+        &["slip.eps", "[0, mu)"],
+    );
+    assert_refused(
+        "t-para",
+        GOOD,
+        &["--set", "slip.t_para=0"],
+        &["slip.t_para", "allowed (0, 60]"],
+    );
+    assert_refused(
+        "boundary-layer",
+        GOOD,
+        &["--set", "gains.boundary_layer=-1"],
+        &["gains.boundary_layer", "allowed (0, 1000]"],
+    );
+    assert_refused(
+        "empty-segments",
+        GOOD,
+        &["--set", "reference.segments=[]"],
+        &["reference.segments", "at least one"],
+    );
+    assert_refused(
+        "bad-segment",
+        GOOD,
+        &["--set", "reference.segments=[{to_mps=1.0}]"],
+        &["reference.segments", "over_s"],
+    );
+    assert_refused(
+        "syntax",
+        "name = \"x\"\nduration_s = [",
+        &[],
+        &["not valid TOML"],
+    );
+    assert_refused(
+        "missing-table",
+        "name = \"x\"\nduration_s = 1.0\n",
+        &[],
+        &["ground"],
+    );
+    assert_refused(
+        "height",
+        GOOD,
+        &["--set", "reference.height_m=3.0"],
+        &["reference.height_m", "allowed"],
+    );
     assert_refused("set-syntax", GOOD, &["--set", "ground.mu"], &["KEY=VALUE"]);
-    assert_refused("set-value", GOOD, &["--set", "ground.mu=fast"], &["not a TOML value"]);
-    assert_refused("negative-duration", GOOD, &["--set", "duration_s=-1"], &["duration_s", "allowed (0, 3600]"]);
+    assert_refused(
+        "set-value",
+        GOOD,
+        &["--set", "ground.mu=fast"],
+        &["not a TOML value"],
+    );
+    assert_refused(
+        "negative-duration",
+        GOOD,
+        &["--set", "duration_s=-1"],
+        &["duration_s", "allowed (0, 3600]"],
+    );
 }
 
 #[test]
 fn missing_and_unreadable_files_are_refused() {
     let dir = tmp("missing");
-    for (name, path) in [("missing", dir.join("nope.toml")), ("directory", dir.clone())] {
+    for (name, path) in [
+        ("missing", dir.join("nope.toml")),
+        ("directory", dir.clone()),
+    ] {
         let out = dir.join(format!("out-{name}"));
-        let o = Command::new(BIN).arg("run").arg(&path).arg("--out").arg(&out).output().unwrap();
+        let o = Command::new(BIN)
+            .arg("run")
+            .arg(&path)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-        assert!(err.contains("cannot read scenario") && !err.contains("panicked"), "{name}: {err}");
+        assert!(
+            err.contains("cannot read scenario") && !err.contains("panicked"),
+            "{name}: {err}"
+        );
         assert!(!out.exists());
     }
     // a URDF that is not there, named by the scenario
@@ -89,11 +183,19 @@ fn missing_and_unreadable_files_are_refused() {
 
 #[test]
 fn usage_errors_exit_2() {
-    for args in [vec!["frobnicate"], vec!["run"], vec!["run", "a.toml", "--bogus"], vec!["bench", "--runs", "0"]] {
+    for args in [
+        vec!["frobnicate"],
+        vec!["run"],
+        vec!["run", "a.toml", "--bogus"],
+        vec!["bench", "--runs", "0"],
+    ] {
         let o = Command::new(BIN).args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains("usage:") && !err.contains("panicked"), "{args:?}: {err}");
+        assert!(
+            err.contains("usage:") && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
     }
 }
 
@@ -105,12 +207,27 @@ fn a_good_run_writes_trace_and_metrics() {
     // header + one row per control tick: 0.3 s at 1 kHz
     assert_eq!(csv.lines().count(), 1 + 300);
     assert!(csv.starts_with("t_s,v_ref_mps,"));
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
     for key in [
-        "fell", "fall_time_s", "speed_error_max_abs_mps", "speed_error_max_pct", "height_error_min_m",
-        "height_error_max_m", "pitch_error_min_rad", "pitch_error_max_rad", "friction_ratio_max",
-        "friction_ratio_est_max", "slip_speed_max_mps", "contact_force_est_error_rms_n", "replan_times_s",
-        "decel_start_times_s", "target_reached_s", "steps", "wall_s", "steps_per_s",
+        "fell",
+        "fall_time_s",
+        "speed_error_max_abs_mps",
+        "speed_error_max_pct",
+        "height_error_min_m",
+        "height_error_max_m",
+        "pitch_error_min_rad",
+        "pitch_error_max_rad",
+        "friction_ratio_max",
+        "friction_ratio_est_max",
+        "slip_speed_max_mps",
+        "contact_force_est_error_rms_n",
+        "replan_times_s",
+        "decel_start_times_s",
+        "target_reached_s",
+        "steps",
+        "wall_s",
+        "steps_per_s",
     ] {
         assert!(m.get(key).is_some(), "metrics.json lacks {key}");
     }
@@ -126,17 +243,30 @@ fn an_unwritable_output_fails_before_running() {
     // a regular file where the output directory should be
     let blocker = dir.join("blocker");
     std::fs::write(&blocker, b"x").unwrap();
-    let o = Command::new(BIN).arg("run").arg(&file).arg("--out").arg(blocker.join("sub")).output().unwrap();
+    let o = Command::new(BIN)
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(blocker.join("sub"))
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains("cannot write") && !err.contains("panicked"), "{err}");
+    assert!(
+        err.contains("cannot write") && !err.contains("panicked"),
+        "{err}"
+    );
 }
 
 #[test]
 fn bench_prints_json_with_both_numbers() {
-    let o = Command::new(BIN).args(["bench", "--json", "--runs", "1"]).output().unwrap();
+    let o = Command::new(BIN)
+        .args(["bench", "--json", "--runs", "1"])
+        .output()
+        .unwrap();
     assert!(o.status.success());
-    let v: serde_json::Value = serde_json::from_str(String::from_utf8_lossy(&o.stdout).trim()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&o.stdout).trim()).unwrap();
     assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
     assert!(v["controller_tick_ns"].as_f64().unwrap() > 0.0);
 }

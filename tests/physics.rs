@@ -15,7 +15,15 @@ const DT: f64 = 0.001;
 /// settle; returns (torso speed samples every tick, the sim).
 fn held_run(mu: f64, tau_nm: f64, secs: f64) -> (Vec<f64>, Sim) {
     let d = RobotDescription::paper();
-    let mut sim = Sim::standing(&d, Ground { mu, patches: vec![] }, 1.14, SimParams::default());
+    let mut sim = Sim::standing(
+        &d,
+        Ground {
+            mu,
+            patches: vec![],
+        },
+        1.14,
+        SimParams::default(),
+    );
     sim.hold_torso_upright(true);
     let q0 = sim.sensors();
     let mut speeds = Vec::new();
@@ -25,7 +33,8 @@ fn held_run(mu: f64, tau_nm: f64, secs: f64) -> (Vec<f64>, Sim) {
         let s = sim.sensors();
         let mut tau = [0.0; 6];
         for j in [0, 1, 3, 4] {
-            tau[j] = 1000.0 * (q0.encoders[j].angle_rad - s.encoders[j].angle_rad) - 50.0 * s.encoders[j].rate_radps;
+            tau[j] = 1000.0 * (q0.encoders[j].angle_rad - s.encoders[j].angle_rad)
+                - 50.0 * s.encoders[j].rate_radps;
         }
         if k >= settle {
             tau[2] = tau_nm;
@@ -58,9 +67,15 @@ fn rolling_without_slip_matches_the_analytic_acceleration() {
     let a = accel(&v, 200, 1400);
     // Tolerance 1 %: the bound. The held legs add nothing (rigid posture) and the
     // slip at mu = 1 is far from saturation (F/N = a / g ~ 0.14).
-    assert!((a - expect).abs() / expect < 0.01, "a = {a:.4}, analytic {expect:.4}");
+    assert!(
+        (a - expect).abs() / expect < 0.01,
+        "a = {a:.4}, analytic {expect:.4}"
+    );
     let slip = sim.truth().slip_speed_mps;
-    assert!(slip[0].abs() < 0.01 && slip[1].abs() < 0.01, "slip {slip:?}");
+    assert!(
+        slip[0].abs() < 0.01 && slip[1].abs() < 0.01,
+        "slip {slip:?}"
+    );
 }
 
 #[test]
@@ -71,8 +86,14 @@ fn sliding_on_ice_gives_mu_g() {
     let a = accel(&v, 300, 1400);
     let expect = mu * 9.81;
     // Tolerance 2 %: the bound for kinetic friction.
-    assert!((a - expect).abs() / expect < 0.02, "a = {a:.4}, mu g = {expect:.4}");
-    assert!(sim.truth().slip_speed_mps[0] < -0.5, "the wheels spin faster than they roll");
+    assert!(
+        (a - expect).abs() / expect < 0.02,
+        "a = {a:.4}, mu g = {expect:.4}"
+    );
+    assert!(
+        sim.truth().slip_speed_mps[0] < -0.5,
+        "the wheels spin faster than they roll"
+    );
 }
 
 #[test]
@@ -101,7 +122,10 @@ fn measured_contact_forces_balance_the_robots_momentum() {
         let r = session.step().unwrap();
         com.push(r.truth.com_m);
         let c = &r.truth.contacts;
-        forces.push((c[0].friction_n + c[1].friction_n, c[0].normal_n + c[1].normal_n));
+        forces.push((
+            c[0].friction_n + c[1].friction_n,
+            c[0].normal_n + c[1].normal_n,
+        ));
     }
     let mut worst: f64 = 0.0;
     for k in (100..1990).step_by(50) {
@@ -114,7 +138,9 @@ fn measured_contact_forces_balance_the_robots_momentum() {
             fx += forces[j].0 / 10.0;
             fz += forces[j].1 / 10.0;
         }
-        worst = worst.max((fx - m * ax).abs()).max((fz - m * (az + 9.81)).abs());
+        worst = worst
+            .max((fx - m * ax).abs())
+            .max((fz - m * (az + 9.81)).abs());
     }
     // 1 % of the weight (4.7 N): the CoM is computed from body poses, which the joints'
     // compliance moves by fractions of a millimetre; seen here within about 1 N.

@@ -17,11 +17,25 @@ fn run(file: &str, sets: &[&str]) -> (Metrics, Vec<TickRecord>) {
 fn paper_velocity_beats_the_papers_errors() {
     let (m, _) = run("assets/scenarios/paper_velocity.toml", &[]);
     assert!(!m.fell, "{:?}", m.fault);
-    assert!(m.speed_error_max_pct <= 2.656, "speed error {} %", m.speed_error_max_pct);
-    assert!(m.height_error_min_m >= -4.84e-3 && m.height_error_max_m <= 4.84e-3, "height {m:?}");
-    assert!(m.pitch_error_min_rad >= -0.0184 && m.pitch_error_max_rad <= 0.0184, "pitch {m:?}");
+    assert!(
+        m.speed_error_max_pct <= 2.656,
+        "speed error {} %",
+        m.speed_error_max_pct
+    );
+    assert!(
+        m.height_error_min_m >= -4.84e-3 && m.height_error_max_m <= 4.84e-3,
+        "height {m:?}"
+    );
+    assert!(
+        m.pitch_error_min_rad >= -0.0184 && m.pitch_error_max_rad <= 0.0184,
+        "pitch {m:?}"
+    );
     // the paper's knee torque, about 45 N m standing (ours: the 1.14 m stance)
-    assert!((m.knee_torque_mean_first_0_2_s_nm.abs() - 45.0).abs() < 4.0, "knee {}", m.knee_torque_mean_first_0_2_s_nm);
+    assert!(
+        (m.knee_torque_mean_first_0_2_s_nm.abs() - 45.0).abs() < 4.0,
+        "knee {}",
+        m.knee_torque_mean_first_0_2_s_nm
+    );
     // the error has the paper's signs: behind while accelerating, ahead while braking
     assert!(m.speed_error_at_1_5_s_mps.unwrap() < 0.0 && m.speed_error_at_4_5_s_mps.unwrap() > 0.0);
 }
@@ -41,12 +55,35 @@ fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
     assert_eq!(phase_at(0.5 * (fired + decel)), 1);
     assert_eq!(phase_at(decel + 0.5), 2);
     // Eq. 29: the reference's acceleration falls linearly to zero over T_para = 1.8 s
-    let a0 = trace.iter().find(|r| r.t_s >= decel).unwrap().control.reference.accel_mps2;
-    let a_mid = trace.iter().find(|r| r.t_s >= decel + 0.9).unwrap().control.reference.accel_mps2;
-    assert!((a_mid - a0 / 2.0).abs() < 0.01 * a0.abs().max(1e-3) + 1e-3, "a0 {a0} mid {a_mid}");
+    let a0 = trace
+        .iter()
+        .find(|r| r.t_s >= decel)
+        .unwrap()
+        .control
+        .reference
+        .accel_mps2;
+    let a_mid = trace
+        .iter()
+        .find(|r| r.t_s >= decel + 0.9)
+        .unwrap()
+        .control
+        .reference
+        .accel_mps2;
+    assert!(
+        (a_mid - a0 / 2.0).abs() < 0.01 * a0.abs().max(1e-3) + 1e-3,
+        "a0 {a0} mid {a_mid}"
+    );
     // The engine's friction never exceeds mu (rapier caps it exactly; 1e-4 for f32 rounding).
-    assert!(m.friction_ratio_max <= 0.15 + 1e-4, "F/N {}", m.friction_ratio_max);
-    assert!(m.slip_speed_max_mps <= 0.05, "slip {}", m.slip_speed_max_mps);
+    assert!(
+        m.friction_ratio_max <= 0.15 + 1e-4,
+        "F/N {}",
+        m.friction_ratio_max
+    );
+    assert!(
+        m.slip_speed_max_mps <= 0.05,
+        "slip {}",
+        m.slip_speed_max_mps
+    );
     let reached = m.target_reached_s.expect("reaches and holds 3 m/s");
     assert!(reached < 6.0, "reached at {reached}");
     let last = trace.last().unwrap();
@@ -58,7 +95,12 @@ fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
 fn paper_ice_without_the_predictor_slips() {
     let (m, _) = run("assets/scenarios/paper_ice.toml", &["slip.enabled=false"]);
     assert!(m.replan_times_s.is_empty());
-    assert!(m.slip_speed_max_mps > 0.2 || m.fell, "slip {} fell {}", m.slip_speed_max_mps, m.fell);
+    assert!(
+        m.slip_speed_max_mps > 0.2 || m.fell,
+        "slip {} fell {}",
+        m.slip_speed_max_mps,
+        m.fell
+    );
 }
 
 /// Eq. 11's normal force against the engine's: within 2 % of the robot's weight standing,
@@ -71,13 +113,27 @@ fn contact_force_estimate_agrees_with_the_engine() {
         trace
             .iter()
             .filter(|r| r.t_s >= lo && r.t_s <= hi)
-            .flat_map(|r| (0..2).map(move |w| (r.control.contact_est[w].normal_n - r.truth.contacts[w].normal_n).abs()))
+            .flat_map(|r| {
+                (0..2).map(move |w| {
+                    (r.control.contact_est[w].normal_n - r.truth.contacts[w].normal_n).abs()
+                })
+            })
             .fold(0.0f64, f64::max)
     };
-    let (standing, still) = run("assets/scenarios/paper_velocity.toml", &["reference.segments=[{to_mps=0.0,over_s=1.0}]", "duration_s=1.0"]);
+    let (standing, still) = run(
+        "assets/scenarios/paper_velocity.toml",
+        &[
+            "reference.segments=[{to_mps=0.0,over_s=1.0}]",
+            "duration_s=1.0",
+        ],
+    );
     let still_worst = still
         .iter()
-        .flat_map(|r| (0..2).map(move |w| (r.control.contact_est[w].normal_n - r.truth.contacts[w].normal_n).abs()))
+        .flat_map(|r| {
+            (0..2).map(move |w| {
+                (r.control.contact_est[w].normal_n - r.truth.contacts[w].normal_n).abs()
+            })
+        })
         .fold(0.0f64, f64::max);
     assert!(!standing.fell);
     assert!(still_worst < 0.02 * weight, "standing: {still_worst} N");

@@ -125,8 +125,8 @@ impl Estimator {
                 j[1][0] * dth01 + j[1][1] * joints.dth2_radps,
             ];
             let axle_speed = -joints.dth0_radps * p.wheel_radius_m;
-            let world_from_crus = s.imu.world_from_torso
-                * DQuat::from_rotation_y(hip.angle_rad + knee.angle_rad);
+            let world_from_crus =
+                s.imu.world_from_torso * DQuat::from_rotation_y(hip.angle_rad + knee.angle_rad);
             let axle_accel = (world_from_crus * s.calf_accel_mps2[i] + gravity).x;
             let odometry = axle_speed + hip_rel_rate[0] - z1 * cb * beta_rate;
             height += p.wheel_radius_m + hip_rel[1] - z1 * cb;
@@ -200,11 +200,16 @@ mod tests {
                 angle_rad: 2.0 * a,
                 rate_radps: 0.0,
             };
-            s.calf_accel_mps2[leg] = DQuat::from_rotation_y(a).inverse() * DVec3::new(0.0, 0.0, 9.81);
+            s.calf_accel_mps2[leg] =
+                DQuat::from_rotation_y(a).inverse() * DVec3::new(0.0, 0.0, 9.81);
         }
         let e = Estimator::default().update(&model, &s, 0.001);
         let expect = 0.15 + 2.0 * 0.5 * a.cos() + 0.1;
-        assert!((e.torso.height_m - expect).abs() < 1e-12, "{}", e.torso.height_m);
+        assert!(
+            (e.torso.height_m - expect).abs() < 1e-12,
+            "{}",
+            e.torso.height_m
+        );
         assert_eq!(e.torso.speed_mps, 0.0);
         assert!(e.torso.accel_mps2.abs() < 1e-12);
         assert!(e.legs[0].axle_accel_mps2.abs() < 1e-12);
@@ -221,7 +226,10 @@ mod tests {
         }
         let e = Estimator::default().update(&model, &s, 0.001);
         assert!((e.torso.speed_mps - 2.0).abs() < 1e-12);
-        assert!(e.legs[0].joints.dth0_radps < 0.0, "rolling forward: theta0' < 0");
+        assert!(
+            e.legs[0].joints.dth0_radps < 0.0,
+            "rolling forward: theta0' < 0"
+        );
     }
 
     #[test]

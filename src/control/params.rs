@@ -133,14 +133,29 @@ impl Default for Gains {
 /// Name, unit, range and paper equation of each numeric gain, in display order.
 pub const GAIN_FIELDS: &[(&str, &str, Range, &str)] = &[
     ("lambda", "1/s", Range::open_min(0.0, 1000.0), "Eq. 16"),
-    ("boundary_layer", "m/s^2", Range::open_min(0.0, 1000.0), "Eq. 18"),
+    (
+        "boundary_layer",
+        "m/s^2",
+        Range::open_min(0.0, 1000.0),
+        "Eq. 18",
+    ),
     ("adapt_rate", "N s/m", Range::closed(0.0, 10000.0), "Eq. 19"),
     ("c_max", "N", Range::closed(0.0, 10000.0), "Eq. 19"),
     ("c0", "N", Range::closed(0.0, 10000.0), "Eq. 19"),
     ("kp_z", "N/m", Range::closed(0.0, 100000.0), "Eq. 20"),
     ("kd_z", "N s/m", Range::closed(0.0, 10000.0), "Eq. 20"),
-    ("kp_pitch", "N m/rad", Range::closed(0.0, 100000.0), "Eq. 21"),
-    ("kd_pitch", "N m s/rad", Range::closed(0.0, 10000.0), "Eq. 21"),
+    (
+        "kp_pitch",
+        "N m/rad",
+        Range::closed(0.0, 100000.0),
+        "Eq. 21",
+    ),
+    (
+        "kd_pitch",
+        "N m s/rad",
+        Range::closed(0.0, 10000.0),
+        "Eq. 21",
+    ),
     ("k_g", "1", Range::closed(0.0, 2.0), "Eq. 22"),
 ];
 
@@ -182,7 +197,10 @@ impl Gains {
     /// Checks every gain against its range (`prefix` names the table, e.g. "gains").
     pub fn validate(&self, prefix: &str) -> Result<(), RangeError> {
         for (name, _, range, _) in GAIN_FIELDS {
-            range.check(&format!("{prefix}.{name}"), self.get(name).unwrap_or(f64::NAN))?;
+            range.check(
+                &format!("{prefix}.{name}"),
+                self.get(name).unwrap_or(f64::NAN),
+            )?;
         }
         Range::closed(0.0, self.c_max).check(&format!("{prefix}.c0 (<= c_max)"), self.c0)
     }

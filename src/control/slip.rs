@@ -54,8 +54,16 @@ mod tests {
 
     #[test]
     fn either_wheel_fires_the_flag() {
-        assert!(!predict_slip(&[cf(5.0, 100.0), cf(-5.0, 100.0)], 0.15, 0.03));
-        assert!(predict_slip(&[cf(5.0, 100.0), cf(-13.0, 100.0)], 0.15, 0.03));
+        assert!(!predict_slip(
+            &[cf(5.0, 100.0), cf(-5.0, 100.0)],
+            0.15,
+            0.03
+        ));
+        assert!(predict_slip(
+            &[cf(5.0, 100.0), cf(-13.0, 100.0)],
+            0.15,
+            0.03
+        ));
         assert_eq!(friction_ratio(&cf(-15.0, 100.0)), 0.15);
         assert!(friction_ratio(&cf(1.0, 0.0)).is_infinite());
     }

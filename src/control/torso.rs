@@ -116,7 +116,8 @@ pub fn torso_wrench(
     // Eq. 17 (sign: see the module docs)
     let fx = -(s + sat(s, gains.boundary_layer) * c_hat);
     // Eq. 20: z_bd' = 0
-    let fz = -(gains.kp_z * (state.height_m - reference.height_m) + gains.kd_z * state.height_rate_mps);
+    let fz =
+        -(gains.kp_z * (state.height_m - reference.height_m) + gains.kd_z * state.height_rate_mps);
     // Eq. 21: the pitch reference and its rate are 0
     let ny = -(gains.kp_pitch * state.pitch_rad + gains.kd_pitch * state.pitch_rate_radps);
     let w_aux = Wrench {
@@ -132,7 +133,8 @@ pub fn torso_wrench(
     let mut w_c = Wrench {
         fx_n: 0.0,
         fz_n: g * m_b,
-        ny_nm: torso.inertia_kgm2.y * state.pitch_rate_radps.powi(2) + g * m_b * z1 * state.pitch_rad.sin(),
+        ny_nm: torso.inertia_kgm2.y * state.pitch_rate_radps.powi(2)
+            + g * m_b * z1 * state.pitch_rad.sin(),
     };
     if gains.accel_feedforward {
         w_c.fx_n += m_b * reference.accel_mps2;
@@ -238,7 +240,14 @@ mod tests {
             height_m: 1.14,
             ..Default::default()
         };
-        let out = torso_wrench(&torso(), &gains, &state, &reference, &mut SmcMemory::default(), 0.001);
+        let out = torso_wrench(
+            &torso(),
+            &gains,
+            &state,
+            &reference,
+            &mut SmcMemory::default(),
+            0.001,
+        );
         assert_eq!(out.w_c.fx_n, 100.0);
         assert_eq!(out.w_aux.fx_n, 0.0);
     }

@@ -47,7 +47,9 @@ pub fn hermite_blend(a0: f64, j0: f64, a1: f64, t_total_s: f64, t_s: f64) -> f64
     }
     let u = (t_s / t_total_s).max(0.0);
     let (u2, u3) = (u * u, u * u * u);
-    (2.0 * u3 - 3.0 * u2 + 1.0) * a0 + (u3 - 2.0 * u2 + u) * t_total_s * j0 + (3.0 * u2 - 2.0 * u3) * a1
+    (2.0 * u3 - 3.0 * u2 + 1.0) * a0
+        + (u3 - 2.0 * u2 + u) * t_total_s * j0
+        + (3.0 * u2 - 2.0 * u3) * a1
 }
 
 /// The quintic speed profile's jerk (m/s^3), see [`quintic_speed`].
@@ -161,7 +163,12 @@ pub fn deceleration_accel(a_max: f64, t_para_s: f64, t_dece_s: f64) -> f64 {
 /// `hip_height_nominal_m` is the hip's nominal height above the wheel axle (the paper's y_b;
 /// see the README), `l_max_m` the leg's reach. Returns the hip height to use and whether it
 /// was lowered.
-pub fn replan_height(hip_height_nominal_m: f64, accel_mps2: f64, g_mps2: f64, l_max_m: f64) -> (f64, bool) {
+pub fn replan_height(
+    hip_height_nominal_m: f64,
+    accel_mps2: f64,
+    g_mps2: f64,
+    l_max_m: f64,
+) -> (f64, bool) {
     let k = accel_mps2 / g_mps2;
     let y = hip_height_nominal_m;
     if ((k * y).powi(2) + y * y).sqrt() <= l_max_m {
@@ -270,8 +277,12 @@ impl TrajectoryGenerator {
                     // a_ref_mps2 is last tick's value: the blend starts there
                     self.blend_start_s = t_s - dt_s;
                     self.blend_a0_mps2 = self.a_ref_mps2;
-                    self.blend_j0_mps3 =
-                        quintic_jerk(self.segment_v0_mps, seg.to_mps, seg.over_s, t_s - dt_s - self.segment_start_s);
+                    self.blend_j0_mps3 = quintic_jerk(
+                        self.segment_v0_mps,
+                        seg.to_mps,
+                        seg.over_s,
+                        t_s - dt_s - self.segment_start_s,
+                    );
                     replanned = true;
                 }
                 Phase::MaxAccel if rising => {
@@ -372,8 +383,14 @@ mod tests {
     fn nominal_reference_follows_the_segments() {
         let mut g = TrajectoryGenerator::new(
             vec![
-                Segment { to_mps: 5.0, over_s: 3.0 },
-                Segment { to_mps: 0.0, over_s: 3.0 },
+                Segment {
+                    to_mps: 5.0,
+                    over_s: 3.0,
+                },
+                Segment {
+                    to_mps: 0.0,
+                    over_s: 3.0,
+                },
             ],
             0.0,
         );
@@ -384,7 +401,10 @@ mod tests {
         let r = at(4.5);
         assert!((r.speed_mps - 2.5).abs() < 1e-9 && (r.accel_mps2 + 2.5).abs() < 1e-9);
         let r = at(6.5);
-        assert_eq!((r.speed_mps, r.accel_mps2, r.phase), (0.0, 0.0, Phase::Done));
+        assert_eq!(
+            (r.speed_mps, r.accel_mps2, r.phase),
+            (0.0, 0.0, Phase::Done)
+        );
     }
 
     #[test]
@@ -412,7 +432,13 @@ mod tests {
     fn replanning_runs_the_three_phases_and_lands_on_the_target() {
         let dt = 0.001;
         let t_para = 1.8;
-        let mut g = TrajectoryGenerator::new(vec![Segment { to_mps: 3.0, over_s: 2.0 }], 0.0);
+        let mut g = TrajectoryGenerator::new(
+            vec![Segment {
+                to_mps: 3.0,
+                over_s: 2.0,
+            }],
+            0.0,
+        );
         g.set_blend_s(0.0); // the paper's instant switch
         let mut fired_at = None;
         let mut decel_at = None;
@@ -458,7 +484,13 @@ mod tests {
     #[test]
     fn the_switch_to_a_max_is_blended_smoothly() {
         let dt = 0.001;
-        let mut g = TrajectoryGenerator::new(vec![Segment { to_mps: 3.0, over_s: 2.0 }], 0.0);
+        let mut g = TrajectoryGenerator::new(
+            vec![Segment {
+                to_mps: 3.0,
+                over_s: 2.0,
+            }],
+            0.0,
+        );
         g.set_blend_s(0.3);
         let mut prev: Option<(f64, f64)> = None; // (accel, jerk)
         let mut max_jerk_step: f64 = 0.0;
@@ -476,7 +508,10 @@ mod tests {
                 prev = Some((r.accel_mps2, 0.0));
             }
             if k == 500 + 300 {
-                assert!((r.accel_mps2 - 0.8).abs() < 1e-9, "at x_bmax after the blend");
+                assert!(
+                    (r.accel_mps2 - 0.8).abs() < 1e-9,
+                    "at x_bmax after the blend"
+                );
             }
         }
         // Quintic jerk changes by 36 dv / T^3 * dt per tick = 1.35e-2; the Hermite's jerk
@@ -486,7 +521,13 @@ mod tests {
 
     #[test]
     fn without_replanning_the_flag_is_ignored() {
-        let mut g = TrajectoryGenerator::new(vec![Segment { to_mps: 3.0, over_s: 2.0 }], 0.0);
+        let mut g = TrajectoryGenerator::new(
+            vec![Segment {
+                to_mps: 3.0,
+                over_s: 2.0,
+            }],
+            0.0,
+        );
         for k in 0..1000 {
             let r = g.update(k as f64 * 0.001, 0.001, true, 1.0, 1.8, false);
             assert_eq!(r.phase, Phase::Nominal);

@@ -118,10 +118,7 @@ impl Link {
     fn recompute_inertia(&mut self) {
         self.inertia_kgm2 = match self.shape {
             Shape::Box { size_m } => box_inertia(self.mass_kg, size_m),
-            Shape::Cylinder {
-                radius_m,
-                length_m,
-            } => {
+            Shape::Cylinder { radius_m, length_m } => {
                 let i = cylinder_inertia_z(self.mass_kg, radius_m, length_m);
                 if self.shape_axis_y {
                     DVec3::new(i.x, i.z, i.y)
@@ -296,10 +293,9 @@ impl RobotDescription {
     pub fn torso_size_m(&self) -> DVec3 {
         match self.torso.shape {
             Shape::Box { size_m } => size_m,
-            Shape::Cylinder {
-                radius_m,
-                length_m,
-            } => DVec3::new(2.0 * radius_m, 2.0 * radius_m, length_m),
+            Shape::Cylinder { radius_m, length_m } => {
+                DVec3::new(2.0 * radius_m, 2.0 * radius_m, length_m)
+            }
         }
     }
 }
@@ -355,8 +351,9 @@ fn parse_link(name: &str, node: roxmltree::Node) -> Result<Link, DescriptionErro
     let com_in_link_m = origin_xyz(inertial, &format!("{what} <inertial>"))?;
     let collision = child(node, "collision")
         .ok_or_else(|| DescriptionError::Invalid(format!("{what} has no <collision>")))?;
-    let geometry = child(collision, "geometry")
-        .ok_or_else(|| DescriptionError::Invalid(format!("{what} <collision> has no <geometry>")))?;
+    let geometry = child(collision, "geometry").ok_or_else(|| {
+        DescriptionError::Invalid(format!("{what} <collision> has no <geometry>"))
+    })?;
     let shape = if let Some(b) = child(geometry, "box") {
         Shape::Box {
             size_m: parse_vec3(
@@ -437,12 +434,15 @@ mod tests {
 
     #[test]
     fn bad_urdf_names_the_element() {
-        let text = include_str!("../../assets/wlr.urdf").replace(
-            "<mass value=\"40.0\"/>",
-            "<mass value=\"-4\"/>",
+        let text = include_str!("../../assets/wlr.urdf")
+            .replace("<mass value=\"40.0\"/>", "<mass value=\"-4\"/>");
+        let e = RobotDescription::from_urdf_str(&text)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("torso") && e.contains("mass") && e.contains("(0, "),
+            "{e}"
         );
-        let e = RobotDescription::from_urdf_str(&text).unwrap_err().to_string();
-        assert!(e.contains("torso") && e.contains("mass") && e.contains("(0, "), "{e}");
         let e = RobotDescription::from_urdf_str("<robot>")
             .unwrap_err()
             .to_string();

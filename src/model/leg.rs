@@ -98,10 +98,7 @@ pub fn jacobian(p: &LegParams, q: &LegJoints) -> Mat3 {
 pub fn hip_in_wheel_m(p: &LegParams, q: &LegJoints) -> [f64; 2] {
     let (s01, c01) = q.th01_rad.sin_cos();
     let (s012, c012) = q.th012_rad().sin_cos();
-    [
-        p.l1_m * c01 + p.l2_m * c012,
-        p.l1_m * s01 + p.l2_m * s012,
-    ]
+    [p.l1_m * c01 + p.l2_m * c012, p.l1_m * s01 + p.l2_m * s012]
 }
 
 /// Eq. 10's G-hat, split into its three parts so the torque solver can weigh them separately.
@@ -347,8 +344,18 @@ mod tests {
                 let qf = generalized_forces(&p, t);
                 // Tolerance: central differences of second order with h = 1e-4 on
                 // O(1) N m torques: errors are ~1e-6; 1e-4 N m leaves room.
-                assert!((tau[0] - qf[1]).abs() < 1e-4, "tau1 {} vs {}", tau[0], qf[1]);
-                assert!((tau[1] - qf[2]).abs() < 1e-4, "tau2 {} vs {}", tau[1], qf[2]);
+                assert!(
+                    (tau[0] - qf[1]).abs() < 1e-4,
+                    "tau1 {} vs {}",
+                    tau[0],
+                    qf[1]
+                );
+                assert!(
+                    (tau[1] - qf[2]).abs() < 1e-4,
+                    "tau2 {} vs {}",
+                    tau[1],
+                    qf[2]
+                );
                 assert_eq!(tau[2], 0.0);
             }
         }
@@ -441,7 +448,12 @@ mod tests {
             let f = acc[0] + hip_force[0];
             let n = acc[1] + m * p.g_mps2 + hip_force[1];
             // Second differences with h = 1e-4 of O(1) positions: error ~1e-5 N.
-            assert!((cf.friction_n - f).abs() < 1e-3, "F {} vs {}", cf.friction_n, f);
+            assert!(
+                (cf.friction_n - f).abs() < 1e-3,
+                "F {} vs {}",
+                cf.friction_n,
+                f
+            );
             assert!((cf.normal_n - n).abs() < 1e-3, "N {} vs {}", cf.normal_n, n);
         }
     }

@@ -60,7 +60,8 @@ pub fn torso_acceleration(
     force_n: DVec3,
     moment_nm: DVec3,
 ) -> (DVec3, DVec3) {
-    let i_world = world_from_torso * DMat3::from_diagonal(p.inertia_kgm2) * world_from_torso.transpose();
+    let i_world =
+        world_from_torso * DMat3::from_diagonal(p.inertia_kgm2) * world_from_torso.transpose();
     let lin = force_n / p.mass_kg;
     let ang = i_world.inverse() * (moment_nm - angvel_radps.cross(i_world * angvel_radps));
     (lin, ang)

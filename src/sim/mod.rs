@@ -167,9 +167,11 @@ fn robot_groups() -> InteractionGroups {
 
 fn link_collider(link: &Link) -> ColliderBuilder {
     let builder = match link.shape {
-        Shape::Box { size_m } => {
-            ColliderBuilder::cuboid(size_m.x as f32 / 2.0, size_m.y as f32 / 2.0, size_m.z as f32 / 2.0)
-        }
+        Shape::Box { size_m } => ColliderBuilder::cuboid(
+            size_m.x as f32 / 2.0,
+            size_m.y as f32 / 2.0,
+            size_m.z as f32 / 2.0,
+        ),
         Shape::Cylinder { radius_m, length_m } => {
             if link.shape_axis_y {
                 // rapier's cylinders run along +y: the wheels
@@ -212,7 +214,6 @@ pub fn balanced_posture(d: &RobotDescription, hip_height_m: f64) -> ([f64; 6], f
     let (l1, l2) = (leg.crus_length_m(), leg.thigh_length_m());
     let (m1, m2) = (leg.crus.mass_kg, leg.thigh.mass_kg);
     let m_b_half = d.torso.mass_kg / 2.0;
-    let z1 = leg.hip_in_torso_m.z;
     let h = hip_height_m.min(0.999 * (l1 + l2));
     // For a hip offset `dx` ahead of the axle: absolute crus and thigh angles (knee forward).
     let ik = |dx: f64| {
@@ -245,13 +246,17 @@ pub fn balanced_posture(d: &RobotDescription, hip_height_m: f64) -> ([f64; 6], f
     // phi2 = pi/2 - beta - q_hip, phi1 = phi2 - q_knee (see control::estimator), beta = 0
     let q_hip = FRAC_PI_2 - phi2;
     let q_knee = phi2 - phi1;
-    let _ = z1;
     ([q_hip, q_knee, 0.0, q_hip, q_knee, 0.0], dx)
 }
 
 impl Sim {
     /// Builds the world with the robot standing in `pose` on `ground`.
-    pub fn new(description: &RobotDescription, ground: Ground, pose: InitialPose, params: SimParams) -> Self {
+    pub fn new(
+        description: &RobotDescription,
+        ground: Ground,
+        pose: InitialPose,
+        params: SimParams,
+    ) -> Self {
         let mut world = PhysicsWorld::new();
         world.gravity = Vec3::new(0.0, 0.0, -GRAVITY_MPS2 as f32);
         world.integration_parameters.dt = params.dt_s as f32;
@@ -345,8 +350,18 @@ impl Sim {
 
     /// The standing start used by every scenario: hips at the height that puts the torso's
     /// CoM at `torso_height_m`, balanced over the wheels, wheels touching the ground.
-    pub fn standing(description: &RobotDescription, ground: Ground, torso_height_m: f64, params: SimParams) -> Self {
-        Self::new(description, ground, Self::standing_pose(description, torso_height_m), params)
+    pub fn standing(
+        description: &RobotDescription,
+        ground: Ground,
+        torso_height_m: f64,
+        params: SimParams,
+    ) -> Self {
+        Self::new(
+            description,
+            ground,
+            Self::standing_pose(description, torso_height_m),
+            params,
+        )
     }
 
     /// The pose [`Sim::standing`] uses.
@@ -435,7 +450,8 @@ impl Sim {
     }
 
     fn axle_velocity(&self, i: usize) -> DVec3 {
-        d3(self.body(self.legs[i].wheel).translation()).into_velocity_of(self.body(self.legs[i].wheel))
+        d3(self.body(self.legs[i].wheel).translation())
+            .into_velocity_of(self.body(self.legs[i].wheel))
     }
 
     /// One physics step of `dt_s` with the commanded torques.
@@ -478,7 +494,10 @@ impl Sim {
         let finite = torso.translation().is_finite()
             && torso.linvel().is_finite()
             && torso.angvel().is_finite()
-            && self.legs.iter().all(|l| self.body(l.wheel).linvel().is_finite());
+            && self
+                .legs
+                .iter()
+                .all(|l| self.body(l.wheel).linvel().is_finite());
         if !finite {
             return Err(SimFault::NotFinite { t_s: self.time_s });
         }
@@ -544,9 +563,8 @@ impl Sim {
                     continue;
                 }
                 let ti = p.data.tangent_impulse;
-                force_on_first += force_dir1 * p.data.impulse as f64
-                    + t1 * ti[0] as f64
-                    + t2 * ti[1] as f64;
+                force_on_first +=
+                    force_dir1 * p.data.impulse as f64 + t1 * ti[0] as f64 + t2 * ti[1] as f64;
                 let world_pt = if wheel_is_first {
                     self.body(self.legs[i].wheel).position() * p.local_p1
                 } else {
@@ -584,9 +602,13 @@ impl Sim {
         let mut slip = [0.0; 2];
         for (i, leg) in self.legs.iter().enumerate() {
             let d = &self.description.legs[i];
-            for (j, (h, link)) in [(leg.thigh, &d.thigh), (leg.crus, &d.crus), (leg.wheel, &d.wheel)]
-                .into_iter()
-                .enumerate()
+            for (j, (h, link)) in [
+                (leg.thigh, &d.thigh),
+                (leg.crus, &d.crus),
+                (leg.wheel, &d.wheel),
+            ]
+            .into_iter()
+            .enumerate()
             {
                 link_poses[1 + 3 * i + j] = pose(h);
                 com += d3(self.body(h).center_of_mass()) * link.mass_kg;
@@ -630,12 +652,13 @@ impl Sim {
             if h == self.ground_collider || self.legs.iter().any(|l| l.wheel_collider == h) {
                 continue;
             }
-            if let Some(pair) = self.world.narrow_phase.contact_pair(self.ground_collider, h) {
+            if let Some(pair) = self
+                .world
+                .narrow_phase
+                .contact_pair(self.ground_collider, h)
+            {
                 if pair.has_any_active_contact() {
-                    let name = c
-                        .parent()
-                        .map(|b| self.link_name(b))
-                        .unwrap_or("a link");
+                    let name = c.parent().map(|b| self.link_name(b)).unwrap_or("a link");
                     return Err(SimFault::Fell {
                         t_s: self.time_s,
                         reason: format!("{name} touched the ground"),
