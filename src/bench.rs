@@ -37,6 +37,40 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
+/// Median time to render and read back one frame of the robot (ms), `runs` frames after a
+/// warm-up, at `width` x `height`, with the adapter used.
+pub fn render(
+    width: u32,
+    height: u32,
+    runs: usize,
+) -> Result<(f64, crate::render::AdapterSummary), crate::render::RenderError> {
+    let scenario = Scenario::from_str(
+        BENCH_SCENARIO,
+        std::path::Path::new("assets/scenarios/paper_velocity.toml"),
+        &[],
+    )
+    .expect("the shipped paper_velocity scenario is valid (tested)");
+    let mut scene = None;
+    let mut short = scenario.clone();
+    short.duration_s = 1.5;
+    crate::headless::simulate(short, |session, rec| {
+        if rec.t_s >= 1.499 && scene.is_none() {
+            scene = Some(crate::headless::scene_of(session, rec));
+        }
+    });
+    let scene = scene.expect("the run reaches 1.5 s");
+    let mut r = crate::render::Headless::new(width, height)?;
+    r.render(&scene)?; // pipelines and driver caches warm
+    let mut ms = Vec::with_capacity(runs);
+    for _ in 0..runs.max(1) {
+        let t = Instant::now();
+        let px = r.render(&scene)?;
+        std::hint::black_box(px);
+        ms.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    Ok((median(&mut ms), r.adapter.clone()))
+}
+
 /// Runs the benchmark `runs` times.
 pub fn run(runs: usize) -> BenchResult {
     let scenario = Scenario::from_str(

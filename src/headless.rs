@@ -396,6 +396,104 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     std::fs::rename(&tmp, path).map_err(err)
 }
 
+/// Requested screenshot times and image size, parsed from the command line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScreenshotPlan {
+    pub times_s: Vec<f64>,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Parses `--screenshot-at T1,T2,...` against the run's duration.
+pub fn parse_times(arg: &str, duration_s: f64) -> Result<Vec<f64>, String> {
+    let mut times = Vec::new();
+    for part in arg.split(',') {
+        let t: f64 = part
+            .trim()
+            .parse()
+            .map_err(|_| format!("--screenshot-at: `{part}` is not a time in seconds"))?;
+        if !(t.is_finite() && (0.0..=duration_s).contains(&t)) {
+            return Err(format!(
+                "--screenshot-at: {t} is out of range: allowed [0, duration_s] = [0, {duration_s}]"
+            ));
+        }
+        times.push(t);
+    }
+    times.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    times.dedup();
+    Ok(times)
+}
+
+/// Parses `--size WxH` (each in [16, 4096]).
+pub fn parse_size(arg: &str) -> Result<(u32, u32), String> {
+    let bad =
+        || format!("--size: `{arg}` is not WIDTHxHEIGHT with each in [16, 4096], e.g. 640x360");
+    let (w, h) = arg.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if !(16..=4096).contains(&w) || !(16..=4096).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+/// The file name of the frame at `t_s`: `frame_<t>.png` with t in seconds to the millisecond,
+/// e.g. `frame_1.500.png`.
+pub fn frame_name(t_s: f64) -> String {
+    format!("frame_{t_s:.3}.png")
+}
+
+/// The scene of the robot after `rec`'s tick, as the screenshots and the window draw it.
+pub fn scene_of(session: &Session, rec: &TickRecord) -> crate::scene::Scene {
+    let cfg = session.controller.config();
+    crate::scene::build(
+        &session.scenario.description,
+        &rec.truth,
+        session.sim.ground(),
+        Some(&crate::scene::FrictionView {
+            mu: cfg.slip.mu,
+            eps: cfg.slip.eps,
+            demanded: rec.control.contact_est,
+        }),
+        &crate::scene::Overlays::default(),
+        None,
+    )
+}
+
+/// A rendered frame: its simulation time and PNG bytes.
+pub type Frame = (f64, Vec<u8>);
+
+/// Runs `scenario` and renders a frame at each of `plan.times_s` (the state after the tick at
+/// that time). Returns the run and the frames as (time, PNG bytes).
+pub fn simulate_with_screenshots(
+    scenario: Scenario,
+    plan: &ScreenshotPlan,
+    renderer: &mut crate::render::Headless,
+) -> Result<(RunResult, Vec<Frame>), crate::render::RenderError> {
+    let mut frames = Vec::new();
+    let mut next = 0;
+    let mut error = None;
+    let dt = scenario.sim.dt_s;
+    let mut result = simulate(scenario, |session, rec| {
+        while next < plan.times_s.len() && rec.t_s >= plan.times_s[next] - 0.5 * dt {
+            let scene = scene_of(session, rec);
+            match renderer.render(&scene) {
+                Ok(rgba) => match crate::render::encode_png(plan.width, plan.height, &rgba) {
+                    Ok(png) => frames.push((plan.times_s[next], png)),
+                    Err(e) => error = Some(crate::render::RenderError::Readback(e)),
+                },
+                Err(e) => error = Some(e),
+            }
+            next += 1;
+        }
+    });
+    if let Some(e) = error {
+        return Err(e);
+    }
+    result.metrics.adapter = Some(serde_json::to_value(&renderer.adapter).unwrap_or_default());
+    Ok((result, frames))
+}
+
 /// Creates the output directory (checked before the run, so a bad path fails early).
 pub fn prepare_out_dir(dir: &Path) -> Result<PathBuf, OutputError> {
     std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {

@@ -2,17 +2,20 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use wlr_studio::{bench, headless, scenario::Scenario};
+use wlr_studio::{bench, headless, render, scenario::Scenario};
 
 const USAGE: &str = "\
 wlr-studio: tune the whole-body controller of a two wheel-legged robot (Xin et al. 2019)
 
 usage:
   wlr-studio run SCENARIO.toml [--set KEY=VALUE]... [--out DIR]
+                 [--screenshot-at T1,T2,...] [--size WxH]
         run a scenario headless as fast as it goes; write DIR/trace.csv and
-        DIR/metrics.json (DIR defaults to out/<scenario name>)
-  wlr-studio bench [--json] [--runs N]
-        simulation steps per second and controller time per tick (medians)
+        DIR/metrics.json (DIR defaults to out/<scenario name>); with --screenshot-at,
+        render DIR/frame_<t>.png at each time, off screen (default size 640x360)
+  wlr-studio bench [--json] [--runs N] [--render]
+        simulation steps per second and controller time per tick (medians); with
+        --render also the time to render and read back a 1280x720 frame off screen
   wlr-studio help
 
   --set KEY=VALUE   override a scenario key: a dotted key (ground.mu, gains.lambda,
@@ -56,11 +59,17 @@ fn cmd_run(args: &[String]) -> Result<ExitCode, Usage> {
     let mut scenario_path: Option<PathBuf> = None;
     let mut sets = Vec::new();
     let mut out: Option<PathBuf> = None;
+    let mut shots: Option<String> = None;
+    let mut size = (640, 360);
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
             "--set" => sets.push(value(args, &mut i, "--set")?.to_string()),
             "--out" => out = Some(PathBuf::from(value(args, &mut i, "--out")?)),
+            "--screenshot-at" => shots = Some(value(args, &mut i, "--screenshot-at")?.to_string()),
+            "--size" => {
+                size = headless::parse_size(value(args, &mut i, "--size")?).map_err(Usage)?
+            }
             a if a.starts_with("--") => return Err(Usage(format!("unknown option `{a}`"))),
             a => {
                 if scenario_path.is_some() {
@@ -79,46 +88,78 @@ fn cmd_run(args: &[String]) -> Result<ExitCode, Usage> {
             return Ok(ExitCode::from(2));
         }
     };
-    let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    if let Err(e) = headless::prepare_out_dir(&out) {
-        eprintln!("error: {e}");
-        return Ok(ExitCode::from(1));
-    }
-    let result = headless::simulate(scenario, |_, _| {});
-    let m = &result.metrics;
-    let csv = headless::trace_csv(&result.trace);
-    let json = serde_json::to_string_pretty(m).expect("metrics serialize");
-    for (name, bytes) in [
-        ("trace.csv", csv.as_bytes()),
-        ("metrics.json", json.as_bytes()),
-    ] {
-        if let Err(e) = headless::write_atomic(&out.join(name), bytes) {
+    let plan = match &shots {
+        Some(arg) => Some(headless::ScreenshotPlan {
+            times_s: headless::parse_times(arg, scenario.duration_s).map_err(Usage)?,
+            width: size.0,
+            height: size.1,
+        }),
+        None => None,
+    };
+    match run_scenario(scenario, plan.as_ref(), out) {
+        Ok(()) => Ok(ExitCode::SUCCESS),
+        Err(e) => {
             eprintln!("error: {e}");
-            return Ok(ExitCode::from(1));
+            Ok(ExitCode::from(1))
         }
     }
+}
+
+/// The run after its input was checked: renderer first (no adapter fails before anything is
+/// written), then the output folder, the run, and the files.
+fn run_scenario(
+    scenario: Scenario,
+    plan: Option<&headless::ScreenshotPlan>,
+    out: Option<PathBuf>,
+) -> Result<(), String> {
+    let mut renderer = match plan {
+        Some(p) => Some(render::Headless::new(p.width, p.height).map_err(|e| e.to_string())?),
+        None => None,
+    };
+    let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    headless::prepare_out_dir(&out).map_err(|e| e.to_string())?;
+    let (result, frames) = match (plan, renderer.as_mut()) {
+        (Some(p), Some(r)) => {
+            headless::simulate_with_screenshots(scenario, p, r).map_err(|e| e.to_string())?
+        }
+        _ => (headless::simulate(scenario, |_, _| {}), Vec::new()),
+    };
+    let m = &result.metrics;
+    let csv = headless::trace_csv(&result.trace);
+    let json = serde_json::to_string_pretty(m).map_err(|e| e.to_string())?;
+    let mut files: Vec<(String, &[u8])> = vec![
+        ("trace.csv".into(), csv.as_bytes()),
+        ("metrics.json".into(), json.as_bytes()),
+    ];
+    for (t, png) in &frames {
+        files.push((headless::frame_name(*t), png));
+    }
+    for (name, bytes) in files {
+        headless::write_atomic(&out.join(&name), bytes).map_err(|e| e.to_string())?;
+    }
     print!("{}", headless::summary(m));
-    println!(
-        "wrote {} and {}",
-        out.join("trace.csv").display(),
-        out.join("metrics.json").display()
-    );
+    println!("wrote {}", out.display());
+    if let Some(a) = &m.adapter {
+        println!("rendered {} frames with {a}", frames.len());
+    }
     if m.fell {
         eprintln!(
             "warning: {}",
             m.fault.as_deref().unwrap_or("the robot fell")
         );
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
 
 fn cmd_bench(args: &[String]) -> Result<ExitCode, Usage> {
     let mut json = false;
+    let mut with_render = false;
     let mut runs = 7;
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
             "--json" => json = true,
+            "--render" => with_render = true,
             "--runs" => {
                 let v = value(args, &mut i, "--runs")?;
                 runs = v
@@ -132,18 +173,31 @@ fn cmd_bench(args: &[String]) -> Result<ExitCode, Usage> {
         i += 1;
     }
     let r = bench::run(runs);
+    let rendered = if with_render {
+        match bench::render(1280, 720, runs.max(5)) {
+            Ok(x) => Some(x),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Ok(ExitCode::from(1));
+            }
+        }
+    } else {
+        None
+    };
     if json {
-        println!(
-            "{}",
-            serde_json::json!({
-                "steps_per_s": r.steps_per_s,
-                "controller_tick_ns": r.controller_tick_ns,
-                "steps_per_s_min": r.steps_per_s_min,
-                "steps_per_s_max": r.steps_per_s_max,
-                "runs": r.runs,
-                "steps_per_run": r.steps_per_run,
-            })
-        );
+        let mut v = serde_json::json!({
+            "steps_per_s": r.steps_per_s,
+            "controller_tick_ns": r.controller_tick_ns,
+            "steps_per_s_min": r.steps_per_s_min,
+            "steps_per_s_max": r.steps_per_s_max,
+            "runs": r.runs,
+            "steps_per_run": r.steps_per_run,
+        });
+        if let Some((ms, adapter)) = &rendered {
+            v["render_1280x720_ms"] = serde_json::json!(ms);
+            v["adapter"] = serde_json::to_value(adapter).unwrap_or_default();
+        }
+        println!("{v}");
     } else {
         println!(
             "simulation with controller: {:.0} steps/s (median of {} runs of {} steps; min {:.0}, max {:.0})",
@@ -153,6 +207,12 @@ fn cmd_bench(args: &[String]) -> Result<ExitCode, Usage> {
             "controller alone: {:.0} ns per tick (median)",
             r.controller_tick_ns
         );
+        if let Some((ms, a)) = &rendered {
+            println!(
+                "render and read back 1280x720: {ms:.1} ms (median; {} via {}, {})",
+                a.name, a.backend, a.device_type
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -270,3 +270,85 @@ fn bench_prints_json_with_both_numbers() {
     assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
     assert!(v["controller_tick_ns"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn screenshots_are_written_deterministically_with_the_adapter_named() {
+    let mut pngs = Vec::new();
+    for k in 0..2 {
+        let (code, err, out) = run_text(
+            &format!("shots{k}"),
+            GOOD,
+            &["--screenshot-at", "0,0.25", "--size", "320x180"],
+        );
+        assert_eq!(code, 0, "{err}");
+        let a = std::fs::read(out.join("frame_0.000.png")).unwrap();
+        let b = std::fs::read(out.join("frame_0.250.png")).unwrap();
+        assert_ne!(a, b, "the robot moved between the frames");
+        let img = image::load_from_memory(&a).unwrap();
+        assert_eq!((img.width(), img.height()), (320, 180));
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap())
+                .unwrap();
+        for key in ["name", "backend", "device_type"] {
+            assert!(
+                m["adapter"][key].is_string(),
+                "metrics.json adapter lacks {key}: {}",
+                m["adapter"]
+            );
+        }
+        pngs.push((a, b));
+    }
+    assert!(pngs[0] == pngs[1], "two runs wrote different PNGs");
+}
+
+#[test]
+fn bad_screenshot_options_are_refused() {
+    assert_refused(
+        "shot-late",
+        GOOD,
+        &["--screenshot-at", "5"],
+        &["--screenshot-at", "[0, 0.3]"],
+    );
+    assert_refused(
+        "shot-nan",
+        GOOD,
+        &["--screenshot-at", "abc"],
+        &["--screenshot-at", "not a time"],
+    );
+    assert_refused(
+        "size",
+        GOOD,
+        &["--screenshot-at", "0", "--size", "10x10"],
+        &["--size", "[16, 4096]"],
+    );
+}
+
+/// With no adapter at all (a backend that does not exist here), a clear error, a non-zero
+/// exit and nothing written.
+#[test]
+fn no_adapter_fails_cleanly() {
+    let dir = tmp("noadapter");
+    let file = dir.join("s.toml");
+    std::fs::write(&file, GOOD).unwrap();
+    let out = dir.join("out");
+    let o = Command::new(BIN)
+        .env("WGPU_BACKEND", "metal")
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--screenshot-at",
+            "0",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("no graphics adapter") && err.contains("mesa-vulkan-drivers"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!out.exists());
+}

@@ -1,0 +1,756 @@
+//! The wgpu renderer: draws a [`Scene`] (the second rendering stage) into any colour target,
+//! and off screen into an image for screenshots. Pipelines are made once; each frame uploads
+//! one uniform block and the instance data. The WGSL lives in `shaders/scene.wgsl`.
+//!
+//! Off screen it picks an adapter by itself: a GPU if there is one, else a software adapter
+//! (lavapipe through Vulkan, llvmpipe through GL).
+
+pub mod aa;
+pub mod mesh;
+
+use crate::scene::{Primitive, Scene, MAX_PATCHES};
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3, Vec4};
+use wgpu::util::DeviceExt;
+
+const SHADER: &str = include_str!("../../shaders/scene.wgsl");
+
+/// What went wrong with the GPU.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum RenderError {
+    #[error(
+        "no graphics adapter found ({0}); with no GPU install a software driver: Debian's \
+         mesa-vulkan-drivers (lavapipe) or libgl1-mesa-dri and libegl-mesa0 (llvmpipe)"
+    )]
+    NoAdapter(String),
+    #[error("the graphics device could not be opened: {0}")]
+    Device(String),
+    #[error("reading the rendered image back failed: {0}")]
+    Readback(String),
+}
+
+/// The adapter in use, for the metrics and the status bar.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct AdapterSummary {
+    pub name: String,
+    pub backend: String,
+    pub device_type: String,
+}
+
+impl AdapterSummary {
+    pub fn of(adapter: &wgpu::Adapter) -> Self {
+        let i = adapter.get_info();
+        AdapterSummary {
+            name: i.name,
+            backend: format!("{:?}", i.backend),
+            device_type: format!("{:?}", i.device_type),
+        }
+    }
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+struct FrameUniform {
+    clip_from_world: [[f32; 4]; 4],
+    shadow_from_world: [[f32; 4]; 4],
+    eye: [f32; 4],
+    light_dir: [f32; 4],
+    light_color: [f32; 4],
+    ambient: [f32; 4],
+    ground_color: [f32; 4],
+    sky_color: [f32; 4],
+    counts: [f32; 4],
+    patch_range: [[f32; 4]; MAX_PATCHES],
+    patch_color: [[f32; 4]; MAX_PATCHES],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+struct Instance {
+    model: [[f32; 4]; 4],
+    color: [f32; 4],
+}
+
+struct Mesh {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    count: u32,
+}
+
+/// Meshes in the order of [`mesh_index`].
+const MESH_COUNT: usize = 5;
+const GROUND_MESH: usize = 4;
+
+fn mesh_index(p: &Primitive) -> usize {
+    match p {
+        Primitive::Box { .. } => 0,
+        Primitive::Cylinder { .. } => 1,
+        Primitive::Sphere { .. } => 2,
+        Primitive::Cone { .. } => 3,
+    }
+}
+
+fn unit_scale(p: &Primitive) -> Vec3 {
+    match *p {
+        Primitive::Box { half_extents } => half_extents,
+        Primitive::Cylinder {
+            radius,
+            half_length,
+        } => Vec3::new(radius, radius, half_length),
+        Primitive::Sphere { radius } => Vec3::splat(radius),
+        Primitive::Cone { radius, height } => Vec3::new(radius, radius, height),
+    }
+}
+
+/// The planar shadow projection onto z = `height` along `light_dir`.
+pub fn shadow_matrix(light_dir: Vec3, height: f32) -> Mat4 {
+    let l = if light_dir.z.abs() < 1e-3 {
+        Vec3::new(light_dir.x, light_dir.y, -1e-3)
+    } else {
+        light_dir
+    };
+    // P' = P - L (P.z - h) / L.z
+    Mat4::from_cols(
+        Vec4::new(1.0, 0.0, 0.0, 0.0),
+        Vec4::new(0.0, 1.0, 0.0, 0.0),
+        Vec4::new(-l.x / l.z, -l.y / l.z, 0.0, 0.0),
+        Vec4::new(l.x / l.z * height, l.y / l.z * height, height, 1.0),
+    )
+}
+
+/// Pipelines, meshes and buffers for one colour format, depth format and sample count.
+pub struct Renderer {
+    solid: wgpu::RenderPipeline,
+    translucent: wgpu::RenderPipeline,
+    shadow: wgpu::RenderPipeline,
+    ground: wgpu::RenderPipeline,
+    uniform: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    meshes: Vec<Mesh>,
+    instances: wgpu::Buffer,
+    instance_capacity: usize,
+    /// Whether the depth format has a stencil (used to draw each shadow pixel once).
+    stencil: bool,
+}
+
+/// The depth format off screen: with a stencil, so overlapping shadows darken once.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
+
+impl Renderer {
+    /// Builds the pipelines for targets of `color_format`, depth `depth_format` and
+    /// `sample_count` samples.
+    pub fn new(
+        device: &wgpu::Device,
+        color_format: wgpu::TextureFormat,
+        depth_format: wgpu::TextureFormat,
+        sample_count: u32,
+    ) -> Self {
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("scene.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+        });
+        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame"),
+            layout: &bgl,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform.as_entire_binding(),
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("scene"),
+            bind_group_layouts: &[Some(&bgl)],
+            immediate_size: 0,
+        });
+        let stencil = depth_format.has_stencil_aspect();
+        let vertex_layouts = [
+            Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<mesh::Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+            }),
+            Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Instance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &wgpu::vertex_attr_array![2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4],
+            }),
+        ];
+        let blend = Some(wgpu::BlendState::ALPHA_BLENDING);
+        let make = |label: &str,
+                    vs: &str,
+                    fs: &str,
+                    depth_write: bool,
+                    blend: Option<wgpu::BlendState>,
+                    cull: bool,
+                    stencil_state: wgpu::StencilState| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers: &vertex_layouts,
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: if cull { Some(wgpu::Face::Back) } else { None },
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: depth_format,
+                    depth_write_enabled: Some(depth_write),
+                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                    stencil: stencil_state,
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: sample_count,
+                    mask: !0,
+                    alpha_to_coverage_enabled: false,
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: color_format,
+                        blend,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let shadow_stencil = if stencil {
+            let face = wgpu::StencilFaceState {
+                compare: wgpu::CompareFunction::Equal,
+                fail_op: wgpu::StencilOperation::Keep,
+                depth_fail_op: wgpu::StencilOperation::Keep,
+                pass_op: wgpu::StencilOperation::IncrementClamp,
+            };
+            wgpu::StencilState {
+                front: face,
+                back: face,
+                read_mask: 0xff,
+                write_mask: 0xff,
+            }
+        } else {
+            wgpu::StencilState::default()
+        };
+        let solid = make(
+            "solid",
+            "vs_solid",
+            "fs_solid",
+            true,
+            None,
+            true,
+            Default::default(),
+        );
+        let translucent = make(
+            "translucent",
+            "vs_solid",
+            "fs_solid",
+            false,
+            blend,
+            false,
+            Default::default(),
+        );
+        let shadow = make(
+            "shadow",
+            "vs_shadow",
+            "fs_shadow",
+            false,
+            blend,
+            false,
+            shadow_stencil,
+        );
+        let ground = make(
+            "ground",
+            "vs_ground",
+            "fs_ground",
+            true,
+            None,
+            false,
+            Default::default(),
+        );
+        let upload = |m: mesh::MeshData| Mesh {
+            vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("vertices"),
+                contents: bytemuck::cast_slice(&m.vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            }),
+            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("indices"),
+                contents: bytemuck::cast_slice(&m.indices),
+                usage: wgpu::BufferUsages::INDEX,
+            }),
+            count: m.indices.len() as u32,
+        };
+        let meshes = vec![
+            upload(mesh::cube()),
+            upload(mesh::cylinder(40)),
+            upload(mesh::sphere(16, 24)),
+            upload(mesh::cone(32)),
+            upload(mesh::ground_quad()),
+        ];
+        let instance_capacity = 256;
+        let instances = Self::instance_buffer(device, instance_capacity);
+        Renderer {
+            solid,
+            translucent,
+            shadow,
+            ground,
+            uniform,
+            bind_group,
+            meshes,
+            instances,
+            instance_capacity,
+            stencil,
+        }
+    }
+
+    fn instance_buffer(device: &wgpu::Device, capacity: usize) -> wgpu::Buffer {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("instances"),
+            size: (capacity * std::mem::size_of::<Instance>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// Uploads the frame's data; call before [`Renderer::draw`] in the same submission.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        aspect: f32,
+    ) -> DrawList {
+        let eye = scene.camera.eye();
+        let mut u = FrameUniform {
+            clip_from_world: scene.camera.view_proj(aspect).to_cols_array_2d(),
+            shadow_from_world: shadow_matrix(scene.light_dir, 0.002).to_cols_array_2d(),
+            eye: eye.extend(1.0).to_array(),
+            light_dir: scene.light_dir.extend(0.0).to_array(),
+            light_color: scene.light_color.extend(1.0).to_array(),
+            ambient: scene.ambient.extend(1.0).to_array(),
+            ground_color: scene.ground_color,
+            sky_color: scene.sky_color,
+            counts: [
+                scene.patches.len().min(MAX_PATCHES) as f32,
+                // the flat ground's lighting: ambient plus the sun on a +z normal
+                scene.ambient.x + scene.light_color.x * (-scene.light_dir.z).max(0.0),
+                0.0,
+                0.0,
+            ],
+            patch_range: [[0.0; 4]; MAX_PATCHES],
+            patch_color: [[0.0; 4]; MAX_PATCHES],
+        };
+        for (i, p) in scene.patches.iter().take(MAX_PATCHES).enumerate() {
+            u.patch_range[i] = [p.from_x_m, p.to_x_m, 0.0, 0.0];
+            u.patch_color[i] = p.color;
+        }
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
+
+        // instances grouped: ground, opaque by mesh, translucent by mesh
+        let mut opaque: [Vec<Instance>; MESH_COUNT] = Default::default();
+        let mut clear: [Vec<Instance>; MESH_COUNT] = Default::default();
+        let mut shadow_casters: [Vec<Instance>; MESH_COUNT] = Default::default();
+        for s in &scene.solids {
+            let model = s.world_from_local * Mat4::from_scale(unit_scale(&s.primitive));
+            let inst = Instance {
+                model: model.to_cols_array_2d(),
+                color: s.color,
+            };
+            let k = mesh_index(&s.primitive);
+            if s.translucent {
+                clear[k].push(inst);
+            } else {
+                opaque[k].push(inst);
+            }
+            if s.casts_shadow {
+                shadow_casters[k].push(inst);
+            }
+        }
+        let ground_model =
+            Mat4::from_translation(Vec3::new(scene.camera.target.x, scene.camera.target.y, 0.0))
+                * Mat4::from_scale(Vec3::new(60.0, 60.0, 1.0));
+        let mut all = vec![Instance {
+            model: ground_model.to_cols_array_2d(),
+            color: scene.ground_color,
+        }];
+        let mut list = DrawList { batches: vec![] };
+        list.batches.push(Batch {
+            pass: Pass::Ground,
+            mesh: GROUND_MESH,
+            first: 0,
+            count: 1,
+        });
+        for (pass, groups) in [
+            (Pass::Solid, &opaque),
+            (Pass::Shadow, &shadow_casters),
+            (Pass::Translucent, &clear),
+        ] {
+            for (k, g) in groups.iter().enumerate() {
+                if g.is_empty() {
+                    continue;
+                }
+                list.batches.push(Batch {
+                    pass,
+                    mesh: k,
+                    first: all.len() as u32,
+                    count: g.len() as u32,
+                });
+                all.extend_from_slice(g);
+            }
+        }
+        if all.len() > self.instance_capacity {
+            self.instance_capacity = all.len().next_power_of_two();
+            self.instances = Self::instance_buffer(device, self.instance_capacity);
+        }
+        queue.write_buffer(&self.instances, 0, bytemuck::cast_slice(&all));
+        list
+    }
+
+    /// Records the draws of `list` (from [`Renderer::prepare`]) into an open render pass.
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, list: &DrawList) {
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_vertex_buffer(1, self.instances.slice(..));
+        if self.stencil {
+            pass.set_stencil_reference(0);
+        }
+        for b in &list.batches {
+            let pipeline = match b.pass {
+                Pass::Ground => &self.ground,
+                Pass::Solid => &self.solid,
+                Pass::Shadow => &self.shadow,
+                Pass::Translucent => &self.translucent,
+            };
+            pass.set_pipeline(pipeline);
+            let m = &self.meshes[b.mesh];
+            pass.set_vertex_buffer(0, m.vertices.slice(..));
+            pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..m.count, 0, b.first..b.first + b.count);
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pass {
+    Ground,
+    Solid,
+    Shadow,
+    Translucent,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Batch {
+    pass: Pass,
+    mesh: usize,
+    first: u32,
+    count: u32,
+}
+
+/// The draws of one frame, in order.
+pub struct DrawList {
+    batches: Vec<Batch>,
+}
+
+/// An off-screen renderer: its own device, a colour and depth target of a fixed size, and a
+/// read-back buffer. Anti-aliasing is [`aa::smooth_edges`] on the read-back pixels.
+pub struct Headless {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    renderer: Renderer,
+    pub adapter: AdapterSummary,
+    width: u32,
+    height: u32,
+    depth: wgpu::TextureView,
+    output: wgpu::Texture,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+}
+
+/// Colour format off screen: sRGB, as PNG stores it.
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+impl Headless {
+    /// Opens an adapter (a GPU, else a software one) and makes targets of `width` x `height`.
+    pub fn new(width: u32, height: u32) -> Result<Self, RenderError> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle().with_env());
+        let adapter = pollster::block_on(Self::pick_adapter(&instance))?;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("wlr-studio headless"),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            ..Default::default()
+        }))
+        .map_err(|e| RenderError::Device(e.to_string()))?;
+        let renderer = Renderer::new(&device, COLOR_FORMAT, DEPTH_FORMAT, 1);
+        let tex = |format, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: None,
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let depth = tex(DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT)
+            .create_view(&Default::default());
+        let output = tex(
+            COLOR_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded_row = (width * 4).div_ceil(align) * align;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: (padded_row * height) as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Ok(Headless {
+            adapter: AdapterSummary::of(&adapter),
+            device,
+            queue,
+            renderer,
+            width,
+            height,
+            depth,
+            output,
+            readback,
+            padded_row,
+        })
+    }
+
+    async fn pick_adapter(instance: &wgpu::Instance) -> Result<wgpu::Adapter, RenderError> {
+        let mut why = String::new();
+        for fallback in [false, true] {
+            match instance
+                .request_adapter(&wgpu::RequestAdapterOptions {
+                    power_preference: wgpu::PowerPreference::HighPerformance,
+                    force_fallback_adapter: fallback,
+                    compatible_surface: None,
+                    apply_limit_buckets: false,
+                })
+                .await
+            {
+                Ok(a) => return Ok(a),
+                Err(e) => why = e.to_string(),
+            }
+        }
+        // Last resort: any adapter the instance lists (a CPU one counts).
+        let all = instance.enumerate_adapters(wgpu::Backends::all()).await;
+        all.into_iter().next().ok_or(RenderError::NoAdapter(why))
+    }
+
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// Renders `scene` and returns the image as tightly packed RGBA8 (sRGB), top row first.
+    pub fn render(&mut self, scene: &Scene) -> Result<Vec<u8>, RenderError> {
+        let list = self.renderer.prepare(
+            &self.device,
+            &self.queue,
+            scene,
+            self.width as f32 / self.height as f32,
+        );
+        let output_view = self.output.create_view(&Default::default());
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        {
+            let sky = scene.sky_color;
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("scene"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &output_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: sky[0] as f64,
+                            g: sky[1] as f64,
+                            b: sky[2] as f64,
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            self.renderer.draw(&mut pass, &list);
+        }
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.output,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.queue.submit([enc.finish()]);
+        let slice = self.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| RenderError::Readback(e.to_string()))?
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        let mut out = Vec::with_capacity((self.width * self.height * 4) as usize);
+        {
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            for row in 0..self.height as usize {
+                let start = row * self.padded_row as usize;
+                out.extend_from_slice(&data[start..start + self.width as usize * 4]);
+            }
+        }
+        self.readback.unmap();
+        let region = solids_screen_box(scene, self.width, self.height);
+        aa::smooth_edges(self.width as usize, self.height as usize, &mut out, region);
+        Ok(out)
+    }
+}
+
+/// The screen rectangle (pixels) that holds every solid of `scene`, from the corners of each
+/// solid's bounding box; `None` if a corner is behind the camera (then the whole image).
+pub fn solids_screen_box(scene: &Scene, width: u32, height: u32) -> Option<aa::Rect> {
+    let vp = scene.camera.view_proj(width as f32 / height as f32);
+    let (mut lo, mut hi) = (
+        glam::Vec2::splat(f32::INFINITY),
+        glam::Vec2::splat(f32::NEG_INFINITY),
+    );
+    for s in &scene.solids {
+        let (a, b) = match s.primitive {
+            Primitive::Cone { .. } => (Vec3::new(-1.0, -1.0, 0.0), Vec3::ONE),
+            _ => (-Vec3::ONE, Vec3::ONE),
+        };
+        let m = vp * s.world_from_local * Mat4::from_scale(unit_scale(&s.primitive));
+        for k in 0..8 {
+            let c = Vec3::new(
+                if k & 1 == 0 { a.x } else { b.x },
+                if k & 2 == 0 { a.y } else { b.y },
+                if k & 4 == 0 { a.z } else { b.z },
+            );
+            let p = m * c.extend(1.0);
+            if p.w <= 1e-4 {
+                return None;
+            }
+            let ndc = p.truncate() / p.w;
+            let px = glam::Vec2::new(
+                (ndc.x * 0.5 + 0.5) * width as f32,
+                (0.5 - ndc.y * 0.5) * height as f32,
+            );
+            lo = lo.min(px);
+            hi = hi.max(px);
+        }
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        return Some(aa::Rect {
+            x0: 0,
+            y0: 0,
+            x1: 0,
+            y1: 0,
+        });
+    }
+    let clamp = |v: f32, max: u32| (v.max(0.0) as usize).min(max as usize);
+    Some(aa::Rect {
+        x0: clamp(lo.x.floor() - 2.0, width),
+        y0: clamp(lo.y.floor() - 2.0, height),
+        x1: clamp(hi.x.ceil() + 2.0, width),
+        y1: clamp(hi.y.ceil() + 2.0, height),
+    })
+}
+
+/// Encodes RGBA8 pixels as PNG bytes (deterministic: same pixels, same bytes).
+pub fn encode_png(width: u32, height: u32, rgba: &[u8]) -> Result<Vec<u8>, String> {
+    let mut out = Vec::new();
+    {
+        use image::ImageEncoder;
+        image::codecs::png::PngEncoder::new(&mut out)
+            .write_image(rgba, width, height, image::ExtendedColorType::Rgba8)
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shadow_matrix_projects_along_the_light_onto_the_plane() {
+        let l = Vec3::new(0.3, 0.4, -1.0).normalize();
+        let m = shadow_matrix(l, 0.0);
+        let p = Vec3::new(1.0, 2.0, 3.0);
+        let q = m.transform_point3(p);
+        assert!(q.z.abs() < 1e-6);
+        // q - p is parallel to the light
+        assert!((q - p).normalize().dot(l) > 0.9999);
+    }
+}

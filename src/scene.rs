@@ -1,0 +1,502 @@
+//! Plain draw data: what the renderer draws, built from the simulation's state. The first of
+//! the two rendering stages (MuJoCo's `mjv_updateScene`): no GPU types here, and the renderer
+//! never reads physics.
+//!
+//! Frames: world x forward, y left, z up; metres.
+
+use crate::model::description::{RobotDescription, Shape};
+use crate::model::leg::ContactForce;
+use crate::sim::{Ground, Truth};
+use glam::{Mat4, Quat, Vec3};
+
+/// Linear RGBA in [0, 1].
+pub type Rgba = [f32; 4];
+
+/// A solid primitive. Unit meshes scaled by the renderer: boxes by their half extents,
+/// cylinders along their local z, cones with the apex at local +z.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Primitive {
+    Box {
+        half_extents: Vec3,
+    },
+    Cylinder {
+        radius: f32,
+        half_length: f32,
+    },
+    Sphere {
+        radius: f32,
+    },
+    /// Apex at `height` along local +z, base of `radius` at local z = 0.
+    Cone {
+        radius: f32,
+        height: f32,
+    },
+}
+
+/// One solid in the world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Solid {
+    pub primitive: Primitive,
+    pub world_from_local: Mat4,
+    pub color: Rgba,
+    /// Drawn after the opaque solids, blended, without writing depth (friction cones).
+    pub translucent: bool,
+    /// Casts a planar shadow on the ground.
+    pub casts_shadow: bool,
+}
+
+/// A friction patch on the ground, tinted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundPatch {
+    pub from_x_m: f32,
+    pub to_x_m: f32,
+    pub color: Rgba,
+}
+
+/// The camera: orbiting `target` at `distance_m`, looking along yaw (about +z, 0 looks along
+/// +x) and pitched down by `pitch_rad`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    pub target: Vec3,
+    pub yaw_rad: f32,
+    pub pitch_rad: f32,
+    pub distance_m: f32,
+    pub fov_y_rad: f32,
+}
+
+impl Camera {
+    /// The paper's side view (Fig. 5-6): from the robot's right, slightly above, robot moving
+    /// to the right of the picture.
+    pub fn side_view(target: Vec3) -> Self {
+        Camera {
+            target,
+            yaw_rad: std::f32::consts::FRAC_PI_2,
+            pitch_rad: 0.10,
+            distance_m: 3.1,
+            fov_y_rad: 40f32.to_radians(),
+        }
+    }
+
+    /// The direction the camera looks in: yaw about +z from +x, pitched down by `pitch_rad`.
+    pub fn forward(&self) -> Vec3 {
+        let (sy, cy) = self.yaw_rad.sin_cos();
+        let (sp, cp) = self.pitch_rad.sin_cos();
+        Vec3::new(cy * cp, sy * cp, -sp)
+    }
+
+    /// Where the camera sits.
+    pub fn eye(&self) -> Vec3 {
+        self.target - self.distance_m * self.forward()
+    }
+
+    /// view_from_world.
+    pub fn view(&self) -> Mat4 {
+        glam::camera::rh::view::look_at_mat4(self.eye(), self.target, Vec3::Z)
+    }
+
+    /// clip_from_world for an image of `aspect` = width / height.
+    pub fn view_proj(&self, aspect: f32) -> Mat4 {
+        glam::camera::rh::proj::directx::perspective(self.fov_y_rad, aspect, 0.05, 200.0)
+            * self.view()
+    }
+
+    /// Orbit by the given angles (rad); pitch kept between -10 and 85 degrees.
+    pub fn orbit(&mut self, d_yaw_rad: f32, d_pitch_rad: f32) {
+        self.yaw_rad += d_yaw_rad;
+        self.pitch_rad = (self.pitch_rad + d_pitch_rad).clamp(-0.17, 1.48);
+    }
+
+    /// Zoom by a factor (> 1 moves away), kept between 0.5 m and 50 m.
+    pub fn zoom(&mut self, factor: f32) {
+        self.distance_m = (self.distance_m * factor).clamp(0.5, 50.0);
+    }
+
+    /// Pan the target in the view plane by fractions of the distance.
+    pub fn pan(&mut self, right: f32, up: f32) {
+        let v = self.view().inverse();
+        let r = v.x_axis.truncate();
+        let u = v.y_axis.truncate();
+        self.target += (r * right + u * up) * self.distance_m;
+    }
+}
+
+/// Everything the renderer draws.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    pub camera: Camera,
+    /// Direction the light travels (towards the ground), normalised.
+    pub light_dir: Vec3,
+    pub light_color: Vec3,
+    pub ambient: Vec3,
+    pub solids: Vec<Solid>,
+    /// Ground colour and the tinted friction patches (at most [`MAX_PATCHES`] are drawn).
+    pub ground_color: Rgba,
+    pub patches: Vec<GroundPatch>,
+    pub sky_color: Rgba,
+}
+
+/// Most friction patches the ground shader tints.
+pub const MAX_PATCHES: usize = 8;
+
+/// What the picture should show beyond the robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Overlays {
+    pub contact_forces: bool,
+    pub friction_cones: bool,
+    pub com: bool,
+    /// Newtons per metre of arrow.
+    pub force_scale_n_per_m: f32,
+}
+
+impl Default for Overlays {
+    fn default() -> Self {
+        Overlays {
+            contact_forces: true,
+            friction_cones: true,
+            com: true,
+            force_scale_n_per_m: 400.0,
+        }
+    }
+}
+
+/// The friction state the cones are coloured by.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrictionView {
+    /// The predictor's mu and eps.
+    pub mu: f64,
+    pub eps: f64,
+    /// The controller's demanded contact force per wheel (Eq. 11).
+    pub demanded: [ContactForce; 2],
+}
+
+/// Colours used by the scene, linear RGB.
+pub mod palette {
+    use super::Rgba;
+    pub const TORSO: Rgba = [0.16, 0.32, 0.62, 1.0];
+    pub const THIGH: Rgba = [0.78, 0.78, 0.80, 1.0];
+    pub const CRUS: Rgba = [0.62, 0.63, 0.66, 1.0];
+    pub const WHEEL: Rgba = [0.06, 0.06, 0.07, 1.0];
+    pub const SPOKE: Rgba = [0.95, 0.62, 0.08, 1.0];
+    pub const HUB: Rgba = [0.55, 0.55, 0.58, 1.0];
+    pub const NORMAL_FORCE: Rgba = [0.10, 0.45, 0.95, 1.0];
+    pub const FRICTION_FORCE: Rgba = [0.95, 0.20, 0.55, 1.0];
+    pub const COM: Rgba = [0.98, 0.85, 0.10, 1.0];
+    pub const COM_SHADOW: Rgba = [0.70, 0.55, 0.02, 1.0];
+    pub const SUPPORT: Rgba = [0.10, 0.75, 0.35, 1.0];
+    pub const GROUND: Rgba = [0.62, 0.64, 0.60, 1.0];
+    pub const ICE: Rgba = [0.55, 0.80, 1.00, 1.0];
+    pub const SKY: Rgba = [0.80, 0.86, 0.93, 1.0];
+}
+
+fn pose_matrix(pos: Vec3, rot: Quat) -> Mat4 {
+    Mat4::from_rotation_translation(rot, pos)
+}
+
+fn solid(primitive: Primitive, world_from_local: Mat4, color: Rgba) -> Solid {
+    Solid {
+        primitive,
+        world_from_local,
+        color,
+        translucent: false,
+        casts_shadow: true,
+    }
+}
+
+/// Linear blend from green (far inside the cone) to red (at or past mu - eps).
+pub fn margin_color(ratio: f64, limit: f64) -> Rgba {
+    let u = if limit > 0.0 {
+        (ratio / limit).clamp(0.0, 1.0) as f32
+    } else {
+        1.0
+    };
+    // green -> yellow -> red
+    let (r, g) = if u < 0.5 {
+        (2.0 * u, 1.0)
+    } else {
+        (1.0, 2.0 * (1.0 - u))
+    };
+    [0.9 * r + 0.05, 0.8 * g + 0.05, 0.08, 0.30]
+}
+
+/// A rotation taking local +z onto `dir` (normalised, non-zero).
+fn z_to(dir: Vec3) -> Quat {
+    Quat::from_rotation_arc(Vec3::Z, dir.normalize())
+}
+
+/// An arrow from `from` along `vec` (m): shaft cylinder and cone head.
+fn arrow(out: &mut Vec<Solid>, from: Vec3, vec: Vec3, radius: f32, color: Rgba) {
+    let len = vec.length();
+    if len < 1e-4 {
+        return;
+    }
+    let dir = vec / len;
+    let head = (radius * 4.0).min(0.5 * len);
+    let shaft = len - head;
+    let rot = z_to(dir);
+    out.push(solid(
+        Primitive::Cylinder {
+            radius,
+            half_length: 0.5 * shaft,
+        },
+        pose_matrix(from + dir * (0.5 * shaft), rot),
+        color,
+    ));
+    out.push(solid(
+        Primitive::Cone {
+            radius: radius * 2.4,
+            height: head,
+        },
+        pose_matrix(from + dir * shaft, rot),
+        color,
+    ));
+}
+
+/// Builds the scene of the robot in `truth` on `ground`, the camera following the robot in
+/// the paper's side view unless `camera` is given.
+pub fn build(
+    description: &RobotDescription,
+    truth: &Truth,
+    ground: &Ground,
+    friction: Option<&FrictionView>,
+    overlays: &Overlays,
+    camera: Option<Camera>,
+) -> Scene {
+    let mut solids = Vec::with_capacity(48);
+    let (torso_pos, torso_rot) = truth.link_poses[0];
+    let torso_m = pose_matrix(torso_pos.as_vec3(), torso_rot.as_quat());
+    let link_local = |link: &crate::model::description::Link| -> (Primitive, Mat4) {
+        let (prim, rot) = match link.shape {
+            Shape::Box { size_m } => (
+                Primitive::Box {
+                    half_extents: (size_m * 0.5).as_vec3(),
+                },
+                Quat::IDENTITY,
+            ),
+            Shape::Cylinder { radius_m, length_m } => (
+                Primitive::Cylinder {
+                    radius: radius_m as f32,
+                    half_length: (length_m * 0.5) as f32,
+                },
+                if link.shape_axis_y {
+                    Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)
+                } else {
+                    Quat::IDENTITY
+                },
+            ),
+        };
+        (
+            prim,
+            Mat4::from_rotation_translation(rot, link.shape_origin_m.as_vec3()),
+        )
+    };
+    let (p, local) = link_local(&description.torso);
+    solids.push(solid(p, torso_m * local, palette::TORSO));
+    for (i, leg) in description.legs.iter().enumerate() {
+        for (j, (link, color)) in [
+            (&leg.thigh, palette::THIGH),
+            (&leg.crus, palette::CRUS),
+            (&leg.wheel, palette::WHEEL),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let (pos, rot) = truth.link_poses[1 + 3 * i + j];
+            let world = pose_matrix(pos.as_vec3(), rot.as_quat());
+            let (p, local) = link_local(link);
+            solids.push(solid(p, world * local, color));
+            if j == 2 {
+                // spokes: two crossed bars just outside each face, turning with the wheel
+                let r = leg.wheel_radius_m() as f32;
+                let half_w = match link.shape {
+                    Shape::Cylinder { length_m, .. } => (length_m * 0.5) as f32,
+                    Shape::Box { size_m } => (size_m.y * 0.5) as f32,
+                };
+                for side in [-1.0f32, 1.0] {
+                    for k in 0..2 {
+                        let a = k as f32 * std::f32::consts::FRAC_PI_2;
+                        let bar = Mat4::from_rotation_y(a)
+                            * Mat4::from_translation(Vec3::new(0.0, side * (half_w + 0.004), 0.0));
+                        solids.push(solid(
+                            Primitive::Box {
+                                half_extents: Vec3::new(0.92 * r, 0.004, 0.018),
+                            },
+                            world * bar,
+                            palette::SPOKE,
+                        ));
+                    }
+                    solids.push(solid(
+                        Primitive::Cylinder {
+                            radius: 0.035,
+                            half_length: 0.006,
+                        },
+                        world
+                            * Mat4::from_rotation_translation(
+                                Quat::from_rotation_x(std::f32::consts::FRAC_PI_2),
+                                Vec3::new(0.0, side * (half_w + 0.008), 0.0),
+                            ),
+                        palette::HUB,
+                    ));
+                }
+            }
+        }
+    }
+
+    for (w, c) in truth.contacts.iter().enumerate() {
+        if !c.in_contact || c.normal_n <= 0.0 {
+            continue;
+        }
+        let (axle, _) = truth.link_poses[3 + 3 * w];
+        let at = Vec3::new(
+            if c.point_x_m.is_finite() {
+                c.point_x_m as f32
+            } else {
+                axle.x as f32
+            },
+            axle.y as f32,
+            0.0,
+        );
+        // overlays sit just outside the wheel's face, so the wheel does not hide them
+        let outward = Vec3::new(0.0, axle.y.signum() as f32 * 0.05, 0.0);
+        if overlays.friction_cones {
+            if let Some(f) = friction {
+                let d = &f.demanded[w];
+                let ratio = if d.normal_n > 0.0 {
+                    d.friction_n.abs() / d.normal_n
+                } else {
+                    f64::INFINITY
+                };
+                // tall enough to read on ice, no wider than the wheel on dry ground
+                let h = (0.25 / f.mu as f32).min(0.5);
+                solids.push(Solid {
+                    primitive: Primitive::Cone {
+                        radius: h * f.mu as f32,
+                        height: h,
+                    },
+                    // apex at the contact, opening upwards: local +z points down
+                    world_from_local: pose_matrix(
+                        at + outward + Vec3::Z * h,
+                        Quat::from_rotation_x(std::f32::consts::PI),
+                    ),
+                    color: margin_color(ratio, f.mu - f.eps),
+                    translucent: true,
+                    casts_shadow: false,
+                });
+            }
+        }
+        if overlays.contact_forces {
+            let s = 1.0 / overlays.force_scale_n_per_m;
+            let base = at + outward * 1.3;
+            arrow(
+                &mut solids,
+                base,
+                Vec3::new(0.0, 0.0, c.normal_n as f32 * s),
+                0.012,
+                palette::NORMAL_FORCE,
+            );
+            arrow(
+                &mut solids,
+                base + Vec3::Z * 0.01,
+                Vec3::new(c.friction_n as f32 * s, 0.0, 0.0),
+                0.012,
+                palette::FRICTION_FORCE,
+            );
+        }
+    }
+
+    if overlays.com {
+        let com = truth.com_m.as_vec3();
+        solids.push(solid(
+            Primitive::Sphere { radius: 0.045 },
+            Mat4::from_translation(com + Vec3::new(0.0, -0.16, 0.0)),
+            palette::COM,
+        ));
+        // its projection on the ground, and the support point below the axles
+        let support_x = 0.5 * (truth.link_poses[3].0.x + truth.link_poses[6].0.x) as f32;
+        let mut flat = |x: f32, color: Rgba, radius: f32| {
+            let mut s = solid(
+                Primitive::Cylinder {
+                    radius,
+                    half_length: 0.003,
+                },
+                Mat4::from_translation(Vec3::new(x, -0.16, 0.004)),
+                color,
+            );
+            s.casts_shadow = false;
+            solids.push(s);
+        };
+        flat(com.x, palette::COM_SHADOW, 0.035);
+        flat(support_x, palette::SUPPORT, 0.025);
+        // a thin plumb line from the CoM to the ground
+        let mut line = solid(
+            Primitive::Cylinder {
+                radius: 0.004,
+                half_length: 0.5 * com.z,
+            },
+            Mat4::from_translation(Vec3::new(com.x, -0.16, 0.5 * com.z)),
+            palette::COM_SHADOW,
+        );
+        line.casts_shadow = false;
+        solids.push(line);
+    }
+
+    let target = Vec3::new(truth.com_m.x as f32, 0.0, 0.60);
+    let patches = ground
+        .patches
+        .iter()
+        .take(MAX_PATCHES)
+        .map(|p| {
+            let t = (p.mu / ground.mu).clamp(0.0, 1.0) as f32;
+            // the more slippery, the bluer
+            let c = palette::ICE;
+            let g = palette::GROUND;
+            GroundPatch {
+                from_x_m: p.from_m.min(p.to_m) as f32,
+                to_x_m: p.from_m.max(p.to_m) as f32,
+                color: [
+                    c[0] + (g[0] - c[0]) * t,
+                    c[1] + (g[1] - c[1]) * t,
+                    c[2] + (g[2] - c[2]) * t,
+                    1.0,
+                ],
+            }
+        })
+        .collect();
+    Scene {
+        camera: camera.unwrap_or_else(|| Camera::side_view(target)),
+        light_dir: Vec3::new(0.35, 0.45, -1.0).normalize(),
+        light_color: Vec3::splat(0.85),
+        ambient: Vec3::splat(0.32),
+        solids,
+        ground_color: if ground.mu < 0.3 {
+            palette::ICE
+        } else {
+            palette::GROUND
+        },
+        patches,
+        sky_color: palette::SKY,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn side_view_looks_along_plus_y_with_x_to_the_right() {
+        let c = Camera::side_view(Vec3::new(1.0, 0.0, 0.6));
+        let eye = c.eye();
+        assert!(eye.y < -3.0 && (eye.x - 1.0).abs() < 1e-4, "{eye}");
+        let v = c.view();
+        // +x in the world is +x (right) in view space
+        let right = v.transform_vector3(Vec3::X);
+        assert!(right.x > 0.99, "{right}");
+    }
+
+    #[test]
+    fn margin_colour_goes_green_to_red() {
+        let far = margin_color(0.0, 0.12);
+        let edge = margin_color(0.12, 0.12);
+        assert!(far[1] > 0.8 && far[0] < 0.1);
+        assert!(edge[0] > 0.9 && edge[1] < 0.1);
+    }
+}
