@@ -108,6 +108,8 @@ pub struct Metrics {
     pub fell: bool,
     pub fall_time_s: Option<f64>,
     pub fault: Option<String>,
+    /// Stopped early by Ctrl-C.
+    pub interrupted: bool,
     pub duration_s: f64,
     pub speed_error_max_abs_mps: f64,
     /// Of the peak reference speed.
@@ -174,6 +176,7 @@ impl MetricsBuilder {
                 fell: false,
                 fall_time_s: None,
                 fault: None,
+                interrupted: false,
                 duration_s: scenario.duration_s,
                 speed_error_max_abs_mps: 0.0,
                 speed_error_max_pct: 0.0,
@@ -286,6 +289,11 @@ impl MetricsBuilder {
         self.m.target_reached_s = None;
     }
 
+    pub fn interrupted(&mut self, t_s: f64) {
+        self.m.interrupted = true;
+        self.m.fault = Some(format!("interrupted at t = {t_s:.3} s"));
+    }
+
     pub fn finish(mut self, wall_s: f64) -> Metrics {
         let m = &mut self.m;
         m.speed_error_max_pct = if self.peak_ref_speed > 0.0 {
@@ -331,13 +339,26 @@ pub struct RunResult {
 
 /// Runs `scenario` to its end or to a fault, calling `each` after every tick (for
 /// screenshots). A fall ends the run and is reported in the metrics.
-pub fn simulate(scenario: Scenario, mut each: impl FnMut(&Session, &TickRecord)) -> RunResult {
+pub fn simulate(scenario: Scenario, each: impl FnMut(&Session, &TickRecord)) -> RunResult {
+    simulate_until(scenario, &std::sync::atomic::AtomicBool::new(false), each)
+}
+
+/// [`simulate`], stopping early (and saying so in the metrics) once `stop` is set: Ctrl-C.
+pub fn simulate_until(
+    scenario: Scenario,
+    stop: &std::sync::atomic::AtomicBool,
+    mut each: impl FnMut(&Session, &TickRecord),
+) -> RunResult {
     let steps = (scenario.duration_s / scenario.sim.dt_s).round() as u64;
     let mut metrics = MetricsBuilder::new(&scenario);
     let mut session = Session::new(scenario);
     let mut trace = Vec::with_capacity(steps as usize);
     let start = std::time::Instant::now();
     for _ in 0..steps {
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            metrics.interrupted(session.sim.time_s());
+            break;
+        }
         match session.step() {
             Ok(rec) => {
                 metrics.add(&rec);
@@ -469,12 +490,15 @@ pub fn simulate_with_screenshots(
     scenario: Scenario,
     plan: &ScreenshotPlan,
     renderer: &mut crate::render::Headless,
+    stop: &std::sync::atomic::AtomicBool,
+    mut also: impl FnMut(&Session, &TickRecord),
 ) -> Result<(RunResult, Vec<Frame>), crate::render::RenderError> {
     let mut frames = Vec::new();
     let mut next = 0;
     let mut error = None;
     let dt = scenario.sim.dt_s;
-    let mut result = simulate(scenario, |session, rec| {
+    let mut result = simulate_until(scenario, stop, |session, rec| {
+        also(session, rec);
         while next < plan.times_s.len() && rec.t_s >= plan.times_s[next] - 0.5 * dt {
             let scene = scene_of(session, rec);
             match renderer.render(&scene) {

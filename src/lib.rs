@@ -4,13 +4,18 @@
 //!
 //! See ARCHITECTURE.md for what each module owns and may not import.
 
+pub mod app;
 pub mod bench;
 pub mod control;
 pub mod headless;
+pub mod live;
 pub mod model;
+pub mod presets;
 pub mod render;
 pub mod scenario;
 pub mod scene;
 pub mod sensors;
 pub mod session;
 pub mod sim;
+pub mod telemetry;
+pub mod ui;

@@ -148,3 +148,17 @@ fn same_scenario_gives_byte_identical_trace() {
     let (_, b) = run("assets/scenarios/paper_ice.toml", &["duration_s=2.0"]);
     assert!(headless::trace_csv(&a) == headless::trace_csv(&b));
 }
+
+/// A minute of standing after the paper's manoeuvre: the two legs' posture difference (a
+/// neutral mode of the planar controller) must not drift into a fall. Without the roll term
+/// (`--set gains.kp_roll=0 --set gains.kd_roll=0`) the robot fell sideways at 23 s.
+#[test]
+fn a_minute_of_standing_does_not_drift_into_a_fall() {
+    let (m, _) = run("assets/scenarios/paper_velocity.toml", &["duration_s=60"]);
+    assert!(!m.fell, "{:?}", m.fault);
+    assert!(
+        m.height_error_min_m > -0.005,
+        "the torso sank by {} m",
+        -m.height_error_min_m
+    );
+}

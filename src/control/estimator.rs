@@ -172,6 +172,8 @@ impl Estimator {
                 height_rate_mps: height_rate / 2.0,
                 pitch_rad: beta,
                 pitch_rate_radps: beta_rate,
+                roll_rad: s.imu.world_from_torso.to_euler(glam::EulerRot::ZYX).2,
+                roll_rate_radps: s.imu.gyro_radps.x,
             },
             legs,
         }

@@ -63,6 +63,18 @@ pub struct TickTrace {
     pub torques_nm: [f64; 6],
 }
 
+/// Beyond the paper (planar): the difference of the two legs' vertical forces that keeps the
+/// torso level side to side, (left, right) in N. Positive roll (left side up) lowers the left
+/// leg's force and raises the right's; the moment arm is the hips' lateral distance.
+pub fn roll_correction(model: &RobotModel, gains: &Gains, torso: &torso::TorsoState) -> [f64; 2] {
+    let track = (model.torso.hips_in_torso_m[0].y - model.torso.hips_in_torso_m[1].y)
+        .abs()
+        .max(1e-3);
+    let moment = gains.kp_roll * torso.roll_rad + gains.kd_roll * torso.roll_rate_radps;
+    let df = moment / track;
+    [-df, df]
+}
+
 /// The controller: constant model, tunable config, explicit memory.
 #[derive(Debug, Clone)]
 pub struct Controller {
@@ -147,11 +159,13 @@ impl Controller {
             &mut self.smc,
             dt_s,
         );
+        let roll_force_n = roll_correction(&self.model, &cfg.gains, &est.torso);
         let mut torques = [0.0; 6];
         let mut contact_est = [ContactForce::default(); 2];
         for (i, leg_est) in est.legs.iter().enumerate() {
             let p = &self.model.legs[i];
-            let w_leg = solver::leg_wrench(&out.w_d, 0.5);
+            let mut w_leg = solver::leg_wrench(&out.w_d, 0.5);
+            w_leg[1] += roll_force_n[i];
             let tau = solver::leg_torques(p, &leg_est.joints, w_leg, cfg.gains.k_g, None);
             torques[joint_index(i, WHEEL)] = tau[0];
             torques[joint_index(i, KNEE)] = tau[1];

@@ -99,6 +99,13 @@ pub struct Gains {
     pub kd_pitch: f64,
     /// K_g of Eq. 22 (1): weight of G-hat's gravity part.
     pub k_g: f64,
+    /// Beyond the paper (which is planar): roll stiffness (N m/rad). The legs' vertical
+    /// forces differ by (k_roll roll + d_roll roll') / track so the torso stays level
+    /// side to side; without it the difference between the two legs' postures is a neutral
+    /// mode that drifts until one leg folds (seen: a fall after 23 s of standing).
+    pub kp_roll: f64,
+    /// Roll damping (N m s/rad).
+    pub kd_roll: f64,
     /// Beyond the paper: add m_b x_ref'' to f_x (acceleration feedforward). Off reproduces the
     /// paper, whose speed error grows with acceleration.
     pub accel_feedforward: bool,
@@ -124,6 +131,8 @@ impl Default for Gains {
             kp_pitch: 550.0,
             kd_pitch: 45.0,
             k_g: 1.0,
+            kp_roll: 600.0,
+            kd_roll: 40.0,
             accel_feedforward: false,
             moment_feedforward: false,
         }
@@ -157,6 +166,18 @@ pub const GAIN_FIELDS: &[(&str, &str, Range, &str)] = &[
         "Eq. 21",
     ),
     ("k_g", "1", Range::closed(0.0, 2.0), "Eq. 22"),
+    (
+        "kp_roll",
+        "N m/rad",
+        Range::closed(0.0, 100000.0),
+        "beyond the paper: roll",
+    ),
+    (
+        "kd_roll",
+        "N m s/rad",
+        Range::closed(0.0, 10000.0),
+        "beyond the paper: roll",
+    ),
 ];
 
 impl Gains {
@@ -173,6 +194,8 @@ impl Gains {
             "kp_pitch" => self.kp_pitch,
             "kd_pitch" => self.kd_pitch,
             "k_g" => self.k_g,
+            "kp_roll" => self.kp_roll,
+            "kd_roll" => self.kd_roll,
             _ => return None,
         })
     }
@@ -190,6 +213,8 @@ impl Gains {
             "kp_pitch" => &mut self.kp_pitch,
             "kd_pitch" => &mut self.kd_pitch,
             "k_g" => &mut self.k_g,
+            "kp_roll" => &mut self.kp_roll,
+            "kd_roll" => &mut self.kd_roll,
             _ => return None,
         })
     }

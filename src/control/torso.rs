@@ -23,6 +23,9 @@ pub struct TorsoState {
     pub height_rate_mps: f64,
     pub pitch_rad: f64,
     pub pitch_rate_radps: f64,
+    /// Roll about +x (rad, positive: left side up) and its rate, from the IMU.
+    pub roll_rad: f64,
+    pub roll_rate_radps: f64,
 }
 
 /// What the torso should do.
@@ -209,6 +212,7 @@ mod tests {
             height_rate_mps: 0.0,
             pitch_rad: 0.02,
             pitch_rate_radps: 0.0,
+            ..Default::default()
         };
         let out = torso_wrench(&torso(), &gains, &state, &reference, &mut mem, 0.001);
         // s = 0 + 75 * 0.1 = 7.5, inside Delta = 12: f_x = -(7.5 + 7.5/12 * 60)

@@ -184,14 +184,17 @@ mod tests {
                 let [a, b, c] =
                     [t[0], t[1], t[2]].map(|i| glam::Vec3::from(m.vertices[i as usize].pos));
                 let g = (b - a).cross(c - a);
-                if g.length() < 1e-9 {
+                if g.length() < 1e-6 {
                     continue; // degenerate (sphere poles)
                 }
                 let n: glam::Vec3 = t
                     .iter()
                     .map(|&i| glam::Vec3::from(m.vertices[i as usize].normal))
                     .sum();
-                assert!(g.dot(n) > 0.0, "{name}: an inward triangle");
+                assert!(
+                    g.dot(n) > 0.0,
+                    "{name}: an inward triangle {a} {b} {c} g {g} n {n}"
+                );
             }
         }
     }

@@ -1,0 +1,683 @@
+//! The desktop window: eframe + egui panels around the 3D view, the live simulation on its
+//! own thread, Rerun on request. Composition only: the panels (`ui`) return commands, the
+//! simulation (`live`) applies them between physics steps, the renderer (`render`) draws the
+//! scene (`scene`) in an egui-wgpu paint callback.
+//!
+//! For tests the same window runs with a hand-stepped simulation and the 3D view rendered off
+//! screen into a texture (egui_kittest's renderer has no depth buffer for a paint callback).
+
+use crate::live::{Command, Live, LiveView, RunState, Stepped};
+use crate::presets::{last_used_path, Preset};
+use crate::render::{self, Renderer};
+use crate::scenario::Scenario;
+use crate::scene::{self, Camera, FrictionView, Overlays, Scene};
+use crate::telemetry::{Sink, Telemetry};
+use crate::ui::{self, AppRequest, UiState};
+use eframe::egui_wgpu;
+use glam::{DVec3, Vec3};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// The simulation behind the window: real time on a thread, or stepped by the frame (tests).
+pub enum Backend {
+    Live(Live),
+    Stepped {
+        sim: Box<Stepped>,
+        ticks_per_frame: usize,
+    },
+}
+
+impl Backend {
+    fn send(&mut self, c: Command) {
+        match self {
+            Backend::Live(l) => l.send(c),
+            Backend::Stepped { sim, .. } => sim.send(c),
+        }
+    }
+    fn view(&self) -> LiveView {
+        match self {
+            Backend::Live(l) => l.view(),
+            Backend::Stepped { sim, .. } => sim.view(),
+        }
+    }
+    fn frame(&mut self) {
+        if let Backend::Stepped {
+            sim,
+            ticks_per_frame,
+        } = self
+        {
+            sim.advance(*ticks_per_frame);
+        }
+    }
+}
+
+/// How the 3D view reaches the screen.
+enum View3d {
+    /// An egui-wgpu paint callback into the window's own pass (depth Depth32Float).
+    Callback,
+    /// Rendered off screen and shown as an image (tests); keeps the last texture.
+    Texture {
+        renderer: Box<render::Headless>,
+        texture: Option<egui::TextureHandle>,
+    },
+    /// No GPU state: the panels only.
+    None,
+}
+
+/// Options from the command line.
+#[derive(Debug, Clone, Default)]
+pub struct GuiOptions {
+    pub quit_after_s: Option<f64>,
+    pub screenshot: Option<PathBuf>,
+    pub report: bool,
+    pub rerun: Option<Sink>,
+}
+
+pub struct WlrApp {
+    backend: Backend,
+    st: UiState,
+    view3d: View3d,
+    camera: Option<Camera>,
+    adapter: String,
+    frame_times: std::collections::VecDeque<Instant>,
+    fps_samples: Vec<f64>,
+    rtf_samples: Vec<f64>,
+    options: GuiOptions,
+    screenshot_requested: bool,
+    screenshot_rx: Option<std::sync::mpsc::Receiver<Arc<egui::ColorImage>>>,
+    telemetry: Option<Telemetry>,
+    last_t_logged: f64,
+    exit_code: Arc<std::sync::atomic::AtomicI32>,
+    drag_origin: Option<egui::Pos2>,
+    pan_offset: Vec3,
+}
+
+/// GPU resources of the paint callback, kept in egui-wgpu's callback resources.
+struct CallbackResources {
+    renderer: Renderer,
+    list: Option<render::DrawList>,
+}
+
+struct SceneCallback {
+    scene: Scene,
+    aspect: f32,
+}
+
+impl egui_wgpu::CallbackTrait for SceneCallback {
+    fn prepare(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        _screen: &egui_wgpu::ScreenDescriptor,
+        _encoder: &mut wgpu::CommandEncoder,
+        resources: &mut egui_wgpu::CallbackResources,
+    ) -> Vec<wgpu::CommandBuffer> {
+        if let Some(r) = resources.get_mut::<CallbackResources>() {
+            r.list = Some(r.renderer.prepare(device, queue, &self.scene, self.aspect));
+        }
+        Vec::new()
+    }
+
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        pass: &mut wgpu::RenderPass<'static>,
+        resources: &egui_wgpu::CallbackResources,
+    ) {
+        if let Some(r) = resources.get::<CallbackResources>() {
+            if let Some(list) = &r.list {
+                r.renderer.draw(pass, list);
+            }
+        }
+    }
+}
+
+/// The depth format of eframe's pass with `depth_buffer: 32`.
+pub const WINDOW_DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+impl WlrApp {
+    /// The window's app, with the simulation on its own thread.
+    pub fn new(
+        cc: &eframe::CreationContext<'_>,
+        scenario: Scenario,
+        scenario_path: &str,
+        options: GuiOptions,
+    ) -> Self {
+        let (view3d, adapter) = match &cc.wgpu_render_state {
+            Some(rs) => {
+                let renderer = Renderer::new(&rs.device, rs.target_format, WINDOW_DEPTH, 1);
+                rs.renderer
+                    .write()
+                    .callback_resources
+                    .insert(CallbackResources {
+                        renderer,
+                        list: None,
+                    });
+                (View3d::Callback, summary(&rs.adapter))
+            }
+            None => (View3d::None, "no GPU state".into()),
+        };
+        let scenario = apply_last_used(scenario);
+        Self::with_backend(
+            Backend::Live(Live::start(scenario)),
+            view3d,
+            adapter,
+            scenario_path,
+            options,
+        )
+    }
+
+    /// The window's app for headless tests: stepped `ticks_per_frame` ticks per frame, the
+    /// 3D view rendered off screen at `size`.
+    pub fn for_tests(scenario: Scenario, ticks_per_frame: usize, size: (u32, u32)) -> Self {
+        let (view3d, adapter) = match render::Headless::new(size.0, size.1) {
+            Ok(r) => {
+                let a = format!(
+                    "{} ({}, {})",
+                    r.adapter.name, r.adapter.backend, r.adapter.device_type
+                );
+                (
+                    View3d::Texture {
+                        renderer: Box::new(r),
+                        texture: None,
+                    },
+                    a,
+                )
+            }
+            Err(e) => (View3d::None, e.to_string()),
+        };
+        let backend = Backend::Stepped {
+            sim: Box::new(Stepped::new(scenario)),
+            ticks_per_frame,
+        };
+        Self::with_backend(
+            backend,
+            view3d,
+            adapter,
+            "assets/scenarios/paper_velocity.toml",
+            GuiOptions::default(),
+        )
+    }
+
+    fn with_backend(
+        backend: Backend,
+        view3d: View3d,
+        adapter: String,
+        scenario_path: &str,
+        options: GuiOptions,
+    ) -> Self {
+        let view = backend.view();
+        let mut app = WlrApp {
+            st: UiState::new(&view, scenario_path),
+            backend,
+            view3d,
+            camera: None,
+            adapter,
+            frame_times: Default::default(),
+            fps_samples: Vec::new(),
+            rtf_samples: Vec::new(),
+            options,
+            screenshot_requested: false,
+            screenshot_rx: None,
+            telemetry: None,
+            last_t_logged: -1.0,
+            exit_code: Arc::new(std::sync::atomic::AtomicI32::new(0)),
+            drag_origin: None,
+            pan_offset: Vec3::ZERO,
+        };
+        if let Some(sink) = app.options.rerun.clone() {
+            app.open_rerun(&sink);
+        }
+        app
+    }
+
+    /// The current view of the simulation (tests).
+    pub fn live_view(&self) -> LiveView {
+        self.backend.view()
+    }
+
+    /// The running controller's gains and settings as the simulation has them (tests).
+    pub fn running_config(&self) -> crate::control::ControllerConfig {
+        self.backend.view().config
+    }
+
+    fn open_rerun(&mut self, sink: &Sink) {
+        let view = self.backend.view();
+        match Telemetry::open(
+            sink,
+            &view.scenario.name,
+            &view.scenario.description,
+            &view.config,
+            10,
+        ) {
+            Ok((t, warning)) => {
+                self.st.message = warning.or(Some("streaming to Rerun (every 10th tick)".into()));
+                self.st.rerun_on = t.active;
+                self.telemetry = Some(t);
+            }
+            Err(e) => {
+                self.st.message = Some(e.to_string());
+                self.st.rerun_on = false;
+            }
+        }
+    }
+
+    fn handle(&mut self, r: AppRequest) {
+        match r {
+            AppRequest::SavePreset(p) => {
+                let preset = Preset::new(self.st.config.gains, self.st.config.slip);
+                self.st.message = Some(match preset.save(&PathBuf::from(&p)) {
+                    Ok(()) => {
+                        self.st.preset_name = file_name(&p);
+                        format!("saved {p}")
+                    }
+                    Err(e) => e.to_string(),
+                });
+            }
+            AppRequest::LoadPreset(p) => match Preset::load(&PathBuf::from(&p)) {
+                Ok(preset) => {
+                    self.st.config.gains = preset.gains;
+                    self.st.config.slip = preset.slip_params();
+                    self.backend
+                        .send(Command::Config(Box::new(self.st.config.clone())));
+                    self.st.preset_name = file_name(&p);
+                    self.st.message = Some(format!("loaded {p}"));
+                    self.remember();
+                }
+                Err(e) => self.st.message = Some(e.to_string()),
+            },
+            AppRequest::LoadScenario(p) => match Scenario::load(&PathBuf::from(&p), &[]) {
+                Ok(s) => {
+                    self.backend.send(Command::Load(Box::new(s)));
+                    let path = self.st.scenario_path.clone();
+                    self.frame_sync();
+                    self.st = UiState::new(&self.backend.view(), &path);
+                    self.st.message = Some(format!("opened {p}"));
+                }
+                Err(e) => self.st.message = Some(e.to_string()),
+            },
+            AppRequest::Rerun(on) => {
+                if on {
+                    let sink = if crate::telemetry::viewer_reachable(rerun::DEFAULT_CONNECT_URL) {
+                        Sink::Connect(rerun::DEFAULT_CONNECT_URL.into())
+                    } else {
+                        Sink::Spawn
+                    };
+                    self.open_rerun(&sink);
+                } else if let Some(t) = self.telemetry.take() {
+                    let _ = t.finish(std::time::Duration::from_secs(2));
+                    self.st.message = Some("Rerun stream closed".into());
+                }
+            }
+        }
+    }
+
+    /// Waits until the live thread has taken the last commands (after a scenario load).
+    fn frame_sync(&mut self) {
+        if let Backend::Live(_) = self.backend {
+            std::thread::sleep(std::time::Duration::from_millis(30));
+        }
+    }
+
+    /// Keeps the current gains as the last used values (restored at the next start).
+    fn remember(&self) {
+        if let Some(path) = last_used_path() {
+            let _ = Preset::new(self.st.config.gains, self.st.config.slip).save(&path);
+        }
+    }
+
+    /// The frame rate over the last second (None when stepped by a test: no wall clock).
+    fn record_frame(&mut self, view: &LiveView) -> Option<f64> {
+        if let Backend::Stepped { .. } = self.backend {
+            return None;
+        }
+        let now = Instant::now();
+        self.frame_times.push_back(now);
+        while self.frame_times.len() > 2
+            && now.duration_since(self.frame_times[0]).as_secs_f64() > 1.0
+        {
+            self.frame_times.pop_front();
+        }
+        let fps = if self.frame_times.len() > 1 {
+            (self.frame_times.len() - 1) as f64
+                / now
+                    .duration_since(self.frame_times[0])
+                    .as_secs_f64()
+                    .max(1e-6)
+        } else {
+            0.0
+        };
+        if view.t_s > 1.0 {
+            self.fps_samples.push(fps);
+            self.rtf_samples.push(view.real_time_factor);
+        }
+        Some(fps)
+    }
+
+    fn scene_for(&self, view: &LiveView) -> Option<Scene> {
+        let truth = view.truth.as_ref()?;
+        let ground = crate::sim::Ground {
+            mu: view.ground_mu,
+            patches: view.patches.clone(),
+        };
+        let friction = view.last.map(|l| FrictionView {
+            mu: view.config.slip.mu,
+            eps: view.config.slip.eps,
+            demanded: l.contact_est,
+        });
+        Some(scene::build(
+            &view.scenario.description,
+            truth,
+            &ground,
+            friction.as_ref(),
+            &Overlays::default(),
+            self.camera,
+        ))
+    }
+
+    /// The central 3D view, with camera controls and dragging the torso.
+    fn view_3d(&mut self, ui: &mut egui::Ui, view: &LiveView) {
+        let rect = ui.available_rect_before_wrap();
+        let resp = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+        let Some(mut scene) = self.scene_for(view) else {
+            return;
+        };
+        // camera: follow unless the user moved it
+        let cam = self.camera.get_or_insert(scene.camera);
+        let follow_target = scene.camera.target;
+        if resp.dragged_by(egui::PointerButton::Secondary) {
+            let d = resp.drag_delta();
+            cam.orbit(-d.x * 0.008, d.y * 0.008);
+        }
+        if resp.dragged_by(egui::PointerButton::Middle)
+            || (resp.dragged_by(egui::PointerButton::Primary) && ui.input(|i| i.modifiers.shift))
+        {
+            let d = resp.drag_delta();
+            let mut c = *cam;
+            c.target = Vec3::ZERO;
+            c.pan(-d.x / rect.height(), d.y / rect.height());
+            self.pan_offset += c.target;
+        }
+        if resp.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                cam.zoom((-scroll * 0.002).exp());
+            }
+        }
+        if resp.double_clicked() {
+            self.camera = None;
+            self.pan_offset = Vec3::ZERO;
+            return;
+        }
+        // follow the robot: the target moves with it, plus the user's pan
+        cam.target = follow_target + self.pan_offset;
+        let cam_now = *cam;
+        scene.camera = cam_now;
+        // left-drag (without shift) pulls the torso: a spring of 400 N per metre of pointer
+        // travel along the view's horizontal, released with the button
+        if resp.dragged_by(egui::PointerButton::Primary) && !ui.input(|i| i.modifiers.shift) {
+            let origin = *self
+                .drag_origin
+                .get_or_insert(resp.interact_pointer_pos().unwrap_or(rect.center()));
+            if let Some(p) = resp.interact_pointer_pos() {
+                let metres_per_px =
+                    2.0 * cam_now.distance_m * (0.5 * cam_now.fov_y_rad).tan() / rect.height();
+                let dx = (p.x - origin.x) * metres_per_px;
+                let right = cam_now.view().inverse().x_axis.truncate();
+                let f = right * dx * 400.0;
+                self.backend
+                    .send(Command::Drag(DVec3::new(f.x as f64, f.y as f64, 0.0)));
+                ui.painter().line_segment(
+                    [origin, p],
+                    egui::Stroke::new(2.0, egui::Color32::from_rgb(240, 120, 20)),
+                );
+            }
+        } else if self.drag_origin.take().is_some() {
+            self.backend.send(Command::Drag(DVec3::ZERO));
+        }
+        let aspect = rect.width() / rect.height().max(1.0);
+        match &mut self.view3d {
+            View3d::Callback => {
+                ui.painter().add(egui_wgpu::Callback::new_paint_callback(
+                    rect,
+                    SceneCallback { scene, aspect },
+                ));
+            }
+            View3d::Texture { renderer, texture } => {
+                // the off-screen target follows the view's size, so the picture is not stretched
+                let want = (
+                    rect.width().round().max(16.0) as u32,
+                    rect.height().round().max(16.0) as u32,
+                );
+                if renderer.size() != want {
+                    if let Ok(r) = render::Headless::new(want.0, want.1) {
+                        **renderer = r;
+                    }
+                }
+                if let Ok(px) = renderer.render(&scene) {
+                    let (w, h) = renderer.size();
+                    let img =
+                        egui::ColorImage::from_rgba_unmultiplied([w as usize, h as usize], &px);
+                    match texture {
+                        Some(t) => t.set(img, egui::TextureOptions::LINEAR),
+                        None => {
+                            *texture = Some(ui.ctx().load_texture(
+                                "3d-view",
+                                img,
+                                egui::TextureOptions::LINEAR,
+                            ))
+                        }
+                    }
+                }
+                if let Some(t) = texture {
+                    ui.painter().image(
+                        t.id(),
+                        rect,
+                        egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+                        egui::Color32::WHITE,
+                    );
+                }
+            }
+            View3d::None => {
+                ui.painter().text(
+                    rect.center(),
+                    egui::Align2::CENTER_CENTER,
+                    "3D view unavailable: no GPU state",
+                    egui::FontId::proportional(16.0),
+                    egui::Color32::GRAY,
+                );
+            }
+        }
+        if view.state != RunState::Running {
+            let text = match &view.state {
+                RunState::Paused => "paused".to_string(),
+                RunState::Faulted(why) => format!("{why}\npress R to reset"),
+                RunState::Running => String::new(),
+            };
+            ui.painter().text(
+                rect.center_top() + egui::vec2(0.0, 30.0),
+                egui::Align2::CENTER_CENTER,
+                text,
+                egui::FontId::proportional(20.0),
+                egui::Color32::from_rgb(200, 40, 40),
+            );
+        }
+    }
+
+    /// Prints the frame-rate report (median fps and real-time factor).
+    pub fn report(&self) -> Option<(f64, f64)> {
+        let med = |v: &[f64]| -> Option<f64> {
+            if v.is_empty() {
+                return None;
+            }
+            let mut s = v.to_vec();
+            s.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+            Some(s[s.len() / 2])
+        };
+        Some((med(&self.fps_samples)?, med(&self.rtf_samples)?))
+    }
+}
+
+fn summary(a: &wgpu::Adapter) -> String {
+    let s = crate::render::AdapterSummary::of(a);
+    format!("{} ({}, {})", s.name, s.backend, s.device_type)
+}
+
+fn file_name(p: &str) -> Option<String> {
+    PathBuf::from(p)
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+}
+
+/// The last used gains over the scenario's, if a valid file is there.
+fn apply_last_used(mut scenario: Scenario) -> Scenario {
+    if let Some(path) = last_used_path() {
+        if let Ok(p) = Preset::load(&path) {
+            if (p.slip.mu - scenario.controller.slip.mu).abs() < 1e-12 {
+                scenario.controller.slip = p.slip_params();
+            }
+            scenario.controller.gains = p.gains;
+        }
+    }
+    scenario
+}
+
+impl eframe::App for WlrApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.backend.frame();
+        let view = self.backend.view();
+        let fps = self.record_frame(&view);
+        let mut commands = Vec::new();
+        let mut requests = Vec::new();
+        egui::Panel::top("toolbar").show(ui, |ui| {
+            commands.extend(ui::toolbar(ui, &mut self.st, &view, &mut requests));
+        });
+        egui::Panel::bottom("status").show(ui, |ui| {
+            commands.extend(ui::status_bar(ui, &view, fps, &self.adapter, &self.st));
+        });
+        egui::Panel::left("settings")
+            .resizable(true)
+            .default_size(420.0)
+            .show(ui, |ui| {
+                commands.extend(ui::settings_panel(ui, &mut self.st, &mut requests));
+            });
+        egui::Panel::right("plots")
+            .resizable(true)
+            .default_size(380.0)
+            .show(ui, |ui| {
+                ui::plots(ui, &mut self.st, &view);
+            });
+        egui::CentralPanel::no_frame().show(ui, |ui| self.view_3d(ui, &view));
+        ui::help_window(ui.ctx(), &mut self.st);
+
+        let gains_changed = commands.iter().any(|c| matches!(c, Command::Config(_)));
+        for c in commands {
+            self.backend.send(c);
+        }
+        for r in requests {
+            self.handle(r);
+        }
+        if gains_changed {
+            self.remember();
+            if let Some(t) = &mut self.telemetry {
+                t.config_changed(view.t_s, &self.st.config, "gains changed in the window");
+            }
+        }
+        if let (Some(t), Some(rec)) = (&mut self.telemetry, &view.record) {
+            // the window streams what it shows: the latest tick of each frame
+            if rec.t_s > self.last_t_logged {
+                self.last_t_logged = rec.t_s;
+                t.record(rec, &view.config);
+            }
+        }
+
+        // --quit-after-s: a screenshot of the window, then close
+        if let Some(limit) = self.options.quit_after_s {
+            if view.t_s >= limit && !self.screenshot_requested {
+                self.screenshot_requested = true;
+                if self.options.screenshot.is_some() {
+                    let (tx, rx) = std::sync::mpsc::channel();
+                    ui.ctx().request_screenshot(move |img| {
+                        let _ = tx.send(img);
+                    });
+                    self.screenshot_rx = Some(rx);
+                } else {
+                    ui.send_viewport_cmd(egui::ViewportCommand::Close);
+                }
+            }
+        }
+        if let Some(rx) = &self.screenshot_rx {
+            if let Ok(img) = rx.try_recv() {
+                if let Some(path) = &self.options.screenshot {
+                    let [w, h] = img.size;
+                    let png = render::encode_png(w as u32, h as u32, img.as_raw());
+                    let ok = png.and_then(|b| std::fs::write(path, b).map_err(|e| e.to_string()));
+                    if let Err(e) = ok {
+                        eprintln!(
+                            "error: cannot write the window screenshot {}: {e}",
+                            path.display()
+                        );
+                        self.exit_code
+                            .store(1, std::sync::atomic::Ordering::Relaxed);
+                    }
+                }
+                ui.send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+        }
+        ui.request_repaint();
+    }
+
+    fn on_exit(&mut self) {
+        self.remember();
+        if let Some(t) = self.telemetry.take() {
+            let _ = t.finish(std::time::Duration::from_secs(3));
+        }
+        if self.options.report {
+            match self.report() {
+                Some((fps, rtf)) => {
+                    println!("window: {fps:.1} fps (median), real-time factor {rtf:.2} (median)")
+                }
+                None => println!("window: too short a run to report"),
+            }
+        }
+    }
+}
+
+/// Opens the window on `scenario` and runs until it closes. Returns the exit status.
+pub fn run(
+    scenario: Scenario,
+    scenario_path: &str,
+    options: GuiOptions,
+    size: (f32, f32),
+) -> Result<i32, String> {
+    let native = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_inner_size([size.0, size.1])
+            .with_title("wlr-studio"),
+        depth_buffer: 32,
+        renderer: eframe::Renderer::Wgpu,
+        wgpu_options: egui_wgpu::WgpuConfiguration {
+            surface: egui_wgpu::SurfaceConfig {
+                present_mode: wgpu::PresentMode::AutoNoVsync,
+                desired_maximum_frame_latency: Some(1),
+            },
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let code = Arc::new(std::sync::atomic::AtomicI32::new(0));
+    let code_in = Arc::clone(&code);
+    let path = scenario_path.to_string();
+    eframe::run_native(
+        "wlr-studio",
+        native,
+        Box::new(move |cc| {
+            let mut app = WlrApp::new(cc, scenario, &path, options);
+            app.exit_code = code_in;
+            Ok(Box::new(app))
+        }),
+    )
+    .map_err(|e| format!("the window could not open: {e}"))?;
+    Ok(code.load(std::sync::atomic::Ordering::Relaxed))
+}
