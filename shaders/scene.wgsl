@@ -11,7 +11,8 @@ struct Frame {
     ambient: vec4<f32>,
     ground_color: vec4<f32>,
     sky_color: vec4<f32>,
-    // x: number of patches, y: the ground's lighting factor
+    // x: number of patches, y: the ground's lighting factor, z: 1 to encode sRGB here
+    // (a non-sRGB target)
     counts: vec4<f32>,
     // each: from_x, to_x, and its colour in the next array
     patch_range: array<vec4<f32>, 8>,
@@ -65,9 +66,19 @@ fn shade(base: vec3<f32>, n_in: vec3<f32>, world: vec3<f32>) -> vec3<f32> {
     return base * (frame.ambient.xyz * (0.7 + 0.3 * hemi) + frame.light_color.xyz * diffuse) + vec3<f32>(spec) * frame.light_color.xyz;
 }
 
+// Linear to the target's encoding: the hardware does it for an sRGB target.
+fn out_color(c: vec3<f32>, a: f32) -> vec4<f32> {
+    if (frame.counts.z > 0.5) {
+        let lo = c * 12.92;
+        let hi = 1.055 * pow(max(c, vec3<f32>(0.0)), vec3<f32>(1.0 / 2.4)) - 0.055;
+        return vec4<f32>(select(hi, lo, c <= vec3<f32>(0.0031308)), a);
+    }
+    return vec4<f32>(c, a);
+}
+
 @fragment
 fn fs_solid(in: VsOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(shade(in.color.rgb, in.normal, in.world), in.color.a);
+    return out_color(shade(in.color.rgb, in.normal, in.world), in.color.a);
 }
 
 // Shadows: the solid squashed onto the ground along the light, drawn dark and blended.
@@ -86,7 +97,7 @@ fn vs_shadow(@location(0) pos: vec3<f32>, @location(1) normal: vec3<f32>, inst: 
 
 @fragment
 fn fs_shadow(in: VsOut) -> @location(0) vec4<f32> {
-    return in.color;
+    return out_color(in.color.rgb, in.color.a);
 }
 
 // Ground: a large quad around the camera's target, checkered by the metre, a line every metre,
@@ -123,5 +134,5 @@ fn fs_ground(in: VsOut) -> @location(0) vec4<f32> {
     // the ground is flat: its lighting is one number, counts.y, computed on the CPU
     let lit = base * frame.counts.y;
     let fog = clamp((length(in.world - frame.eye.xyz) - 12.0) / 30.0, 0.0, 1.0);
-    return vec4<f32>(mix(lit, frame.sky_color.rgb, fog), 1.0);
+    return out_color(mix(lit, frame.sky_color.rgb, fog), 1.0);
 }

@@ -120,6 +120,11 @@ impl Camera {
     }
 }
 
+/// Where the follow camera looks: above the robot's CoM, on the robot's centre plane.
+pub fn follow_target(truth: &Truth) -> Vec3 {
+    Vec3::new(truth.com_m.x as f32, 0.0, 0.60)
+}
+
 /// Everything the renderer draws.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
@@ -439,7 +444,7 @@ pub fn build(
         solids.push(line);
     }
 
-    let target = Vec3::new(truth.com_m.x as f32, 0.0, 0.60);
+    let target = follow_target(truth);
     let patches = ground
         .patches
         .iter()

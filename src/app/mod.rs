@@ -385,7 +385,10 @@ impl WlrApp {
         };
         // camera: follow unless the user moved it
         let cam = self.camera.get_or_insert(scene.camera);
-        let follow_target = scene.camera.target;
+        let follow_target = view
+            .truth
+            .as_ref()
+            .map_or(scene.camera.target, scene::follow_target);
         if resp.dragged_by(egui::PointerButton::Secondary) {
             let d = resp.drag_delta();
             cam.orbit(-d.x * 0.008, d.y * 0.008);
@@ -439,6 +442,10 @@ impl WlrApp {
         let aspect = rect.width() / rect.height().max(1.0);
         match &mut self.view3d {
             View3d::Callback => {
+                // the sky: the paint callback draws the ground and the robot over it
+                let sky = scene.sky_color;
+                ui.painter()
+                    .rect_filled(rect, 0.0, egui::Rgba::from_rgb(sky[0], sky[1], sky[2]));
                 ui.painter().add(egui_wgpu::Callback::new_paint_callback(
                     rect,
                     SceneCallback { scene, aspect },
@@ -519,6 +526,15 @@ impl WlrApp {
     }
 }
 
+/// Panels without a background fill: the window's clear colour shows through. On a software
+/// rasteriser (lavapipe) filling panel rectangles is most of a frame's cost (TECH_NOTES.md).
+fn bare_panel() -> egui::Frame {
+    egui::Frame::NONE.inner_margin(6)
+}
+
+/// The window's clear colour: egui's panel colour, so bare panels look like filled ones.
+const CLEAR: [f32; 4] = [27.0 / 255.0, 27.0 / 255.0, 27.0 / 255.0, 1.0];
+
 fn summary(a: &wgpu::Adapter) -> String {
     let s = crate::render::AdapterSummary::of(a);
     format!("{} ({}, {})", s.name, s.backend, s.device_type)
@@ -550,19 +566,25 @@ impl eframe::App for WlrApp {
         let fps = self.record_frame(&view);
         let mut commands = Vec::new();
         let mut requests = Vec::new();
-        egui::Panel::top("toolbar").show(ui, |ui| {
-            commands.extend(ui::toolbar(ui, &mut self.st, &view, &mut requests));
-        });
-        egui::Panel::bottom("status").show(ui, |ui| {
-            commands.extend(ui::status_bar(ui, &view, fps, &self.adapter, &self.st));
-        });
+        egui::Panel::top("toolbar")
+            .frame(bare_panel())
+            .show(ui, |ui| {
+                commands.extend(ui::toolbar(ui, &mut self.st, &view, &mut requests));
+            });
+        egui::Panel::bottom("status")
+            .frame(bare_panel())
+            .show(ui, |ui| {
+                commands.extend(ui::status_bar(ui, &view, fps, &self.adapter, &self.st));
+            });
         egui::Panel::left("settings")
+            .frame(bare_panel())
             .resizable(true)
             .default_size(420.0)
             .show(ui, |ui| {
                 commands.extend(ui::settings_panel(ui, &mut self.st, &mut requests));
             });
         egui::Panel::right("plots")
+            .frame(bare_panel())
             .resizable(true)
             .default_size(380.0)
             .show(ui, |ui| {
@@ -626,6 +648,10 @@ impl eframe::App for WlrApp {
             }
         }
         ui.request_repaint();
+    }
+
+    fn clear_color(&self, _visuals: &egui::Visuals) -> [f32; 4] {
+        CLEAR
     }
 
     fn on_exit(&mut self) {

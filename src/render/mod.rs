@@ -131,6 +131,8 @@ pub struct Renderer {
     instance_capacity: usize,
     /// Whether the depth format has a stencil (used to draw each shadow pixel once).
     stencil: bool,
+    /// Whether the shaders must encode sRGB themselves (a non-sRGB target, as eframe's).
+    encode_srgb: bool,
 }
 
 /// The depth format off screen: with a stencil, so overlapping shadows darken once.
@@ -182,6 +184,7 @@ impl Renderer {
             immediate_size: 0,
         });
         let stencil = depth_format.has_stencil_aspect();
+        let encode_srgb = !color_format.is_srgb();
         let vertex_layouts = [
             Some(wgpu::VertexBufferLayout {
                 array_stride: std::mem::size_of::<mesh::Vertex>() as u64,
@@ -328,6 +331,7 @@ impl Renderer {
             instances,
             instance_capacity,
             stencil,
+            encode_srgb,
         }
     }
 
@@ -362,7 +366,7 @@ impl Renderer {
                 scene.patches.len().min(MAX_PATCHES) as f32,
                 // the flat ground's lighting: ambient plus the sun on a +z normal
                 scene.ambient.x + scene.light_color.x * (-scene.light_dir.z).max(0.0),
-                0.0,
+                if self.encode_srgb { 1.0 } else { 0.0 },
                 0.0,
             ],
             patch_range: [[0.0; 4]; MAX_PATCHES],
