@@ -19,6 +19,8 @@ fi
 # The Rerun viewer and CLI of the SDK's version, for the recording tests.
 export WLR_RERUN_VENV="${WLR_RERUN_VENV:-$HOME/.cache/wlr-studio/rerun-venv}"
 if [ ! -x "$WLR_RERUN_VENV/bin/rerun" ]; then
+  rm -rf "$WLR_RERUN_VENV"
+  mkdir -p "$(dirname "$WLR_RERUN_VENV")"
   python3 -m venv "$WLR_RERUN_VENV"
   "$WLR_RERUN_VENV/bin/pip" install -q rerun-sdk==0.36.3
 fi
