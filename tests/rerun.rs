@@ -161,3 +161,42 @@ fn an_unwritable_recording_path_fails_early() {
         "nothing written after the failure"
     );
 }
+
+/// A "viewer" that accepts the connection and then goes away mid-run: the run still finishes
+/// with its normal results, and the exit does not hang.
+#[test]
+fn a_viewer_that_goes_away_mid_run_is_survived() {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = listener.local_addr().unwrap().port();
+    // accept for a while, hold the sockets 0.3 s, then close them and the listener
+    let server = std::thread::spawn(move || {
+        listener.set_nonblocking(true).unwrap();
+        let start = Instant::now();
+        let mut held = Vec::new();
+        while start.elapsed() < Duration::from_millis(300) {
+            if let Ok((s, _)) = listener.accept() {
+                held.push(s);
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        drop(held);
+    });
+    let dir = tmp("gone");
+    let start = Instant::now();
+    let o = Command::new(BIN)
+        .args(["run", "assets/scenarios/paper_velocity.toml", "--rerun"])
+        .arg(format!("connect=rerun+http://127.0.0.1:{port}/proxy"))
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    server.join().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    // the exit waits at most 10 s for the stream; the run itself takes well under a second
+    assert!(start.elapsed() < Duration::from_secs(60), "took {:?}", start.elapsed());
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["fell"], false);
+    assert!(m["speed_error_max_pct"].as_f64().unwrap() < 2.656);
+}
