@@ -195,8 +195,13 @@ fn a_viewer_that_goes_away_mid_run_is_survived() {
     assert!(o.status.success(), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     // the exit waits at most 10 s for the stream; the run itself takes well under a second
-    assert!(start.elapsed() < Duration::from_secs(60), "took {:?}", start.elapsed());
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
+    assert!(
+        start.elapsed() < Duration::from_secs(60),
+        "took {:?}",
+        start.elapsed()
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
     assert_eq!(m["fell"], false);
     assert!(m["speed_error_max_pct"].as_f64().unwrap() < 2.656);
 }
