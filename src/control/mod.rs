@@ -24,7 +24,7 @@ use crate::sensors::{joint_index, Sensors, HIP, KNEE, WHEEL};
 use estimator::{Estimate, Estimator};
 pub use params::{Gains, Range, RangeError, SlipParams};
 use torso::{SmcMemory, TorsoOutput, TorsoReference};
-use trajectory::{Phase, Segment, SpeedReference, TrajectoryGenerator};
+use trajectory::{Segment, SpeedReference, TrajectoryGenerator};
 
 /// The reference's settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -118,10 +118,6 @@ impl Controller {
         self.config.reference.segments = segments.clone();
         self.trajectory.set_segments(segments, t_s);
     }
-    /// c-hat now (N).
-    pub fn c_hat(&self) -> f64 {
-        self.smc.c_hat
-    }
 
     /// One control tick at time `t_s`.
     pub fn tick(&mut self, t_s: f64, dt_s: f64, sensors: &Sensors) -> TickTrace {
@@ -193,10 +189,5 @@ impl Controller {
             slip_flag: self.flag,
             torques_nm: torques,
         }
-    }
-
-    /// Whether the reference has finished its plan.
-    pub fn plan_done(&self, trace: &TickTrace) -> bool {
-        trace.phase == Phase::Done.code()
     }
 }
