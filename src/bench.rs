@@ -50,15 +50,19 @@ pub fn render(
         &[],
     )
     .expect("the shipped paper_velocity scenario is valid (tested)");
-    let mut scene = None;
-    let mut short = scenario.clone();
-    short.duration_s = 1.5;
-    crate::headless::simulate(short, |session, rec| {
-        if rec.t_s >= 1.499 && scene.is_none() {
-            scene = Some(crate::headless::scene_of(session, rec));
+    // the robot at 1.5 s of the run, accelerating
+    let mut session = Session::new(scenario);
+    let scene = loop {
+        match session.step() {
+            Ok(rec) if rec.t_s >= 1.499 => break session.scene(&rec),
+            Ok(_) => {}
+            Err(e) => {
+                return Err(crate::render::RenderError::Readback(format!(
+                    "the benchmark's run faulted before 1.5 s: {e}"
+                )))
+            }
         }
-    });
-    let scene = scene.expect("the run reaches 1.5 s");
+    };
     let mut r = crate::render::Headless::new(width, height)?;
     r.render(&scene)?; // pipelines and driver caches warm
     let mut ms = Vec::with_capacity(runs);
@@ -79,7 +83,7 @@ pub fn run(runs: usize) -> BenchResult {
         &[],
     )
     .expect("the shipped paper_velocity scenario is valid (tested)");
-    let steps = (scenario.duration_s / scenario.sim.dt_s).round() as u64;
+    let steps = scenario.steps();
     let runs = runs.max(1);
     let mut rates = Vec::with_capacity(runs);
     let mut sensors_log: Vec<Sensors> = Vec::new();
@@ -104,11 +108,11 @@ pub fn run(runs: usize) -> BenchResult {
         }
     }
     let model = RobotModel::from_description(&scenario.description);
-    let dt = scenario.sim.dt_s;
+    let dt = scenario.settings.sim.dt_s;
     let mut tick_ns = Vec::with_capacity(runs);
     let mut sink = 0.0;
     for _ in 0..runs {
-        let mut controller = Controller::new(model, scenario.controller.clone());
+        let mut controller = Controller::new(model, scenario.settings.controller.clone());
         let start = Instant::now();
         for (k, s) in sensors_log.iter().enumerate() {
             let t = controller.tick(k as f64 * dt, dt, s);

@@ -3,103 +3,13 @@
 
 use crate::control::trajectory::Phase;
 use crate::scenario::Scenario;
+use crate::sensors::{LEFT, RIGHT};
+use crate::signals::{Sig, SIGNALS};
 use crate::session::{Session, TickRecord};
 use crate::sim::SimFault;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-
-/// One trace column: its name (documented in the README) and how to read it from a tick.
-type Column = (&'static str, fn(&TickRecord) -> f64);
-
-fn b(v: bool) -> f64 {
-    if v {
-        1.0
-    } else {
-        0.0
-    }
-}
-
-/// The columns of `trace.csv`, in order. Units are in the names; "est" is the controller's
-/// estimate from its sensors, "true" the engine's state; l and r the left and right leg.
-pub const TRACE_COLUMNS: &[Column] = &[
-    ("t_s", |r| r.t_s),
-    ("v_ref_mps", |r| r.control.reference.speed_mps),
-    ("a_ref_mps2", |r| r.control.reference.accel_mps2),
-    ("z_ref_m", |r| r.control.reference.height_m),
-    ("pitch_ref_rad", |_| 0.0),
-    ("phase", |r| r.control.phase as f64),
-    ("a_max_mps2", |r| r.control.a_max_mps2),
-    ("replan_event", |r| b(r.control.replanned)),
-    ("decel_event", |r| b(r.control.decel_started)),
-    ("height_replanned", |r| b(r.control.height_replanned)),
-    ("v_est_mps", |r| r.control.estimate.torso.speed_mps),
-    ("a_est_mps2", |r| r.control.estimate.torso.accel_mps2),
-    ("z_est_m", |r| r.control.estimate.torso.height_m),
-    ("pitch_est_rad", |r| r.control.estimate.torso.pitch_rad),
-    ("v_true_mps", |r| r.truth.torso_vel_mps.x),
-    ("a_true_mps2", |r| r.truth.torso_accel_mps2.x),
-    ("z_true_m", |r| r.truth.torso_com_m.z),
-    ("pitch_true_rad", |r| r.truth.pitch_rad),
-    ("e_v_mps", |r| {
-        r.truth.torso_vel_mps.x - r.control.reference.speed_mps
-    }),
-    ("e_z_m", |r| {
-        r.truth.torso_com_m.z - r.control.reference.height_m
-    }),
-    ("e_pitch_rad", |r| r.truth.pitch_rad),
-    ("s_mps2", |r| r.control.torso.s),
-    ("c_hat_n", |r| r.control.torso.c_hat),
-    ("wd_fx_n", |r| r.control.torso.w_d.fx_n),
-    ("wd_fz_n", |r| r.control.torso.w_d.fz_n),
-    ("wd_ny_nm", |r| r.control.torso.w_d.ny_nm),
-    ("waux_fx_n", |r| r.control.torso.w_aux.fx_n),
-    ("waux_fz_n", |r| r.control.torso.w_aux.fz_n),
-    ("waux_ny_nm", |r| r.control.torso.w_aux.ny_nm),
-    ("wc_fx_n", |r| r.control.torso.w_c.fx_n),
-    ("wc_fz_n", |r| r.control.torso.w_c.fz_n),
-    ("wc_ny_nm", |r| r.control.torso.w_c.ny_nm),
-    ("tau_hip_l_nm", |r| r.control.torques_nm[0]),
-    ("tau_knee_l_nm", |r| r.control.torques_nm[1]),
-    ("tau_wheel_l_nm", |r| r.control.torques_nm[2]),
-    ("tau_hip_r_nm", |r| r.control.torques_nm[3]),
-    ("tau_knee_r_nm", |r| r.control.torques_nm[4]),
-    ("tau_wheel_r_nm", |r| r.control.torques_nm[5]),
-    ("p_hip_l_w", |r| {
-        r.control.torques_nm[0] * r.joint_rates_radps[0]
-    }),
-    ("p_knee_l_w", |r| {
-        r.control.torques_nm[1] * r.joint_rates_radps[1]
-    }),
-    ("p_wheel_l_w", |r| {
-        r.control.torques_nm[2] * r.joint_rates_radps[2]
-    }),
-    ("p_hip_r_w", |r| {
-        r.control.torques_nm[3] * r.joint_rates_radps[3]
-    }),
-    ("p_knee_r_w", |r| {
-        r.control.torques_nm[4] * r.joint_rates_radps[4]
-    }),
-    ("p_wheel_r_w", |r| {
-        r.control.torques_nm[5] * r.joint_rates_radps[5]
-    }),
-    ("f_est_l_n", |r| r.control.contact_est[0].friction_n),
-    ("n_est_l_n", |r| r.control.contact_est[0].normal_n),
-    ("f_est_r_n", |r| r.control.contact_est[1].friction_n),
-    ("n_est_r_n", |r| r.control.contact_est[1].normal_n),
-    ("f_true_l_n", |r| r.truth.contacts[0].friction_n),
-    ("n_true_l_n", |r| r.truth.contacts[0].normal_n),
-    ("f_true_r_n", |r| r.truth.contacts[1].friction_n),
-    ("n_true_r_n", |r| r.truth.contacts[1].normal_n),
-    ("slip_flag", |r| b(r.control.slip_flag)),
-    ("slip_speed_l_mps", |r| r.truth.slip_speed_mps[0]),
-    ("slip_speed_r_mps", |r| r.truth.slip_speed_mps[1]),
-    ("com_x_m", |r| r.truth.com_m.x),
-    // mean of the two wheel axles' x: the support point below them
-    ("support_x_m", |r| {
-        0.5 * (r.truth.link_poses[3].0.x + r.truth.link_poses[6].0.x)
-    }),
-];
 
 /// What a run measured. Errors are the engine's true state minus the reference.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -152,10 +62,7 @@ pub struct PeakPower {
     pub wheel_w: f64,
 }
 
-/// Below this normal force a wheel counts as out of contact for the ratios (N).
-pub const CONTACT_MIN_N: f64 = 5.0;
-
-/// Accumulates the metrics tick by tick.
+/// Accumulates the metrics tick by tick, reading the signal catalogue.
 #[derive(Debug, Clone)]
 pub struct MetricsBuilder {
     m: Metrics,
@@ -163,7 +70,6 @@ pub struct MetricsBuilder {
     n_err_sq: f64,
     n_err_count: u64,
     final_target: f64,
-    last_outside_s: f64,
     knee_sum: f64,
     knee_count: u64,
 }
@@ -177,15 +83,16 @@ impl MetricsBuilder {
                 fall_time_s: None,
                 fault: None,
                 interrupted: false,
-                duration_s: scenario.duration_s,
+                duration_s: scenario.settings.duration_s,
                 speed_error_max_abs_mps: 0.0,
                 speed_error_max_pct: 0.0,
                 speed_error_at_1_5_s_mps: None,
                 speed_error_at_4_5_s_mps: None,
-                height_error_min_m: 0.0,
-                height_error_max_m: 0.0,
-                pitch_error_min_rad: 0.0,
-                pitch_error_max_rad: 0.0,
+                // the extremes start from the first sample (infinities until then)
+                height_error_min_m: f64::INFINITY,
+                height_error_max_m: f64::NEG_INFINITY,
+                pitch_error_min_rad: f64::INFINITY,
+                pitch_error_max_rad: f64::NEG_INFINITY,
                 friction_ratio_max: 0.0,
                 friction_ratio_est_max: 0.0,
                 slip_speed_max_mps: 0.0,
@@ -205,7 +112,6 @@ impl MetricsBuilder {
             n_err_sq: 0.0,
             n_err_count: 0,
             final_target: scenario.final_target_mps(),
-            last_outside_s: 0.0,
             knee_sum: 0.0,
             knee_count: 0,
         }
@@ -214,11 +120,11 @@ impl MetricsBuilder {
     pub fn add(&mut self, r: &TickRecord) {
         let m = &mut self.m;
         let c = &r.control;
-        let ev = r.truth.torso_vel_mps.x - c.reference.speed_mps;
-        let ez = r.truth.torso_com_m.z - c.reference.height_m;
-        let ep = r.truth.pitch_rad;
+        let ev = Sig::ESpeed.read(r);
+        let ez = Sig::EHeight.read(r);
+        let ep = Sig::EPitch.read(r);
         m.speed_error_max_abs_mps = m.speed_error_max_abs_mps.max(ev.abs());
-        self.peak_ref_speed = self.peak_ref_speed.max(c.reference.speed_mps.abs());
+        self.peak_ref_speed = self.peak_ref_speed.max(Sig::VRef.read(r).abs());
         if (r.t_s - 1.5).abs() < 1e-9 {
             m.speed_error_at_1_5_s_mps = Some(ev);
         }
@@ -229,19 +135,17 @@ impl MetricsBuilder {
         m.height_error_max_m = m.height_error_max_m.max(ez);
         m.pitch_error_min_rad = m.pitch_error_min_rad.min(ep);
         m.pitch_error_max_rad = m.pitch_error_max_rad.max(ep);
-        for w in 0..2 {
-            let t = &r.truth.contacts[w];
-            if t.in_contact && t.normal_n > CONTACT_MIN_N {
-                m.friction_ratio_max = m.friction_ratio_max.max(t.friction_n.abs() / t.normal_n);
-                m.slip_speed_max_mps = m.slip_speed_max_mps.max(r.truth.slip_speed_mps[w].abs());
-                self.n_err_sq += (c.contact_est[w].normal_n - t.normal_n).powi(2);
+        let slip_speed = [Sig::SlipSpeedL, Sig::SlipSpeedR];
+        for w in [LEFT, RIGHT] {
+            let truth = r.truth.contacts[w].force();
+            if let Some(ratio) = truth.friction_ratio() {
+                m.friction_ratio_max = m.friction_ratio_max.max(ratio);
+                m.slip_speed_max_mps = m.slip_speed_max_mps.max(slip_speed[w].read(r).abs());
+                self.n_err_sq += (c.contact_est[w].normal_n - truth.normal_n).powi(2);
                 self.n_err_count += 1;
             }
-            let e = &c.contact_est[w];
-            if e.normal_n > CONTACT_MIN_N {
-                m.friction_ratio_est_max = m
-                    .friction_ratio_est_max
-                    .max(e.friction_n.abs() / e.normal_n);
+            if let Some(ratio) = c.contact_est[w].friction_ratio() {
+                m.friction_ratio_est_max = m.friction_ratio_est_max.max(ratio);
             }
         }
         if c.replanned {
@@ -250,27 +154,24 @@ impl MetricsBuilder {
         if c.decel_started {
             m.decel_start_times_s.push(r.t_s);
         }
-        if m.reference_done_s.is_none() && c.phase == Phase::Done.code() {
+        if m.reference_done_s.is_none() && c.phase == Phase::Done {
             m.reference_done_s = Some(r.t_s);
         }
         let tol = (0.02 * self.final_target.abs()).max(0.02);
-        if (r.truth.torso_vel_mps.x - self.final_target).abs() > tol
-            || c.phase != Phase::Done.code()
-        {
-            self.last_outside_s = r.t_s;
+        if (Sig::VTrue.read(r) - self.final_target).abs() > tol || c.phase != Phase::Done {
             m.target_reached_s = None;
         } else if m.target_reached_s.is_none() {
             m.target_reached_s = Some(r.t_s);
         }
         if r.t_s < 0.2 {
-            self.knee_sum += 0.5 * (c.torques_nm[1] + c.torques_nm[4]);
+            self.knee_sum += 0.5 * (Sig::TauKneeL.read(r) + Sig::TauKneeR.read(r));
             self.knee_count += 1;
         }
-        let p = |k: usize| (c.torques_nm[k] * r.joint_rates_radps[k]).abs();
+        let peak = |sigs: [Sig; 2]| sigs.iter().map(|s| s.read(r).abs()).fold(0.0, f64::max);
         let pp = &mut m.peak_power_w;
-        pp.hip_w = pp.hip_w.max(p(0)).max(p(3));
-        pp.knee_w = pp.knee_w.max(p(1)).max(p(4));
-        pp.wheel_w = pp.wheel_w.max(p(2)).max(p(5));
+        pp.hip_w = pp.hip_w.max(peak([Sig::PowHipL, Sig::PowHipR]));
+        pp.knee_w = pp.knee_w.max(peak([Sig::PowKneeL, Sig::PowKneeR]));
+        pp.wheel_w = pp.wheel_w.max(peak([Sig::PowWheelL, Sig::PowWheelR]));
         m.steps += 1;
     }
 
@@ -296,6 +197,12 @@ impl MetricsBuilder {
 
     pub fn finish(mut self, wall_s: f64) -> Metrics {
         let m = &mut self.m;
+        if m.steps == 0 {
+            m.height_error_min_m = 0.0;
+            m.height_error_max_m = 0.0;
+            m.pitch_error_min_rad = 0.0;
+            m.pitch_error_max_rad = 0.0;
+        }
         m.speed_error_max_pct = if self.peak_ref_speed > 0.0 {
             100.0 * m.speed_error_max_abs_mps / self.peak_ref_speed
         } else {
@@ -349,7 +256,7 @@ pub fn simulate_until(
     stop: &std::sync::atomic::AtomicBool,
     mut each: impl FnMut(&Session, &TickRecord),
 ) -> RunResult {
-    let steps = (scenario.duration_s / scenario.sim.dt_s).round() as u64;
+    let steps = scenario.steps();
     let mut metrics = MetricsBuilder::new(&scenario);
     let mut session = Session::new(scenario);
     let mut trace = Vec::with_capacity(steps as usize);
@@ -382,21 +289,22 @@ pub fn simulate_until(
     }
 }
 
-/// The trace as CSV text: a header, then one row per control tick. Numbers are printed in
-/// Rust's shortest round-trip form, so equal runs give equal bytes.
+/// The trace as CSV text: a header (`t_s`, then every signal's column), then one row per
+/// control tick. Numbers are printed in Rust's shortest round-trip form, so equal runs give
+/// equal bytes.
 pub fn trace_csv(trace: &[TickRecord]) -> String {
-    let mut out = String::with_capacity(trace.len() * TRACE_COLUMNS.len() * 12);
-    let names: Vec<&str> = TRACE_COLUMNS.iter().map(|c| c.0).collect();
-    out.push_str(&names.join(","));
+    use std::fmt::Write as _;
+    let mut out = String::with_capacity((trace.len() + 1) * (SIGNALS.len() + 1) * 12);
+    out.push_str("t_s");
+    for s in SIGNALS {
+        out.push(',');
+        out.push_str(s.csv);
+    }
     out.push('\n');
     for r in trace {
-        for (i, (_, f)) in TRACE_COLUMNS.iter().enumerate() {
-            if i > 0 {
-                out.push(',');
-            }
-            let v = f(r);
-            use std::fmt::Write as _;
-            let _ = write!(out, "{v}");
+        let _ = write!(out, "{}", r.t_s);
+        for s in SIGNALS {
+            let _ = write!(out, ",{}", (s.read)(r));
         }
         out.push('\n');
     }
@@ -466,19 +374,7 @@ pub fn frame_name(t_s: f64) -> String {
 
 /// The scene of the robot after `rec`'s tick, as the screenshots and the window draw it.
 pub fn scene_of(session: &Session, rec: &TickRecord) -> crate::scene::Scene {
-    let cfg = session.controller.config();
-    crate::scene::build(
-        &session.scenario.description,
-        &rec.truth,
-        session.sim.ground(),
-        Some(&crate::scene::FrictionView {
-            mu: cfg.slip.mu,
-            eps: cfg.slip.eps,
-            demanded: rec.control.contact_est,
-        }),
-        &crate::scene::Overlays::default(),
-        None,
-    )
+    session.scene(rec)
 }
 
 /// A rendered frame: its simulation time and PNG bytes.
@@ -496,7 +392,7 @@ pub fn simulate_with_screenshots(
     let mut frames = Vec::new();
     let mut next = 0;
     let mut error = None;
-    let dt = scenario.sim.dt_s;
+    let dt = scenario.settings.sim.dt_s;
     let mut result = simulate_until(scenario, stop, |session, rec| {
         also(session, rec);
         while next < plan.times_s.len() && rec.t_s >= plan.times_s[next] - 0.5 * dt {

@@ -1,52 +1,59 @@
 //! The live simulation behind the window: a [`Session`] stepped in real time at the physics
-//! rate on its own thread, commanded through [`Command`]s, publishing a [`LiveView`] that the
-//! UI reads. The simulation never waits for drawing: each pass steps as many ticks as the
-//! clock (times the speed factor) asks, at most [`MAX_CATCH_UP_S`] of simulated time, so when
-//! the machine cannot keep up the real-time factor drops (and is shown) rather than the UI
-//! freezing.
+//! rate on its own thread. Data flows one way:
+//! - the UI sends intent [`Command`]s (set parameter id to value, replace the plan, push, ...),
+//!   applied between physics steps with the registry's rules (`registry::set`), so the
+//!   simulation's settings are the one truth and the UI's draft is computed by the same rules;
+//! - the thread publishes a small [`Snapshot`] (state, time, the latest truth and controller
+//!   record) with an epoch counter, and sends decimated plot [`Sample`]s and events through a
+//!   channel ([`Feed`]);
+//! - while streaming, the thread records every control tick (or every N-th) to Rerun itself.
 //!
+//! The simulation never waits for drawing: each pass steps as many ticks as the clock (times
+//! the speed factor) asks, at most [`MAX_CATCH_UP_S`] of simulated time, so when the machine
+//! cannot keep up the real-time factor drops (and is shown) rather than the UI freezing.
 //! Faults (a fall, a NaN) pause the run with the reason; nothing panics.
 
 use crate::control::trajectory::Segment;
-use crate::control::{ControllerConfig, TickTrace};
+use crate::control::TickTrace;
+use crate::presets::Preset;
+use crate::registry::{self, ParamId, Settings};
 use crate::scenario::Scenario;
 use crate::session::{Session, TickRecord};
-use crate::sim::{FrictionPatch, Truth};
+use crate::signals::Sample;
+use crate::sim::Truth;
+use crate::telemetry::Telemetry;
+use crate::world::FrictionPatch;
 use glam::DVec3;
-use std::collections::VecDeque;
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// What the UI asks of the simulation. Applied between physics steps.
-#[derive(Debug, Clone)]
 pub enum Command {
     Play,
     Pause,
     /// One control tick (while paused).
     Step,
-    /// Back to the scenario's start with the current gains and ground.
+    /// Back to the scenario's start with the current settings.
     Reset,
     /// Simulated seconds per real second, in [0.1, 4].
     Speed(f64),
-    /// New gains and settings (validated by the UI's ranges).
-    Config(Box<ControllerConfig>),
+    /// Set a registry parameter (with the registry's rules: `registry::set`).
+    Set(ParamId, f64),
+    /// Apply a gain preset.
+    Preset(Preset),
     /// A new speed plan from now on.
-    Segments(Vec<Segment>),
-    /// Ground friction and patches.
-    Ground {
-        mu: f64,
-        patches: Vec<FrictionPatch>,
-    },
+    Plan(Vec<Segment>),
+    /// The ground's friction patches.
+    Patches(Vec<FrictionPatch>),
     /// A horizontal force on the torso (N, world x) for a duration (s).
-    Push {
-        force_n: DVec3,
-        duration_s: f64,
-    },
+    Push { force_n: DVec3, duration_s: f64 },
     /// A held force on the torso (mouse drag), zero to release.
     Drag(DVec3),
     /// Replace the scenario (a new file), keeping nothing.
     Load(Box<Scenario>),
+    /// Record every tick to this Rerun stream from now on; `None` closes the stream.
+    Stream(Option<Box<Telemetry>>),
     /// Stop the thread.
     Quit,
 }
@@ -60,57 +67,50 @@ pub enum RunState {
     Faulted(String),
 }
 
-/// A sample of the traces for the live plots, decimated to [`PLOT_RATE_HZ`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlotSample {
+/// What the thread publishes after each pass: small, cloned by the UI once a frame.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// Counts publications: a UI that sees the same epoch twice has nothing new to draw.
+    pub epoch: u64,
+    /// Counts scenario loads: the UI rebuilds its draft when it changes.
+    pub scenario_epoch: u64,
+    pub state: RunState,
     pub t_s: f64,
-    pub v_ref: f64,
-    pub v: f64,
-    pub e_z_mm: f64,
-    pub e_pitch_rad: f64,
-    pub s: f64,
-    pub c_hat: f64,
-    pub ratio_est: [f64; 2],
-    pub slip_flag: bool,
-    pub torques: [f64; 6],
-    pub fx_n: f64,
+    /// Simulated seconds per wall-clock second, measured over the last half second.
+    pub real_time_factor: f64,
+    pub speed: f64,
+    /// The engine's state after the latest tick (or at rest before the first).
+    pub truth: Truth,
+    /// The controller's latest tick.
+    pub control: Option<TickTrace>,
+    /// Whether the thread is recording to Rerun.
+    pub streaming: bool,
+    /// The last command's problem, if any (an out-of-range value).
+    pub message: Option<String>,
+}
+
+/// What the thread sends the plots, in order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Feed {
+    /// A plot sample, [`PLOT_RATE_HZ`] per simulated second.
+    Sample(Sample),
+    /// The predictor fired (a replanning event) at this time.
+    Replan(f64),
+    /// The run restarted: clear the history.
+    Reset,
 }
 
 /// Plot samples per simulated second.
 pub const PLOT_RATE_HZ: f64 = 100.0;
-/// Seconds of history kept for the plots.
+/// Seconds of history the plots keep.
 pub const HISTORY_S: f64 = 12.0;
 /// Most simulated time one pass may step when behind (s).
 pub const MAX_CATCH_UP_S: f64 = 0.05;
+/// How long the thread waits between passes (s): well under a frame, so a pass steps a
+/// handful of ticks.
+const PASS_S: f64 = 0.002;
 
-/// What the UI reads each frame.
-#[derive(Debug, Clone)]
-pub struct LiveView {
-    pub state: RunState,
-    pub t_s: f64,
-    /// Simulated seconds per wall-clock second, measured over the last second.
-    pub real_time_factor: f64,
-    pub speed: f64,
-    pub truth: Option<Truth>,
-    pub last: Option<TickTrace>,
-    /// The latest tick whole (for streaming from the window).
-    pub record: Option<TickRecord>,
-    pub config: ControllerConfig,
-    pub ground_mu: f64,
-    pub patches: Vec<FrictionPatch>,
-    pub history: VecDeque<PlotSample>,
-    /// Times the predictor fired (replanning events) within the history.
-    pub replans: VecDeque<f64>,
-    pub scenario: Box<Scenario>,
-}
-
-/// The handle the UI holds: send commands, read the view.
-pub struct Live {
-    tx: Sender<Command>,
-    view: Arc<Mutex<LiveView>>,
-    thread: Option<std::thread::JoinHandle<()>>,
-}
-
+/// The thread's state: the session and the run's controls.
 struct Runner {
     session: Session,
     state: RunState,
@@ -118,13 +118,16 @@ struct Runner {
     push: Option<(DVec3, f64)>,
     drag: DVec3,
     last: Option<TickRecord>,
-    history: VecDeque<PlotSample>,
-    replans: VecDeque<f64>,
-    next_sample_s: f64,
+    /// Ticks since the start (or the last reset): every k-th is a plot sample.
+    ticks: u64,
+    feed: Sender<Feed>,
+    telemetry: Option<Telemetry>,
+    scenario_epoch: u64,
+    message: Option<String>,
 }
 
 impl Runner {
-    fn new(scenario: Scenario) -> Self {
+    fn new(scenario: Scenario, feed: Sender<Feed>) -> Self {
         Runner {
             session: Session::new(scenario),
             state: RunState::Running,
@@ -132,9 +135,37 @@ impl Runner {
             push: None,
             drag: DVec3::ZERO,
             last: None,
-            history: VecDeque::new(),
-            replans: VecDeque::new(),
-            next_sample_s: 0.0,
+            ticks: 0,
+            feed,
+            telemetry: None,
+            scenario_epoch: 0,
+            message: None,
+        }
+    }
+
+    fn settings(&self) -> &Settings {
+        &self.session.scenario.settings
+    }
+
+    /// Copies the settings that apply live into the running controller and world.
+    fn apply_live(&mut self, changed: &[ParamId]) {
+        let s = self.session.scenario.settings.clone();
+        let cfg = self.session.controller.config_mut();
+        cfg.gains = s.controller.gains;
+        cfg.slip = s.controller.slip;
+        cfg.reference.height_m = s.controller.reference.height_m;
+        cfg.reference.leg_reach_m = s.controller.reference.leg_reach_m;
+        if changed.contains(&registry::id("ground.mu")) {
+            self.session.sim.set_ground(s.ground.clone());
+        }
+    }
+
+    /// Applies `changed` settings (already in the scenario) and logs them to Rerun.
+    fn settings_changed(&mut self, before: &Settings, changed: Vec<ParamId>) {
+        self.apply_live(&changed);
+        if let Some(t) = &mut self.telemetry {
+            let t_s = self.session.sim.time_s();
+            t.settings_changed(t_s, before, &self.session.scenario.settings, &changed);
         }
     }
 
@@ -159,30 +190,40 @@ impl Runner {
                 self.session.reset();
                 self.state = RunState::Running;
                 self.last = None;
-                self.history.clear();
-                self.replans.clear();
-                self.next_sample_s = 0.0;
+                self.ticks = 0;
                 self.push = None;
+                let _ = self.feed.send(Feed::Reset);
             }
             Command::Speed(s) => self.speed = s.clamp(0.1, 4.0),
-            Command::Config(cfg) => {
-                let segments_changed =
-                    cfg.reference.segments != self.session.controller.config().reference.segments;
-                let segments = cfg.reference.segments.clone();
-                *self.session.controller.config_mut() = *cfg;
-                if segments_changed {
-                    let t = self.session.sim.time_s();
-                    self.session.controller.set_segments(segments, t);
+            Command::Set(id, v) => {
+                let before = self.settings().clone();
+                match registry::set(&mut self.session.scenario.settings, id, v) {
+                    Ok(changed) => {
+                        self.message = None;
+                        self.settings_changed(&before, changed);
+                    }
+                    Err(e) => self.message = Some(e.to_string()),
                 }
             }
-            Command::Segments(segments) => {
+            Command::Preset(p) => {
+                let before = self.settings().clone();
+                match p.apply(&mut self.session.scenario.settings) {
+                    Ok(changed) => {
+                        self.message = None;
+                        self.settings_changed(&before, changed);
+                    }
+                    Err(e) => self.message = Some(e.to_string()),
+                }
+            }
+            Command::Plan(segments) => {
                 let t = self.session.sim.time_s();
+                self.session.scenario.settings.controller.reference.segments = segments.clone();
                 self.session.controller.set_segments(segments, t);
             }
-            Command::Ground { mu, patches } => {
-                self.session
-                    .sim
-                    .set_ground(crate::sim::Ground { mu, patches });
+            Command::Patches(patches) => {
+                self.session.scenario.settings.ground.patches = patches;
+                let ground = self.settings().ground.clone();
+                self.session.sim.set_ground(ground);
             }
             Command::Push {
                 force_n,
@@ -192,7 +233,18 @@ impl Runner {
             }
             Command::Drag(f) => self.drag = f,
             Command::Load(s) => {
-                *self = Runner::new(*s);
+                let epoch = self.scenario_epoch + 1;
+                let telemetry = self.telemetry.take();
+                *self = Runner::new(*s, self.feed.clone());
+                self.telemetry = telemetry;
+                self.scenario_epoch = epoch;
+                let _ = self.feed.send(Feed::Reset);
+            }
+            Command::Stream(t) => {
+                if let Some(old) = std::mem::replace(&mut self.telemetry, t.map(|b| *b)) {
+                    // a viewer that went away must not stall the simulation
+                    std::thread::spawn(move || old.finish(Duration::from_secs(2)));
+                }
             }
             Command::Quit => return false,
         }
@@ -213,25 +265,15 @@ impl Runner {
         match self.session.step() {
             Ok(rec) => {
                 if rec.control.replanned {
-                    self.replans.push_back(rec.t_s);
+                    let _ = self.feed.send(Feed::Replan(rec.t_s));
                 }
-                if rec.t_s >= self.next_sample_s {
-                    self.next_sample_s = rec.t_s + 1.0 / PLOT_RATE_HZ;
-                    self.history.push_back(sample(&rec));
-                    while self
-                        .history
-                        .front()
-                        .is_some_and(|s| s.t_s < rec.t_s - HISTORY_S)
-                    {
-                        self.history.pop_front();
-                    }
-                    while self
-                        .replans
-                        .front()
-                        .is_some_and(|&r| r < rec.t_s - HISTORY_S)
-                    {
-                        self.replans.pop_front();
-                    }
+                let every = (1.0 / (PLOT_RATE_HZ * self.session.sim.params().dt_s)).round();
+                if self.ticks.is_multiple_of((every as u64).max(1)) {
+                    let _ = self.feed.send(Feed::Sample(Sample::of(&rec)));
+                }
+                self.ticks += 1;
+                if let Some(t) = &mut self.telemetry {
+                    t.record(&rec);
                 }
                 self.last = Some(rec);
                 if let Err(f) = self.session.sim.fall_check() {
@@ -242,79 +284,101 @@ impl Runner {
         }
     }
 
-    fn view(&self, real_time_factor: f64) -> LiveView {
-        let cfg = self.session.controller.config().clone();
-        let ground = self.session.sim.ground();
-        LiveView {
+    fn snapshot(&self, epoch: u64, real_time_factor: f64) -> Snapshot {
+        Snapshot {
+            epoch,
+            scenario_epoch: self.scenario_epoch,
             state: self.state.clone(),
             t_s: self.session.sim.time_s(),
             real_time_factor,
             speed: self.speed,
-            truth: Some(
-                self.last
-                    .map_or_else(|| self.session.sim.truth(), |r| r.truth),
-            ),
-            last: self.last.map(|r| r.control),
-            record: self.last,
-            config: cfg,
-            ground_mu: ground.mu,
-            patches: ground.patches.clone(),
-            history: self.history.clone(),
-            replans: self.replans.clone(),
-            scenario: Box::new(self.session.scenario.clone()),
+            truth: self
+                .last
+                .map_or_else(|| self.session.sim.truth(), |r| r.truth),
+            control: self.last.map(|r| r.control),
+            streaming: self.telemetry.as_ref().is_some_and(|t| t.is_active()),
+            message: self.message.clone(),
+        }
+    }
+
+    /// Closes the Rerun stream (the thread is ending).
+    fn finish(&mut self) {
+        if let Some(t) = self.telemetry.take() {
+            if !t.finish(Duration::from_secs(3)) {
+                eprintln!("warning: the Rerun stream did not finish within 3 s (viewer gone?)");
+            }
         }
     }
 }
 
-fn sample(r: &TickRecord) -> PlotSample {
-    let c = &r.control;
-    let ratio = |w: usize| {
-        let f = &c.contact_est[w];
-        if f.normal_n > 1.0 {
-            f.friction_n.abs() / f.normal_n
-        } else {
-            f64::NAN
-        }
-    };
-    PlotSample {
-        t_s: r.t_s,
-        v_ref: c.reference.speed_mps,
-        v: r.truth.torso_vel_mps.x,
-        e_z_mm: (r.truth.torso_com_m.z - c.reference.height_m) * 1000.0,
-        e_pitch_rad: r.truth.pitch_rad,
-        s: c.torso.s,
-        c_hat: c.torso.c_hat,
-        ratio_est: [ratio(0), ratio(1)],
-        slip_flag: c.slip_flag,
-        torques: c.torques_nm,
-        fx_n: c.torso.w_d.fx_n,
-    }
+/// What the thread shares with the UI.
+struct Shared {
+    snapshot: Snapshot,
+    /// The scenario as loaded, for the UI's draft; replaced on `Load` (with `scenario_epoch`).
+    scenario: Arc<Scenario>,
+    /// The settings as the simulation has them now (tests, and a UI resync).
+    settings: Settings,
+}
+
+/// The handle the UI holds: send commands, read the snapshot, drain the plot feed.
+pub struct Live {
+    tx: Sender<Command>,
+    shared: Arc<Mutex<Shared>>,
+    feed: Receiver<Feed>,
+    thread: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Live {
-    /// Starts the simulation thread on `scenario`, running in real time.
-    pub fn start(scenario: Scenario) -> Self {
+    /// Starts the simulation thread on `scenario`, running in real time. A thread that cannot
+    /// be started is an error (the window shows it rather than freezing).
+    pub fn start(scenario: Scenario) -> std::io::Result<Self> {
         let (tx, rx) = std::sync::mpsc::channel();
-        let runner = Runner::new(scenario);
-        let view = Arc::new(Mutex::new(runner.view(0.0)));
-        let shared = Arc::clone(&view);
+        let (feed_tx, feed) = std::sync::mpsc::channel();
+        let runner = Runner::new(scenario, feed_tx);
+        let shared = Arc::new(Mutex::new(Shared {
+            snapshot: runner.snapshot(0, 0.0),
+            scenario: Arc::new(runner.session.scenario.clone()),
+            settings: runner.settings().clone(),
+        }));
+        let in_thread = Arc::clone(&shared);
         let thread = std::thread::Builder::new()
             .name("wlr-sim".into())
-            .spawn(move || run(runner, rx, shared))
-            .ok();
-        Live { tx, view, thread }
+            .spawn(move || run(runner, rx, in_thread))?;
+        Ok(Live {
+            tx,
+            shared,
+            feed,
+            thread: Some(thread),
+        })
     }
 
     pub fn send(&self, c: Command) {
+        // the thread ends only on Quit or a panic; a snapshot that stops moving shows either
         let _ = self.tx.send(c);
     }
 
-    /// A copy of the latest view.
-    pub fn view(&self) -> LiveView {
-        match self.view.lock() {
-            Ok(v) => v.clone(),
-            Err(poisoned) => poisoned.into_inner().clone(),
-        }
+    fn lock(&self) -> std::sync::MutexGuard<'_, Shared> {
+        self.shared.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The latest snapshot.
+    pub fn snapshot(&self) -> Snapshot {
+        self.lock().snapshot.clone()
+    }
+
+    /// The scenario as loaded (changes with `Snapshot::scenario_epoch`).
+    pub fn scenario(&self) -> Arc<Scenario> {
+        Arc::clone(&self.lock().scenario)
+    }
+
+    /// The settings as the simulation has them.
+    pub fn settings(&self) -> Settings {
+        self.lock().settings.clone()
+    }
+
+    /// Everything fed since the last call.
+    pub fn drain(&self) -> Vec<Feed> {
+        self.feed.try_iter().collect()
     }
 }
 
@@ -327,33 +391,43 @@ impl Drop for Live {
     }
 }
 
-fn run(mut runner: Runner, rx: Receiver<Command>, shared: Arc<Mutex<LiveView>>) {
-    let dt = runner.session.scenario.sim.dt_s;
+fn run(mut runner: Runner, rx: Receiver<Command>, shared: Arc<Mutex<Shared>>) {
     let mut last = Instant::now();
     let mut owed_s = 0.0;
     let mut rtf_window = (Instant::now(), runner.session.sim.time_s());
     let mut rtf = 0.0;
+    let mut epoch = 0;
     loop {
         // commands first, between physics steps
+        let mut settings_changed = false;
+        let mut loaded = false;
         loop {
             match rx.try_recv() {
                 Ok(c) => {
+                    settings_changed |= matches!(c, Command::Set(..) | Command::Preset(_));
+                    loaded |= matches!(c, Command::Load(_));
                     if !runner.apply(c) {
+                        runner.finish();
                         return;
                     }
                 }
                 Err(std::sync::mpsc::TryRecvError::Empty) => break,
-                Err(std::sync::mpsc::TryRecvError::Disconnected) => return,
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                    runner.finish();
+                    return;
+                }
             }
         }
         let now = Instant::now();
         let elapsed = now.duration_since(last).as_secs_f64();
         last = now;
+        // the step of the world as built (sim.dt_s applies on reset)
+        let dt_now = runner.session.sim.params().dt_s;
         if runner.state == RunState::Running {
             owed_s = (owed_s + elapsed * runner.speed).min(MAX_CATCH_UP_S);
-            while owed_s >= dt && runner.state == RunState::Running {
+            while owed_s >= dt_now && runner.state == RunState::Running {
                 runner.tick();
-                owed_s -= dt;
+                owed_s -= dt_now;
             }
         } else {
             owed_s = 0.0;
@@ -364,28 +438,44 @@ fn run(mut runner: Runner, rx: Receiver<Command>, shared: Arc<Mutex<LiveView>>) 
             rtf = (t - rtf_window.1).max(0.0) / since;
             rtf_window = (now, t);
         }
-        if let Ok(mut v) = shared.lock() {
-            *v = runner.view(rtf);
+        epoch += 1;
+        let snapshot = runner.snapshot(epoch, rtf);
+        {
+            let mut s = shared.lock().unwrap_or_else(|p| p.into_inner());
+            s.snapshot = snapshot;
+            if settings_changed || loaded {
+                s.settings = runner.settings().clone();
+            }
+            if loaded {
+                s.scenario = Arc::new(runner.session.scenario.clone());
+            }
         }
-        std::thread::sleep(Duration::from_millis(2));
+        std::thread::sleep(Duration::from_secs_f64(PASS_S));
     }
 }
 
 /// A simulation stepped by hand, for the window's headless tests: no thread, no clock;
 /// [`Stepped::advance`] runs a fixed number of ticks, so pictures and values are
-/// deterministic.
+/// deterministic. The same runner as the thread's.
 pub struct Stepped {
     runner: Runner,
+    feed: Receiver<Feed>,
+    epoch: u64,
 }
 
 impl Stepped {
     pub fn new(scenario: Scenario) -> Self {
+        let (tx, feed) = std::sync::mpsc::channel();
         Stepped {
-            runner: Runner::new(scenario),
+            runner: Runner::new(scenario, tx),
+            feed,
+            epoch: 0,
         }
     }
     pub fn send(&mut self, c: Command) {
-        self.runner.apply(c);
+        if !self.runner.apply(c) {
+            self.runner.finish();
+        }
     }
     /// Runs `ticks` control ticks (if running).
     pub fn advance(&mut self, ticks: usize) {
@@ -395,12 +485,26 @@ impl Stepped {
             }
             self.runner.tick();
         }
+        self.epoch += 1;
     }
-    pub fn view(&self) -> LiveView {
-        self.runner.view(1.0)
+    pub fn snapshot(&self) -> Snapshot {
+        self.runner.snapshot(self.epoch, 1.0)
+    }
+    pub fn scenario(&self) -> Arc<Scenario> {
+        Arc::new(self.runner.session.scenario.clone())
+    }
+    pub fn settings(&self) -> Settings {
+        self.runner.settings().clone()
+    }
+    pub fn drain(&self) -> Vec<Feed> {
+        self.feed.try_iter().collect()
     }
     pub fn session(&self) -> &Session {
         &self.runner.session
+    }
+    /// Closes the Rerun stream, if any, waiting for it.
+    pub fn finish(&mut self) {
+        self.runner.finish();
     }
 }
 
@@ -417,23 +521,70 @@ mod tests {
     fn commands_pause_step_and_reset_keep_the_new_gains() {
         let mut s = Stepped::new(scenario());
         s.advance(100);
-        assert!((s.view().t_s - 0.1).abs() < 1e-9);
+        assert!((s.snapshot().t_s - 0.1).abs() < 1e-9);
         s.send(Command::Pause);
         s.advance(100);
-        assert!((s.view().t_s - 0.1).abs() < 1e-9, "paused: no time passes");
+        assert!((s.snapshot().t_s - 0.1).abs() < 1e-9, "paused: no time passes");
         s.send(Command::Step);
-        assert!((s.view().t_s - 0.101).abs() < 1e-9);
-        let mut cfg = s.view().config;
-        cfg.gains.boundary_layer = 20.0;
-        s.send(Command::Config(Box::new(cfg)));
+        assert!((s.snapshot().t_s - 0.101).abs() < 1e-9);
+        s.send(Command::Set(registry::id("gains.boundary_layer"), 20.0));
+        assert_eq!(s.session().controller.config().gains.boundary_layer, 20.0);
         s.send(Command::Reset);
-        let v = s.view();
+        let v = s.snapshot();
         assert_eq!(v.t_s, 0.0);
         assert_eq!(v.state, RunState::Running);
         assert_eq!(
-            v.config.gains.boundary_layer, 20.0,
+            s.session().controller.config().gains.boundary_layer,
+            20.0,
             "reset keeps the edited gains"
         );
+    }
+
+    /// The ground's mu reaches the engine at once, and the predictor's mu follows it (the
+    /// registry's rule, applied below the UI).
+    #[test]
+    fn the_ground_and_the_predictor_follow_a_set() {
+        let mut s = Stepped::new(scenario());
+        s.send(Command::Set(registry::id("ground.mu"), 0.2));
+        assert_eq!(s.session().sim.ground().mu, 0.2);
+        let slip = s.session().controller.config().slip;
+        assert_eq!(slip.mu, 0.2);
+        assert!((slip.eps - 0.04).abs() < 1e-12);
+        // out of range: refused with a message, nothing changed
+        s.send(Command::Set(registry::id("slip.eps"), 0.5));
+        assert!(s.snapshot().message.unwrap().contains("slip.eps"));
+        assert!((s.session().controller.config().slip.eps - 0.04).abs() < 1e-12);
+    }
+
+    /// A new plan, then a gain change: the plan stays (the UI sends intent, not whole configs).
+    #[test]
+    fn a_gain_change_after_a_new_plan_keeps_the_plan() {
+        let mut s = Stepped::new(scenario());
+        s.advance(50);
+        let plan = vec![Segment {
+            to_mps: 1.0,
+            over_s: 2.0,
+        }];
+        s.send(Command::Plan(plan.clone()));
+        s.send(Command::Set(registry::id("gains.lambda"), 90.0));
+        s.advance(50);
+        assert_eq!(s.session().controller.config().reference.segments, plan);
+        assert_eq!(s.settings().controller.reference.segments, plan);
+    }
+
+    #[test]
+    fn plot_samples_and_events_arrive_through_the_feed() {
+        let mut s = Stepped::new(scenario());
+        s.advance(1000);
+        let samples = s
+            .drain()
+            .into_iter()
+            .filter(|f| matches!(f, Feed::Sample(_)))
+            .count();
+        // 1 s at PLOT_RATE_HZ = 100 Hz, one sample per 10 ticks
+        assert_eq!(samples, 100);
+        s.send(Command::Reset);
+        assert_eq!(s.drain(), vec![Feed::Reset]);
     }
 
     #[test]
@@ -444,30 +595,35 @@ mod tests {
             duration_s: 0.5,
         });
         s.advance(3000);
-        match s.view().state {
+        match s.snapshot().state {
             RunState::Faulted(why) => assert!(why.contains("fell"), "{why}"),
             other => panic!("expected a fall, got {other:?}"),
         }
         s.send(Command::Reset);
-        assert_eq!(s.view().state, RunState::Running);
+        assert_eq!(s.snapshot().state, RunState::Running);
     }
 
     /// The thread runs and answers commands (its pace is the benchmark's business, not a
     /// test's).
     #[test]
     fn the_thread_steps_and_pauses() {
-        let live = Live::start(scenario());
+        let live = Live::start(scenario()).unwrap();
         let deadline = Instant::now() + Duration::from_secs(20);
-        while live.view().t_s == 0.0 && Instant::now() < deadline {
+        while live.snapshot().t_s == 0.0 && Instant::now() < deadline {
             std::thread::sleep(Duration::from_millis(10));
         }
-        assert!(live.view().t_s > 0.0);
+        assert!(live.snapshot().t_s > 0.0);
         live.send(Command::Pause);
-        while live.view().state != RunState::Paused && Instant::now() < deadline {
+        while live.snapshot().state != RunState::Paused && Instant::now() < deadline {
             std::thread::sleep(Duration::from_millis(10));
         }
-        let t = live.view().t_s;
+        let t = live.snapshot().t_s;
         std::thread::sleep(Duration::from_millis(50));
-        assert_eq!(live.view().t_s, t, "paused: no time passes");
+        assert_eq!(live.snapshot().t_s, t, "paused: no time passes");
+        live.send(Command::Set(registry::id("gains.kp_z"), 5000.0));
+        while live.settings().controller.gains.kp_z != 5000.0 && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        assert_eq!(live.settings().controller.gains.kp_z, 5000.0);
     }
 }

@@ -121,7 +121,7 @@ fn cmd_run(args: &[String]) -> Result<ExitCode, Usage> {
     };
     let plan = match &shots {
         Some(arg) => Some(headless::ScreenshotPlan {
-            times_s: headless::parse_times(arg, scenario.duration_s).map_err(Usage)?,
+            times_s: headless::parse_times(arg, scenario.settings.duration_s).map_err(Usage)?,
             width: size.0,
             height: size.1,
         }),
@@ -165,7 +165,7 @@ fn run_scenario(
                 sink,
                 &scenario.name,
                 &scenario.description,
-                &scenario.controller,
+                &scenario.settings,
                 rerun_every,
             )
             .map_err(|e| e.to_string())?;
@@ -184,15 +184,11 @@ fn run_scenario(
     }
     let (result, frames) = match (plan, renderer.as_mut()) {
         (Some(p), Some(r)) => {
-            headless::simulate_with_screenshots(scenario, p, r, &stop, |s, rec| {
-                stream.record(rec, s.controller.config())
-            })
+            headless::simulate_with_screenshots(scenario, p, r, &stop, |_, rec| stream.record(rec))
             .map_err(|e| e.to_string())?
         }
         _ => (
-            headless::simulate_until(scenario, &stop, |s, rec| {
-                stream.record(rec, s.controller.config())
-            }),
+            headless::simulate_until(scenario, &stop, |_, rec| stream.record(rec)),
             Vec::new(),
         ),
     };

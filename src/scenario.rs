@@ -3,13 +3,11 @@
 //! README; anything unknown, mistyped or out of range is an error naming the field and the
 //! allowed range, found before anything runs or is written.
 
-use crate::control::params::{
-    Gains, Range, RangeError, SlipParams, DEFAULT_EPS_FRACTION_OF_MU, DEFAULT_T_PARA_S,
-};
+use crate::control::params::{Range, RangeError};
 use crate::control::trajectory::Segment;
-use crate::control::{ControllerConfig, ReferenceParams};
 use crate::model::description::{DescriptionError, RobotDescription, RobotOverrides};
-use crate::sim::{FrictionPatch, Ground, SimParams};
+use crate::registry::{FieldError, Settings};
+use crate::world::FrictionPatch;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -29,6 +27,8 @@ pub enum ScenarioError {
         field: String,
         message: String,
     },
+    #[error("scenario {path}: {source}")]
+    Param { path: String, source: FieldError },
     #[error("scenario {path}: {0}", path = .1)]
     Range(RangeError, String),
     #[error("--set {arg}: {message}")]
@@ -37,23 +37,25 @@ pub enum ScenarioError {
     Robot(#[from] DescriptionError),
 }
 
+/// What a scenario file holds besides the registry's values (`crate::registry`), which are
+/// taken out of the table first.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ScenarioFile {
     name: String,
-    duration_s: f64,
+    #[serde(default)]
+    ground: GroundTable,
+    reference: ReferenceTable,
+}
+
+/// The robot: `urdf` and `[robot]`, read before the rest (defaults depend on the legs).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotPart {
     /// URDF path, relative to the scenario file; default: the shipped `assets/wlr.urdf`.
     urdf: Option<String>,
     #[serde(default)]
     robot: RobotTable,
-    ground: GroundTable,
-    reference: ReferenceTable,
-    #[serde(default)]
-    gains: Gains,
-    #[serde(default)]
-    slip: SlipTable,
-    #[serde(default)]
-    sim: SimTable,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -68,10 +70,9 @@ struct RobotTable {
     wheel_radius_m: Option<f64>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct GroundTable {
-    mu: f64,
     #[serde(default)]
     patch: Vec<FrictionPatch>,
 }
@@ -79,57 +80,19 @@ struct GroundTable {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ReferenceTable {
-    height_m: f64,
     segments: Vec<Segment>,
-    leg_reach_m: Option<f64>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-struct SlipTable {
-    enabled: bool,
-    eps: Option<f64>,
-    t_para: f64,
-    mu: Option<f64>,
-    blend_s: f64,
-}
-
-impl Default for SlipTable {
-    fn default() -> Self {
-        SlipTable {
-            enabled: true,
-            eps: None,
-            t_para: DEFAULT_T_PARA_S,
-            mu: None,
-            blend_s: crate::control::trajectory::DEFAULT_BLEND_S,
-        }
-    }
-}
-
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SimTable {
-    dt_s: Option<f64>,
-    solver_iterations: Option<usize>,
-    pgs_iterations: Option<usize>,
-    warmstart_joints: Option<bool>,
 }
 
 /// A validated scenario, ready to run.
 #[derive(Debug, Clone)]
 pub struct Scenario {
     pub name: String,
-    pub duration_s: f64,
     pub description: RobotDescription,
-    pub ground: Ground,
-    pub controller: ControllerConfig,
-    pub sim: SimParams,
+    /// Every tunable value (the registry's), the speed plan and the ground's patches.
+    pub settings: Settings,
     /// Where it was read from.
     pub source: PathBuf,
 }
-
-/// The leg reach L_max of Eq. 30 as a fraction of L1 + L2, when not given.
-pub const DEFAULT_LEG_REACH_FRACTION: f64 = 0.95;
 
 impl Scenario {
     /// Reads `path` and applies `sets` (each `key=value`, value in TOML syntax).
@@ -153,32 +116,37 @@ impl Scenario {
         for arg in sets {
             apply_set(&mut table, arg)?;
         }
-        let file: ScenarioFile = serde_path_to_error::deserialize(toml::Value::Table(table))
-            .map_err(|e| {
-                let field = e.path().to_string();
-                ScenarioError::Field {
-                    path: shown.clone(),
-                    field,
-                    message: e
-                        .into_inner()
-                        .to_string()
-                        .lines()
-                        .next()
-                        .unwrap_or("")
-                        .trim()
-                        .to_string(),
-                }
-            })?;
-        file.validate(path)
-            .map_err(|e| ScenarioError::Range(e, shown.clone()))?;
-        let description = match &file.urdf {
+        let field_err = |e: serde_path_to_error::Error<toml::de::Error>| ScenarioError::Field {
+            path: shown.clone(),
+            field: e.path().to_string(),
+            message: e
+                .into_inner()
+                .to_string()
+                .lines()
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_string(),
+        };
+        // the robot first: the leg reach's default depends on it
+        let mut robot_table = toml::Table::new();
+        for key in ["urdf", "robot"] {
+            if let Some(v) = table.remove(key) {
+                robot_table.insert(key.into(), v);
+            }
+        }
+        let robot: RobotPart =
+            serde_path_to_error::deserialize(toml::Value::Table(robot_table)).map_err(field_err)?;
+        let err = |e: RangeError| ScenarioError::Range(e, shown.clone());
+        robot.robot.validate().map_err(err)?;
+        let description = match &robot.urdf {
             Some(u) => {
                 let p = path.parent().unwrap_or(Path::new(".")).join(u);
                 RobotDescription::from_urdf_file(&p)?
             }
             None => RobotDescription::paper(),
         };
-        let r = &file.robot;
+        let r = &robot.robot;
         let description = description.with_overrides(&RobotOverrides {
             torso_mass_kg: r.torso_mass_kg,
             thigh_mass_kg: r.thigh_mass_kg,
@@ -188,71 +156,32 @@ impl Scenario {
             crus_length_m: r.crus_length_m,
             wheel_radius_m: r.wheel_radius_m,
         })?;
-        let leg = &description.legs[0];
-        let reach = leg.thigh_length_m() + leg.crus_length_m();
-        let rr = leg.wheel_radius_m();
-        let z1 = leg.hip_in_torso_m.z;
-        let err = |e: RangeError| ScenarioError::Range(e, shown.clone());
-        // The torso's CoM must be reachable: between a deep crouch and straight legs.
-        Range::open_min(rr + 0.2 * reach - z1, rr + 0.999 * reach - z1)
-            .check("reference.height_m", file.reference.height_m)
-            .map_err(err)?;
-        let leg_reach_m = file
-            .reference
-            .leg_reach_m
-            .unwrap_or(DEFAULT_LEG_REACH_FRACTION * reach);
-        Range::open_min(0.2 * reach, reach)
-            .check("reference.leg_reach_m", leg_reach_m)
-            .map_err(err)?;
-        let mu_assumed = file.slip.mu.unwrap_or(file.ground.mu);
-        let slip = SlipParams {
-            enabled: file.slip.enabled,
-            mu: mu_assumed,
-            eps: file
-                .slip
-                .eps
-                .unwrap_or(DEFAULT_EPS_FRACTION_OF_MU * mu_assumed),
-            t_para_s: file.slip.t_para,
-            blend_s: file.slip.blend_s,
-        };
-        slip.validate("slip").map_err(err)?;
-        let defaults = SimParams::default();
+        // the registry's values, then what is left
+        let mut settings =
+            Settings::from_table(&mut table, &description).map_err(|source| {
+                ScenarioError::Param {
+                    path: shown.clone(),
+                    source,
+                }
+            })?;
+        let file: ScenarioFile =
+            serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(field_err)?;
+        settings.ground.patches = file.ground.patch;
+        settings.controller.reference.segments = file.reference.segments;
+        crate::registry::validate(&settings).map_err(err)?;
+        validate_plan(&settings, &description).map_err(err)?;
         Ok(Scenario {
             name: file.name,
-            duration_s: file.duration_s,
             description,
-            ground: Ground {
-                mu: file.ground.mu,
-                patches: file.ground.patch,
-            },
-            controller: ControllerConfig {
-                gains: file.gains,
-                slip,
-                reference: ReferenceParams {
-                    height_m: file.reference.height_m,
-                    segments: file.reference.segments,
-                    leg_reach_m,
-                },
-            },
-            sim: SimParams {
-                dt_s: file.sim.dt_s.unwrap_or(defaults.dt_s),
-                solver_iterations: file
-                    .sim
-                    .solver_iterations
-                    .unwrap_or(defaults.solver_iterations),
-                pgs_iterations: file.sim.pgs_iterations.unwrap_or(defaults.pgs_iterations),
-                warmstart_joints: file
-                    .sim
-                    .warmstart_joints
-                    .unwrap_or(defaults.warmstart_joints),
-            },
+            settings,
             source: path.to_path_buf(),
         })
     }
 
     /// The largest |speed| the reference asks for (m/s).
     pub fn peak_reference_speed_mps(&self) -> f64 {
-        self.controller
+        self.settings
+            .controller
             .reference
             .segments
             .iter()
@@ -262,72 +191,75 @@ impl Scenario {
 
     /// The last segment's target speed (m/s).
     pub fn final_target_mps(&self) -> f64 {
-        self.controller
+        self.settings
+            .controller
             .reference
             .segments
             .last()
             .map_or(0.0, |s| s.to_mps)
     }
+
+    /// The number of control ticks in the run.
+    pub fn steps(&self) -> u64 {
+        (self.settings.duration_s / self.settings.sim.dt_s).round() as u64
+    }
 }
 
-impl ScenarioFile {
-    fn validate(&self, _path: &Path) -> Result<(), RangeError> {
-        Range::open_min(0.0, 3600.0).check("duration_s", self.duration_s)?;
-        let r = &self.robot;
+impl RobotTable {
+    fn validate(&self) -> Result<(), RangeError> {
         for (name, v) in [
-            ("robot.torso_mass_kg", r.torso_mass_kg),
-            ("robot.thigh_mass_kg", r.thigh_mass_kg),
-            ("robot.crus_mass_kg", r.crus_mass_kg),
-            ("robot.wheel_mass_kg", r.wheel_mass_kg),
+            ("robot.torso_mass_kg", self.torso_mass_kg),
+            ("robot.thigh_mass_kg", self.thigh_mass_kg),
+            ("robot.crus_mass_kg", self.crus_mass_kg),
+            ("robot.wheel_mass_kg", self.wheel_mass_kg),
         ] {
             if let Some(v) = v {
                 Range::open_min(0.0, 10000.0).check(name, v)?;
             }
         }
         for (name, v) in [
-            ("robot.thigh_length_m", r.thigh_length_m),
-            ("robot.crus_length_m", r.crus_length_m),
-            ("robot.wheel_radius_m", r.wheel_radius_m),
+            ("robot.thigh_length_m", self.thigh_length_m),
+            ("robot.crus_length_m", self.crus_length_m),
+            ("robot.wheel_radius_m", self.wheel_radius_m),
         ] {
             if let Some(v) = v {
                 Range::open_min(0.0, 10.0).check(name, v)?;
             }
         }
-        Range::open_min(0.0, 10.0).check("ground.mu", self.ground.mu)?;
-        for (i, p) in self.ground.patch.iter().enumerate() {
-            Range::open_min(0.0, 10.0).check(&format!("ground.patch[{i}].mu"), p.mu)?;
-            Range::closed(-1e6, 1e6).check(&format!("ground.patch[{i}].from_m"), p.from_m)?;
-            Range::closed(p.from_m, 1e6)
-                .check(&format!("ground.patch[{i}].to_m (>= from_m)"), p.to_m)?;
-        }
-        if self.reference.segments.is_empty() {
-            return Err(RangeError {
-                field: "reference.segments".into(),
-                value: "[]".into(),
-                range: "a list of at least one { to_mps, over_s }".into(),
-            });
-        }
-        for (i, s) in self.reference.segments.iter().enumerate() {
-            Range::closed(-20.0, 20.0)
-                .check(&format!("reference.segments[{i}].to_mps"), s.to_mps)?;
-            Range::open_min(0.0, 3600.0)
-                .check(&format!("reference.segments[{i}].over_s"), s.over_s)?;
-        }
-        self.gains.validate("gains")?;
-        if let Some(mu) = self.slip.mu {
-            Range::open_min(0.0, 10.0).check("slip.mu", mu)?;
-        }
-        if let Some(dt) = self.sim.dt_s {
-            Range::closed(1e-4, 0.01).check("sim.dt_s", dt)?;
-        }
-        if let Some(n) = self.sim.solver_iterations {
-            Range::closed(1.0, 64.0).check("sim.solver_iterations", n as f64)?;
-        }
-        if let Some(n) = self.sim.pgs_iterations {
-            Range::closed(1.0, 64.0).check("sim.pgs_iterations", n as f64)?;
-        }
         Ok(())
     }
+}
+
+/// What the registry's ranges cannot know: the patches, the plan, and the heights the legs
+/// can reach.
+fn validate_plan(s: &Settings, robot: &RobotDescription) -> Result<(), RangeError> {
+    for (i, p) in s.ground.patches.iter().enumerate() {
+        Range::open_min(0.0, 10.0).check(&format!("ground.patch[{i}].mu"), p.mu)?;
+        Range::closed(-1e6, 1e6).check(&format!("ground.patch[{i}].from_m"), p.from_m)?;
+        Range::closed(p.from_m, 1e6)
+            .check(&format!("ground.patch[{i}].to_m (>= from_m)"), p.to_m)?;
+    }
+    let segments = &s.controller.reference.segments;
+    if segments.is_empty() {
+        return Err(RangeError {
+            field: "reference.segments".into(),
+            value: "[]".into(),
+            range: "a list of at least one { to_mps, over_s }".into(),
+        });
+    }
+    for (i, seg) in segments.iter().enumerate() {
+        Range::closed(-20.0, 20.0).check(&format!("reference.segments[{i}].to_mps"), seg.to_mps)?;
+        Range::open_min(0.0, 3600.0).check(&format!("reference.segments[{i}].over_s"), seg.over_s)?;
+    }
+    let leg = &robot.legs[0];
+    let reach = leg.thigh_length_m() + leg.crus_length_m();
+    let rr = leg.wheel_radius_m();
+    let z1 = leg.hip_in_torso_m.z;
+    // The torso's CoM must be reachable: between a deep crouch and straight legs.
+    Range::open_min(rr + 0.2 * reach - z1, rr + 0.999 * reach - z1)
+        .check("reference.height_m", s.controller.reference.height_m)?;
+    Range::open_min(0.2 * reach, reach)
+        .check("reference.leg_reach_m", s.controller.reference.leg_reach_m)
 }
 
 /// Applies one `--set key=value` to the parsed table. The key is dotted (`ground.mu`,
@@ -386,11 +318,12 @@ segments = [ { to_mps = 1.0, over_s = 1.0 } ]
     #[test]
     fn defaults_fill_what_is_left_out() {
         let s = load(MIN, &[]).unwrap();
-        assert_eq!(s.controller.gains, Gains::default());
-        assert!(s.controller.slip.enabled);
-        assert!((s.controller.slip.eps - 0.2).abs() < 1e-12);
-        assert_eq!(s.sim.dt_s, 0.001);
-        assert!((s.controller.reference.leg_reach_m - 0.95).abs() < 1e-12);
+        let c = &s.settings.controller;
+        assert_eq!(c.gains, crate::control::params::Gains::default());
+        assert!(c.slip.enabled);
+        assert!((c.slip.eps - 0.2).abs() < 1e-12);
+        assert_eq!(s.settings.sim.dt_s, 0.001);
+        assert!((c.reference.leg_reach_m - 0.95).abs() < 1e-12);
     }
 
     #[test]
@@ -406,19 +339,19 @@ segments = [ { to_mps = 1.0, over_s = 1.0 } ]
             ],
         )
         .unwrap();
-        assert_eq!(s.ground.mu, 0.15);
-        assert_eq!(s.duration_s, 3.0);
+        assert_eq!(s.settings.ground.mu, 0.15);
+        assert_eq!(s.settings.duration_s, 3.0);
         assert_eq!(
-            s.controller.reference.segments,
+            s.settings.controller.reference.segments,
             vec![Segment {
                 to_mps: 3.0,
                 over_s: 2.0
             }]
         );
-        assert!(!s.controller.slip.enabled);
+        assert!(!s.settings.controller.slip.enabled);
         assert_eq!(s.description.torso.mass_kg, 30.0);
         // eps follows the overridden mu
-        assert!((s.controller.slip.eps - 0.03).abs() < 1e-12);
+        assert!((s.settings.controller.slip.eps - 0.03).abs() < 1e-12);
     }
 
     #[test]
@@ -431,7 +364,7 @@ segments = [ { to_mps = 1.0, over_s = 1.0 } ]
             "{e}"
         );
         let e = load(MIN, &["slip.eps=1.5"]).unwrap_err().to_string();
-        assert!(e.contains("slip.eps") && e.contains("[0, mu)"), "{e}");
+        assert!(e.contains("slip.eps") && e.contains("[0, slip.mu) = [0, 1)"), "{e}");
         let e = load(MIN, &["gains.c0=500"]).unwrap_err().to_string();
         assert!(e.contains("gains.c0"), "{e}");
         let e = load(MIN, &["ground.mu"]).unwrap_err().to_string();

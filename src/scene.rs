@@ -6,7 +6,8 @@
 
 use crate::model::description::{RobotDescription, Shape};
 use crate::model::leg::ContactForce;
-use crate::sim::{Ground, Truth};
+use crate::sim::Truth;
+use crate::world::Ground;
 use glam::{Mat4, Quat, Vec3};
 
 /// Linear RGBA in [0, 1].

@@ -11,6 +11,10 @@ pub const JOINT_NAMES: [&str; 6] = ["hip_l", "knee_l", "wheel_l", "hip_r", "knee
 pub const fn joint_index(leg: usize, joint: usize) -> usize {
     3 * leg + joint
 }
+/// Legs, in [`JOINT_NAMES`] order.
+pub const LEFT: usize = 0;
+pub const RIGHT: usize = 1;
+/// A leg's joints.
 pub const HIP: usize = 0;
 pub const KNEE: usize = 1;
 pub const WHEEL: usize = 2;

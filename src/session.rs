@@ -36,8 +36,8 @@ pub const SETTLE_S: f64 = 0.3;
 
 impl Session {
     pub fn new(scenario: Scenario) -> Self {
-        let config = scenario.controller.clone();
-        let ground = scenario.ground.clone();
+        let config = scenario.settings.controller.clone();
+        let ground = scenario.settings.ground.clone();
         let (sim, controller) = Self::start(&scenario, ground, config);
         Session {
             scenario,
@@ -50,7 +50,7 @@ impl Session {
     /// speed plan for [`SETTLE_S`], then handed to a fresh controller with `config`.
     fn start(
         scenario: &Scenario,
-        ground: crate::sim::Ground,
+        ground: crate::world::Ground,
         config: crate::control::ControllerConfig,
     ) -> (Sim, Controller) {
         let model = RobotModel::from_description(&scenario.description);
@@ -58,13 +58,13 @@ impl Session {
             &scenario.description,
             ground,
             config.reference.height_m,
-            scenario.sim,
+            scenario.settings.sim,
         );
         let mut hold_config = config.clone();
         hold_config.reference.segments.clear();
         hold_config.slip.enabled = false;
         let mut hold = Controller::new(model, hold_config);
-        let dt = scenario.sim.dt_s;
+        let dt = scenario.settings.sim.dt_s;
         let settle_steps = (SETTLE_S / dt).round() as u64;
         for _ in 0..settle_steps {
             let sensors = sim.sensors();
@@ -78,11 +78,12 @@ impl Session {
         (sim, Controller::new(model, config))
     }
 
-    /// Restarts from the scenario's start, keeping the controller's current gains and
-    /// settings and the ground's current friction.
+    /// Restarts from the scenario's start with its settings as they are now (the live
+    /// simulation keeps `scenario.settings` up to date with every change, so a reset keeps the
+    /// edited gains and ground, and applies the values that apply on reset).
     pub fn reset(&mut self) {
-        let config = self.controller.config().clone();
-        let ground = self.sim.ground().clone();
+        let config = self.scenario.settings.controller.clone();
+        let ground = self.scenario.settings.ground.clone();
         let (sim, controller) = Self::start(&self.scenario, ground, config);
         self.sim = sim;
         self.controller = controller;
@@ -113,5 +114,22 @@ impl Session {
             truth,
             joint_rates_radps,
         })
+    }
+
+    /// The scene of the robot after `rec`'s tick (drawn by the screenshots and the window):
+    /// the engine's truth, the ground, the cones against the predictor's mu and eps.
+    pub fn scene(&self, rec: &TickRecord) -> crate::scene::Scene {
+        crate::scene::build(
+            &self.scenario.description,
+            &rec.truth,
+            self.sim.ground(),
+            Some(&crate::scene::FrictionView {
+                mu: rec.control.mu_assumed,
+                eps: rec.control.eps,
+                demanded: rec.control.contact_est,
+            }),
+            &crate::scene::Overlays::default(),
+            None,
+        )
     }
 }

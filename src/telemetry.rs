@@ -7,16 +7,15 @@
 //! dropped and a warning is given once. A `connect` sink is probed first; with no viewer
 //! listening the run warns once and goes on without streaming.
 //!
-//! Entity paths (documented in the README): `tracking/{speed,accel,height,pitch}/*`,
-//! `tracking/error/*`, `smc/*`, `wrench/{total,feedforward,feedback}/*`,
-//! `joints/<joint>/{torque,speed,power}`, `contact/{left,right}/*`, `contact/limits/*`,
-//! `slip/*`, `events`, `world/robot/<link>`, `world/com`, `world/ground`, `config/gains`,
+//! Entity paths: every signal of the catalogue (`crate::signals`) at its path, plus `events`,
+//! `world/robot/<link>`, `world/com`, `world/ground`, `config/gains`, `config/gain_values`,
 //! `config/changes`; timelines `sim_time` (seconds) and `step` (control ticks).
 
-use crate::control::ControllerConfig;
-use crate::headless::TRACE_COLUMNS;
 use crate::model::description::{Link, RobotDescription, Shape};
+use crate::registry::{ParamId, Settings};
 use crate::session::TickRecord;
+use crate::signals::SIGNALS;
+use crate::sim::{leg_link, LegLink, LINK_NAMES, TORSO_LINK};
 use rerun::blueprint::{Blueprint, Horizontal, Spatial3DView, TimePanel, TimeSeriesView, Vertical};
 use rerun::{RecordingStream, TimeColumn};
 use std::path::PathBuf;
@@ -95,157 +94,6 @@ pub fn viewer_reachable(url: &str) -> bool {
         .any(|a| std::net::TcpStream::connect_timeout(&a, Duration::from_millis(300)).is_ok())
 }
 
-/// One trace series: its entity path and how to read it (a trace column by name, or a value of
-/// the controller's settings).
-enum Source {
-    Column(fn(&TickRecord) -> f64),
-    Config(fn(&ControllerConfig) -> f64),
-}
-
-/// The series streamed, by entity path. Every column of `trace.csv` goes somewhere here.
-fn series() -> Vec<(String, Source)> {
-    let col = |name: &str| -> Source {
-        let f = TRACE_COLUMNS
-            .iter()
-            .find(|c| c.0 == name)
-            .map(|c| c.1)
-            .unwrap_or_else(|| panic!("trace column {name} exists (checked by a test)"));
-        Source::Column(f)
-    };
-    let mut v: Vec<(String, Source)> = [
-        ("tracking/speed/reference", col("v_ref_mps")),
-        ("tracking/speed/actual", col("v_true_mps")),
-        ("tracking/speed/estimate", col("v_est_mps")),
-        ("tracking/accel/reference", col("a_ref_mps2")),
-        ("tracking/accel/actual", col("a_true_mps2")),
-        ("tracking/accel/estimate", col("a_est_mps2")),
-        ("tracking/accel/a_max", col("a_max_mps2")),
-        ("tracking/height/reference", col("z_ref_m")),
-        ("tracking/height/actual", col("z_true_m")),
-        ("tracking/height/estimate", col("z_est_m")),
-        ("tracking/pitch/reference", col("pitch_ref_rad")),
-        ("tracking/pitch/actual", col("pitch_true_rad")),
-        ("tracking/pitch/estimate", col("pitch_est_rad")),
-        ("tracking/error/speed", col("e_v_mps")),
-        ("tracking/error/height", col("e_z_m")),
-        ("tracking/error/pitch", col("e_pitch_rad")),
-        ("smc/s", col("s_mps2")),
-        ("smc/c_hat", col("c_hat_n")),
-        (
-            "smc/boundary_layer/upper",
-            Source::Config(|c| c.gains.boundary_layer),
-        ),
-        (
-            "smc/boundary_layer/lower",
-            Source::Config(|c| -c.gains.boundary_layer),
-        ),
-        ("wrench/total/fx", col("wd_fx_n")),
-        ("wrench/total/fz", col("wd_fz_n")),
-        ("wrench/total/ny", col("wd_ny_nm")),
-        ("wrench/feedback/fx", col("waux_fx_n")),
-        ("wrench/feedback/fz", col("waux_fz_n")),
-        ("wrench/feedback/ny", col("waux_ny_nm")),
-        ("wrench/feedforward/fx", col("wc_fx_n")),
-        ("wrench/feedforward/fz", col("wc_fz_n")),
-        ("wrench/feedforward/ny", col("wc_ny_nm")),
-        ("contact/left/F_est", col("f_est_l_n")),
-        ("contact/left/N_est", col("n_est_l_n")),
-        ("contact/left/F_true", col("f_true_l_n")),
-        ("contact/left/N_true", col("n_true_l_n")),
-        ("contact/right/F_est", col("f_est_r_n")),
-        ("contact/right/N_est", col("n_est_r_n")),
-        ("contact/right/F_true", col("f_true_r_n")),
-        ("contact/right/N_true", col("n_true_r_n")),
-        ("contact/limits/mu", Source::Config(|c| c.slip.mu)),
-        (
-            "contact/limits/mu_minus_eps",
-            Source::Config(|c| c.slip.mu - c.slip.eps),
-        ),
-        ("slip/flag", col("slip_flag")),
-        ("slip/phase", col("phase")),
-        ("slip/speed_left", col("slip_speed_l_mps")),
-        ("slip/speed_right", col("slip_speed_r_mps")),
-        ("slip/replan_event", col("replan_event")),
-        ("slip/decel_event", col("decel_event")),
-        ("world/com_x", col("com_x_m")),
-        ("world/support_x", col("support_x_m")),
-    ]
-    .into_iter()
-    .map(|(n, s)| (n.to_string(), s))
-    .collect();
-    // |F|/N per wheel, engine and estimate
-    v.push((
-        "contact/left/ratio_true".into(),
-        Source::Column(|r| ratio(r.truth.contacts[0].friction_n, r.truth.contacts[0].normal_n)),
-    ));
-    v.push((
-        "contact/right/ratio_true".into(),
-        Source::Column(|r| ratio(r.truth.contacts[1].friction_n, r.truth.contacts[1].normal_n)),
-    ));
-    v.push((
-        "contact/left/ratio_est".into(),
-        Source::Column(|r| {
-            ratio(
-                r.control.contact_est[0].friction_n,
-                r.control.contact_est[0].normal_n,
-            )
-        }),
-    ));
-    v.push((
-        "contact/right/ratio_est".into(),
-        Source::Column(|r| {
-            ratio(
-                r.control.contact_est[1].friction_n,
-                r.control.contact_est[1].normal_n,
-            )
-        }),
-    ));
-    for (k, j) in crate::sensors::JOINT_NAMES.iter().enumerate() {
-        let torque = [
-            "tau_hip_l_nm",
-            "tau_knee_l_nm",
-            "tau_wheel_l_nm",
-            "tau_hip_r_nm",
-            "tau_knee_r_nm",
-            "tau_wheel_r_nm",
-        ][k];
-        let power = [
-            "p_hip_l_w",
-            "p_knee_l_w",
-            "p_wheel_l_w",
-            "p_hip_r_w",
-            "p_knee_r_w",
-            "p_wheel_r_w",
-        ][k];
-        v.push((format!("joints/{j}/torque"), col(torque)));
-        v.push((format!("joints/{j}/power"), col(power)));
-        v.push((format!("joints/{j}/speed"), Source::Column(JOINT_SPEED[k])));
-    }
-    v
-}
-
-const JOINT_SPEED: [fn(&TickRecord) -> f64; 6] = [
-    |r| r.joint_rates_radps[0],
-    |r| r.joint_rates_radps[1],
-    |r| r.joint_rates_radps[2],
-    |r| r.joint_rates_radps[3],
-    |r| r.joint_rates_radps[4],
-    |r| r.joint_rates_radps[5],
-];
-
-fn ratio(f: f64, n: f64) -> f64 {
-    if n > crate::headless::CONTACT_MIN_N {
-        f.abs() / n
-    } else {
-        f64::NAN
-    }
-}
-
-/// Link entity names, in `Truth::link_poses` order.
-pub const LINKS: [&str; 7] = [
-    "torso", "thigh_l", "crus_l", "wheel_l", "thigh_r", "crus_r", "wheel_r",
-];
-
 /// A batch of ticks, as columns.
 struct Batch {
     t_s: Vec<f64>,
@@ -259,15 +107,14 @@ struct Batch {
 
 enum Msg {
     Batch(Box<Batch>),
-    /// A gains change: logged as an event at its time, and the static table replaced.
-    Config(f64, i64, Box<ControllerConfig>, String),
+    /// A settings change: logged as an event at its time, and the table replaced.
+    Config(f64, i64, Box<Settings>, String),
 }
 
 /// The streaming handle the run holds.
 pub struct Telemetry {
     tx: Option<SyncSender<Msg>>,
     thread: Option<std::thread::JoinHandle<()>>,
-    series: Vec<(String, Source)>,
     batch: Batch,
     every: u64,
     ticks: u64,
@@ -276,11 +123,11 @@ pub struct Telemetry {
     pub active: bool,
 }
 
-fn empty_batch(n_series: usize) -> Batch {
+fn empty_batch() -> Batch {
     Batch {
         t_s: Vec::with_capacity(BATCH_TICKS),
         step: Vec::with_capacity(BATCH_TICKS),
-        values: (0..n_series)
+        values: (0..SIGNALS.len())
             .map(|_| Vec::with_capacity(BATCH_TICKS))
             .collect(),
         link_pos: Default::default(),
@@ -328,7 +175,7 @@ impl Telemetry {
         sink: &Sink,
         name: &str,
         description: &RobotDescription,
-        config: &ControllerConfig,
+        settings: &Settings,
         every: u64,
     ) -> Result<(Telemetry, Option<String>), TelemetryError> {
         let builder = rerun::RecordingStreamBuilder::new("wlr-studio")
@@ -363,21 +210,17 @@ impl Telemetry {
                     .map_err(|e| TelemetryError::Other(e.to_string()))?
             }
         };
-        log_statics(&rec, description, config);
+        log_statics(&rec, description, settings);
         let (tx, rx) = std::sync::mpsc::sync_channel(QUEUE_BATCHES);
-        let series = series();
-        let names: Vec<String> = series.iter().map(|s| s.0.clone()).collect();
         let thread = std::thread::Builder::new()
             .name("wlr-rerun".into())
-            .spawn(move || writer(rec, rx, names))
+            .spawn(move || writer(rec, rx))
             .map_err(|e| TelemetryError::Other(e.to_string()))?;
-        let n = series.len();
         Ok((
             Telemetry {
                 tx: Some(tx),
                 thread: Some(thread),
-                series,
-                batch: empty_batch(n),
+                batch: empty_batch(),
                 every: every.max(1),
                 ticks: 0,
                 dropped_warned: Arc::new(AtomicBool::new(false)),
@@ -392,8 +235,7 @@ impl Telemetry {
         Telemetry {
             tx: None,
             thread: None,
-            series: Vec::new(),
-            batch: empty_batch(0),
+            batch: empty_batch(),
             every: 1,
             ticks: 0,
             dropped_warned: Arc::new(AtomicBool::new(false)),
@@ -401,8 +243,8 @@ impl Telemetry {
         }
     }
 
-    /// Records one tick (every `every`-th is kept).
-    pub fn record(&mut self, rec: &TickRecord, config: &ControllerConfig) {
+    /// Records one tick (every `every`-th is kept; every event is).
+    pub fn record(&mut self, rec: &TickRecord) {
         if self.tx.is_none() {
             return;
         }
@@ -428,11 +270,8 @@ impl Telemetry {
         let b = &mut self.batch;
         b.t_s.push(rec.t_s);
         b.step.push(k as i64);
-        for (i, (_, src)) in self.series.iter().enumerate() {
-            b.values[i].push(match src {
-                Source::Column(f) => f(rec),
-                Source::Config(f) => f(config),
-            });
+        for (i, s) in SIGNALS.iter().enumerate() {
+            b.values[i].push((s.read)(rec));
         }
         for (l, (p, q)) in rec.truth.link_poses.iter().enumerate() {
             b.link_pos[l].push(p.as_vec3().to_array());
@@ -444,17 +283,44 @@ impl Telemetry {
         }
     }
 
-    /// Logs a gains change at time `t_s` (the window's sliders).
-    pub fn config_changed(&mut self, t_s: f64, config: &ControllerConfig, what: &str) {
+    /// Logs a change of settings at time `t_s` (the window's sliders): an event naming each
+    /// changed parameter with its old and new value, and the table replaced.
+    pub fn settings_changed(
+        &mut self,
+        t_s: f64,
+        before: &Settings,
+        after: &Settings,
+        changed: &[ParamId],
+    ) {
+        if changed.is_empty() {
+            return;
+        }
         self.flush();
+        let what: Vec<String> = changed
+            .iter()
+            .map(|id| {
+                let p = id.param();
+                format!(
+                    "{} = {} (was {})",
+                    p.id,
+                    p.format(after.get(*id)),
+                    p.format(before.get(*id))
+                )
+            })
+            .collect();
         if let Some(tx) = &self.tx {
             let _ = tx.try_send(Msg::Config(
                 t_s,
                 self.ticks as i64,
-                Box::new(config.clone()),
-                what.to_string(),
+                Box::new(after.clone()),
+                what.join("; "),
             ));
         }
+    }
+
+    /// Whether ticks are being recorded.
+    pub fn is_active(&self) -> bool {
+        self.tx.is_some()
     }
 
     fn flush(&mut self) {
@@ -462,7 +328,7 @@ impl Telemetry {
         if self.batch.t_s.is_empty() && self.batch.events.is_empty() {
             return;
         }
-        let batch = std::mem::replace(&mut self.batch, empty_batch(self.series.len()));
+        let batch = std::mem::replace(&mut self.batch, empty_batch());
         match tx.try_send(Msg::Batch(Box::new(batch))) {
             Ok(()) => {}
             Err(TrySendError::Full(_)) => {
@@ -495,19 +361,19 @@ fn first_line(s: &str) -> String {
     s.lines().next().unwrap_or("").to_string()
 }
 
-fn gains_markdown(c: &ControllerConfig) -> String {
-    let g = &c.gains;
-    let mut md = String::from("| gain | value |\n|---|---|\n");
-    for (name, unit, _, eq) in crate::control::params::GAIN_FIELDS {
+/// Every registry parameter's value as a markdown table.
+fn settings_markdown(s: &Settings) -> String {
+    let mut md = String::from("| parameter | symbol | value | paper |\n|---|---|---|---|\n");
+    for id in ParamId::all() {
+        let p = id.param();
         md.push_str(&format!(
-            "| {name} ({unit}, {eq}) | {} |\n",
-            g.get(name).unwrap_or(f64::NAN)
+            "| {} | {} | {} | {} |\n",
+            p.id,
+            p.symbol,
+            p.format(s.get(id)),
+            p.equation
         ));
     }
-    md.push_str(&format!(
-        "| accel_feedforward | {} |\n| moment_feedforward | {} |\n| slip.enabled | {} |\n| slip.mu | {} |\n| slip.eps | {} |\n| slip.t_para (s) | {} |\n| slip.blend_s (s) | {} |\n| reference.height_m | {} |\n",
-        g.accel_feedforward, g.moment_feedforward, c.slip.enabled, c.slip.mu, c.slip.eps, c.slip.t_para_s, c.slip.blend_s, c.reference.height_m
-    ));
     md
 }
 
@@ -545,30 +411,30 @@ fn log_link_shape(rec: &RecordingStream, path: &str, link: &Link, color: [u8; 3]
     };
 }
 
-fn log_statics(rec: &RecordingStream, d: &RobotDescription, c: &ControllerConfig) {
+fn log_statics(rec: &RecordingStream, d: &RobotDescription, settings: &Settings) {
     use crate::scene::palette;
     log_link_shape(
         rec,
-        "world/robot/torso/shape",
+        &format!("world/robot/{}/shape", LINK_NAMES[TORSO_LINK]),
         &d.torso,
         rgb(palette::TORSO),
     );
     for (i, leg) in d.legs.iter().enumerate() {
         log_link_shape(
             rec,
-            &format!("world/robot/{}/shape", LINKS[1 + 3 * i]),
+            &format!("world/robot/{}/shape", LINK_NAMES[leg_link(i, LegLink::Thigh)]),
             &leg.thigh,
             rgb(palette::THIGH),
         );
         log_link_shape(
             rec,
-            &format!("world/robot/{}/shape", LINKS[2 + 3 * i]),
+            &format!("world/robot/{}/shape", LINK_NAMES[leg_link(i, LegLink::Crus)]),
             &leg.crus,
             rgb(palette::CRUS),
         );
         log_link_shape(
             rec,
-            &format!("world/robot/{}/shape", LINKS[3 + 3 * i]),
+            &format!("world/robot/{}/shape", LINK_NAMES[leg_link(i, LegLink::Wheel)]),
             &leg.wheel,
             rgb(palette::WHEEL),
         );
@@ -581,14 +447,12 @@ fn log_statics(rec: &RecordingStream, d: &RobotDescription, c: &ControllerConfig
     );
     let _ = rec.log_static(
         "config/gains",
-        &rerun::TextDocument::from_markdown(gains_markdown(c)),
+        &rerun::TextDocument::from_markdown(settings_markdown(settings)),
     );
     let mut any = rerun::AnyValues::default();
-    for (name, _, _, _) in crate::control::params::GAIN_FIELDS {
-        any = any.with_component::<rerun::components::Scalar>(
-            *name,
-            [c.gains.get(name).unwrap_or(f64::NAN)],
-        );
+    for id in ParamId::all() {
+        any = any
+            .with_component::<rerun::components::Scalar>(id.param().id, [settings.get(id)]);
     }
     let _ = rec.log_static("config/gain_values", &any);
     let _ = rec.log_static(
@@ -597,10 +461,10 @@ fn log_statics(rec: &RecordingStream, d: &RobotDescription, c: &ControllerConfig
     );
 }
 
-fn writer(rec: RecordingStream, rx: Receiver<Msg>, names: Vec<String>) {
+fn writer(rec: RecordingStream, rx: Receiver<Msg>) {
     while let Ok(msg) = rx.recv() {
         match msg {
-            Msg::Batch(b) => send_batch(&rec, &b, &names),
+            Msg::Batch(b) => send_batch(&rec, &b),
             Msg::Config(t, step, cfg, what) => {
                 rec.set_duration_secs("sim_time", t.max(0.0));
                 rec.set_time_sequence("step", step);
@@ -610,7 +474,7 @@ fn writer(rec: RecordingStream, rx: Receiver<Msg>, names: Vec<String>) {
                 );
                 let _ = rec.log(
                     "config/gains",
-                    &rerun::TextDocument::from_markdown(gains_markdown(&cfg)),
+                    &rerun::TextDocument::from_markdown(settings_markdown(&cfg)),
                 );
             }
         }
@@ -618,7 +482,7 @@ fn writer(rec: RecordingStream, rx: Receiver<Msg>, names: Vec<String>) {
     // dropping `rec` flushes it; for a file this writes the footer
 }
 
-fn send_batch(rec: &RecordingStream, b: &Batch, names: &[String]) {
+fn send_batch(rec: &RecordingStream, b: &Batch) {
     if !b.t_s.is_empty() {
         let times = || {
             [
@@ -626,14 +490,14 @@ fn send_batch(rec: &RecordingStream, b: &Batch, names: &[String]) {
                 TimeColumn::new_sequence("step", b.step.iter().copied()),
             ]
         };
-        for (i, name) in names.iter().enumerate() {
+        for (i, s) in SIGNALS.iter().enumerate() {
             if let Ok(cols) =
                 rerun::Scalars::new(b.values[i].iter().copied()).columns_of_unit_batches()
             {
-                let _ = rec.send_columns(name.as_str(), times(), cols);
+                let _ = rec.send_columns(s.path, times(), cols);
             }
         }
-        for (l, link) in LINKS.iter().enumerate() {
+        for (l, link) in LINK_NAMES.iter().enumerate() {
             let cols = rerun::Transform3D::update_fields()
                 .with_many_translation(b.link_pos[l].iter().copied())
                 .with_many_quaternion(
@@ -687,13 +551,11 @@ mod tests {
     }
 
     #[test]
-    fn every_series_reads_a_real_trace_column() {
-        // series() panics on an unknown column name
-        let s = series();
-        assert!(s.len() > 60);
-        let mut names: Vec<&str> = s.iter().map(|x| x.0.as_str()).collect();
-        names.sort();
-        names.dedup();
-        assert_eq!(names.len(), s.len(), "entity paths are unique");
+    fn the_settings_table_names_every_parameter() {
+        let s = Settings::defaults(&RobotDescription::paper());
+        let md = settings_markdown(&s);
+        for p in crate::registry::PARAMS {
+            assert!(md.contains(&format!("| {} |", p.id)), "{}", p.id);
+        }
     }
 }

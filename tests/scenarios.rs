@@ -50,7 +50,7 @@ fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
     let decel = *m.decel_start_times_s.first().expect("a deceleration phase");
     assert!(decel > fired);
     // phases in order: nominal (0) before the firing, max-acceleration (1), deceleration (2)
-    let phase_at = |t: f64| trace.iter().find(|r| r.t_s >= t).unwrap().control.phase;
+    let phase_at = |t: f64| trace.iter().find(|r| r.t_s >= t).unwrap().control.phase.code();
     assert_eq!(phase_at(fired - 0.01), 0);
     assert_eq!(phase_at(0.5 * (fired + decel)), 1);
     assert_eq!(phase_at(decel + 0.5), 2);

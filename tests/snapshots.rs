@@ -99,7 +99,7 @@ fn check(name: &str, rgba: &[u8]) {
 fn scenes_at(file: &str, sets: &[&str], times: &[f64]) -> Vec<Scene> {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let mut scenario = Scenario::load(Path::new(file), &sets).unwrap();
-    scenario.duration_s = times.iter().cloned().fold(0.0, f64::max) + 0.002;
+    scenario.settings.duration_s = times.iter().cloned().fold(0.0, f64::max) + 0.002;
     let mut out = Vec::new();
     let mut next = 0;
     headless::simulate(scenario, |session, rec| {

@@ -10,7 +10,9 @@ use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use std::path::Path;
 use wlr_studio::app::WlrApp;
+use wlr_studio::registry::{self, Kind, ParamId};
 use wlr_studio::scenario::Scenario;
+use wlr_studio::signals::Sig;
 
 const TICKS_PER_FRAME: usize = 20;
 
@@ -19,13 +21,22 @@ fn scenario() -> Scenario {
 }
 
 fn harness() -> Harness<'static, WlrApp> {
+    harness_sized(1280.0, 720.0)
+}
+
+/// A window tall enough that every panel section is on screen (clicks need it).
+fn tall_harness() -> Harness<'static, WlrApp> {
+    harness_sized(1280.0, 2600.0)
+}
+
+fn harness_sized(w: f32, h: f32) -> Harness<'static, WlrApp> {
     // no last-used values from the developer's machine
     std::env::set_var(
         "WLR_STUDIO_STATE",
         std::env::temp_dir().join(format!("wlr-window-test-{}.toml", std::process::id())),
     );
     Harness::builder()
-        .with_size(egui::vec2(1280.0, 720.0))
+        .with_size(egui::vec2(w, h))
         // the number fields beside the sliders carry their slider's name in the tooltip, not
         // as an accessible label: the check would flag them
         .with_accessibility_check(false)
@@ -33,31 +44,34 @@ fn harness() -> Harness<'static, WlrApp> {
         .build_eframe(|_cc| WlrApp::for_tests(scenario(), TICKS_PER_FRAME, (440, 360)))
 }
 
-fn set_slider(h: &mut Harness<'static, WlrApp>, label: &str, v: f64) {
+/// Sets the slider of registry parameter `id` (found by its registry label) like a user.
+fn set_slider(h: &mut Harness<'static, WlrApp>, id: &str, v: f64) {
+    let label = registry::id(id).param().label;
     h.get_by_role_and_label(Role::Slider, label)
         .set_value_accesskit(v);
     h.run_steps(2);
+}
+
+fn speed_error(h: &Harness<'static, WlrApp>) -> f64 {
+    let s = h.state().history().samples.back().copied().unwrap();
+    s.get(Sig::VTrue) - s.get(Sig::VRef)
 }
 
 #[test]
 fn a_slider_changes_the_running_controller_and_its_behaviour() {
     let mut tuned = harness();
     let mut plain = harness();
-    set_slider(&mut tuned, "boundary_layer", 48.0);
-    assert_eq!(tuned.state().running_config().gains.boundary_layer, 48.0);
-    assert_eq!(plain.state().running_config().gains.boundary_layer, 12.0);
+    set_slider(&mut tuned, "gains.boundary_layer", 48.0);
+    let gains = |h: &Harness<'static, WlrApp>| h.state().running_settings().controller.gains;
+    assert_eq!(gains(&tuned).boundary_layer, 48.0);
+    assert_eq!(gains(&plain).boundary_layer, 12.0);
     // run both to 1.5 s: a wider boundary layer lowers the SMC gain 1 + M / Delta, so the
     // robot lags the accelerating reference more (the speed error is about
     // m_b a / ((1 + M/Delta) lambda): 0.12 m/s at Delta 12, 0.37 at 48)
     let frames = 1500 / TICKS_PER_FRAME;
     tuned.run_steps(frames);
     plain.run_steps(frames);
-    let err = |h: &Harness<'static, WlrApp>| {
-        let v = h.state().live_view();
-        let s = v.history.back().unwrap();
-        (s.v - s.v_ref).abs()
-    };
-    let (e_tuned, e_plain) = (err(&tuned), err(&plain));
+    let (e_tuned, e_plain) = (speed_error(&tuned).abs(), speed_error(&plain).abs());
     assert!(e_tuned > 2.0 * e_plain, "tuned {e_tuned}, plain {e_plain}");
 }
 
@@ -65,34 +79,33 @@ fn a_slider_changes_the_running_controller_and_its_behaviour() {
 fn reset_restores_the_start_with_the_edited_gains() {
     let mut h = harness();
     h.run_steps(10);
-    set_slider(&mut h, "kp_pitch", 800.0);
+    set_slider(&mut h, "gains.kp_pitch", 800.0);
     h.run_steps(10);
-    assert!(h.state().live_view().t_s > 0.3);
+    assert!(h.state().snapshot().t_s > 0.3);
     h.get_by_role_and_label(Role::Button, "reset").click();
     h.step();
-    let v = h.state().live_view();
+    let v = h.state().snapshot();
     assert!(v.t_s <= 0.021, "t = {}", v.t_s);
-    assert_eq!(v.config.gains.kp_pitch, 800.0);
+    assert_eq!(h.state().running_settings().controller.gains.kp_pitch, 800.0);
 }
 
 #[test]
 fn sliders_at_the_ends_of_their_range_do_not_crash() {
     let mut h = harness();
-    for (label, v) in [
-        ("lambda", 300.0),
-        ("boundary_layer", 0.5),
-        ("c_max", 600.0),
-        ("kp_z", 0.0),
-        ("kd_pitch", 300.0),
-        ("k_g", 2.0),
+    for (id, v) in [
+        ("gains.lambda", 300.0),
+        ("gains.boundary_layer", 0.5),
+        ("gains.c_max", 600.0),
+        ("gains.kp_z", 0.0),
+        ("gains.kd_pitch", 300.0),
+        ("gains.k_g", 2.0),
     ] {
-        set_slider(&mut h, label, v);
+        set_slider(&mut h, id, v);
         h.run_steps(5);
     }
     // whatever happened to the robot, the window still answers and says so
     h.run_steps(50);
-    let v = h.state().live_view();
-    assert!(v.t_s > 0.0);
+    assert!(h.state().snapshot().t_s > 0.0);
 }
 
 #[test]
@@ -100,10 +113,84 @@ fn snapshot_of_the_window_standing_and_with_a_gain_set() {
     let mut h = harness();
     h.run_steps(1);
     h.snapshot("window_standing");
-    set_slider(&mut h, "lambda", 120.0);
-    set_slider(&mut h, "kd_z", 800.0);
+    set_slider(&mut h, "gains.lambda", 120.0);
+    set_slider(&mut h, "gains.kd_z", 800.0);
     h.run_steps(20);
     h.snapshot("window_gains");
+}
+
+/// Every registry parameter has its widget, found by the registry's label (a slider for
+/// numbers, a checkbox for switches), and moving it reaches the running simulation: a new
+/// registry entry gets one with no other code.
+#[test]
+fn every_registry_parameter_has_a_widget_that_reaches_the_simulation() {
+    let mut h = tall_harness();
+    h.run_steps(1);
+    for id in ParamId::all() {
+        let p = id.param();
+        match p.kind {
+            Kind::Switch => {
+                let before = h.state().running_settings().get(id);
+                h.get_by_role_and_label(Role::CheckBox, p.label).click();
+                h.run_steps(2);
+                assert_ne!(h.state().running_settings().get(id), before, "{}", p.id);
+            }
+            Kind::Real | Kind::Count => {
+                // a value inside the slider and the allowed range, other than the current one
+                let s = h.state().running_settings();
+                let allowed = p.allowed(&s);
+                let target = allowed.clamp(0.5 * (p.slider.0 + p.slider.1));
+                let target = if p.kind == Kind::Count {
+                    target.round()
+                } else {
+                    target
+                };
+                h.get_by_role_and_label(Role::Slider, p.label)
+                    .set_value_accesskit(target);
+                h.run_steps(2);
+                let got = h.state().running_settings().get(id);
+                assert!(
+                    (got - target).abs() <= 1e-9 * target.abs().max(1.0),
+                    "{}: {got} != {target}",
+                    p.id
+                );
+                assert_eq!(h.state().draft().get(id), got, "{}: draft = simulation", p.id);
+            }
+        }
+    }
+}
+
+/// "Go to target" changes the plan, and a gain changed afterwards keeps it (the UI sends
+/// the change, not a stale copy of the whole configuration).
+#[test]
+fn a_gain_change_after_go_to_target_keeps_the_new_plan() {
+    let mut h = tall_harness();
+    h.run_steps(5);
+    h.get_by_role_and_label(Role::Button, "go to target").click();
+    h.run_steps(2);
+    let plan = h.state().running_settings().controller.reference.segments;
+    assert_eq!(plan.len(), 1, "one quintic to the target: {plan:?}");
+    set_slider(&mut h, "gains.lambda", 90.0);
+    h.run_steps(2);
+    assert_eq!(h.state().running_settings().controller.reference.segments, plan);
+}
+
+/// Dragging the ground's mu down: the predictor's mu follows (the rule lives below the UI),
+/// and loading the paper preset afterwards keeps it (a preset carries no friction belief).
+#[test]
+fn the_predictor_follows_the_ground_and_a_preset_keeps_it() {
+    let mut h = tall_harness();
+    h.run_steps(2);
+    set_slider(&mut h, "ground.mu", 0.15);
+    let slip = h.state().running_settings().controller.slip;
+    assert_eq!(slip.mu, 0.15);
+    assert!((slip.eps - 0.03).abs() < 1e-9, "eps keeps its share: {}", slip.eps);
+    h.get_by_label("Presets and files").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Button, "load").click();
+    h.run_steps(2);
+    assert_eq!(h.state().running_settings().controller.slip.mu, 0.15);
+    assert_eq!(h.state().draft().controller.slip.mu, 0.15);
 }
 
 /// The real binary in a real window under Xvfb (no GPU: lavapipe), a few simulated seconds,

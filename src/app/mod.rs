@@ -6,8 +6,9 @@
 //! For tests the same window runs with a hand-stepped simulation and the 3D view rendered off
 //! screen into a texture (egui_kittest's renderer has no depth buffer for a paint callback).
 
-use crate::live::{Command, Live, LiveView, RunState, Stepped};
+use crate::live::{Command, Feed, Live, RunState, Snapshot, Stepped};
 use crate::presets::{last_used_path, Preset};
+use crate::registry::Settings;
 use crate::render::{self, Renderer};
 use crate::scenario::Scenario;
 use crate::scene::{self, Camera, FrictionView, Overlays, Scene};
@@ -17,7 +18,7 @@ use eframe::egui_wgpu;
 use glam::{DVec3, Vec3};
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// The simulation behind the window: real time on a thread, or stepped by the frame (tests).
 pub enum Backend {
@@ -35,10 +36,28 @@ impl Backend {
             Backend::Stepped { sim, .. } => sim.send(c),
         }
     }
-    fn view(&self) -> LiveView {
+    fn snapshot(&self) -> Snapshot {
         match self {
-            Backend::Live(l) => l.view(),
-            Backend::Stepped { sim, .. } => sim.view(),
+            Backend::Live(l) => l.snapshot(),
+            Backend::Stepped { sim, .. } => sim.snapshot(),
+        }
+    }
+    fn drain(&self) -> Vec<Feed> {
+        match self {
+            Backend::Live(l) => l.drain(),
+            Backend::Stepped { sim, .. } => sim.drain(),
+        }
+    }
+    fn scenario(&self) -> Arc<Scenario> {
+        match self {
+            Backend::Live(l) => l.scenario(),
+            Backend::Stepped { sim, .. } => sim.scenario(),
+        }
+    }
+    fn settings(&self) -> Settings {
+        match self {
+            Backend::Live(l) => l.settings(),
+            Backend::Stepped { sim, .. } => sim.settings(),
         }
     }
     fn frame(&mut self) {
@@ -77,6 +96,9 @@ pub struct GuiOptions {
 pub struct WlrApp {
     backend: Backend,
     st: UiState,
+    /// The scenario as loaded (its robot, for drawing), and its load count.
+    scenario: Arc<Scenario>,
+    scenario_epoch: u64,
     view3d: View3d,
     camera: Option<Camera>,
     adapter: String,
@@ -86,8 +108,8 @@ pub struct WlrApp {
     options: GuiOptions,
     screenshot_requested: bool,
     screenshot_rx: Option<std::sync::mpsc::Receiver<Arc<egui::ColorImage>>>,
-    telemetry: Option<Telemetry>,
-    last_t_logged: f64,
+    /// When the last used values are next saved (a drag changes them every frame).
+    remember_due: Option<Instant>,
     exit_code: Arc<std::sync::atomic::AtomicI32>,
     drag_origin: Option<egui::Pos2>,
     pan_offset: Vec3,
@@ -137,13 +159,14 @@ impl egui_wgpu::CallbackTrait for SceneCallback {
 pub const WINDOW_DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 impl WlrApp {
-    /// The window's app, with the simulation on its own thread.
+    /// The window's app, with the simulation on its own thread. A simulation thread that
+    /// cannot start is an error, shown by the caller.
     pub fn new(
         cc: &eframe::CreationContext<'_>,
         scenario: Scenario,
         scenario_path: &str,
         options: GuiOptions,
-    ) -> Self {
+    ) -> Result<Self, String> {
         let (view3d, adapter) = match &cc.wgpu_render_state {
             Some(rs) => {
                 let renderer = Renderer::new(&rs.device, rs.target_format, WINDOW_DEPTH, 1);
@@ -159,13 +182,15 @@ impl WlrApp {
             None => (View3d::None, "no GPU state".into()),
         };
         let scenario = apply_last_used(scenario);
-        Self::with_backend(
-            Backend::Live(Live::start(scenario)),
+        let live = Live::start(scenario)
+            .map_err(|e| format!("cannot start the simulation thread: {e}"))?;
+        Ok(Self::with_backend(
+            Backend::Live(live),
             view3d,
             adapter,
             scenario_path,
             options,
-        )
+        ))
     }
 
     /// The window's app for headless tests: stepped `ticks_per_frame` ticks per frame, the
@@ -207,9 +232,12 @@ impl WlrApp {
         scenario_path: &str,
         options: GuiOptions,
     ) -> Self {
-        let view = backend.view();
+        let scenario = backend.scenario();
+        let snapshot = backend.snapshot();
         let mut app = WlrApp {
-            st: UiState::new(&view, scenario_path),
+            st: UiState::new(&backend.settings(), &scenario.settings, scenario_path),
+            scenario,
+            scenario_epoch: snapshot.scenario_epoch,
             backend,
             view3d,
             camera: None,
@@ -220,41 +248,54 @@ impl WlrApp {
             options,
             screenshot_requested: false,
             screenshot_rx: None,
-            telemetry: None,
-            last_t_logged: -1.0,
+            remember_due: None,
             exit_code: Arc::new(std::sync::atomic::AtomicI32::new(0)),
             drag_origin: None,
             pan_offset: Vec3::ZERO,
         };
         if let Some(sink) = app.options.rerun.clone() {
-            app.open_rerun(&sink);
+            app.open_rerun(&sink, 1);
         }
         app
     }
 
-    /// The current view of the simulation (tests).
-    pub fn live_view(&self) -> LiveView {
-        self.backend.view()
+    /// The latest snapshot of the simulation (tests).
+    pub fn snapshot(&self) -> Snapshot {
+        self.backend.snapshot()
     }
 
-    /// The running controller's gains and settings as the simulation has them (tests).
-    pub fn running_config(&self) -> crate::control::ControllerConfig {
-        self.backend.view().config
+    /// The plots' data (tests).
+    pub fn history(&self) -> &ui::History {
+        &self.st.history
     }
 
-    fn open_rerun(&mut self, sink: &Sink) {
-        let view = self.backend.view();
+    /// The settings as the simulation has them (tests).
+    pub fn running_settings(&self) -> Settings {
+        self.backend.settings()
+    }
+
+    /// The UI's draft of the settings (tests).
+    pub fn draft(&self) -> &Settings {
+        &self.st.draft
+    }
+
+    /// Opens a Rerun stream of every `every`-th control tick and hands it to the simulation,
+    /// which records each tick as it steps.
+    fn open_rerun(&mut self, sink: &Sink, every: u64) {
         match Telemetry::open(
             sink,
-            &view.scenario.name,
-            &view.scenario.description,
-            &view.config,
-            10,
+            &self.scenario.name,
+            &self.scenario.description,
+            &self.st.draft,
+            every,
         ) {
             Ok((t, warning)) => {
-                self.st.message = warning.or(Some("streaming to Rerun (every 10th tick)".into()));
-                self.st.rerun_on = t.active;
-                self.telemetry = Some(t);
+                self.st.rerun_on = t.is_active();
+                self.st.message = warning.or(Some(format!(
+                    "streaming to Rerun (every {every} control tick{})",
+                    if every == 1 { "" } else { "s" }
+                )));
+                self.backend.send(Command::Stream(Some(Box::new(t))));
             }
             Err(e) => {
                 self.st.message = Some(e.to_string());
@@ -266,7 +307,7 @@ impl WlrApp {
     fn handle(&mut self, r: AppRequest) {
         match r {
             AppRequest::SavePreset(p) => {
-                let preset = Preset::new(self.st.config.gains, self.st.config.slip);
+                let preset = Preset::of(&self.st.draft);
                 self.st.message = Some(match preset.save(&PathBuf::from(&p)) {
                     Ok(()) => {
                         self.st.preset_name = file_name(&p);
@@ -276,59 +317,73 @@ impl WlrApp {
                 });
             }
             AppRequest::LoadPreset(p) => match Preset::load(&PathBuf::from(&p)) {
-                Ok(preset) => {
-                    self.st.config.gains = preset.gains;
-                    self.st.config.slip = preset.slip_params();
-                    self.backend
-                        .send(Command::Config(Box::new(self.st.config.clone())));
-                    self.st.preset_name = file_name(&p);
-                    self.st.message = Some(format!("loaded {p}"));
-                    self.remember();
-                }
+                Ok(preset) => match preset.apply(&mut self.st.draft) {
+                    Ok(_) => {
+                        self.backend.send(Command::Preset(preset));
+                        self.st.preset_name = file_name(&p);
+                        self.st.message = Some(format!("loaded {p}"));
+                        self.remember_soon();
+                    }
+                    Err(e) => self.st.message = Some(e.to_string()),
+                },
                 Err(e) => self.st.message = Some(e.to_string()),
             },
             AppRequest::LoadScenario(p) => match Scenario::load(&PathBuf::from(&p), &[]) {
+                // the panels follow when the simulation reports the new scenario's epoch
                 Ok(s) => {
                     self.backend.send(Command::Load(Box::new(s)));
-                    let path = self.st.scenario_path.clone();
-                    self.frame_sync();
-                    self.st = UiState::new(&self.backend.view(), &path);
-                    self.st.message = Some(format!("opened {p}"));
+                    self.st.message = Some(format!("opening {p}"));
                 }
                 Err(e) => self.st.message = Some(e.to_string()),
             },
-            AppRequest::Rerun(on) => {
-                if on {
-                    let sink = if crate::telemetry::viewer_reachable(rerun::DEFAULT_CONNECT_URL) {
-                        Sink::Connect(rerun::DEFAULT_CONNECT_URL.into())
-                    } else {
-                        Sink::Spawn
-                    };
-                    self.open_rerun(&sink);
-                } else if let Some(t) = self.telemetry.take() {
-                    let _ = t.finish(std::time::Duration::from_secs(2));
-                    self.st.message = Some("Rerun stream closed".into());
-                }
+            AppRequest::Rerun(Some(every)) => {
+                let sink = if crate::telemetry::viewer_reachable(rerun::DEFAULT_CONNECT_URL) {
+                    Sink::Connect(rerun::DEFAULT_CONNECT_URL.into())
+                } else {
+                    Sink::Spawn
+                };
+                self.open_rerun(&sink, every);
+            }
+            AppRequest::Rerun(None) => {
+                self.backend.send(Command::Stream(None));
+                self.st.message = Some("Rerun stream closed".into());
             }
         }
     }
 
-    /// Waits until the live thread has taken the last commands (after a scenario load).
-    fn frame_sync(&mut self) {
-        if let Backend::Live(_) = self.backend {
-            std::thread::sleep(std::time::Duration::from_millis(30));
+    /// A new scenario in the simulation: the panels start over on it.
+    fn follow_scenario(&mut self, snapshot: &Snapshot) {
+        if snapshot.scenario_epoch == self.scenario_epoch {
+            return;
         }
+        self.scenario_epoch = snapshot.scenario_epoch;
+        self.scenario = self.backend.scenario();
+        let path = self.st.scenario_path.clone();
+        let rerun_on = self.st.rerun_on;
+        self.st = UiState::new(&self.scenario.settings, &self.scenario.settings, &path);
+        self.st.rerun_on = rerun_on;
+        self.st.message = Some(format!("opened {path}"));
+        self.camera = None;
+    }
+
+    /// Saves the last used values in a second (debounced: a slider drag changes them every
+    /// frame).
+    fn remember_soon(&mut self) {
+        self.remember_due = Some(Instant::now() + Duration::from_secs(1));
     }
 
     /// Keeps the current gains as the last used values (restored at the next start).
-    fn remember(&self) {
+    fn remember(&mut self) {
+        self.remember_due = None;
         if let Some(path) = last_used_path() {
-            let _ = Preset::new(self.st.config.gains, self.st.config.slip).save(&path);
+            if let Err(e) = Preset::of(&self.st.draft).save(&path) {
+                self.st.message = Some(e.to_string());
+            }
         }
     }
 
     /// The frame rate over the last second (None when stepped by a test: no wall clock).
-    fn record_frame(&mut self, view: &LiveView) -> Option<f64> {
+    fn record_frame(&mut self, view: &Snapshot) -> Option<f64> {
         if let Backend::Stepped { .. } = self.backend {
             return None;
         }
@@ -355,40 +410,30 @@ impl WlrApp {
         Some(fps)
     }
 
-    fn scene_for(&self, view: &LiveView) -> Option<Scene> {
-        let truth = view.truth.as_ref()?;
-        let ground = crate::sim::Ground {
-            mu: view.ground_mu,
-            patches: view.patches.clone(),
-        };
-        let friction = view.last.map(|l| FrictionView {
-            mu: view.config.slip.mu,
-            eps: view.config.slip.eps,
-            demanded: l.contact_est,
+    fn scene_for(&self, view: &Snapshot) -> Scene {
+        let friction = view.control.map(|c| FrictionView {
+            mu: c.mu_assumed,
+            eps: c.eps,
+            demanded: c.contact_est,
         });
-        Some(scene::build(
-            &view.scenario.description,
-            truth,
-            &ground,
+        scene::build(
+            &self.scenario.description,
+            &view.truth,
+            &self.st.draft.ground,
             friction.as_ref(),
             &Overlays::default(),
             self.camera,
-        ))
+        )
     }
 
     /// The central 3D view, with camera controls and dragging the torso.
-    fn view_3d(&mut self, ui: &mut egui::Ui, view: &LiveView) {
+    fn view_3d(&mut self, ui: &mut egui::Ui, view: &Snapshot) {
         let rect = ui.available_rect_before_wrap();
         let resp = ui.allocate_rect(rect, egui::Sense::click_and_drag());
-        let Some(mut scene) = self.scene_for(view) else {
-            return;
-        };
+        let mut scene = self.scene_for(view);
         // camera: follow unless the user moved it
         let cam = self.camera.get_or_insert(scene.camera);
-        let follow_target = view
-            .truth
-            .as_ref()
-            .map_or(scene.camera.target, scene::follow_target);
+        let follow_target = scene::follow_target(&view.truth);
         if resp.dragged_by(egui::PointerButton::Secondary) {
             let d = resp.drag_delta();
             cam.orbit(-d.x * 0.008, d.y * 0.008);
@@ -546,14 +591,15 @@ fn file_name(p: &str) -> Option<String> {
         .map(|f| f.to_string_lossy().into_owned())
 }
 
-/// The last used gains over the scenario's, if a valid file is there.
+/// The last used gains over the scenario's, if a valid file is there (a preset: the
+/// predictor's mu stays the scenario's).
 fn apply_last_used(mut scenario: Scenario) -> Scenario {
     if let Some(path) = last_used_path() {
         if let Ok(p) = Preset::load(&path) {
-            if (p.slip.mu - scenario.controller.slip.mu).abs() < 1e-12 {
-                scenario.controller.slip = p.slip_params();
+            let mut settings = scenario.settings.clone();
+            if p.apply(&mut settings).is_ok() {
+                scenario.settings = settings;
             }
-            scenario.controller.gains = p.gains;
         }
     }
     scenario
@@ -562,7 +608,9 @@ fn apply_last_used(mut scenario: Scenario) -> Scenario {
 impl eframe::App for WlrApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         self.backend.frame();
-        let view = self.backend.view();
+        let view = self.backend.snapshot();
+        self.follow_scenario(&view);
+        self.st.history.extend(self.backend.drain());
         let fps = self.record_frame(&view);
         let mut commands = Vec::new();
         let mut requests = Vec::new();
@@ -588,30 +636,25 @@ impl eframe::App for WlrApp {
             .resizable(true)
             .default_size(380.0)
             .show(ui, |ui| {
-                ui::plots(ui, &mut self.st, &view);
+                ui::plots(ui, &mut self.st);
             });
         egui::CentralPanel::no_frame().show(ui, |ui| self.view_3d(ui, &view));
         ui::help_window(ui.ctx(), &mut self.st);
 
-        let gains_changed = commands.iter().any(|c| matches!(c, Command::Config(_)));
+        if commands
+            .iter()
+            .any(|c| matches!(c, Command::Set(..) | Command::Preset(_)))
+        {
+            self.remember_soon();
+        }
         for c in commands {
             self.backend.send(c);
         }
         for r in requests {
             self.handle(r);
         }
-        if gains_changed {
+        if self.remember_due.is_some_and(|due| Instant::now() >= due) {
             self.remember();
-            if let Some(t) = &mut self.telemetry {
-                t.config_changed(view.t_s, &self.st.config, "gains changed in the window");
-            }
-        }
-        if let (Some(t), Some(rec)) = (&mut self.telemetry, &view.record) {
-            // the window streams what it shows: the latest tick of each frame
-            if rec.t_s > self.last_t_logged {
-                self.last_t_logged = rec.t_s;
-                t.record(rec, &view.config);
-            }
         }
 
         // --quit-after-s: a screenshot of the window, then close
@@ -656,9 +699,7 @@ impl eframe::App for WlrApp {
 
     fn on_exit(&mut self) {
         self.remember();
-        if let Some(t) = self.telemetry.take() {
-            let _ = t.finish(std::time::Duration::from_secs(3));
-        }
+        // the simulation thread finishes the Rerun stream when it ends
         if self.options.report {
             match self.report() {
                 Some((fps, rtf)) => {
@@ -699,7 +740,7 @@ pub fn run(
         "wlr-studio",
         native,
         Box::new(move |cc| {
-            let mut app = WlrApp::new(cc, scenario, &path, options);
+            let mut app = WlrApp::new(cc, scenario, &path, options)?;
             app.exit_code = code_in;
             Ok(Box::new(app))
         }),

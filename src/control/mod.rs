@@ -23,8 +23,9 @@ use crate::model::RobotModel;
 use crate::sensors::{joint_index, Sensors, HIP, KNEE, WHEEL};
 use estimator::{Estimate, Estimator};
 pub use params::{Gains, Range, RangeError, SlipParams};
+
 use torso::{SmcMemory, TorsoOutput, TorsoReference};
-use trajectory::{Segment, SpeedReference, TrajectoryGenerator};
+use trajectory::{Phase, Segment, SpeedReference, TrajectoryGenerator};
 
 /// The reference's settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,7 +50,7 @@ pub struct ControllerConfig {
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct TickTrace {
     pub reference: TorsoReference,
-    pub phase: u8,
+    pub phase: Phase,
     pub a_max_mps2: f64,
     pub replanned: bool,
     pub decel_started: bool,
@@ -61,6 +62,11 @@ pub struct TickTrace {
     /// The predictor's flag (Eq. 26 broken at either wheel).
     pub slip_flag: bool,
     pub torques_nm: [f64; 6],
+    /// The settings this tick used that the traces show beside the signals: the predictor's
+    /// mu and eps, the boundary layer Delta (m/s^2).
+    pub mu_assumed: f64,
+    pub eps: f64,
+    pub boundary_layer_mps2: f64,
 }
 
 /// Beyond the paper (planar): the difference of the two legs' vertical forces that keeps the
@@ -178,7 +184,7 @@ impl Controller {
         self.flag = slip::predict_slip(&contact_est, cfg.slip.mu, cfg.slip.eps);
         TickTrace {
             reference,
-            phase: speed.phase.code(),
+            phase: speed.phase,
             a_max_mps2: speed.a_max_mps2,
             replanned: speed.replanned,
             decel_started: speed.decel_started,
@@ -188,6 +194,9 @@ impl Controller {
             contact_est,
             slip_flag: self.flag,
             torques_nm: torques,
+            mu_assumed: cfg.slip.mu,
+            eps: cfg.slip.eps,
+            boundary_layer_mps2: cfg.gains.boundary_layer,
         }
     }
 }

@@ -1,11 +1,7 @@
-//! Tunable values: the gains of the torso controller and torque solver, the slippage
-//! predictor's settings and the reference. Data that the UI edits and the controller reads.
-//!
-//! Every value has a documented range; [`Gains::validate`] and friends reject anything
-//! outside it with a message naming the field and the range, so the controller never sees a
-//! value it cannot use.
-
-use serde::{Deserialize, Serialize};
+//! Tunable values as plain data: the gains of the torso controller and torque solver and the
+//! slippage predictor's settings, which the UI edits and the controller reads between ticks.
+//! Their ids, units, ranges, defaults and meanings are kept once, in [`crate::registry`];
+//! `Range` and `RangeError` are the registry's vocabulary.
 
 /// A value outside its allowed range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -16,47 +12,75 @@ pub struct RangeError {
     pub range: String,
 }
 
-/// An allowed range for one field: the single source for validation, the README and the
-/// UI's sliders.
+/// An allowed range for one value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Range {
     pub min: f64,
     pub max: f64,
     /// Whether `min` itself is excluded.
     pub min_exclusive: bool,
+    /// Whether `max` itself is excluded.
+    pub max_exclusive: bool,
 }
 
 impl Range {
+    /// [min, max]
     pub const fn closed(min: f64, max: f64) -> Self {
         Range {
             min,
             max,
             min_exclusive: false,
+            max_exclusive: false,
         }
     }
+    /// (min, max]
     pub const fn open_min(min: f64, max: f64) -> Self {
         Range {
-            min,
-            max,
             min_exclusive: true,
+            ..Range::closed(min, max)
+        }
+    }
+    /// [min, max)
+    pub const fn open_max(min: f64, max: f64) -> Self {
+        Range {
+            max_exclusive: true,
+            ..Range::closed(min, max)
         }
     }
     pub fn contains(&self, v: f64) -> bool {
-        v.is_finite()
-            && v <= self.max
-            && if self.min_exclusive {
-                v > self.min
-            } else {
-                v >= self.min
-            }
+        let above = if self.min_exclusive {
+            v > self.min
+        } else {
+            v >= self.min
+        };
+        let below = if self.max_exclusive {
+            v < self.max
+        } else {
+            v <= self.max
+        };
+        v.is_finite() && above && below
     }
+    /// Interval notation: `(0, 1000]`.
     pub fn describe(&self) -> String {
         format!(
-            "{}{}, {}]",
+            "{}{}, {}{}",
             if self.min_exclusive { "(" } else { "[" },
             self.min,
-            self.max
+            self.max,
+            if self.max_exclusive { ")" } else { "]" },
         )
+    }
+    /// The nearest value inside the range (an excluded end is approached within 1e-6 of the
+    /// range's width).
+    pub fn clamp(&self, v: f64) -> f64 {
+        let eps = 1e-6 * (self.max - self.min).abs().max(1e-9);
+        let lo = if self.min_exclusive { self.min + eps } else { self.min };
+        let hi = if self.max_exclusive { self.max - eps } else { self.max };
+        if v.is_nan() {
+            lo
+        } else {
+            v.clamp(lo, hi.max(lo))
+        }
     }
     /// Checks `v` against the range, naming `field` on failure.
     pub fn check(&self, field: &str, v: f64) -> Result<(), RangeError> {
@@ -74,10 +98,10 @@ impl Range {
 
 /// Gains of the torso controller (Eq. 12-21) and the torque solvers (Eq. 22).
 ///
-/// The paper gives none of these values; the defaults were tuned on this simulation (see the
-/// README's "Gains" section) starting from the MuJoCo prototype's values in NOTES.md.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+/// The paper gives none of these values; the defaults were tuned on this simulation starting
+/// from the MuJoCo prototype's values (docs/paper-notes.md). Their documentation for users is
+/// the registry's (`crate::registry`).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Gains {
     /// lambda of Eq. 16 (1/s): weight of the speed error in s = e' + lambda e.
     pub lambda: f64,
@@ -116,7 +140,13 @@ pub struct Gains {
 
 impl Default for Gains {
     fn default() -> Self {
-        Gains {
+        Gains::DEFAULT
+    }
+}
+
+impl Gains {
+    /// The defaults (the registry's, `crate::registry`).
+    pub const DEFAULT: Gains = Gains {
             lambda: 75.0,
             boundary_layer: 12.0,
             adapt_rate: 50.0,
@@ -135,103 +165,11 @@ impl Default for Gains {
             kd_roll: 40.0,
             accel_feedforward: false,
             moment_feedforward: false,
-        }
-    }
+        };
 }
 
-/// Name, unit, range and paper equation of each numeric gain, in display order.
-pub const GAIN_FIELDS: &[(&str, &str, Range, &str)] = &[
-    ("lambda", "1/s", Range::open_min(0.0, 1000.0), "Eq. 16"),
-    (
-        "boundary_layer",
-        "m/s^2",
-        Range::open_min(0.0, 1000.0),
-        "Eq. 18",
-    ),
-    ("adapt_rate", "N s/m", Range::closed(0.0, 10000.0), "Eq. 19"),
-    ("c_max", "N", Range::closed(0.0, 10000.0), "Eq. 19"),
-    ("c0", "N", Range::closed(0.0, 10000.0), "Eq. 19"),
-    ("kp_z", "N/m", Range::closed(0.0, 100000.0), "Eq. 20"),
-    ("kd_z", "N s/m", Range::closed(0.0, 10000.0), "Eq. 20"),
-    (
-        "kp_pitch",
-        "N m/rad",
-        Range::closed(0.0, 100000.0),
-        "Eq. 21",
-    ),
-    (
-        "kd_pitch",
-        "N m s/rad",
-        Range::closed(0.0, 10000.0),
-        "Eq. 21",
-    ),
-    ("k_g", "1", Range::closed(0.0, 2.0), "Eq. 22"),
-    (
-        "kp_roll",
-        "N m/rad",
-        Range::closed(0.0, 100000.0),
-        "beyond the paper: roll",
-    ),
-    (
-        "kd_roll",
-        "N m s/rad",
-        Range::closed(0.0, 10000.0),
-        "beyond the paper: roll",
-    ),
-];
-
-impl Gains {
-    /// The numeric gain called `name`.
-    pub fn get(&self, name: &str) -> Option<f64> {
-        Some(match name {
-            "lambda" => self.lambda,
-            "boundary_layer" => self.boundary_layer,
-            "adapt_rate" => self.adapt_rate,
-            "c_max" => self.c_max,
-            "c0" => self.c0,
-            "kp_z" => self.kp_z,
-            "kd_z" => self.kd_z,
-            "kp_pitch" => self.kp_pitch,
-            "kd_pitch" => self.kd_pitch,
-            "k_g" => self.k_g,
-            "kp_roll" => self.kp_roll,
-            "kd_roll" => self.kd_roll,
-            _ => return None,
-        })
-    }
-
-    /// A mutable reference to the numeric gain called `name`.
-    pub fn get_mut(&mut self, name: &str) -> Option<&mut f64> {
-        Some(match name {
-            "lambda" => &mut self.lambda,
-            "boundary_layer" => &mut self.boundary_layer,
-            "adapt_rate" => &mut self.adapt_rate,
-            "c_max" => &mut self.c_max,
-            "c0" => &mut self.c0,
-            "kp_z" => &mut self.kp_z,
-            "kd_z" => &mut self.kd_z,
-            "kp_pitch" => &mut self.kp_pitch,
-            "kd_pitch" => &mut self.kd_pitch,
-            "k_g" => &mut self.k_g,
-            "kp_roll" => &mut self.kp_roll,
-            "kd_roll" => &mut self.kd_roll,
-            _ => return None,
-        })
-    }
-
-    /// Checks every gain against its range (`prefix` names the table, e.g. "gains").
-    pub fn validate(&self, prefix: &str) -> Result<(), RangeError> {
-        for (name, _, range, _) in GAIN_FIELDS {
-            range.check(
-                &format!("{prefix}.{name}"),
-                self.get(name).unwrap_or(f64::NAN),
-            )?;
-        }
-        Range::closed(0.0, self.c_max).check(&format!("{prefix}.c0 (<= c_max)"), self.c0)
-    }
-}
-
-/// The slippage predictor (Eq. 23-26) and the online trajectory generator (Eq. 27-30).
+/// The slippage predictor (Eq. 23-26) and the online trajectory generator (Eq. 27-30): the
+/// one struct for these settings, in the scenario's `[slip]` table, presets and the UI alike.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SlipParams {
     /// Whether the predictor's flag replans the reference.
@@ -251,13 +189,16 @@ pub struct SlipParams {
 ///
 /// Departure from the paper: Section IV-B says eps is 80 % of mu, which read literally leaves
 /// mu - eps = 0.03 on ice and the robot never reaches 3 m/s. Transients make the demanded F/N
-/// overshoot a/g, so a margin of 20 % of mu is used (NOTES.md); eps stays one slider away.
+/// overshoot a/g, so a margin of 20 % of mu is used (docs/paper-notes.md); eps stays one
+/// slider away.
 pub const DEFAULT_EPS_FRACTION_OF_MU: f64 = 0.2;
 
 /// Default T_para (s): the paper's Fig. 17 timeline (1.719 s to 3.522 s) gives about 1.8 s.
 pub const DEFAULT_T_PARA_S: f64 = 1.8;
 
 impl SlipParams {
+    /// The defaults for a ground of friction `mu`: the predictor assumes it, eps is
+    /// [`DEFAULT_EPS_FRACTION_OF_MU`] of it.
     pub fn with_mu(mu: f64) -> Self {
         SlipParams {
             enabled: true,
@@ -266,18 +207,5 @@ impl SlipParams {
             t_para_s: DEFAULT_T_PARA_S,
             blend_s: super::trajectory::DEFAULT_BLEND_S,
         }
-    }
-
-    pub fn validate(&self, prefix: &str) -> Result<(), RangeError> {
-        Range::open_min(0.0, 10.0).check(&format!("{prefix}.mu"), self.mu)?;
-        if !(self.eps.is_finite() && self.eps >= 0.0 && self.eps < self.mu) {
-            return Err(RangeError {
-                field: format!("{prefix}.eps"),
-                value: format!("{}", self.eps),
-                range: format!("[0, mu) = [0, {})", self.mu),
-            });
-        }
-        Range::open_min(0.0, 60.0).check(&format!("{prefix}.t_para"), self.t_para_s)?;
-        Range::closed(0.0, 5.0).check(&format!("{prefix}.blend_s"), self.blend_s)
     }
 }

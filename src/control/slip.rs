@@ -18,15 +18,6 @@ pub fn predict_slip(forces: &[ContactForce; 2], mu: f64, eps: f64) -> bool {
     forces.iter().any(|f| !inside_cone(f, mu, eps))
 }
 
-/// |F| / N, the friction the wheel demands (infinite when N <= 0).
-pub fn friction_ratio(f: &ContactForce) -> f64 {
-    if f.normal_n > 0.0 {
-        f.friction_n.abs() / f.normal_n
-    } else {
-        f64::INFINITY
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -64,7 +55,7 @@ mod tests {
             0.15,
             0.03
         ));
-        assert_eq!(friction_ratio(&cf(-15.0, 100.0)), 0.15);
-        assert!(friction_ratio(&cf(1.0, 0.0)).is_infinite());
+        assert_eq!(cf(-15.0, 100.0).friction_ratio(), Some(0.15));
+        assert_eq!(cf(1.0, 4.0).friction_ratio(), None, "unloaded: no ratio");
     }
 }

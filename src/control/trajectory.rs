@@ -68,9 +68,10 @@ pub const FLAG_REARM_S: f64 = 0.05;
 pub const A_FLOOR_MPS2: f64 = 0.1;
 
 /// Where the generator is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum Phase {
     /// Following the quintic segment.
+    #[default]
     Nominal,
     /// Replanned: constant acceleration x_bmax'' (Eq. 28 not yet met).
     MaxAccel,

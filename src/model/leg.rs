@@ -165,11 +165,32 @@ pub fn jacobian_transpose_times(j: &Mat3, w: [f64; 3]) -> [f64; 3] {
     std::array::from_fn(|i| j[0][i] * w[0] + j[1][i] * w[1] + j[2][i] * w[2])
 }
 
-/// Eq. 11's ground force on the wheel: F forward (friction) and N up (support), in N.
+/// A ground force on a wheel: F forward (friction) and N up (support), in N. Eq. 11's
+/// estimate, or the engine's measurement.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ContactForce {
     pub friction_n: f64,
     pub normal_n: f64,
+}
+
+/// Below this normal force (N) a wheel counts as unloaded: its |F|/N is undefined, and it is
+/// left out of the friction and slip metrics. 5 N is 1 % of the robot's weight (48 kg): the
+/// engine's normal force of a resting wheel never falls below it, while a wheel lifting off
+/// passes through it within a tick or two.
+pub const CONTACT_MIN_N: f64 = 5.0;
+
+impl ContactForce {
+    /// Whether the wheel bears load: N above [`CONTACT_MIN_N`].
+    pub fn bears_load(&self) -> bool {
+        self.normal_n > CONTACT_MIN_N
+    }
+
+    /// |F| / N, the friction the wheel uses or demands; `None` while it bears no load. The one
+    /// definition of the ratio (metrics, trace, Rerun, plots).
+    pub fn friction_ratio(&self) -> Option<f64> {
+        self.bears_load()
+            .then(|| self.friction_n.abs() / self.normal_n)
+    }
 }
 
 /// Eq. 11, re-derived: the ground force on the wheel from Newton's law for the whole leg

@@ -19,58 +19,9 @@ use crate::model::GRAVITY_MPS2;
 use crate::sensors::{joint_index, Encoder, Imu, Sensors, HIP, KNEE, WHEEL};
 use glam::{DQuat, DVec3, Quat, Vec3};
 use rapier3d::prelude::*;
+
+pub use crate::world::{FrictionPatch, Ground, SimParams};
 use std::f64::consts::{FRAC_PI_2, PI};
-
-/// A stretch of ground with its own friction (ice), between two x positions.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FrictionPatch {
-    pub from_m: f64,
-    pub to_m: f64,
-    pub mu: f64,
-}
-
-/// The ground: a flat plane at z = 0 with friction mu, and optional patches.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Ground {
-    pub mu: f64,
-    pub patches: Vec<FrictionPatch>,
-}
-
-impl Ground {
-    /// The friction coefficient at forward position `x_m` (the last matching patch wins).
-    pub fn mu_at(&self, x_m: f64) -> f64 {
-        self.patches
-            .iter()
-            .rev()
-            .find(|p| x_m >= p.from_m.min(p.to_m) && x_m <= p.from_m.max(p.to_m))
-            .map_or(self.mu, |p| p.mu)
-    }
-}
-
-/// Simulation settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SimParams {
-    /// Physics step (s); the controller ticks once per step.
-    pub dt_s: f64,
-    /// Rapier's solver iterations (substeps). 4: fewer broke the ice case (TECH_NOTES.md).
-    pub solver_iterations: usize,
-    /// PGS iterations inside each substep.
-    pub pgs_iterations: usize,
-    /// Warm-start the joint impulses from the last step.
-    pub warmstart_joints: bool,
-}
-
-impl Default for SimParams {
-    fn default() -> Self {
-        SimParams {
-            dt_s: 0.001,
-            solver_iterations: 3,
-            pgs_iterations: 1,
-            warmstart_joints: false,
-        }
-    }
-}
 
 /// Where the robot starts: a posture and the torso's CoM height. The wheels touch the ground.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,6 +46,37 @@ pub struct WheelContact {
     pub point_x_m: f64,
 }
 
+/// Link names, in [`Truth::link_poses`] order: the torso, then the thigh, crus and wheel of the
+/// left and the right leg.
+pub const LINK_NAMES: [&str; 7] = [
+    "torso", "thigh_l", "crus_l", "wheel_l", "thigh_r", "crus_r", "wheel_r",
+];
+/// The torso's index in [`Truth::link_poses`].
+pub const TORSO_LINK: usize = 0;
+
+/// A leg's links.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LegLink {
+    Thigh = 0,
+    Crus = 1,
+    Wheel = 2,
+}
+
+/// The index in [`Truth::link_poses`] of leg `leg`'s (`sensors::LEFT`, `RIGHT`) link `part`.
+pub const fn leg_link(leg: usize, part: LegLink) -> usize {
+    1 + 3 * leg + part as usize
+}
+
+impl WheelContact {
+    /// The forward friction and normal force, as the estimate's type.
+    pub fn force(&self) -> crate::model::leg::ContactForce {
+        crate::model::leg::ContactForce {
+            friction_n: self.friction_n,
+            normal_n: self.normal_n,
+        }
+    }
+}
+
 /// The engine's true state, for metrics and drawing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Truth {
@@ -110,6 +92,13 @@ pub struct Truth {
     pub slip_speed_mps: [f64; 2],
     /// Poses of the links, world: torso, then thigh, crus, wheel of the left and right leg.
     pub link_poses: [(DVec3, DQuat); 7],
+}
+
+impl Truth {
+    /// The wheel axle of leg `leg` (`sensors::LEFT`, `RIGHT`; world, m).
+    pub fn axle_m(&self, leg: usize) -> DVec3 {
+        self.link_poses[leg_link(leg, LegLink::Wheel)].0
+    }
 }
 
 /// What can go wrong at run time.
@@ -602,15 +591,13 @@ impl Sim {
         let mut slip = [0.0; 2];
         for (i, leg) in self.legs.iter().enumerate() {
             let d = &self.description.legs[i];
-            for (j, (h, link)) in [
-                (leg.thigh, &d.thigh),
-                (leg.crus, &d.crus),
-                (leg.wheel, &d.wheel),
+            for (part, (h, link)) in [
+                (LegLink::Thigh, (leg.thigh, &d.thigh)),
+                (LegLink::Crus, (leg.crus, &d.crus)),
+                (LegLink::Wheel, (leg.wheel, &d.wheel)),
             ]
-            .into_iter()
-            .enumerate()
             {
-                link_poses[1 + 3 * i + j] = pose(h);
+                link_poses[leg_link(i, part)] = pose(h);
                 com += d3(self.body(h).center_of_mass()) * link.mass_kg;
                 mass += link.mass_kg;
             }

@@ -1,23 +1,58 @@
-//! The window's panels: sliders for every tunable value, run controls, live plots, status.
-//! UI code edits a working copy of the settings and returns [`Command`]s; it never steps the
-//! simulation itself (egui's demo backend panel, rapier's testbed `RunMode`).
+//! The window's panels: a slider for every registry parameter, run controls, live plots,
+//! status. UI code edits one draft of the settings ([`UiState::draft`]) with the registry's
+//! rules and returns intent [`Command`]s (set parameter id to value, replace the plan, push,
+//! ...); it never steps the simulation itself (egui's demo backend panel, rapier's testbed
+//! `RunMode`).
 
-use crate::control::params::{Range, GAIN_FIELDS};
 use crate::control::trajectory::Segment;
-use crate::control::ControllerConfig;
-use crate::live::{Command, LiveView, RunState};
-use crate::sim::FrictionPatch;
+use crate::live::{Command, Feed, RunState, Snapshot, HISTORY_S};
+use crate::registry::{self, Apply, Group, Kind, Param, ParamId, Settings, PARAMS};
+use crate::signals::{Sample, Sig};
+use crate::world::FrictionPatch;
 use egui::{Color32, RichText, Ui};
 use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, VLine};
+use std::collections::VecDeque;
 
-/// What the panels edit between frames (the working copy and the form fields).
+/// The plots' data: samples and replanning times of the last [`HISTORY_S`] seconds.
+#[derive(Debug, Clone, Default)]
+pub struct History {
+    pub samples: VecDeque<Sample>,
+    pub replans: VecDeque<f64>,
+}
+
+impl History {
+    /// Takes in what the simulation fed since the last frame.
+    pub fn extend(&mut self, feed: impl IntoIterator<Item = Feed>) {
+        for f in feed {
+            match f {
+                Feed::Sample(s) => self.samples.push_back(s),
+                Feed::Replan(t) => self.replans.push_back(t),
+                Feed::Reset => {
+                    self.samples.clear();
+                    self.replans.clear();
+                }
+            }
+        }
+        let Some(now) = self.samples.back().map(|s| s.t_s) else {
+            return;
+        };
+        while self.samples.front().is_some_and(|s| s.t_s < now - HISTORY_S) {
+            self.samples.pop_front();
+        }
+        while self.replans.front().is_some_and(|&t| t < now - HISTORY_S) {
+            self.replans.pop_front();
+        }
+    }
+}
+
+/// What the panels edit between frames: the draft of the settings and the form fields.
 #[derive(Debug, Clone)]
 pub struct UiState {
-    pub config: ControllerConfig,
-    pub defaults: ControllerConfig,
-    pub ground_mu: f64,
-    pub default_ground_mu: f64,
-    pub patches: Vec<FrictionPatch>,
+    /// The one draft: every registry value as the UI has set it (the simulation applies the
+    /// same rules to the same commands, so the two agree).
+    pub draft: Settings,
+    /// The scenario's values, for the "default" buttons.
+    pub defaults: Settings,
     pub target_mps: f64,
     pub ramp_s: f64,
     pub push_n: f64,
@@ -26,19 +61,23 @@ pub struct UiState {
     pub preset_path: String,
     pub preset_name: Option<String>,
     pub scenario_path: String,
-    pub freeze_plots: bool,
-    pub frozen: Option<LiveView>,
+    pub history: History,
+    /// The plots' history while frozen.
+    pub frozen: Option<History>,
     pub show_help: bool,
     pub message: Option<String>,
     pub speed: f64,
     pub rerun_on: bool,
+    /// Stream every N-th control tick to Rerun.
+    pub rerun_every: u64,
 }
 
 impl UiState {
-    pub fn new(view: &LiveView, scenario_path: &str) -> Self {
+    /// The panels for a scenario whose settings are `settings` (its file's values: `defaults`).
+    pub fn new(settings: &Settings, defaults: &Settings, scenario_path: &str) -> Self {
         // the plan's fastest segment: what the target-speed slider starts at
-        let last = view
-            .config
+        let fastest = settings
+            .controller
             .reference
             .segments
             .iter()
@@ -49,13 +88,10 @@ impl UiState {
                 over_s: 3.0,
             });
         UiState {
-            config: view.config.clone(),
-            defaults: view.scenario.controller.clone(),
-            ground_mu: view.ground_mu,
-            default_ground_mu: view.scenario.ground.mu,
-            patches: view.patches.clone(),
-            target_mps: last.to_mps,
-            ramp_s: last.over_s,
+            draft: settings.clone(),
+            defaults: defaults.clone(),
+            target_mps: fastest.to_mps,
+            ramp_s: fastest.over_s,
             push_n: 150.0,
             push_s: 0.2,
             new_patch: FrictionPatch {
@@ -66,12 +102,25 @@ impl UiState {
             preset_path: "assets/presets/paper.toml".into(),
             preset_name: None,
             scenario_path: scenario_path.into(),
-            freeze_plots: false,
+            history: History::default(),
             frozen: None,
             show_help: false,
             message: None,
             speed: 1.0,
             rerun_on: false,
+            rerun_every: 1,
+        }
+    }
+
+    /// Sets `id` in the draft with the registry's rules and returns the command that does the
+    /// same in the simulation (or shows why not).
+    pub fn set(&mut self, id: ParamId, v: f64) -> Option<Command> {
+        match registry::set(&mut self.draft, id, v) {
+            Ok(_) => Some(Command::Set(id, v)),
+            Err(e) => {
+                self.message = Some(e.to_string());
+                None
+            }
         }
     }
 }
@@ -82,402 +131,294 @@ pub enum AppRequest {
     SavePreset(String),
     LoadPreset(String),
     LoadScenario(String),
-    Rerun(bool),
+    /// Stream to Rerun (every N-th tick), or stop.
+    Rerun(Option<u64>),
 }
 
-/// The range a slider sweeps (a sensible part of the allowed range; exact values beyond it
-/// are typed in the number field, clamped to the allowed range).
-fn slider_range(name: &str, allowed: &Range) -> (f64, f64) {
-    let (lo, hi) = match name {
-        "lambda" => (1.0, 300.0),
-        "boundary_layer" => (0.5, 60.0),
-        "adapt_rate" => (0.0, 500.0),
-        "c_max" => (0.0, 600.0),
-        "c0" => (0.0, 600.0),
-        "kp_z" => (0.0, 20000.0),
-        "kd_z" => (0.0, 2000.0),
-        "kp_pitch" => (0.0, 3000.0),
-        "kd_pitch" => (0.0, 300.0),
-        "k_g" => (0.0, 2.0),
-        _ => (allowed.min, allowed.max),
-    };
-    (lo.max(allowed.min), hi.min(allowed.max))
+/// The tooltip of a parameter: what it does, its symbol and equation, its range, when it
+/// applies.
+fn tooltip(p: &Param, allowed: &str) -> String {
+    let mut t = p.tip.to_string();
+    if !p.symbol.is_empty() {
+        t.push_str(&format!("\n{} ({})", p.symbol, p.id));
+    } else {
+        t.push_str(&format!("\n{}", p.id));
+    }
+    if !p.equation.is_empty() {
+        t.push_str(&format!(", {}", p.equation));
+    }
+    t.push_str(&format!("\nallowed {allowed}"));
+    if p.apply == Apply::Reset {
+        t.push_str("\napplies on reset");
+    }
+    t
 }
 
-/// One tunable value: a slider over its usual range, a number field for exact values within
-/// the allowed range, the unit, a tooltip with the paper's equation, and a reset button.
-/// Returns whether it changed.
-#[allow(clippy::too_many_arguments)] // one call per slider, each argument a distinct fact
-pub fn tunable(
-    ui: &mut Ui,
-    label: &str,
-    unit: &str,
-    tip: &str,
-    v: &mut f64,
-    sweep: (f64, f64),
-    allowed: Range,
-    default: f64,
-) -> bool {
+/// One registry parameter's row: a slider over its usual range (log where the registry says),
+/// a number field for exact values within the allowed range, the unit, a tooltip, a reset
+/// button. Switches are checkboxes. Returns the new value when the user changed it.
+pub fn param_row(ui: &mut Ui, p: &Param, draft: &Settings, default: f64) -> Option<f64> {
+    let id = registry::lookup(p.id)?;
+    let allowed = p.allowed(draft);
+    let tip = tooltip(p, &p.describe_allowed(draft));
+    let mut v = draft.get(id);
     let mut changed = false;
+    let on_reset = |ui: &mut Ui| {
+        if p.apply == Apply::Reset {
+            ui.label(RichText::new("on reset").small().weak())
+                .on_hover_text("applies at the next reset (R)");
+        }
+    };
     ui.horizontal(|ui| {
-        let lo = if allowed.min_exclusive {
-            allowed.min + 1e-6 * (allowed.max - allowed.min).max(1e-6)
-        } else {
-            allowed.min
-        };
+        if p.kind == Kind::Switch {
+            let mut on = v != 0.0;
+            if ui.checkbox(&mut on, p.label).on_hover_text(&tip).changed() {
+                v = if on { 1.0 } else { 0.0 };
+                changed = true;
+            }
+            on_reset(ui);
+            return;
+        }
+        let sweep = (
+            allowed.clamp(p.slider.0),
+            allowed.clamp(p.slider.1).max(allowed.clamp(p.slider.0)),
+        );
         let mut s = v.clamp(sweep.0, sweep.1);
-        let r = ui
-            .add(
-                egui::Slider::new(&mut s, sweep.0.max(lo)..=sweep.1)
-                    .text(label)
-                    .show_value(false),
-            )
-            .on_hover_text(tip);
-        if r.changed() {
-            *v = s;
+        let mut slider = egui::Slider::new(&mut s, sweep.0..=sweep.1)
+            .text(p.label)
+            .show_value(false)
+            .logarithmic(p.log);
+        if p.kind == Kind::Count {
+            slider = slider.integer();
+        }
+        if ui.add(slider).on_hover_text(&tip).changed() {
+            v = s;
             changed = true;
         }
-        let d = ui
-            .add(
-                egui::DragValue::new(v)
-                    .range(lo..=allowed.max)
-                    .speed(((sweep.1 - sweep.0) / 300.0).max(1e-4))
-                    .suffix(format!(" {unit}")),
-            )
-            .on_hover_text(format!("{tip}. Allowed {}", allowed.describe()));
-        changed |= d.changed();
+        let lo = allowed.clamp(allowed.min);
+        let hi = allowed.clamp(allowed.max);
+        let mut field = egui::DragValue::new(&mut v)
+            .range(lo..=hi)
+            .speed(((sweep.1 - sweep.0) / 300.0).max(1e-4));
+        if !p.unit.is_empty() && p.unit != "1" {
+            field = field.suffix(format!(" {}", p.unit));
+        }
+        if p.kind == Kind::Count {
+            field = field.fixed_decimals(0);
+        }
+        changed |= ui.add(field).on_hover_text(&tip).changed();
+        on_reset(ui);
         if ui
             .small_button("default")
-            .on_hover_text(format!("reset {label} to {default}"))
+            .on_hover_text(format!("back to the scenario's {}", p.format(default)))
             .clicked()
         {
-            *v = default;
+            v = default;
             changed = true;
         }
     });
-    changed
+    (changed && v != draft.get(id)).then_some(v)
 }
 
-fn eq_tip(name: &str, eq: &str) -> String {
-    let what = match name {
-        "lambda" => "weight of the speed error in s = e' + lambda e",
-        "boundary_layer" => "Delta: sat(s) is linear inside |s| < Delta",
-        "adapt_rate" => "p: c-hat grows by p |s| per second",
-        "c_max" => "M: the bound of c-hat",
-        "c0" => "initial c-hat",
-        "kp_z" => "height stiffness",
-        "kd_z" => "height damping",
-        "kp_pitch" => "pitch stiffness",
-        "kd_pitch" => "pitch damping",
-        "k_g" => "weight of G-hat's gravity part in the torque solver",
-        _ => "",
-    };
-    format!("{eq}: {what}")
+/// Every registry parameter of `group`, as rows; returns the commands.
+fn group_rows(ui: &mut Ui, st: &mut UiState, group: Group) -> Vec<Command> {
+    let mut out = Vec::new();
+    for id in ParamId::all().filter(|id| id.param().group == group) {
+        let p = id.param();
+        let default = st.defaults.get(id);
+        if let Some(v) = param_row(ui, p, &st.draft, default) {
+            out.extend(st.set(id, v));
+        }
+    }
+    out
 }
 
-/// The left panel: every tunable value. Returns the commands for the simulation.
+/// The left panel: every registry parameter by group, the plan, disturbances, files.
+/// Returns the commands for the simulation.
 pub fn settings_panel(
     ui: &mut Ui,
     st: &mut UiState,
     requests: &mut Vec<AppRequest>,
 ) -> Vec<Command> {
     let mut out = Vec::new();
-    let mut config_changed = false;
-    let defaults = st.defaults.clone();
     egui::ScrollArea::vertical().show(ui, |ui| {
         ui.heading("Controller");
-        let groups: [(&str, &[&str]); 3] = [
-            (
-                "Speed: adaptive sliding mode (Eq. 14-19)",
-                &["lambda", "boundary_layer", "adapt_rate", "c_max", "c0"],
-            ),
-            (
-                "Height and pitch: PD (Eq. 20-21)",
-                &["kp_z", "kd_z", "kp_pitch", "kd_pitch"],
-            ),
-            ("Torque solver (Eq. 22)", &["k_g"]),
-        ];
-        for (title, names) in groups {
-            egui::CollapsingHeader::new(title)
+        for group in Group::ALL {
+            egui::CollapsingHeader::new(group.title())
                 .default_open(true)
                 .show(ui, |ui| {
-                    for name in names {
-                        let (_, unit, range, eq) = GAIN_FIELDS
-                            .iter()
-                            .find(|f| f.0 == *name)
-                            .copied()
-                            .expect("a gain");
-                        let default = defaults.gains.get(name).unwrap_or(0.0);
-                        let mut allowed = range;
-                        if *name == "c0" {
-                            allowed.max = st.config.gains.c_max;
-                        }
-                        let v = st.config.gains.get_mut(name).expect("a gain");
-                        if tunable(
-                            ui,
-                            name,
-                            unit,
-                            &eq_tip(name, eq),
-                            v,
-                            slider_range(name, &range),
-                            allowed,
-                            default,
-                        ) {
-                            config_changed = true;
-                        }
-                    }
-                    if *names == ["lambda", "boundary_layer", "adapt_rate", "c_max", "c0"] {
-                        config_changed |= ui
-                            .checkbox(
-                                &mut st.config.gains.accel_feedforward,
-                                "acceleration feedforward m_b x_ref''",
-                            )
-                            .on_hover_text("beyond the paper: cuts the speed error tenfold")
-                            .changed();
-                    }
-                    if names.contains(&"kp_pitch") {
-                        config_changed |= ui
-                            .checkbox(
-                                &mut st.config.gains.moment_feedforward,
-                                "cancel the hip force's pitch moment",
-                            )
-                            .on_hover_text(
-                                "beyond the paper: removes the pitch error while accelerating",
-                            )
-                            .changed();
+                    out.extend(group_rows(ui, st, group));
+                    if group == Group::Reference {
+                        out.extend(plan_rows(ui, st));
                     }
                 });
         }
-        st.config.gains.c0 = st.config.gains.c0.min(st.config.gains.c_max);
-
-        egui::CollapsingHeader::new("Slippage and replanning (Eq. 23-30)")
-            .default_open(true)
-            .show(ui, |ui| {
-                config_changed |= ui
-                    .checkbox(
-                        &mut st.config.slip.enabled,
-                        "predictor replans the reference",
-                    )
-                    .changed();
-                let mu_range = Range::open_min(0.0, 10.0);
-                if tunable(
-                    ui,
-                    "ground mu",
-                    "",
-                    "the ground's Coulomb friction, applied to the simulation at once",
-                    &mut st.ground_mu,
-                    (0.02, 1.5),
-                    mu_range,
-                    st.default_ground_mu,
-                ) {
-                    out.push(Command::Ground {
-                        mu: st.ground_mu,
-                        patches: st.patches.clone(),
-                    });
-                    // the predictor assumes the ground's mu, keeping eps's share
-                    let share = st.config.slip.eps / st.config.slip.mu;
-                    st.config.slip.mu = st.ground_mu;
-                    st.config.slip.eps = (share * st.ground_mu).min(0.999 * st.ground_mu);
-                    config_changed = true;
-                }
-                let eps_allowed = Range::closed(0.0, 0.999 * st.config.slip.mu);
-                config_changed |= tunable(
-                    ui,
-                    "eps",
-                    "",
-                    "Eq. 26: the predictor's margin, in [0, mu)",
-                    &mut st.config.slip.eps,
-                    (0.0, 0.999 * st.config.slip.mu),
-                    eps_allowed,
-                    (defaults.slip.eps / defaults.slip.mu * st.config.slip.mu)
-                        .min(0.999 * st.config.slip.mu),
-                );
-                config_changed |= tunable(
-                    ui,
-                    "T_para",
-                    "s",
-                    "Eq. 28-29: duration of the deceleration phase",
-                    &mut st.config.slip.t_para_s,
-                    (0.1, 5.0),
-                    Range::open_min(0.0, 60.0),
-                    defaults.slip.t_para_s,
-                );
-                config_changed |= tunable(
-                    ui,
-                    "blend",
-                    "s",
-                    "beyond the paper: blend into x_bmax''; 0 is the paper's switch",
-                    &mut st.config.slip.blend_s,
-                    (0.0, 1.0),
-                    Range::closed(0.0, 5.0),
-                    defaults.slip.blend_s,
-                );
-            });
-
-        egui::CollapsingHeader::new("Reference")
-            .default_open(true)
-            .show(ui, |ui| {
-                let mut plan = false;
-                plan |= tunable(
-                    ui,
-                    "target speed",
-                    "m/s",
-                    "the next quintic segment's target",
-                    &mut st.target_mps,
-                    (-5.0, 8.0),
-                    Range::closed(-20.0, 20.0),
-                    3.0,
-                );
-                plan |= tunable(
-                    ui,
-                    "ramp time",
-                    "s",
-                    "duration of the quintic to the target",
-                    &mut st.ramp_s,
-                    (0.5, 10.0),
-                    Range::open_min(0.0, 3600.0),
-                    3.0,
-                );
-                if ui
-                    .button("go to target")
-                    .on_hover_text("replace the plan with one quintic from the current reference")
-                    .clicked()
-                    || plan
-                {
-                    out.push(Command::Segments(vec![Segment {
-                        to_mps: st.target_mps,
-                        over_s: st.ramp_s,
-                    }]));
-                }
-                let h_default = defaults.reference.height_m;
-                config_changed |= tunable(
-                    ui,
-                    "height",
-                    "m",
-                    "nominal torso CoM height (Eq. 20's z_d)",
-                    &mut st.config.reference.height_m,
-                    (0.7, 1.2),
-                    Range::closed(0.6, 1.24),
-                    h_default,
-                );
-            });
-
         egui::CollapsingHeader::new("Disturbances")
             .default_open(false)
-            .show(ui, |ui| {
-                tunable(
-                    ui,
-                    "push force",
-                    "N",
-                    "horizontal force on the torso's CoM (negative pushes back)",
-                    &mut st.push_n,
-                    (-600.0, 600.0),
-                    Range::closed(-5000.0, 5000.0),
-                    150.0,
-                );
-                tunable(
-                    ui,
-                    "push time",
-                    "s",
-                    "how long the push lasts",
-                    &mut st.push_s,
-                    (0.01, 1.0),
-                    Range::open_min(0.0, 10.0),
-                    0.2,
-                );
-                if ui.button("push").on_hover_text("P").clicked() {
-                    out.push(Command::Push {
-                        force_n: glam::DVec3::new(st.push_n, 0.0, 0.0),
-                        duration_s: st.push_s,
-                    });
-                }
-                ui.separator();
-                ui.label("friction patch (x from, to, mu)");
-                ui.horizontal(|ui| {
-                    ui.add(
-                        egui::DragValue::new(&mut st.new_patch.from_m)
-                            .speed(0.1)
-                            .suffix(" m"),
-                    )
-                    .on_hover_text("patch start x");
-                    ui.add(
-                        egui::DragValue::new(&mut st.new_patch.to_m)
-                            .speed(0.1)
-                            .suffix(" m"),
-                    )
-                    .on_hover_text("patch end x");
-                    ui.add(
-                        egui::DragValue::new(&mut st.new_patch.mu)
-                            .speed(0.01)
-                            .range(0.01..=10.0),
-                    )
-                    .on_hover_text("patch mu");
-                    if ui.button("add patch").clicked() && st.new_patch.to_m > st.new_patch.from_m {
-                        st.patches.push(st.new_patch);
-                        out.push(Command::Ground {
-                            mu: st.ground_mu,
-                            patches: st.patches.clone(),
-                        });
-                    }
-                });
-                let mut remove = None;
-                for (i, p) in st.patches.iter().enumerate() {
-                    ui.horizontal(|ui| {
-                        ui.label(format!(
-                            "{:.1} .. {:.1} m, mu {:.2}",
-                            p.from_m, p.to_m, p.mu
-                        ));
-                        if ui.small_button("remove").clicked() {
-                            remove = Some(i);
-                        }
-                    });
-                }
-                if let Some(i) = remove {
-                    st.patches.remove(i);
-                    out.push(Command::Ground {
-                        mu: st.ground_mu,
-                        patches: st.patches.clone(),
-                    });
-                }
-            });
-
+            .show(ui, |ui| out.extend(disturbance_rows(ui, st)));
         egui::CollapsingHeader::new("Presets and files")
             .default_open(false)
-            .show(ui, |ui| {
-                ui.horizontal(|ui| {
-                    ui.add(egui::TextEdit::singleline(&mut st.preset_path).desired_width(170.0))
-                        .on_hover_text("preset file ([gains] and [slip] tables)");
-                    if ui.button("save").clicked() {
-                        requests.push(AppRequest::SavePreset(st.preset_path.clone()));
-                    }
-                    if ui.button("load").clicked() {
-                        requests.push(AppRequest::LoadPreset(st.preset_path.clone()));
-                    }
-                });
-                ui.label(format!(
-                    "preset: {}",
-                    st.preset_name.as_deref().unwrap_or("(scenario's gains)")
-                ));
-                ui.horizontal(|ui| {
-                    ui.add(egui::TextEdit::singleline(&mut st.scenario_path).desired_width(170.0))
-                        .on_hover_text("scenario file");
-                    if ui.button("open scenario").clicked() {
-                        requests.push(AppRequest::LoadScenario(st.scenario_path.clone()));
-                    }
-                });
-            });
+            .show(ui, |ui| file_rows(ui, st, requests));
     });
-    if config_changed {
-        out.push(Command::Config(Box::new(st.config.clone())));
+    debug_assert!(PARAMS.iter().all(|p| Group::ALL.contains(&p.group)));
+    out
+}
+
+/// A free number with a slider (the plan's and the disturbances' fields, which are not
+/// registry parameters: they are what the next command will carry).
+fn number_row(
+    ui: &mut Ui,
+    label: &str,
+    unit: &str,
+    tip: &str,
+    v: &mut f64,
+    sweep: (f64, f64),
+) -> bool {
+    ui.horizontal(|ui| {
+        let r = ui
+            .add(egui::Slider::new(v, sweep.0..=sweep.1).text(label).show_value(false))
+            .on_hover_text(tip);
+        let d = ui
+            .add(
+                egui::DragValue::new(v)
+                    .range(sweep.0..=sweep.1)
+                    .speed((sweep.1 - sweep.0) / 300.0)
+                    .suffix(format!(" {unit}")),
+            )
+            .on_hover_text(tip);
+        r.changed() || d.changed()
+    })
+    .inner
+}
+
+/// The speed plan: one quintic to a target, sent when the target or ramp changes or on the
+/// button; the draft's plan follows.
+fn plan_rows(ui: &mut Ui, st: &mut UiState) -> Vec<Command> {
+    let mut plan = number_row(
+        ui,
+        "target speed",
+        "m/s",
+        "the next quintic segment's target",
+        &mut st.target_mps,
+        (-5.0, 8.0),
+    );
+    plan |= number_row(
+        ui,
+        "ramp time",
+        "s",
+        "duration of the quintic to the target",
+        &mut st.ramp_s,
+        (0.5, 10.0),
+    );
+    if ui
+        .button("go to target")
+        .on_hover_text("replace the plan with one quintic from the current reference")
+        .clicked()
+        || plan
+    {
+        let segments = vec![Segment {
+            to_mps: st.target_mps,
+            over_s: st.ramp_s,
+        }];
+        st.draft.controller.reference.segments = segments.clone();
+        return vec![Command::Plan(segments)];
+    }
+    Vec::new()
+}
+
+fn disturbance_rows(ui: &mut Ui, st: &mut UiState) -> Vec<Command> {
+    let mut out = Vec::new();
+    number_row(
+        ui,
+        "push force",
+        "N",
+        "horizontal force on the torso's CoM (negative pushes back)",
+        &mut st.push_n,
+        (-600.0, 600.0),
+    );
+    number_row(
+        ui,
+        "push time",
+        "s",
+        "how long the push lasts",
+        &mut st.push_s,
+        (0.01, 1.0),
+    );
+    if ui.button("push").on_hover_text("P").clicked() {
+        out.push(push(st));
+    }
+    ui.separator();
+    ui.label("friction patch (x from, to, mu)");
+    let patches = &mut st.draft.ground.patches;
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        let p = &mut st.new_patch;
+        ui.add(egui::DragValue::new(&mut p.from_m).speed(0.1).suffix(" m"))
+            .on_hover_text("patch start x");
+        ui.add(egui::DragValue::new(&mut p.to_m).speed(0.1).suffix(" m"))
+            .on_hover_text("patch end x");
+        ui.add(egui::DragValue::new(&mut p.mu).speed(0.01).range(0.01..=10.0))
+            .on_hover_text("patch mu");
+        if ui.button("add patch").clicked() && p.to_m > p.from_m {
+            patches.push(*p);
+            changed = true;
+        }
+    });
+    let mut remove = None;
+    for (i, p) in patches.iter().enumerate() {
+        ui.horizontal(|ui| {
+            ui.label(format!("{:.1} .. {:.1} m, mu {:.2}", p.from_m, p.to_m, p.mu));
+            if ui.small_button("remove").clicked() {
+                remove = Some(i);
+            }
+        });
+    }
+    if let Some(i) = remove {
+        patches.remove(i);
+        changed = true;
+    }
+    if changed {
+        out.push(Command::Patches(patches.clone()));
     }
     out
 }
 
-/// The toolbar: run controls and speed. Keyboard shortcuts are handled here too.
+fn push(st: &UiState) -> Command {
+    Command::Push {
+        force_n: glam::DVec3::new(st.push_n, 0.0, 0.0),
+        duration_s: st.push_s,
+    }
+}
+
+fn file_rows(ui: &mut Ui, st: &mut UiState, requests: &mut Vec<AppRequest>) {
+    ui.horizontal(|ui| {
+        ui.add(egui::TextEdit::singleline(&mut st.preset_path).desired_width(170.0))
+            .on_hover_text("preset file: the [gains] and [slip] tables (not the predictor's mu)");
+        if ui.button("save").clicked() {
+            requests.push(AppRequest::SavePreset(st.preset_path.clone()));
+        }
+        if ui.button("load").clicked() {
+            requests.push(AppRequest::LoadPreset(st.preset_path.clone()));
+        }
+    });
+    ui.label(format!(
+        "preset: {}",
+        st.preset_name.as_deref().unwrap_or("(scenario's gains)")
+    ));
+    ui.horizontal(|ui| {
+        ui.add(egui::TextEdit::singleline(&mut st.scenario_path).desired_width(170.0))
+            .on_hover_text("scenario file");
+        if ui.button("open scenario").clicked() {
+            requests.push(AppRequest::LoadScenario(st.scenario_path.clone()));
+        }
+    });
+}
+
+/// The toolbar: run controls, speed, Rerun. Keyboard shortcuts are handled here too.
 pub fn toolbar(
     ui: &mut Ui,
     st: &mut UiState,
-    view: &LiveView,
+    view: &Snapshot,
     requests: &mut Vec<AppRequest>,
 ) -> Vec<Command> {
     let mut out = Vec::new();
@@ -508,7 +449,7 @@ pub fn toolbar(
         }
         if ui
             .button("reset")
-            .on_hover_text("R: back to the start with the current gains")
+            .on_hover_text("R: back to the start with the current settings")
             .clicked()
             || key(ui, egui::Key::R)
         {
@@ -535,19 +476,23 @@ pub fn toolbar(
             out.push(Command::Speed(st.speed));
         }
         if key(ui, egui::Key::P) {
-            out.push(Command::Push {
-                force_n: glam::DVec3::new(st.push_n, 0.0, 0.0),
-                duration_s: st.push_s,
-            });
+            out.push(push(st));
         }
         ui.separator();
         if ui
             .checkbox(&mut st.rerun_on, "Rerun")
-            .on_hover_text("stream to a Rerun viewer (connect; spawn if none)")
+            .on_hover_text("stream every N-th control tick to a Rerun viewer (connect; spawn if none)")
             .changed()
         {
-            requests.push(AppRequest::Rerun(st.rerun_on));
+            requests.push(AppRequest::Rerun(st.rerun_on.then_some(st.rerun_every)));
         }
+        ui.add_enabled(
+            !st.rerun_on,
+            egui::DragValue::new(&mut st.rerun_every)
+                .range(1..=1000)
+                .prefix("every "),
+        )
+        .on_hover_text("ticks per streamed row (1: every control tick, 1 kHz)");
         if ui.button("help").on_hover_text("H").clicked()
             || key(ui, egui::Key::H)
             || key(ui, egui::Key::F1)
@@ -562,7 +507,7 @@ pub fn toolbar(
 pub const SHORTCUTS: &[(&str, &str)] = &[
     ("Space", "play / pause"),
     ("S", "one control tick (pauses)"),
-    ("R", "reset to the scenario's start, keeping the gains"),
+    ("R", "reset to the scenario's start, keeping the settings"),
     ("+ / -", "faster / slower (x0.1 .. x4)"),
     ("P", "push the torso (Disturbances)"),
     ("H, F1", "this help"),
@@ -592,7 +537,7 @@ pub fn help_window(ctx: &egui::Context, st: &mut UiState) {
 /// The status bar: time, real-time factor, frame rate, adapter, run state.
 pub fn status_bar(
     ui: &mut Ui,
-    view: &LiveView,
+    view: &Snapshot,
     fps: Option<f64>,
     adapter: &str,
     st: &UiState,
@@ -632,7 +577,7 @@ pub fn status_bar(
                 }
             }
         }
-        if let Some(m) = &st.message {
+        if let Some(m) = view.message.as_ref().or(st.message.as_ref()) {
             ui.separator();
             ui.label(m);
         }
@@ -640,29 +585,70 @@ pub fn status_bar(
     out
 }
 
+/// One plotted line: a signal, a scale, and the legend (the signal's label and the unit
+/// after scaling).
+struct Curve {
+    sig: Sig,
+    scale: f64,
+    unit: &'static str,
+}
+
+const fn curve(sig: Sig, scale: f64, unit: &'static str) -> Curve {
+    Curve { sig, scale, unit }
+}
+
+/// The live plots, top to bottom.
+const PLOTS: &[(&str, &[Curve])] = &[
+    (
+        "speed",
+        &[curve(Sig::VRef, 1.0, "m/s"), curve(Sig::VTrue, 1.0, "m/s")],
+    ),
+    (
+        "errors",
+        &[
+            curve(Sig::EHeight, 1000.0, "mm"),
+            curve(Sig::EPitch, 1000.0, "mrad"),
+        ],
+    ),
+    (
+        "smc",
+        &[curve(Sig::S, 1.0, "m/s^2"), curve(Sig::CHat, 0.1, "10 N")],
+    ),
+    (
+        "friction",
+        &[curve(Sig::RatioEstL, 1.0, ""), curve(Sig::RatioEstR, 1.0, "")],
+    ),
+    (
+        "torques",
+        &[
+            curve(Sig::TauHipL, 1.0, "N m"),
+            curve(Sig::TauKneeL, 1.0, "N m"),
+            curve(Sig::TauWheelL, 1.0, "N m"),
+        ],
+    ),
+];
+
 /// The live plots: speed, height and pitch errors, s with its band, c-hat, |F|/N against the
 /// cone with the predictor's firings, joint torques. The last seconds, rolling; freeze to
 /// inspect (then drag and zoom).
-pub fn plots(ui: &mut Ui, st: &mut UiState, live: &LiveView) {
+pub fn plots(ui: &mut Ui, st: &mut UiState) {
     ui.horizontal(|ui| {
+        let mut frozen = st.frozen.is_some();
         if ui
-            .checkbox(&mut st.freeze_plots, "freeze")
+            .checkbox(&mut frozen, "freeze")
             .on_hover_text("stop the plots to inspect them (drag, zoom)")
             .changed()
         {
-            st.frozen = if st.freeze_plots {
-                Some(live.clone())
-            } else {
-                None
-            };
+            st.frozen = frozen.then(|| st.history.clone());
         }
     });
-    let view = st.frozen.as_ref().unwrap_or(live);
-    let h = ((ui.available_height() - 30.0) / 5.0).max(60.0);
-    let frozen = st.freeze_plots;
+    let frozen = st.frozen.is_some();
+    let history = st.frozen.as_ref().unwrap_or(&st.history);
+    let h = ((ui.available_height() - 30.0) / PLOTS.len() as f32).max(60.0);
     let link = egui::Id::unique("wlr-time-axis");
-    let plot = |id: &str| {
-        Plot::new(id.to_string())
+    let last = history.samples.back();
+    for (id, curves) in PLOTS {
+        Plot::new(*id)
             .height(h)
             .legend(Legend::default())
             .link_axis(link, [true, false])
@@ -670,54 +656,40 @@ pub fn plots(ui: &mut Ui, st: &mut UiState, live: &LiveView) {
             .allow_zoom(frozen)
             .allow_scroll(frozen)
             .x_axis_label("t (s)")
-    };
-    let series = |f: &dyn Fn(&crate::live::PlotSample) -> f64| -> PlotPoints<'static> {
-        view.history
-            .iter()
-            .map(|s| [s.t_s, f(s)])
-            .filter(|p| p[1].is_finite())
-            .collect()
-    };
-    plot("speed").show(ui, |p| {
-        p.line(Line::new("reference (m/s)", series(&|s| s.v_ref)));
-        p.line(Line::new("actual (m/s)", series(&|s| s.v)));
-    });
-    plot("errors").show(ui, |p| {
-        p.line(Line::new("height error (mm)", series(&|s| s.e_z_mm)));
-        p.line(Line::new(
-            "pitch error (mrad)",
-            series(&|s| s.e_pitch_rad * 1000.0),
-        ));
-    });
-    let delta = view.config.gains.boundary_layer;
-    plot("smc").show(ui, |p| {
-        p.line(Line::new("s (m/s^2)", series(&|s| s.s)));
-        p.line(Line::new("c-hat / 10 (N)", series(&|s| s.c_hat / 10.0)));
-        p.hline(HLine::new("+Delta", delta).color(Color32::GRAY));
-        p.hline(HLine::new("-Delta", -delta).color(Color32::GRAY));
-    });
-    let (mu, eps) = (view.config.slip.mu, view.config.slip.eps);
-    plot("friction").show(ui, |p| {
-        p.line(Line::new(
-            "|F|/N left (demanded)",
-            series(&|s| s.ratio_est[0]),
-        ));
-        p.line(Line::new(
-            "|F|/N right (demanded)",
-            series(&|s| s.ratio_est[1]),
-        ));
-        p.hline(HLine::new("mu - eps", mu - eps).color(Color32::from_rgb(230, 150, 0)));
-        p.hline(HLine::new("mu", mu).color(Color32::from_rgb(210, 40, 40)));
-        for &t in &view.replans {
-            p.vline(VLine::new("predictor fired", t).color(Color32::from_rgb(210, 40, 40)));
-        }
-    });
-    plot("torques").show(ui, |p| {
-        for (k, name) in ["hip", "knee", "wheel"].iter().enumerate() {
-            p.line(Line::new(
-                format!("{name} left (N m)"),
-                series(&move |s| s.torques[k]),
-            ));
-        }
-    });
+            .show(ui, |p| {
+                for c in *curves {
+                    let pts: PlotPoints<'static> = history
+                        .samples
+                        .iter()
+                        .map(|s| [s.t_s, s.get(c.sig) * c.scale])
+                        .filter(|p| p[1].is_finite())
+                        .collect();
+                    let label = c.sig.signal().label;
+                    let name = if c.unit.is_empty() {
+                        label.to_string()
+                    } else {
+                        format!("{label} ({})", c.unit)
+                    };
+                    p.line(Line::new(name, pts));
+                }
+                let Some(last) = last else { return };
+                match *id {
+                    "smc" => {
+                        let delta = last.get(Sig::DeltaUpper);
+                        p.hline(HLine::new("+Delta", delta).color(Color32::GRAY));
+                        p.hline(HLine::new("-Delta", -delta).color(Color32::GRAY));
+                    }
+                    "friction" => {
+                        let orange = Color32::from_rgb(230, 150, 0);
+                        let red = Color32::from_rgb(210, 40, 40);
+                        p.hline(HLine::new("mu - eps", last.get(Sig::MuMinusEps)).color(orange));
+                        p.hline(HLine::new("mu", last.get(Sig::MuAssumed)).color(red));
+                        for &t in &history.replans {
+                            p.vline(VLine::new("predictor fired", t).color(red));
+                        }
+                    }
+                    _ => {}
+                }
+            });
+    }
 }

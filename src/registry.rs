@@ -1,0 +1,836 @@
+//! The parameter registry: every tunable value of a run, defined once.
+//!
+//! One [`Param`] per value (every gain, the slippage settings, the ground's mu, the reference
+//! values, the switches beyond the paper, the simulation's settings), with its stable id (the
+//! scenario key, `gains.boundary_layer`), label, symbol, unit, allowed range, default, when it
+//! applies (live or on reset), the paper's equation, a tooltip and a group. Everything that
+//! names a parameter reads this table: scenario files and `--set` ([`Settings::from_table`]),
+//! validation ([`validate`]), the window's sliders (`ui`), presets (`presets`), Rerun's gain
+//! table and change events (`telemetry`) and the README's scenario table
+//! ([`markdown_table`], checked by a test). A new gain is one entry in [`PARAMS`] and one field
+//! in the struct it lives in.
+//!
+//! Rules between values ("the predictor's mu follows the ground's", "c0 <= M") live here too,
+//! in [`set`], so the window, the live simulation and the command line share them.
+
+use crate::control::params::{Gains, Range, RangeError, SlipParams, DEFAULT_EPS_FRACTION_OF_MU};
+use crate::control::trajectory::DEFAULT_BLEND_S;
+use crate::control::{ControllerConfig, ReferenceParams};
+use crate::model::description::RobotDescription;
+use crate::world::{Ground, SimParams};
+
+/// Everything tunable about one run: what the registry's ids name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// Simulated time (s).
+    pub duration_s: f64,
+    pub controller: ControllerConfig,
+    pub ground: Ground,
+    pub sim: SimParams,
+}
+
+/// The leg reach L_max of Eq. 30 as a fraction of L1 + L2, when not given.
+pub const DEFAULT_LEG_REACH_FRACTION: f64 = 0.95;
+
+impl Settings {
+    /// Every value at its registry default for `robot` (a plan of one segment to rest).
+    pub fn defaults(robot: &RobotDescription) -> Settings {
+        let mut s = Settings {
+            duration_s: 0.0,
+            controller: ControllerConfig {
+                gains: Gains::default(),
+                slip: SlipParams::with_mu(1.0),
+                reference: ReferenceParams {
+                    height_m: 0.0,
+                    segments: Vec::new(),
+                    leg_reach_m: 0.0,
+                },
+            },
+            ground: Ground {
+                mu: 1.0,
+                patches: Vec::new(),
+            },
+            sim: SimParams::default(),
+        };
+        for p in PARAMS {
+            if let Default::Value(v) | Default::Required(v) = p.default {
+                (p.set)(&mut s, v);
+            }
+        }
+        for p in PARAMS {
+            if let Default::Rule { of, .. } = p.default {
+                let v = of(&s, robot);
+                (p.set)(&mut s, v);
+            }
+        }
+        s
+    }
+
+    /// The value of `id`.
+    pub fn get(&self, id: ParamId) -> f64 {
+        (id.param().get)(self)
+    }
+
+    /// Reads every registry value from `table` (removing it), starting from the defaults for
+    /// `robot`. Keys of the registry's own tables (`gains`, `slip`, `sim`) that it does not
+    /// know are errors; what is left of the table belongs to the caller (name, segments, ...).
+    pub fn from_table(
+        table: &mut toml::Table,
+        robot: &RobotDescription,
+    ) -> Result<Settings, FieldError> {
+        check_unknown_keys(table)?;
+        let mut s = Settings::defaults(robot);
+        let mut given = [false; PARAM_COUNT];
+        for (i, p) in PARAMS.iter().enumerate() {
+            if let Some(v) = take(table, p.id)? {
+                (p.set)(&mut s, p.parse(&v)?);
+                given[i] = true;
+            } else if let Default::Required(_) = p.default {
+                return Err(FieldError::Missing {
+                    field: p.id.to_string(),
+                });
+            }
+        }
+        // rule defaults from the values given (slip.mu follows ground.mu, then eps slip.mu)
+        for (i, p) in PARAMS.iter().enumerate() {
+            if let (false, Default::Rule { of, .. }) = (given[i], p.default) {
+                let v = of(&s, robot);
+                (p.set)(&mut s, v);
+            }
+        }
+        for t in OWNED_TABLES {
+            if table.get(*t).and_then(|v| v.as_table()).is_some_and(|t| t.is_empty()) {
+                table.remove(*t);
+            }
+        }
+        Ok(s)
+    }
+}
+
+/// What kind of value a parameter holds (all are carried as f64).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// A real number.
+    Real,
+    /// A whole number (iterations).
+    Count,
+    /// On or off (1 or 0).
+    Switch,
+}
+
+/// When a change takes effect in a running simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Apply {
+    /// At the next control tick.
+    Live,
+    /// At the next reset (the world is rebuilt).
+    Reset,
+}
+
+/// The window's panel sections, in display order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Group {
+    Speed,
+    HeightPitch,
+    Roll,
+    Solver,
+    Slip,
+    Ground,
+    Reference,
+    Sim,
+}
+
+impl Group {
+    pub const ALL: [Group; 8] = [
+        Group::Speed,
+        Group::HeightPitch,
+        Group::Roll,
+        Group::Solver,
+        Group::Slip,
+        Group::Ground,
+        Group::Reference,
+        Group::Sim,
+    ];
+    pub fn title(self) -> &'static str {
+        match self {
+            Group::Speed => "Speed: adaptive sliding mode (Eq. 14-19)",
+            Group::HeightPitch => "Height and pitch: PD (Eq. 20-21)",
+            Group::Roll => "Roll (beyond the planar paper)",
+            Group::Solver => "Torque solver (Eq. 22)",
+            Group::Slip => "Slippage and replanning (Eq. 23-30)",
+            Group::Ground => "Ground",
+            Group::Reference => "Reference",
+            Group::Sim => "Simulation (applies on reset)",
+        }
+    }
+}
+
+/// A parameter's default: a number, or a rule on the other values and the robot.
+#[derive(Clone, Copy)]
+pub enum Default {
+    Value(f64),
+    /// A scenario must give it; the value stands in where there is no scenario.
+    Required(f64),
+    Rule {
+        /// The rule in words, for the README and tooltips: "ground.mu".
+        doc: &'static str,
+        of: fn(&Settings, &RobotDescription) -> f64,
+    },
+}
+
+/// A range that depends on other values (c0 <= M, eps < mu).
+#[derive(Clone, Copy)]
+pub struct Bound {
+    /// In words: "[0, gains.c_max]".
+    pub doc: &'static str,
+    pub of: fn(&Settings) -> Range,
+}
+
+/// One tunable value.
+pub struct Param {
+    /// Stable id and scenario key: `table.field`, or `field` at the top level.
+    pub id: &'static str,
+    /// The window's label (also the slider's accessible name).
+    pub label: &'static str,
+    /// The paper's symbol, or "" where it has none.
+    pub symbol: &'static str,
+    /// SI unit ("1" for a pure number, "" for a switch).
+    pub unit: &'static str,
+    pub kind: Kind,
+    /// Allowed values: validation, `--set`, the number fields.
+    pub range: Range,
+    /// A tighter range given the other values, if any.
+    pub bound: Option<Bound>,
+    /// The part of the range a slider sweeps (exact values beyond it are typed).
+    pub slider: (f64, f64),
+    /// Whether the slider (and a tuner) should move in log scale.
+    pub log: bool,
+    pub default: Default,
+    pub apply: Apply,
+    /// The paper's equation, or "beyond the paper".
+    pub equation: &'static str,
+    /// One line: what it does.
+    pub tip: &'static str,
+    pub group: Group,
+    /// Whether a gain preset carries it (the controller's tuning, not the world's facts).
+    pub preset: bool,
+    pub get: fn(&Settings) -> f64,
+    pub set: fn(&mut Settings, f64),
+}
+
+/// A value stored in a settings struct, carried as f64 by the registry.
+trait Field: Copy {
+    fn to_f64(self) -> f64;
+    fn from_f64(v: f64) -> Self;
+}
+impl Field for f64 {
+    fn to_f64(self) -> f64 {
+        self
+    }
+    fn from_f64(v: f64) -> Self {
+        v
+    }
+}
+impl Field for bool {
+    fn to_f64(self) -> f64 {
+        if self {
+            1.0
+        } else {
+            0.0
+        }
+    }
+    fn from_f64(v: f64) -> Self {
+        v != 0.0
+    }
+}
+impl Field for usize {
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+    fn from_f64(v: f64) -> Self {
+        v.round().max(0.0) as usize
+    }
+}
+
+/// One registry entry; the field path after the options is where the value lives in
+/// [`Settings`].
+macro_rules! param {
+    ($id:literal, $kind:ident, $group:ident, $apply:ident,
+     label $label:literal, symbol $symbol:literal, unit $unit:literal,
+     range $range:expr, bound $bound:expr, slider ($lo:expr, $hi:expr), log $log:literal,
+     default $default:expr, eq $eq:literal, preset $preset:literal, tip $tip:literal,
+     $($path:ident).+) => {
+        Param {
+            id: $id,
+            label: $label,
+            symbol: $symbol,
+            unit: $unit,
+            kind: Kind::$kind,
+            range: $range,
+            bound: $bound,
+            slider: ($lo, $hi),
+            log: $log,
+            default: $default,
+            apply: Apply::$apply,
+            equation: $eq,
+            tip: $tip,
+            group: Group::$group,
+            preset: $preset,
+            get: |s| Field::to_f64(s.$($path).+),
+            set: |s, v| s.$($path).+ = Field::from_f64(v),
+        }
+    };
+}
+
+const fn value(v: f64) -> Default {
+    Default::Value(v)
+}
+const fn flag(on: bool) -> Default {
+    Default::Value(if on { 1.0 } else { 0.0 })
+}
+const ON_OFF: Range = Range::closed(0.0, 1.0);
+const G: Gains = Gains::DEFAULT;
+
+/// Every tunable value, in the window's display order within each group. The ids are the
+/// scenario keys; rules that default from other values come after those values.
+pub static PARAMS: &[Param] = &[
+    // speed: the adaptive sliding mode
+    param!("gains.lambda", Real, Speed, Live,
+        label "lambda", symbol "lambda", unit "1/s",
+        range Range::open_min(0.0, 1000.0), bound None, slider (1.0, 300.0), log true,
+        default value(G.lambda), eq "Eq. 16", preset true,
+        tip "weight of the speed error in s = e' + lambda e",
+        controller.gains.lambda),
+    param!("gains.boundary_layer", Real, Speed, Live,
+        label "boundary layer", symbol "Delta", unit "m/s^2",
+        range Range::open_min(0.0, 1000.0), bound None, slider (0.5, 60.0), log true,
+        default value(G.boundary_layer), eq "Eq. 18", preset true,
+        tip "sat(s) is linear inside |s| < Delta: wider is smoother, narrower tracks tighter",
+        controller.gains.boundary_layer),
+    param!("gains.adapt_rate", Real, Speed, Live,
+        label "adaptation rate", symbol "p", unit "N s/m", // c-hat' = p |s|
+        range Range::closed(0.0, 10000.0), bound None, slider (0.0, 500.0), log false,
+        default value(G.adapt_rate), eq "Eq. 19", preset true,
+        tip "c-hat grows by p |s| per second",
+        controller.gains.adapt_rate),
+    param!("gains.c_max", Real, Speed, Live,
+        label "c-hat bound", symbol "M", unit "N",
+        range Range::closed(0.0, 10000.0), bound None, slider (0.0, 600.0), log false,
+        default value(G.c_max), eq "Eq. 19", preset true,
+        tip "the bound of the adaptive gain c-hat",
+        controller.gains.c_max),
+    param!("gains.c0", Real, Speed, Reset,
+        label "initial c-hat", symbol "c-hat(0)", unit "N",
+        range Range::closed(0.0, 10000.0),
+        bound Some(Bound { doc: "[0, gains.c_max]", of: |s| Range::closed(0.0, s.controller.gains.c_max) }),
+        slider (0.0, 600.0), log false,
+        default value(G.c0), eq "Eq. 19", preset true,
+        tip "c-hat at the start (applies on reset); 0 shows the adaptation",
+        controller.gains.c0),
+    param!("gains.accel_feedforward", Switch, Speed, Live,
+        label "acceleration feedforward", symbol "m_b x_ref''", unit "",
+        range ON_OFF, bound None, slider (0.0, 1.0), log false,
+        default flag(G.accel_feedforward), eq "beyond the paper", preset true,
+        tip "adds m_b x_ref'' to f_x: cuts the speed error tenfold",
+        controller.gains.accel_feedforward),
+    // height and pitch
+    param!("gains.kp_z", Real, HeightPitch, Live,
+        label "height stiffness", symbol "k_pz", unit "N/m",
+        range Range::closed(0.0, 100000.0), bound None, slider (0.0, 20000.0), log false,
+        default value(G.kp_z), eq "Eq. 20", preset true,
+        tip "height error to vertical force",
+        controller.gains.kp_z),
+    param!("gains.kd_z", Real, HeightPitch, Live,
+        label "height damping", symbol "k_dz", unit "N s/m",
+        range Range::closed(0.0, 10000.0), bound None, slider (0.0, 2000.0), log false,
+        default value(G.kd_z), eq "Eq. 20", preset true,
+        tip "vertical speed to vertical force",
+        controller.gains.kd_z),
+    param!("gains.kp_pitch", Real, HeightPitch, Live,
+        label "pitch stiffness", symbol "k_py", unit "N m/rad",
+        range Range::closed(0.0, 100000.0), bound None, slider (0.0, 3000.0), log false,
+        default value(G.kp_pitch), eq "Eq. 21", preset true,
+        tip "pitch to pitch moment",
+        controller.gains.kp_pitch),
+    param!("gains.kd_pitch", Real, HeightPitch, Live,
+        label "pitch damping", symbol "k_dy", unit "N m s/rad",
+        range Range::closed(0.0, 10000.0), bound None, slider (0.0, 300.0), log false,
+        default value(G.kd_pitch), eq "Eq. 21", preset true,
+        tip "pitch rate to pitch moment",
+        controller.gains.kd_pitch),
+    param!("gains.moment_feedforward", Switch, HeightPitch, Live,
+        label "hip moment feedforward", symbol "", unit "",
+        range ON_OFF, bound None, slider (0.0, 1.0), log false,
+        default flag(G.moment_feedforward), eq "beyond the paper", preset true,
+        tip "cancels the pitch moment z_1 f_x of the forward hip force in n_y",
+        controller.gains.moment_feedforward),
+    // roll
+    param!("gains.kp_roll", Real, Roll, Live,
+        label "roll stiffness", symbol "k_roll", unit "N m/rad",
+        range Range::closed(0.0, 100000.0), bound None, slider (0.0, 3000.0), log false,
+        default value(G.kp_roll), eq "beyond the paper", preset true,
+        tip "roll to a difference of the legs' vertical forces; 0 with k_droll 0 is the paper's planar split",
+        controller.gains.kp_roll),
+    param!("gains.kd_roll", Real, Roll, Live,
+        label "roll damping", symbol "k_droll", unit "N m s/rad",
+        range Range::closed(0.0, 10000.0), bound None, slider (0.0, 300.0), log false,
+        default value(G.kd_roll), eq "beyond the paper", preset true,
+        tip "roll rate to a difference of the legs' vertical forces",
+        controller.gains.kd_roll),
+    // torque solver
+    param!("gains.k_g", Real, Solver, Live,
+        label "gravity weight", symbol "K_g", unit "1",
+        range Range::closed(0.0, 2.0), bound None, slider (0.0, 2.0), log false,
+        default value(G.k_g), eq "Eq. 22", preset true,
+        tip "weight of G-hat's gravity part in the leg torques",
+        controller.gains.k_g),
+    // slippage predictor and trajectory generator
+    param!("slip.enabled", Switch, Slip, Live,
+        label "predictor replans", symbol "", unit "",
+        range ON_OFF, bound None, slider (0.0, 1.0), log false,
+        default flag(true), eq "Eq. 23-30", preset true,
+        tip "the predictor's flag replans the speed reference",
+        controller.slip.enabled),
+    param!("slip.mu", Real, Slip, Live,
+        label "assumed mu", symbol "mu", unit "1",
+        range Range::open_min(0.0, 10.0), bound None, slider (0.02, 1.5), log false,
+        default Default::Rule { doc: "ground.mu", of: |s, _| s.ground.mu }, eq "Eq. 25-26", preset false,
+        tip "the friction the predictor assumes; follows the ground's mu while they are equal",
+        controller.slip.mu),
+    param!("slip.eps", Real, Slip, Live,
+        label "margin eps", symbol "eps", unit "1",
+        range Range::open_max(0.0, 10.0),
+        bound Some(Bound { doc: "[0, slip.mu)", of: |s| Range::open_max(0.0, s.controller.slip.mu) }),
+        slider (0.0, 1.0), log false,
+        default Default::Rule { doc: "0.2 slip.mu", of: |s, _| DEFAULT_EPS_FRACTION_OF_MU * s.controller.slip.mu },
+        eq "Eq. 26", preset false,
+        tip "the cone's margin: the predictor fires at |F| > (mu - eps) N",
+        controller.slip.eps),
+    param!("slip.t_para_s", Real, Slip, Live,
+        label "T_para", symbol "T_para", unit "s",
+        range Range::open_min(0.0, 60.0), bound None, slider (0.1, 5.0), log false,
+        default value(crate::control::params::DEFAULT_T_PARA_S), eq "Eq. 28-29", preset true,
+        tip "duration of the deceleration phase",
+        controller.slip.t_para_s),
+    param!("slip.blend_s", Real, Slip, Live,
+        label "blend into x_bmax''", symbol "", unit "s",
+        range Range::closed(0.0, 5.0), bound None, slider (0.0, 1.0), log false,
+        default value(DEFAULT_BLEND_S), eq "beyond the paper", preset true,
+        tip "time to blend the reference's acceleration into x_bmax''; 0 is the paper's switch",
+        controller.slip.blend_s),
+    // the world
+    param!("ground.mu", Real, Ground, Live,
+        label "ground mu", symbol "mu", unit "1",
+        range Range::open_min(0.0, 10.0), bound None, slider (0.02, 1.5), log false,
+        default Default::Required(1.0), eq "", preset false,
+        tip "the ground's Coulomb friction outside the patches",
+        ground.mu),
+    // the reference
+    param!("reference.height_m", Real, Reference, Live,
+        label "height", symbol "z_d", unit "m",
+        range Range::open_min(0.0, 10.0), bound None, slider (0.7, 1.2), log false,
+        default Default::Required(1.14), eq "Eq. 20", preset false,
+        tip "nominal torso CoM height; must be reachable by the legs",
+        controller.reference.height_m),
+    param!("reference.leg_reach_m", Real, Reference, Live,
+        label "leg reach", symbol "L_max", unit "m",
+        range Range::open_min(0.0, 10.0), bound None, slider (0.5, 1.0), log false,
+        default Default::Rule { doc: "0.95 (L1 + L2)", of: |_, robot| {
+            let leg = &robot.legs[0];
+            DEFAULT_LEG_REACH_FRACTION * (leg.thigh_length_m() + leg.crus_length_m())
+        } },
+        eq "Eq. 30", preset false,
+        tip "the leg's reach, hip to axle, that bounds the height while accelerating",
+        controller.reference.leg_reach_m),
+    // the run and the engine
+    param!("duration_s", Real, Sim, Reset,
+        label "duration", symbol "", unit "s",
+        range Range::open_min(0.0, 3600.0), bound None, slider (1.0, 60.0), log false,
+        default Default::Required(10.0), eq "", preset false,
+        tip "simulated time of a headless run",
+        duration_s),
+    param!("sim.dt_s", Real, Sim, Reset,
+        label "time step", symbol "dt", unit "s",
+        range Range::closed(1e-4, 0.01), bound None, slider (1e-4, 0.005), log true,
+        default value(0.001), eq "", preset false,
+        tip "physics and control step",
+        sim.dt_s),
+    param!("sim.solver_iterations", Count, Sim, Reset,
+        label "solver iterations", symbol "", unit "1",
+        range Range::closed(1.0, 64.0), bound None, slider (1.0, 16.0), log false,
+        default value(3.0), eq "", preset false,
+        tip "rapier's substeps per step: 3 is the fewest that passes every physics check",
+        sim.solver_iterations),
+    param!("sim.pgs_iterations", Count, Sim, Reset,
+        label "PGS iterations", symbol "", unit "1",
+        range Range::closed(1.0, 64.0), bound None, slider (1.0, 16.0), log false,
+        default value(1.0), eq "", preset false,
+        tip "rapier's PGS iterations inside each substep",
+        sim.pgs_iterations),
+    param!("sim.warmstart_joints", Switch, Sim, Reset,
+        label "warm-start joints", symbol "", unit "",
+        range ON_OFF, bound None, slider (0.0, 1.0), log false,
+        default flag(false), eq "", preset false,
+        tip "warm-start rapier's joint impulses from the last step",
+        sim.warmstart_joints),
+];
+
+/// The number of entries in [`PARAMS`].
+pub const PARAM_COUNT: usize = 27;
+
+/// The tables whose every key is a registry id.
+const OWNED_TABLES: &[&str] = &["gains", "slip", "sim"];
+
+/// A parameter, by its index in [`PARAMS`]: what commands and presets carry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ParamId(u16);
+
+impl ParamId {
+    pub fn param(self) -> &'static Param {
+        &PARAMS[self.0 as usize]
+    }
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+    /// Every parameter, in order.
+    pub fn all() -> impl Iterator<Item = ParamId> {
+        (0..PARAMS.len()).map(|i| ParamId(i as u16))
+    }
+}
+
+/// The parameter with id `id` (a scenario key).
+pub fn lookup(id: &str) -> Option<ParamId> {
+    PARAMS
+        .iter()
+        .position(|p| p.id == id)
+        .map(|i| ParamId(i as u16))
+}
+
+/// The parameter with id `id`, for ids written in the code (tests, the UI's layout); panics on
+/// a typo, which the registry's tests catch.
+pub fn id(id: &str) -> ParamId {
+    lookup(id).unwrap_or_else(|| panic!("`{id}` is a registry id"))
+}
+
+/// A value of the wrong type, or a key the registry does not know.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FieldError {
+    #[error("field `{field}`: {message}")]
+    Type { field: String, message: String },
+    #[error("missing field `{field}`")]
+    Missing { field: String },
+    #[error("unknown field `{field}`, expected one of: {expected}")]
+    Unknown { field: String, expected: String },
+    #[error(transparent)]
+    Range(#[from] RangeError),
+}
+
+impl Param {
+    /// The range `v` must lie in, given the other values.
+    pub fn allowed(&self, s: &Settings) -> Range {
+        match self.bound {
+            Some(b) => {
+                let r = (b.of)(s);
+                // the tighter of the two
+                Range {
+                    min: r.min.max(self.range.min),
+                    max: r.max.min(self.range.max),
+                    min_exclusive: r.min_exclusive || self.range.min_exclusive,
+                    max_exclusive: r.max_exclusive || self.range.max_exclusive,
+                }
+            }
+            None => self.range,
+        }
+    }
+
+    /// The allowed range in words, for errors: `[0, gains.c_max] = [0, 120]`.
+    pub fn describe_allowed(&self, s: &Settings) -> String {
+        match self.bound {
+            Some(b) => format!("{} = {}", b.doc, self.allowed(s).describe()),
+            None => self.range.describe(),
+        }
+    }
+
+    /// Checks `v` for this parameter given the other values in `s`.
+    pub fn check(&self, s: &Settings, v: f64) -> Result<(), RangeError> {
+        let whole = self.kind != Kind::Count || v.fract() == 0.0;
+        if self.allowed(s).contains(v) && whole {
+            Ok(())
+        } else {
+            Err(RangeError {
+                field: self.id.to_string(),
+                value: format!("{v}"),
+                range: match self.kind {
+                    Kind::Count => format!("a whole number in {}", self.describe_allowed(s)),
+                    _ => self.describe_allowed(s),
+                },
+            })
+        }
+    }
+
+    /// A TOML value of this parameter's kind as f64 (range unchecked).
+    pub fn parse(&self, v: &toml::Value) -> Result<f64, FieldError> {
+        let bad = |expected: &str| FieldError::Type {
+            field: self.id.to_string(),
+            message: format!("invalid type: {}, expected {expected}", v.type_str()),
+        };
+        match (self.kind, v) {
+            (Kind::Real, toml::Value::Float(x)) => Ok(*x),
+            (Kind::Real, toml::Value::Integer(i)) => Ok(*i as f64),
+            (Kind::Real, _) => Err(bad("a number")),
+            (Kind::Count, toml::Value::Integer(i)) => Ok(*i as f64),
+            (Kind::Count, _) => Err(bad("a whole number")),
+            (Kind::Switch, toml::Value::Boolean(b)) => Ok(Field::to_f64(*b)),
+            (Kind::Switch, _) => Err(bad("true or false")),
+        }
+    }
+
+    /// The value as TOML (booleans for switches, integers for counts).
+    pub fn to_toml(&self, v: f64) -> toml::Value {
+        match self.kind {
+            Kind::Real => toml::Value::Float(v),
+            Kind::Count => toml::Value::Integer(v.round() as i64),
+            Kind::Switch => toml::Value::Boolean(v != 0.0),
+        }
+    }
+
+    /// The value for people: `75 1/s`, `on`, `3`.
+    pub fn format(&self, v: f64) -> String {
+        match self.kind {
+            Kind::Switch => if v != 0.0 { "on" } else { "off" }.to_string(),
+            Kind::Count => format!("{}", v.round() as i64),
+            Kind::Real if self.unit.is_empty() || self.unit == "1" => format!("{v}"),
+            Kind::Real => format!("{v} {}", self.unit),
+        }
+    }
+
+    /// The default in words, for the README: `75`, `ground.mu`.
+    pub fn describe_default(&self) -> String {
+        match self.default {
+            Default::Required(_) => "required".to_string(),
+            Default::Value(v) => match self.kind {
+                Kind::Switch => if v != 0.0 { "true" } else { "false" }.to_string(),
+                _ => format!("{v}"),
+            },
+            Default::Rule { doc, .. } => doc.to_string(),
+        }
+    }
+
+    /// The table and key of the id: ("gains", "lambda"), ("", "duration_s").
+    pub fn table_key(&self) -> (&'static str, &'static str) {
+        self.id.rsplit_once('.').unwrap_or(("", self.id))
+    }
+}
+
+/// Checks every value against its range, in registry order with the values that default by a
+/// rule last (so `ground.mu = 20` is reported as itself, not as the `slip.mu` that follows it).
+pub fn validate(s: &Settings) -> Result<(), RangeError> {
+    let ruled = |p: &&Param| matches!(p.default, Default::Rule { .. });
+    for p in PARAMS.iter().filter(|p| !ruled(p)).chain(PARAMS.iter().filter(ruled)) {
+        p.check(s, (p.get)(s))?;
+    }
+    Ok(())
+}
+
+/// Sets `id` to `v` in `s` with the rules between values, and returns every parameter that
+/// changed (`id` first). The rules:
+/// - the predictor's mu follows the ground's while the two are equal, eps keeping its share
+///   of it (a user who sets `slip.mu` apart studies a mismatch, and it stays apart);
+/// - changing the predictor's mu keeps eps's share of it (so eps < mu holds);
+/// - lowering M below c0 lowers c0 with it.
+pub fn set(s: &mut Settings, id: ParamId, v: f64) -> Result<Vec<ParamId>, RangeError> {
+    let p = id.param();
+    let mut changed = vec![id];
+    let ground_mu = self::id("ground.mu");
+    let slip_mu = self::id("slip.mu");
+    let eps = self::id("slip.eps");
+    let c_max = self::id("gains.c_max");
+    let c0 = self::id("gains.c0");
+    if id == eps || id == c0 {
+        p.check(s, v)?;
+    } else {
+        p.range.check(p.id, v)?;
+        if p.kind == Kind::Count && v.fract() != 0.0 {
+            return p.check(s, v).map(|_| changed);
+        }
+    }
+    let before = s.clone();
+    (p.set)(s, v);
+    let mut follow = |s: &mut Settings, target: ParamId, value: f64| {
+        if s.get(target) != value {
+            (target.param().set)(s, value);
+            changed.push(target);
+        }
+    };
+    if id == ground_mu && before.get(slip_mu) == before.get(ground_mu) {
+        follow(s, slip_mu, v);
+    }
+    if before.get(slip_mu) != s.get(slip_mu) {
+        let share = before.get(eps) / before.get(slip_mu);
+        let mu = s.get(slip_mu);
+        follow(s, eps, (share * mu).min(eps.param().allowed(s).clamp(mu)));
+    }
+    if s.get(c0) > s.get(c_max) {
+        let m = s.get(c_max);
+        follow(s, c0, m);
+    }
+    Ok(changed)
+}
+
+/// Removes the value at dotted `id` from `table`.
+fn take(table: &mut toml::Table, id: &str) -> Result<Option<toml::Value>, FieldError> {
+    match id.split_once('.') {
+        None => Ok(table.remove(id)),
+        Some((t, key)) => match table.get_mut(t) {
+            None => Ok(None),
+            Some(toml::Value::Table(inner)) => Ok(inner.remove(key)),
+            Some(other) => Err(FieldError::Type {
+                field: t.to_string(),
+                message: format!("invalid type: {}, expected a table", other.type_str()),
+            }),
+        },
+    }
+}
+
+/// Keys of the registry's own tables that are not registry ids.
+fn check_unknown_keys(table: &toml::Table) -> Result<(), FieldError> {
+    for t in OWNED_TABLES {
+        let Some(toml::Value::Table(inner)) = table.get(*t) else {
+            continue;
+        };
+        for key in inner.keys() {
+            if lookup(&format!("{t}.{key}")).is_none() {
+                let expected: Vec<&str> = PARAMS
+                    .iter()
+                    .filter(|p| p.table_key().0 == *t)
+                    .map(|p| p.table_key().1)
+                    .collect();
+                return Err(FieldError::Unknown {
+                    field: format!("{t}.{key}"),
+                    expected: expected.join(", "),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The README's table of every parameter (generated; `tests/registry.rs` checks the README
+/// holds it).
+pub fn markdown_table() -> String {
+    let mut md = String::from(
+        "| key | symbol | meaning | unit | default | allowed | applies | paper |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for p in PARAMS {
+        let allowed = match (p.kind, p.bound) {
+            (Kind::Switch, _) => "true, false".to_string(),
+            (_, Some(b)) => b.doc.to_string(),
+            (Kind::Count, None) => format!("whole, {}", p.range.describe()),
+            (Kind::Real, None) => p.range.describe(),
+        };
+        md.push_str(&format!(
+            "| `{}` | {} | {} | {} | {} | {} | {} | {} |\n",
+            p.id,
+            p.symbol,
+            p.tip,
+            p.unit,
+            p.describe_default(),
+            allowed,
+            match p.apply {
+                Apply::Live => "live",
+                Apply::Reset => "on reset",
+            },
+            p.equation,
+        ));
+    }
+    md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot() -> RobotDescription {
+        RobotDescription::paper()
+    }
+
+    #[test]
+    fn ids_are_unique_dotted_and_counted() {
+        assert_eq!(PARAMS.len(), PARAM_COUNT);
+        let mut ids: Vec<&str> = PARAMS.iter().map(|p| p.id).collect();
+        ids.sort();
+        ids.dedup();
+        assert_eq!(ids.len(), PARAMS.len());
+        for p in PARAMS {
+            assert!(p.id.split('.').count() <= 2 && !p.label.is_empty(), "{}", p.id);
+            assert!(!p.tip.is_empty(), "{} has a tooltip", p.id);
+        }
+    }
+
+    #[test]
+    fn defaults_are_in_range_and_round_trip_through_get_and_set() {
+        let s = Settings::defaults(&robot());
+        validate(&s).unwrap();
+        assert_eq!(s.controller.gains, Gains::default());
+        assert_eq!(s.controller.slip, SlipParams::with_mu(1.0));
+        for p in PARAMS {
+            let mut t = s.clone();
+            let v = p.slider.1;
+            (p.set)(&mut t, v);
+            assert_eq!((p.get)(&t), v, "{}", p.id);
+            assert!(p.range.contains(p.slider.0) && p.range.contains(p.slider.1), "{}", p.id);
+        }
+    }
+
+    #[test]
+    fn the_rules_keep_the_values_consistent() {
+        let mut s = Settings::defaults(&robot());
+        // the predictor follows the ground, eps keeps its share (0.2)
+        let changed = set(&mut s, id("ground.mu"), 0.15).unwrap();
+        assert_eq!(changed, vec![id("ground.mu"), id("slip.mu"), id("slip.eps")]);
+        assert!((s.controller.slip.eps - 0.03).abs() < 1e-12);
+        // set apart, it stays apart
+        set(&mut s, id("slip.mu"), 0.3).unwrap();
+        assert!((s.controller.slip.eps - 0.06).abs() < 1e-12);
+        set(&mut s, id("ground.mu"), 0.5).unwrap();
+        assert_eq!(s.controller.slip.mu, 0.3);
+        // c0 <= M
+        set(&mut s, id("gains.c_max"), 50.0).unwrap();
+        assert_eq!(s.controller.gains.c0, 50.0);
+        // eps < mu is refused, not clamped
+        let e = set(&mut s, id("slip.eps"), 0.3).unwrap_err();
+        assert!(e.to_string().contains("[0, slip.mu) = [0, 0.3)"), "{e}");
+        let e = set(&mut s, id("gains.lambda"), -1.0).unwrap_err();
+        assert!(e.to_string().contains("gains.lambda") && e.to_string().contains("(0, 1000]"));
+        let e = set(&mut s, id("sim.solver_iterations"), 2.5).unwrap_err();
+        assert!(e.to_string().contains("whole"), "{e}");
+    }
+
+    #[test]
+    fn tables_are_read_with_types_and_rule_defaults() {
+        let mut t: toml::Table = "duration_s = 2\n[ground]\nmu = 0.15\n[reference]\nheight_m = 1.1\n[gains]\nlambda = 60\naccel_feedforward = true\n[sim]\nsolver_iterations = 4"
+            .parse()
+            .unwrap();
+        let s = Settings::from_table(&mut t, &robot()).unwrap();
+        assert_eq!(s.controller.gains.lambda, 60.0);
+        assert!(s.controller.gains.accel_feedforward);
+        assert_eq!(s.sim.solver_iterations, 4);
+        assert_eq!(s.controller.slip.mu, 0.15);
+        assert!((s.controller.slip.eps - 0.03).abs() < 1e-12);
+        // what is left belongs to the caller
+        assert!(t.get("gains").is_none() && t.get("ground").is_some());
+        let base = "duration_s = 2\n[ground]\nmu = 1\n[reference]\nheight_m = 1.1\n";
+        let mut t: toml::Table = "duration_s = 2\n[reference]\nheight_m = 1.1".parse().unwrap();
+        let e = Settings::from_table(&mut t, &robot()).unwrap_err().to_string();
+        assert!(e.contains("missing field `ground.mu`"), "{e}");
+        let mut t: toml::Table = format!("{base}[gains]\nlambdaa = 1").parse().unwrap();
+        let e = Settings::from_table(&mut t, &robot()).unwrap_err().to_string();
+        assert!(e.contains("gains.lambdaa") && e.contains("boundary_layer"), "{e}");
+        let mut t: toml::Table = format!("{base}[sim]\nsolver_iterations = 2.5").parse().unwrap();
+        let e = Settings::from_table(&mut t, &robot()).unwrap_err().to_string();
+        assert!(e.contains("sim.solver_iterations") && e.contains("whole"), "{e}");
+        let mut t: toml::Table = format!("{base}[slip]\nenabled = 1").parse().unwrap();
+        let e = Settings::from_table(&mut t, &robot()).unwrap_err().to_string();
+        assert!(e.contains("slip.enabled") && e.contains("true or false"), "{e}");
+    }
+}
