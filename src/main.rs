@@ -1,146 +1,221 @@
-//! The `wlr-studio` command line: `run`, `bench`, `gui`.
+//! The `wlr-studio` command line: `run`, `bench`, `gui` (parsed by clap). Errors are reported
+//! once, here, with their exit status: 0 done, 2 bad input, 1 run-time failure, 130 interrupted.
 
-use std::path::PathBuf;
+use clap::{Args, Parser, Subcommand};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use wlr_studio::{bench, headless, render, scenario::Scenario, telemetry};
+use wlr_studio::scenario::{Scenario, ScenarioError};
+use wlr_studio::{app, bench, headless, render, telemetry};
 
-const USAGE: &str = "\
-wlr-studio: tune the whole-body controller of a two wheel-legged robot (Xin et al. 2019)
+const DEFAULT_SCENARIO: &str = "assets/scenarios/paper_velocity.toml";
 
-usage:
-  wlr-studio [gui [SCENARIO.toml]] [--quit-after-s N] [--screenshot FILE.png] [--size WxH]
-                                   [--report] [--rerun SINK]
-        the window: the robot in 3D while it simulates in real time, sliders for every gain,
-        live plots (default scenario: assets/scenarios/paper_velocity.toml). --quit-after-s
-        closes it after N simulated seconds, with --screenshot writing the window to a PNG
-        first; --report prints the median frame rate and real-time factor at exit
-  wlr-studio run SCENARIO.toml [--set KEY=VALUE]... [--out DIR]
-                 [--screenshot-at T1,T2,...] [--size WxH]
-        run a scenario headless as fast as it goes; write DIR/trace.csv and
-        DIR/metrics.json (DIR defaults to out/<scenario name>); with --screenshot-at,
-        render DIR/frame_<t>.png at each time, off screen (default size 640x360)
-        --rerun spawn | connect[=URL] | save=FILE.rrd   stream every trace to Rerun
-        --rerun-every N                                   keep every N-th tick (default 1)
-  wlr-studio bench [--json] [--runs N] [--render]
-        simulation steps per second and controller time per tick (medians); with
-        --render also the time to render and read back a 1280x720 frame off screen
-  wlr-studio help
+const EXIT_STATUS: &str = "Exit status: 0 done (a fall is reported in the metrics), 2 bad input \
+(nothing written),\n1 run-time failure, 130 interrupted (Ctrl-C; what was simulated is written)";
 
-  --set KEY=VALUE   override a scenario key: a dotted key (ground.mu, gains.lambda,
-                    duration_s) and a TOML value (0.3, false, '[{to_mps=3.0,over_s=2.0}]')
-exit status: 0 done (a fall is reported in the metrics), 2 bad input, 1 run-time failure";
+/// Tune the whole-body controller of a two wheel-legged robot (Xin et al. 2019).
+///
+/// With no command, or with only the window's options (`wlr-studio --quit-after-s 2`),
+/// opens the window on assets/scenarios/paper_velocity.toml, as `gui` does.
+#[derive(Parser)]
+#[command(
+    name = "wlr-studio",
+    version,
+    verbatim_doc_comment,
+    after_help = EXIT_STATUS,
+    args_conflicts_with_subcommands = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    window: WindowOptions,
+}
 
-/// A command-line mistake: printed with the usage, exit status 2.
-struct Usage(String);
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario headless as fast as it goes; write DIR/trace.csv and DIR/metrics.json
+    ///
+    /// trace.csv holds one row per control tick. With --screenshot-at, also renders
+    /// DIR/frame_<t>.png at each time, off screen (no display needed); with --rerun,
+    /// streams every trace to Rerun.
+    #[command(after_help = EXIT_STATUS, verbatim_doc_comment)]
+    Run(RunArgs),
+    /// Simulation steps per second and controller time per tick (medians).
+    ///
+    /// With --render also the time to render and read back a 1280x720 frame off screen.
+    Bench(BenchArgs),
+    /// The window: the robot in 3D while it simulates in real time, sliders for every gain,
+    /// live plots.
+    Gui(GuiArgs),
+}
+
+#[derive(Args)]
+struct RunArgs {
+    /// The scenario file.
+    #[arg(value_name = "SCENARIO.toml")]
+    scenario: PathBuf,
+    /// Override a scenario key (repeatable)
+    ///
+    /// KEY is dotted (ground.mu, gains.lambda, duration_s), VALUE is TOML
+    /// (0.3, false, '[{to_mps=3.0,over_s=2.0}]'), e.g. --set ground.mu=0.3
+    #[arg(long = "set", value_name = "KEY=VALUE", verbatim_doc_comment)]
+    sets: Vec<String>,
+    /// Output folder [default: out/<scenario name>].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Render DIR/frame_<t>.png at these simulation times in s, each in [0, duration_s].
+    #[arg(long, value_name = "T1,T2,...", value_parser = screenshot_times)]
+    screenshot_at: Option<String>,
+    /// Screenshot size in pixels, each in [16, 4096].
+    #[arg(long, value_name = "WxH", default_value = "640x360", value_parser = size)]
+    size: (u32, u32),
+    /// Stream every trace to Rerun: spawn | connect[=URL] | save=FILE.rrd.
+    #[arg(long, value_name = "SINK", value_parser = sink)]
+    rerun: Option<telemetry::Sink>,
+    /// Keep every N-th tick in the Rerun stream, N in [1, 1000].
+    #[arg(long, value_name = "N", default_value_t = 1,
+          value_parser = clap::value_parser!(u64).range(1..=1000))]
+    rerun_every: u64,
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Print one JSON line (steps_per_s, controller_tick_ns, ...).
+    #[arg(long)]
+    json: bool,
+    /// Number of runs (medians are reported), N in [1, 1000].
+    #[arg(long, value_name = "N", default_value_t = 7,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
+    runs: usize,
+    /// Also time rendering and reading back a 1280x720 frame off screen.
+    #[arg(long)]
+    render: bool,
+}
+
+#[derive(Args)]
+struct GuiArgs {
+    /// The scenario file.
+    #[arg(value_name = "SCENARIO.toml", default_value = DEFAULT_SCENARIO)]
+    scenario: String,
+    #[command(flatten)]
+    window: WindowOptions,
+}
+
+#[derive(Args)]
+#[command(next_help_heading = "Window options")]
+struct WindowOptions {
+    /// Close the window after S simulated seconds, S in (0, 3600].
+    #[arg(long, value_name = "S", value_parser = quit_time_s)]
+    quit_after_s: Option<f64>,
+    /// Before closing, write the window to this PNG (needs --quit-after-s).
+    #[arg(long, value_name = "FILE.png", requires = "quit_after_s")]
+    screenshot: Option<PathBuf>,
+    /// Window size in pixels, each in [16, 4096].
+    #[arg(long, value_name = "WxH", default_value = "1280x720", value_parser = size)]
+    size: (u32, u32),
+    /// Print the median frame rate and real-time factor at exit.
+    #[arg(long)]
+    report: bool,
+    /// Stream to Rerun: spawn | connect[=URL] | save=FILE.rrd.
+    #[arg(long, value_name = "SINK", value_parser = sink)]
+    rerun: Option<telemetry::Sink>,
+}
+
+/// Input that passed the parser but not the checks that need the scenario: exit status 2.
+#[derive(Debug, thiserror::Error)]
+enum BadInput {
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error("{0}")]
+    Value(String),
+}
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match dispatch(&args) {
-        Ok(code) => code,
-        Err(Usage(msg)) => {
-            eprintln!("error: {msg}\n\n{USAGE}");
-            ExitCode::from(2)
-        }
-    }
-}
-
-fn dispatch(args: &[String]) -> Result<ExitCode, Usage> {
-    match args.first().map(String::as_str) {
-        Some("run") => cmd_run(&args[1..]),
-        Some("bench") => cmd_bench(&args[1..]),
-        Some("gui") => cmd_gui(&args[1..]),
-        None => cmd_gui(&[]),
-        Some(a) if a.starts_with("--") && a != "--help" => cmd_gui(args),
-        Some("help" | "--help" | "-h") => {
-            println!("{USAGE}");
-            Ok(ExitCode::SUCCESS)
-        }
-        Some(other) => Err(Usage(format!("unknown command `{other}`"))),
-    }
-}
-
-fn value<'a>(args: &'a [String], i: &mut usize, flag: &str) -> Result<&'a str, Usage> {
-    *i += 1;
-    args.get(*i)
-        .map(String::as_str)
-        .ok_or_else(|| Usage(format!("{flag} needs a value")))
-}
-
-fn cmd_run(args: &[String]) -> Result<ExitCode, Usage> {
-    let mut scenario_path: Option<PathBuf> = None;
-    let mut sets = Vec::new();
-    let mut out: Option<PathBuf> = None;
-    let mut shots: Option<String> = None;
-    let mut size = (640, 360);
-    let mut rerun_sink: Option<telemetry::Sink> = None;
-    let mut rerun_every = 1u64;
-    let mut i = 0;
-    while i < args.len() {
-        match args[i].as_str() {
-            "--set" => sets.push(value(args, &mut i, "--set")?.to_string()),
-            "--out" => out = Some(PathBuf::from(value(args, &mut i, "--out")?)),
-            "--screenshot-at" => shots = Some(value(args, &mut i, "--screenshot-at")?.to_string()),
-            "--size" => {
-                size = headless::parse_size(value(args, &mut i, "--size")?).map_err(Usage)?
-            }
-            "--rerun" => {
-                rerun_sink =
-                    Some(telemetry::Sink::parse(value(args, &mut i, "--rerun")?).map_err(Usage)?)
-            }
-            "--rerun-every" => {
-                let v = value(args, &mut i, "--rerun-every")?;
-                rerun_every = v
-                    .parse::<u64>()
-                    .ok()
-                    .filter(|n| (1..=1000).contains(n))
-                    .ok_or_else(|| {
-                        Usage(format!(
-                            "--rerun-every: `{v}` is not a tick count in [1, 1000]"
-                        ))
-                    })?;
-            }
-            a if a.starts_with("--") => return Err(Usage(format!("unknown option `{a}`"))),
-            a => {
-                if scenario_path.is_some() {
-                    return Err(Usage(format!("unexpected argument `{a}`")));
-                }
-                scenario_path = Some(PathBuf::from(a));
-            }
-        }
-        i += 1;
-    }
-    let path = scenario_path.ok_or_else(|| Usage("run needs a SCENARIO.toml".into()))?;
-    let scenario = match Scenario::load(&path, &sets) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Ok(ExitCode::from(2));
-        }
+    let cli = Cli::parse(); // usage errors exit 2, --help 0
+    let result = match cli.command {
+        Some(Command::Run(a)) => cmd_run(a),
+        Some(Command::Bench(a)) => cmd_bench(a),
+        Some(Command::Gui(a)) => cmd_gui(a.scenario, a.window),
+        None => cmd_gui(DEFAULT_SCENARIO.to_string(), cli.window),
     };
-    let plan = match &shots {
-        Some(arg) => Some(headless::ScreenshotPlan {
-            times_s: headless::parse_times(arg, scenario.duration_s).map_err(Usage)?,
-            width: size.0,
-            height: size.1,
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {}", message(&e));
+            ExitCode::from(if e.is::<BadInput>() { 2 } else { 1 })
+        }
+    }
+}
+
+/// The error and its causes, each cause left out when a message before it already says it.
+fn message(e: &anyhow::Error) -> String {
+    let mut msg = String::new();
+    for cause in e.chain().map(|c| c.to_string()) {
+        if !msg.contains(&cause) {
+            if !msg.is_empty() {
+                msg.push_str(": ");
+            }
+            msg.push_str(&cause);
+        }
+    }
+    msg
+}
+
+/// A library message without its leading `FLAG: `, which clap's error already names.
+fn without_flag(msg: String, flag: &str) -> String {
+    match msg.strip_prefix(flag).and_then(|m| m.strip_prefix(": ")) {
+        Some(rest) => rest.to_string(),
+        None => msg,
+    }
+}
+
+fn size(arg: &str) -> Result<(u32, u32), String> {
+    headless::parse_size(arg).map_err(|e| without_flag(e, "--size"))
+}
+
+fn sink(arg: &str) -> Result<telemetry::Sink, String> {
+    telemetry::Sink::parse(arg).map_err(|e| without_flag(e, "--rerun"))
+}
+
+fn quit_time_s(arg: &str) -> Result<f64, String> {
+    arg.parse::<f64>()
+        .ok()
+        .filter(|t| *t > 0.0 && *t <= 3600.0)
+        .ok_or_else(|| format!("`{arg}` is not a time in (0, 3600] s"))
+}
+
+/// Checks the times' syntax; their range needs the scenario's duration and is checked after
+/// it is loaded.
+fn screenshot_times(arg: &str) -> Result<String, String> {
+    headless::parse_times(arg, f64::INFINITY)
+        .map(|_| arg.to_string())
+        .map_err(|e| without_flag(e, "--screenshot-at"))
+}
+
+fn cmd_run(a: RunArgs) -> anyhow::Result<ExitCode> {
+    let scenario = Scenario::load(&a.scenario, &a.sets).map_err(BadInput::from)?;
+    let plan = match &a.screenshot_at {
+        Some(times) => Some(headless::ScreenshotPlan {
+            times_s: headless::parse_times(times, scenario.duration_s).map_err(BadInput::Value)?,
+            width: a.size.0,
+            height: a.size.1,
         }),
         None => None,
     };
-    match run_scenario(
+    let finished = run_scenario(
         scenario,
         plan.as_ref(),
-        out,
-        rerun_sink.as_ref(),
-        rerun_every,
-    ) {
-        Ok(true) => Ok(ExitCode::SUCCESS),
-        Ok(false) => Ok(ExitCode::from(130)),
-        Err(e) => {
-            eprintln!("error: {e}");
-            Ok(ExitCode::from(1))
-        }
-    }
+        a.out,
+        a.rerun.as_ref(),
+        a.rerun_every,
+    )?;
+    Ok(if finished {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(130)
+    })
 }
 
 /// The run after its input was checked: renderer first (no adapter fails before anything is
@@ -152,13 +227,13 @@ fn run_scenario(
     out: Option<PathBuf>,
     rerun_sink: Option<&telemetry::Sink>,
     rerun_every: u64,
-) -> Result<bool, String> {
+) -> anyhow::Result<bool> {
     let mut renderer = match plan {
-        Some(p) => Some(render::Headless::new(p.width, p.height).map_err(|e| e.to_string())?),
+        Some(p) => Some(render::Headless::new(p.width, p.height)?),
         None => None,
     };
     let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    headless::prepare_out_dir(&out).map_err(|e| e.to_string())?;
+    headless::prepare_out_dir(&out)?;
     let mut stream = match rerun_sink {
         Some(sink) => {
             let (t, warning) = telemetry::Telemetry::open(
@@ -167,8 +242,7 @@ fn run_scenario(
                 &scenario.description,
                 &scenario.controller,
                 rerun_every,
-            )
-            .map_err(|e| e.to_string())?;
+            )?;
             if let Some(w) = warning {
                 eprintln!("warning: {w}");
             }
@@ -180,14 +254,15 @@ fn run_scenario(
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = Arc::clone(&stop);
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
+        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed)) {
+            eprintln!("warning: Ctrl-C will end the run without writing its files: {e}");
+        }
     }
     let (result, frames) = match (plan, renderer.as_mut()) {
         (Some(p), Some(r)) => {
             headless::simulate_with_screenshots(scenario, p, r, &stop, |s, rec| {
                 stream.record(rec, s.controller.config())
-            })
-            .map_err(|e| e.to_string())?
+            })?
         }
         _ => (
             headless::simulate_until(scenario, &stop, |s, rec| {
@@ -198,7 +273,7 @@ fn run_scenario(
     };
     let m = &result.metrics;
     let csv = headless::trace_csv(&result.trace);
-    let json = serde_json::to_string_pretty(m).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(m)?;
     let mut files: Vec<(String, &[u8])> = vec![
         ("trace.csv".into(), csv.as_bytes()),
         ("metrics.json".into(), json.as_bytes()),
@@ -207,7 +282,7 @@ fn run_scenario(
         files.push((headless::frame_name(*t), png));
     }
     for (name, bytes) in files {
-        headless::write_atomic(&out.join(&name), bytes).map_err(|e| e.to_string())?;
+        headless::write_atomic(&out.join(&name), bytes)?;
     }
     // the stream drains while the files above were written; now wait for it
     if !stream.finish(std::time::Duration::from_secs(10)) {
@@ -230,105 +305,27 @@ fn run_scenario(
     Ok(!m.interrupted)
 }
 
-const DEFAULT_SCENARIO: &str = "assets/scenarios/paper_velocity.toml";
-
-fn cmd_gui(args: &[String]) -> Result<ExitCode, Usage> {
-    let mut path: Option<String> = None;
-    let mut options = wlr_studio::app::GuiOptions::default();
-    let mut size = (1280.0f32, 720.0f32);
-    let mut i = 0;
-    while i < args.len() {
-        match args[i].as_str() {
-            "--quit-after-s" => {
-                let v = value(args, &mut i, "--quit-after-s")?;
-                let t: f64 = v
-                    .parse()
-                    .ok()
-                    .filter(|t: &f64| t.is_finite() && *t > 0.0 && *t <= 3600.0)
-                    .ok_or_else(|| {
-                        Usage(format!(
-                            "--quit-after-s: `{v}` is not a time in (0, 3600] s"
-                        ))
-                    })?;
-                options.quit_after_s = Some(t);
-            }
-            "--screenshot" => {
-                options.screenshot = Some(PathBuf::from(value(args, &mut i, "--screenshot")?))
-            }
-            "--size" => {
-                let (w, h) = headless::parse_size(value(args, &mut i, "--size")?).map_err(Usage)?;
-                size = (w as f32, h as f32);
-            }
-            "--report" => options.report = true,
-            "--rerun" => {
-                options.rerun =
-                    Some(telemetry::Sink::parse(value(args, &mut i, "--rerun")?).map_err(Usage)?)
-            }
-            a if a.starts_with("--") => return Err(Usage(format!("unknown option `{a}`"))),
-            a => {
-                if path.is_some() {
-                    return Err(Usage(format!("unexpected argument `{a}`")));
-                }
-                path = Some(a.to_string());
-            }
-        }
-        i += 1;
-    }
-    let path = path.unwrap_or_else(|| DEFAULT_SCENARIO.to_string());
-    let scenario = match Scenario::load(std::path::Path::new(&path), &[]) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Ok(ExitCode::from(2));
-        }
+fn cmd_gui(path: String, w: WindowOptions) -> anyhow::Result<ExitCode> {
+    let scenario = Scenario::load(Path::new(&path), &[]).map_err(BadInput::from)?;
+    let options = app::GuiOptions {
+        quit_after_s: w.quit_after_s,
+        screenshot: w.screenshot,
+        report: w.report,
+        rerun: w.rerun,
     };
-    if options.screenshot.is_some() && options.quit_after_s.is_none() {
-        return Err(Usage("--screenshot needs --quit-after-s".into()));
-    }
-    match wlr_studio::app::run(scenario, &path, options, size) {
-        Ok(0) => Ok(ExitCode::SUCCESS),
-        Ok(c) => Ok(ExitCode::from(c as u8)),
-        Err(e) => {
-            eprintln!("error: {e}");
-            Ok(ExitCode::from(1))
-        }
-    }
+    let size = (w.size.0 as f32, w.size.1 as f32);
+    let code = app::run(scenario, &path, options, size).map_err(anyhow::Error::msg)?;
+    Ok(ExitCode::from(u8::try_from(code).unwrap_or(1)))
 }
 
-fn cmd_bench(args: &[String]) -> Result<ExitCode, Usage> {
-    let mut json = false;
-    let mut with_render = false;
-    let mut runs = 7;
-    let mut i = 0;
-    while i < args.len() {
-        match args[i].as_str() {
-            "--json" => json = true,
-            "--render" => with_render = true,
-            "--runs" => {
-                let v = value(args, &mut i, "--runs")?;
-                runs = v
-                    .parse::<usize>()
-                    .ok()
-                    .filter(|n| (1..=1000).contains(n))
-                    .ok_or_else(|| Usage(format!("--runs: `{v}` is not a count in [1, 1000]")))?;
-            }
-            a => return Err(Usage(format!("unknown option `{a}`"))),
-        }
-        i += 1;
-    }
-    let r = bench::run(runs);
-    let rendered = if with_render {
-        match bench::render(1280, 720, runs.max(5)) {
-            Ok(x) => Some(x),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return Ok(ExitCode::from(1));
-            }
-        }
+fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
+    let r = bench::run(a.runs);
+    let rendered = if a.render {
+        Some(bench::render(1280, 720, a.runs.max(5))?)
     } else {
         None
     };
-    if json {
+    if a.json {
         let mut v = serde_json::json!({
             "steps_per_s": r.steps_per_s,
             "controller_tick_ns": r.controller_tick_ns,
@@ -339,7 +336,7 @@ fn cmd_bench(args: &[String]) -> Result<ExitCode, Usage> {
         });
         if let Some((ms, adapter)) = &rendered {
             v["render_1280x720_ms"] = serde_json::json!(ms);
-            v["adapter"] = serde_json::to_value(adapter).unwrap_or_default();
+            v["adapter"] = serde_json::to_value(adapter)?;
         }
         println!("{v}");
     } else {

@@ -192,11 +192,160 @@ fn usage_errors_exit_2() {
         let o = Command::new(BIN).args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        // clap's usage errors end by pointing to the help
         assert!(
-            err.contains("usage:") && !err.contains("panicked"),
+            err.contains("try '--help'") && !err.contains("panicked"),
             "{args:?}: {err}"
         );
     }
+}
+
+/// `wlr-studio ARGS`: (status, stdout, stderr).
+fn studio(args: &[&str]) -> (i32, String, String) {
+    let o = Command::new(BIN).args(args).output().unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn help_lists_the_commands_and_their_options() {
+    for (args, must_contain) in [
+        (
+            vec!["--help"],
+            vec![
+                "run",
+                "bench",
+                "gui",
+                "--quit-after-s",
+                "--screenshot",
+                "--size",
+                "--report",
+                "--rerun",
+                "Exit status",
+            ],
+        ),
+        (
+            vec!["run", "--help"],
+            vec![
+                "SCENARIO.toml",
+                "--set",
+                "KEY=VALUE",
+                "--out",
+                "--screenshot-at",
+                "--size",
+                "--rerun",
+                "save=FILE.rrd",
+                "--rerun-every",
+                "[1, 1000]",
+                "Exit status",
+            ],
+        ),
+        (
+            vec!["bench", "--help"],
+            vec!["--json", "--runs", "--render"],
+        ),
+        (
+            vec!["gui", "--help"],
+            vec!["SCENARIO.toml", "paper_velocity.toml", "--quit-after-s"],
+        ),
+        (vec!["help", "run"], vec!["--set", "--rerun-every"]),
+    ] {
+        let (code, out, err) = studio(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        for m in must_contain {
+            assert!(out.contains(m), "{args:?}: help lacks `{m}`: {out}");
+        }
+    }
+}
+
+#[test]
+fn out_of_range_options_exit_2_naming_the_range() {
+    assert_refused(
+        "rerun-every-0",
+        GOOD,
+        &["--rerun-every", "0"],
+        &["--rerun-every", "1..=1000"],
+    );
+    assert_refused(
+        "rerun-every-big",
+        GOOD,
+        &["--rerun-every", "1001"],
+        &["--rerun-every", "1..=1000"],
+    );
+    assert_refused(
+        "size-5",
+        GOOD,
+        &["--size", "5x5"],
+        &["--size", "[16, 4096]"],
+    );
+    assert_refused(
+        "rerun-sink",
+        GOOD,
+        &["--rerun", "udp"],
+        &["--rerun", "spawn, connect, connect=URL, save=FILE.rrd"],
+    );
+    // the window's options are checked before any window opens
+    for (args, must_contain) in [
+        (vec!["bench", "--runs", "1001"], vec!["--runs", "1..=1000"]),
+        (
+            vec!["--quit-after-s", "0"],
+            vec!["--quit-after-s", "(0, 3600]"],
+        ),
+        (
+            vec!["gui", "--quit-after-s", "3601"],
+            vec!["--quit-after-s", "(0, 3600]"],
+        ),
+        (vec!["--size", "5x5"], vec!["--size", "[16, 4096]"]),
+        (
+            vec!["--screenshot", "x.png"],
+            vec!["--quit-after-s", "required"],
+        ),
+    ] {
+        let (code, _, err) = studio(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        for m in must_contain {
+            assert!(err.contains(m), "{args:?}: stderr lacks `{m}`: {err}");
+        }
+    }
+}
+
+#[test]
+fn an_unknown_option_exits_2() {
+    assert_refused("bogus", GOOD, &["--bogus"], &["--bogus"]);
+    for args in [
+        vec!["--bogus"],
+        vec!["bench", "--bogus"],
+        vec!["gui", "--bogus"],
+    ] {
+        let (code, _, err) = studio(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains("unexpected argument '--bogus'"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+/// `wlr-studio` with only a window option opens the window, as `gui` does (under Xvfb).
+#[test]
+fn window_options_alone_open_the_window() {
+    let dir = tmp("bare-window");
+    let o = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1400x900x24", BIN])
+        .args(["--quit-after-s", "0.2", "--size", "640x360", "--report"])
+        .env("WLR_STUDIO_STATE", dir.join("last.toml"))
+        .output()
+        .expect("xvfb-run (Debian's xvfb): scripts/test-all.sh installs it");
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "exit {:?}: {err}", o.status.code());
+    // --report's line is printed only by the window
+    assert!(out.contains("window:"), "{out}");
 }
 
 #[test]
