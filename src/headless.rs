@@ -4,8 +4,8 @@
 use crate::control::trajectory::Phase;
 use crate::scenario::Scenario;
 use crate::sensors::{LEFT, RIGHT};
-use crate::signals::{Sig, SIGNALS};
 use crate::session::{Session, TickRecord};
+use crate::signals::{Sig, SIGNALS};
 use crate::sim::SimFault;
 use serde::Serialize;
 use std::io::Write;

@@ -47,7 +47,10 @@ pub enum Command {
     /// The ground's friction patches.
     Patches(Vec<FrictionPatch>),
     /// A horizontal force on the torso (N, world x) for a duration (s).
-    Push { force_n: DVec3, duration_s: f64 },
+    Push {
+        force_n: DVec3,
+        duration_s: f64,
+    },
     /// A held force on the torso (mouse drag), zero to release.
     Drag(DVec3),
     /// Replace the scenario (a new file), keeping nothing.
@@ -524,7 +527,10 @@ mod tests {
         assert!((s.snapshot().t_s - 0.1).abs() < 1e-9);
         s.send(Command::Pause);
         s.advance(100);
-        assert!((s.snapshot().t_s - 0.1).abs() < 1e-9, "paused: no time passes");
+        assert!(
+            (s.snapshot().t_s - 0.1).abs() < 1e-9,
+            "paused: no time passes"
+        );
         s.send(Command::Step);
         assert!((s.snapshot().t_s - 0.101).abs() < 1e-9);
         s.send(Command::Set(registry::id("gains.boundary_layer"), 20.0));

@@ -115,9 +115,11 @@ impl Preset {
         }
         // the values together must be a valid tuning (c0 <= M)
         let mut s = defaults;
-        Preset { values: values.clone() }
-            .apply(&mut s)
-            .map_err(|e| err(e.to_string()))?;
+        Preset {
+            values: values.clone(),
+        }
+        .apply(&mut s)
+        .map_err(|e| err(e.to_string()))?;
         registry::validate(&s).map_err(|e| err(e.to_string()))?;
         values.sort_by_key(|(id, _)| *id);
         Ok(Preset { values })
@@ -174,7 +176,10 @@ mod tests {
         registry::set(&mut s, registry::id("gains.accel_feedforward"), 1.0).unwrap();
         let p = Preset::of(&s);
         let text = p.to_toml();
-        assert!(text.contains("[gains]") && text.contains("[slip]"), "{text}");
+        assert!(
+            text.contains("[gains]") && text.contains("[slip]"),
+            "{text}"
+        );
         let back = Preset::from_toml(&text, Path::new("p.toml")).unwrap();
         assert_eq!(back, p);
         // the same tables load as part of a scenario
@@ -221,7 +226,10 @@ mod tests {
         let e = Preset::from_toml("[slip]\nmu = 0.3\n", Path::new("p.toml"))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("slip.mu") && e.contains("not a preset value"), "{e}");
+        assert!(
+            e.contains("slip.mu") && e.contains("not a preset value"),
+            "{e}"
+        );
         let e = Preset::from_toml("[gains]\nc_max = 10.0\nc0 = 20.0\n", Path::new("p.toml"))
             .unwrap_err()
             .to_string();

@@ -99,7 +99,11 @@ impl Settings {
             }
         }
         for t in OWNED_TABLES {
-            if table.get(*t).and_then(|v| v.as_table()).is_some_and(|t| t.is_empty()) {
+            if table
+                .get(*t)
+                .and_then(|v| v.as_table())
+                .is_some_and(|t| t.is_empty())
+            {
                 table.remove(*t);
             }
         }
@@ -626,7 +630,11 @@ impl Param {
 /// rule last (so `ground.mu = 20` is reported as itself, not as the `slip.mu` that follows it).
 pub fn validate(s: &Settings) -> Result<(), RangeError> {
     let ruled = |p: &&Param| matches!(p.default, Default::Rule { .. });
-    for p in PARAMS.iter().filter(|p| !ruled(p)).chain(PARAMS.iter().filter(ruled)) {
+    for p in PARAMS
+        .iter()
+        .filter(|p| !ruled(p))
+        .chain(PARAMS.iter().filter(ruled))
+    {
         p.check(s, (p.get)(s))?;
     }
     Ok(())
@@ -762,7 +770,11 @@ mod tests {
         ids.dedup();
         assert_eq!(ids.len(), PARAMS.len());
         for p in PARAMS {
-            assert!(p.id.split('.').count() <= 2 && !p.label.is_empty(), "{}", p.id);
+            assert!(
+                p.id.split('.').count() <= 2 && !p.label.is_empty(),
+                "{}",
+                p.id
+            );
             assert!(!p.tip.is_empty(), "{} has a tooltip", p.id);
         }
     }
@@ -778,7 +790,11 @@ mod tests {
             let v = p.slider.1;
             (p.set)(&mut t, v);
             assert_eq!((p.get)(&t), v, "{}", p.id);
-            assert!(p.range.contains(p.slider.0) && p.range.contains(p.slider.1), "{}", p.id);
+            assert!(
+                p.range.contains(p.slider.0) && p.range.contains(p.slider.1),
+                "{}",
+                p.id
+            );
         }
     }
 
@@ -787,7 +803,10 @@ mod tests {
         let mut s = Settings::defaults(&robot());
         // the predictor follows the ground, eps keeps its share (0.2)
         let changed = set(&mut s, id("ground.mu"), 0.15).unwrap();
-        assert_eq!(changed, vec![id("ground.mu"), id("slip.mu"), id("slip.eps")]);
+        assert_eq!(
+            changed,
+            vec![id("ground.mu"), id("slip.mu"), id("slip.eps")]
+        );
         assert!((s.controller.slip.eps - 0.03).abs() < 1e-12);
         // set apart, it stays apart
         set(&mut s, id("slip.mu"), 0.3).unwrap();
@@ -820,17 +839,38 @@ mod tests {
         // what is left belongs to the caller
         assert!(t.get("gains").is_none() && t.get("ground").is_some());
         let base = "duration_s = 2\n[ground]\nmu = 1\n[reference]\nheight_m = 1.1\n";
-        let mut t: toml::Table = "duration_s = 2\n[reference]\nheight_m = 1.1".parse().unwrap();
-        let e = Settings::from_table(&mut t, &robot()).unwrap_err().to_string();
+        let mut t: toml::Table = "duration_s = 2\n[reference]\nheight_m = 1.1"
+            .parse()
+            .unwrap();
+        let e = Settings::from_table(&mut t, &robot())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("missing field `ground.mu`"), "{e}");
         let mut t: toml::Table = format!("{base}[gains]\nlambdaa = 1").parse().unwrap();
-        let e = Settings::from_table(&mut t, &robot()).unwrap_err().to_string();
-        assert!(e.contains("gains.lambdaa") && e.contains("boundary_layer"), "{e}");
-        let mut t: toml::Table = format!("{base}[sim]\nsolver_iterations = 2.5").parse().unwrap();
-        let e = Settings::from_table(&mut t, &robot()).unwrap_err().to_string();
-        assert!(e.contains("sim.solver_iterations") && e.contains("whole"), "{e}");
+        let e = Settings::from_table(&mut t, &robot())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("gains.lambdaa") && e.contains("boundary_layer"),
+            "{e}"
+        );
+        let mut t: toml::Table = format!("{base}[sim]\nsolver_iterations = 2.5")
+            .parse()
+            .unwrap();
+        let e = Settings::from_table(&mut t, &robot())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("sim.solver_iterations") && e.contains("whole"),
+            "{e}"
+        );
         let mut t: toml::Table = format!("{base}[slip]\nenabled = 1").parse().unwrap();
-        let e = Settings::from_table(&mut t, &robot()).unwrap_err().to_string();
-        assert!(e.contains("slip.enabled") && e.contains("true or false"), "{e}");
+        let e = Settings::from_table(&mut t, &robot())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("slip.enabled") && e.contains("true or false"),
+            "{e}"
+        );
     }
 }

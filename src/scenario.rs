@@ -157,13 +157,12 @@ impl Scenario {
             wheel_radius_m: r.wheel_radius_m,
         })?;
         // the registry's values, then what is left
-        let mut settings =
-            Settings::from_table(&mut table, &description).map_err(|source| {
-                ScenarioError::Param {
-                    path: shown.clone(),
-                    source,
-                }
-            })?;
+        let mut settings = Settings::from_table(&mut table, &description).map_err(|source| {
+            ScenarioError::Param {
+                path: shown.clone(),
+                source,
+            }
+        })?;
         let file: ScenarioFile =
             serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(field_err)?;
         settings.ground.patches = file.ground.patch;
@@ -249,7 +248,8 @@ fn validate_plan(s: &Settings, robot: &RobotDescription) -> Result<(), RangeErro
     }
     for (i, seg) in segments.iter().enumerate() {
         Range::closed(-20.0, 20.0).check(&format!("reference.segments[{i}].to_mps"), seg.to_mps)?;
-        Range::open_min(0.0, 3600.0).check(&format!("reference.segments[{i}].over_s"), seg.over_s)?;
+        Range::open_min(0.0, 3600.0)
+            .check(&format!("reference.segments[{i}].over_s"), seg.over_s)?;
     }
     let leg = &robot.legs[0];
     let reach = leg.thigh_length_m() + leg.crus_length_m();
@@ -364,7 +364,10 @@ segments = [ { to_mps = 1.0, over_s = 1.0 } ]
             "{e}"
         );
         let e = load(MIN, &["slip.eps=1.5"]).unwrap_err().to_string();
-        assert!(e.contains("slip.eps") && e.contains("[0, slip.mu) = [0, 1)"), "{e}");
+        assert!(
+            e.contains("slip.eps") && e.contains("[0, slip.mu) = [0, 1)"),
+            "{e}"
+        );
         let e = load(MIN, &["gains.c0=500"]).unwrap_err().to_string();
         assert!(e.contains("gains.c0"), "{e}");
         let e = load(MIN, &["ground.mu"]).unwrap_err().to_string();

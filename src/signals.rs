@@ -175,7 +175,8 @@ impl Sample {
 
 /// The README's table of the signals (generated; a test checks the README holds it).
 pub fn markdown_table() -> String {
-    let mut md = String::from("| `trace.csv` column | Rerun entity | unit | what |\n|---|---|---|---|\n");
+    let mut md =
+        String::from("| `trace.csv` column | Rerun entity | unit | what |\n|---|---|---|---|\n");
     md.push_str("| `t_s` | timeline `sim_time` | s | the time the controller ran |\n");
     for s in SIGNALS {
         md.push_str(&format!(
@@ -208,7 +209,12 @@ mod tests {
         // no entity is both a leaf and a parent (Rerun would nest one series in another)
         for a in SIGNALS {
             for b in SIGNALS {
-                assert!(!b.path.starts_with(&format!("{}/", a.path)), "{} {}", a.path, b.path);
+                assert!(
+                    !b.path.starts_with(&format!("{}/", a.path)),
+                    "{} {}",
+                    a.path,
+                    b.path
+                );
             }
         }
     }

@@ -422,19 +422,28 @@ fn log_statics(rec: &RecordingStream, d: &RobotDescription, settings: &Settings)
     for (i, leg) in d.legs.iter().enumerate() {
         log_link_shape(
             rec,
-            &format!("world/robot/{}/shape", LINK_NAMES[leg_link(i, LegLink::Thigh)]),
+            &format!(
+                "world/robot/{}/shape",
+                LINK_NAMES[leg_link(i, LegLink::Thigh)]
+            ),
             &leg.thigh,
             rgb(palette::THIGH),
         );
         log_link_shape(
             rec,
-            &format!("world/robot/{}/shape", LINK_NAMES[leg_link(i, LegLink::Crus)]),
+            &format!(
+                "world/robot/{}/shape",
+                LINK_NAMES[leg_link(i, LegLink::Crus)]
+            ),
             &leg.crus,
             rgb(palette::CRUS),
         );
         log_link_shape(
             rec,
-            &format!("world/robot/{}/shape", LINK_NAMES[leg_link(i, LegLink::Wheel)]),
+            &format!(
+                "world/robot/{}/shape",
+                LINK_NAMES[leg_link(i, LegLink::Wheel)]
+            ),
             &leg.wheel,
             rgb(palette::WHEEL),
         );
@@ -451,8 +460,7 @@ fn log_statics(rec: &RecordingStream, d: &RobotDescription, settings: &Settings)
     );
     let mut any = rerun::AnyValues::default();
     for id in ParamId::all() {
-        any = any
-            .with_component::<rerun::components::Scalar>(id.param().id, [settings.get(id)]);
+        any = any.with_component::<rerun::components::Scalar>(id.param().id, [settings.get(id)]);
     }
     let _ = rec.log_static("config/gain_values", &any);
     let _ = rec.log_static(

@@ -9,7 +9,10 @@ use std::path::{Path, PathBuf};
 const CRATES: &[(&str, &[&str])] = &[
     ("rapier", &["rapier3d"]),
     ("wgpu", &["wgpu"]),
-    ("egui", &["egui", "eframe", "egui_plot", "egui_wgpu", "egui_kittest"]),
+    (
+        "egui",
+        &["egui", "eframe", "egui_plot", "egui_wgpu", "egui_kittest"],
+    ),
     ("rerun", &["rerun"]),
 ];
 
@@ -165,7 +168,10 @@ fn every_module_keeps_to_its_row_of_architecture_md() {
     assert!(bad.is_empty(), "layering violations:\n{}", bad.join("\n"));
     // the rows name modules that exist
     for m in rules.keys() {
-        assert!(modules.contains(m), "ARCHITECTURE.md names `{m}`, not in src/");
+        assert!(
+            modules.contains(m),
+            "ARCHITECTURE.md names `{m}`, not in src/"
+        );
     }
 }
 
@@ -173,13 +179,15 @@ fn every_module_keeps_to_its_row_of_architecture_md() {
 #[test]
 fn a_forbidden_import_is_reported() {
     let modules = modules();
-    let strict = "| `sim` | x | rapier, `model` |\n| `control` | x | `sensors` (but `sensors::Sensors`) |";
+    let strict =
+        "| `sim` | x | rapier, `model` |\n| `control` | x | `sensors` (but `sensors::Sensors`) |";
     let rules = rules(strict, &modules);
     let bad: Vec<String> = violations(&["sim".into(), "control".into()], &rules);
     assert!(bad.iter().any(|b| b.contains("rapier3d")), "{bad:?}");
     assert!(bad.iter().any(|b| b.contains("crate::model")), "{bad:?}");
     assert!(
-        bad.iter().any(|b| b.contains("crate::sensors::") && !b.ends_with("crate::sensors::Sensors` (`sensors` is forbidden)")),
+        bad.iter().any(|b| b.contains("crate::sensors::")
+            && !b.ends_with("crate::sensors::Sensors` (`sensors` is forbidden)")),
         "{bad:?}"
     );
 }

@@ -85,11 +85,19 @@ fn ten_seconds_live_give_one_row_per_control_tick_and_every_event() {
     let v = stream(10.0, 1);
     assert_eq!(v["rows"], 10_000);
     let events = texts(&v, "/events");
-    assert!(events.iter().any(|t| t.starts_with("replanned")), "{events:?}");
-    assert!(events.iter().any(|t| t.contains("deceleration")), "{events:?}");
+    assert!(
+        events.iter().any(|t| t.starts_with("replanned")),
+        "{events:?}"
+    );
+    assert!(
+        events.iter().any(|t| t.contains("deceleration")),
+        "{events:?}"
+    );
     let changes = texts(&v, "/config/changes");
     assert!(
-        changes.iter().any(|t| t.contains("gains.lambda = 60 1/s (was 75 1/s)")),
+        changes
+            .iter()
+            .any(|t| t.contains("gains.lambda = 60 1/s (was 75 1/s)")),
         "{changes:?}"
     );
 }
@@ -98,5 +106,8 @@ fn ten_seconds_live_give_one_row_per_control_tick_and_every_event() {
 fn every_nth_tick_when_asked_and_the_events_still_kept() {
     let v = stream(3.0, 10);
     assert_eq!(v["rows"], 300);
-    assert!(!texts(&v, "/events").is_empty(), "the replanning at 0.68 s is kept");
+    assert!(
+        !texts(&v, "/events").is_empty(),
+        "the replanning at 0.68 s is kept"
+    );
 }

@@ -45,7 +45,11 @@ fn every_parameter_is_set_and_validated_by_its_id() {
         }
         if p.id.starts_with("reference.") {
             // the legs' reach bounds these: a value the robot can do
-            let v = if p.id == "reference.height_m" { 1.0 } else { 0.8 };
+            let v = if p.id == "reference.height_m" {
+                1.0
+            } else {
+                0.8
+            };
             sets = vec![format!("{}={v:?}", p.id)];
         }
         let s = load(&sets).unwrap_or_else(|e| panic!("{}: {e}", p.id));
@@ -64,12 +68,17 @@ fn every_parameter_is_set_and_validated_by_its_id() {
         let e = load(&[format!("{}={}", p.id, toml_value(p.kind, outside))]).unwrap_err();
         assert!(e.contains(p.id) && e.contains("allowed"), "{}: {e}", p.id);
         let e = load(&[format!("{}=\"x\"", p.id)]).unwrap_err();
-        assert!(e.contains(p.id) && e.contains("invalid type"), "{}: {e}", p.id);
+        assert!(
+            e.contains(p.id) && e.contains("invalid type"),
+            "{}: {e}",
+            p.id
+        );
     }
 }
 
 fn check_block(readme: &mut String, name: &str, table: &str) -> bool {
-    let begin = format!("<!-- {name}: generated, `UPDATE_README=1 cargo test --test registry` -->\n");
+    let begin =
+        format!("<!-- {name}: generated, `UPDATE_README=1 cargo test --test registry` -->\n");
     let end = format!("<!-- {name} end -->");
     let (Some(a), Some(b)) = (readme.find(&begin), readme.find(&end)) else {
         panic!("README.md has no `{}` ... `{end}` block", begin.trim());
@@ -91,8 +100,14 @@ fn the_readme_tables_are_the_registry_and_the_catalogue() {
         std::fs::write("README.md", &readme).unwrap();
         return;
     }
-    assert!(params, "README's parameter table differs from registry::markdown_table()");
-    assert!(sigs, "README's signal table differs from signals::markdown_table()");
+    assert!(
+        params,
+        "README's parameter table differs from registry::markdown_table()"
+    );
+    assert!(
+        sigs,
+        "README's signal table differs from signals::markdown_table()"
+    );
     // every id appears in it (the table is generated from PARAMS, but say so plainly)
     for p in PARAMS {
         assert!(readme.contains(&format!("`{}`", p.id)), "{}", p.id);

@@ -86,7 +86,10 @@ fn reset_restores_the_start_with_the_edited_gains() {
     h.step();
     let v = h.state().snapshot();
     assert!(v.t_s <= 0.021, "t = {}", v.t_s);
-    assert_eq!(h.state().running_settings().controller.gains.kp_pitch, 800.0);
+    assert_eq!(
+        h.state().running_settings().controller.gains.kp_pitch,
+        800.0
+    );
 }
 
 #[test]
@@ -154,7 +157,12 @@ fn every_registry_parameter_has_a_widget_that_reaches_the_simulation() {
                     "{}: {got} != {target}",
                     p.id
                 );
-                assert_eq!(h.state().draft().get(id), got, "{}: draft = simulation", p.id);
+                assert_eq!(
+                    h.state().draft().get(id),
+                    got,
+                    "{}: draft = simulation",
+                    p.id
+                );
             }
         }
     }
@@ -166,13 +174,17 @@ fn every_registry_parameter_has_a_widget_that_reaches_the_simulation() {
 fn a_gain_change_after_go_to_target_keeps_the_new_plan() {
     let mut h = tall_harness();
     h.run_steps(5);
-    h.get_by_role_and_label(Role::Button, "go to target").click();
+    h.get_by_role_and_label(Role::Button, "go to target")
+        .click();
     h.run_steps(2);
     let plan = h.state().running_settings().controller.reference.segments;
     assert_eq!(plan.len(), 1, "one quintic to the target: {plan:?}");
     set_slider(&mut h, "gains.lambda", 90.0);
     h.run_steps(2);
-    assert_eq!(h.state().running_settings().controller.reference.segments, plan);
+    assert_eq!(
+        h.state().running_settings().controller.reference.segments,
+        plan
+    );
 }
 
 /// Dragging the ground's mu down: the predictor's mu follows (the rule lives below the UI),
@@ -184,7 +196,11 @@ fn the_predictor_follows_the_ground_and_a_preset_keeps_it() {
     set_slider(&mut h, "ground.mu", 0.15);
     let slip = h.state().running_settings().controller.slip;
     assert_eq!(slip.mu, 0.15);
-    assert!((slip.eps - 0.03).abs() < 1e-9, "eps keeps its share: {}", slip.eps);
+    assert!(
+        (slip.eps - 0.03).abs() < 1e-9,
+        "eps keeps its share: {}",
+        slip.eps
+    );
     h.get_by_label("Presets and files").click();
     h.run_steps(2);
     h.get_by_role_and_label(Role::Button, "load").click();

@@ -74,8 +74,16 @@ impl Range {
     /// range's width).
     pub fn clamp(&self, v: f64) -> f64 {
         let eps = 1e-6 * (self.max - self.min).abs().max(1e-9);
-        let lo = if self.min_exclusive { self.min + eps } else { self.min };
-        let hi = if self.max_exclusive { self.max - eps } else { self.max };
+        let lo = if self.min_exclusive {
+            self.min + eps
+        } else {
+            self.min
+        };
+        let hi = if self.max_exclusive {
+            self.max - eps
+        } else {
+            self.max
+        };
         if v.is_nan() {
             lo
         } else {
@@ -147,25 +155,25 @@ impl Default for Gains {
 impl Gains {
     /// The defaults (the registry's, `crate::registry`).
     pub const DEFAULT: Gains = Gains {
-            lambda: 75.0,
-            boundary_layer: 12.0,
-            adapt_rate: 50.0,
-            c_max: 120.0,
-            // c-hat starts at its bound. Eq. 19 only grows c-hat (|s| >= 0), so adaptation is
-            // a start-up transient: from 0 it takes 0.5 s, during which the rising gain makes
-            // the robot catch up on its lag faster than the reference asks, and on ice that
-            // extra friction slipped the wheels. `c0 = 0` shows the adaptation.
-            c0: 120.0,
-            kp_z: 4000.0,
-            kd_z: 400.0,
-            kp_pitch: 550.0,
-            kd_pitch: 45.0,
-            k_g: 1.0,
-            kp_roll: 600.0,
-            kd_roll: 40.0,
-            accel_feedforward: false,
-            moment_feedforward: false,
-        };
+        lambda: 75.0,
+        boundary_layer: 12.0,
+        adapt_rate: 50.0,
+        c_max: 120.0,
+        // c-hat starts at its bound. Eq. 19 only grows c-hat (|s| >= 0), so adaptation is
+        // a start-up transient: from 0 it takes 0.5 s, during which the rising gain makes
+        // the robot catch up on its lag faster than the reference asks, and on ice that
+        // extra friction slipped the wheels. `c0 = 0` shows the adaptation.
+        c0: 120.0,
+        kp_z: 4000.0,
+        kd_z: 400.0,
+        kp_pitch: 550.0,
+        kd_pitch: 45.0,
+        k_g: 1.0,
+        kp_roll: 600.0,
+        kd_roll: 40.0,
+        accel_feedforward: false,
+        moment_feedforward: false,
+    };
 }
 
 /// The slippage predictor (Eq. 23-26) and the online trajectory generator (Eq. 27-30): the

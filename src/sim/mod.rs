@@ -595,8 +595,7 @@ impl Sim {
                 (LegLink::Thigh, (leg.thigh, &d.thigh)),
                 (LegLink::Crus, (leg.crus, &d.crus)),
                 (LegLink::Wheel, (leg.wheel, &d.wheel)),
-            ]
-            {
+            ] {
                 link_poses[leg_link(i, part)] = pose(h);
                 com += d3(self.body(h).center_of_mass()) * link.mass_kg;
                 mass += link.mass_kg;

@@ -36,7 +36,11 @@ impl History {
         let Some(now) = self.samples.back().map(|s| s.t_s) else {
             return;
         };
-        while self.samples.front().is_some_and(|s| s.t_s < now - HISTORY_S) {
+        while self
+            .samples
+            .front()
+            .is_some_and(|s| s.t_s < now - HISTORY_S)
+        {
             self.samples.pop_front();
         }
         while self.replans.front().is_some_and(|&t| t < now - HISTORY_S) {
@@ -276,7 +280,11 @@ fn number_row(
 ) -> bool {
     ui.horizontal(|ui| {
         let r = ui
-            .add(egui::Slider::new(v, sweep.0..=sweep.1).text(label).show_value(false))
+            .add(
+                egui::Slider::new(v, sweep.0..=sweep.1)
+                    .text(label)
+                    .show_value(false),
+            )
             .on_hover_text(tip);
         let d = ui
             .add(
@@ -357,8 +365,12 @@ fn disturbance_rows(ui: &mut Ui, st: &mut UiState) -> Vec<Command> {
             .on_hover_text("patch start x");
         ui.add(egui::DragValue::new(&mut p.to_m).speed(0.1).suffix(" m"))
             .on_hover_text("patch end x");
-        ui.add(egui::DragValue::new(&mut p.mu).speed(0.01).range(0.01..=10.0))
-            .on_hover_text("patch mu");
+        ui.add(
+            egui::DragValue::new(&mut p.mu)
+                .speed(0.01)
+                .range(0.01..=10.0),
+        )
+        .on_hover_text("patch mu");
         if ui.button("add patch").clicked() && p.to_m > p.from_m {
             patches.push(*p);
             changed = true;
@@ -367,7 +379,10 @@ fn disturbance_rows(ui: &mut Ui, st: &mut UiState) -> Vec<Command> {
     let mut remove = None;
     for (i, p) in patches.iter().enumerate() {
         ui.horizontal(|ui| {
-            ui.label(format!("{:.1} .. {:.1} m, mu {:.2}", p.from_m, p.to_m, p.mu));
+            ui.label(format!(
+                "{:.1} .. {:.1} m, mu {:.2}",
+                p.from_m, p.to_m, p.mu
+            ));
             if ui.small_button("remove").clicked() {
                 remove = Some(i);
             }
@@ -481,7 +496,9 @@ pub fn toolbar(
         ui.separator();
         if ui
             .checkbox(&mut st.rerun_on, "Rerun")
-            .on_hover_text("stream every N-th control tick to a Rerun viewer (connect; spawn if none)")
+            .on_hover_text(
+                "stream every N-th control tick to a Rerun viewer (connect; spawn if none)",
+            )
             .changed()
         {
             requests.push(AppRequest::Rerun(st.rerun_on.then_some(st.rerun_every)));
@@ -616,7 +633,10 @@ const PLOTS: &[(&str, &[Curve])] = &[
     ),
     (
         "friction",
-        &[curve(Sig::RatioEstL, 1.0, ""), curve(Sig::RatioEstR, 1.0, "")],
+        &[
+            curve(Sig::RatioEstL, 1.0, ""),
+            curve(Sig::RatioEstR, 1.0, ""),
+        ],
     ),
     (
         "torques",
