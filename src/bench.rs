@@ -116,7 +116,8 @@ pub fn run(runs: usize) -> BenchResult {
         let start = Instant::now();
         for (k, s) in sensors_log.iter().enumerate() {
             let t = controller.tick(k as f64 * dt, dt, s);
-            sink += t.torques_nm[1];
+            sink += t.torques_nm
+                [crate::sensors::joint_index(crate::sensors::LEFT, crate::sensors::KNEE)];
         }
         tick_ns.push(start.elapsed().as_nanos() as f64 / sensors_log.len().max(1) as f64);
     }

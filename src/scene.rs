@@ -6,7 +6,8 @@
 
 use crate::model::description::{RobotDescription, Shape};
 use crate::model::leg::ContactForce;
-use crate::sim::Truth;
+use crate::sensors::{LEFT, RIGHT};
+use crate::sim::{leg_link, LegLink, Truth, TORSO_LINK};
 use crate::world::Ground;
 use glam::{Mat4, Quat, Vec3};
 
@@ -268,7 +269,7 @@ pub fn build(
     camera: Option<Camera>,
 ) -> Scene {
     let mut solids = Vec::with_capacity(48);
-    let (torso_pos, torso_rot) = truth.link_poses[0];
+    let (torso_pos, torso_rot) = truth.link_poses[TORSO_LINK];
     let torso_m = pose_matrix(torso_pos.as_vec3(), torso_rot.as_quat());
     let link_local = |link: &crate::model::description::Link| -> (Primitive, Mat4) {
         let (prim, rot) = match link.shape {
@@ -298,15 +299,12 @@ pub fn build(
     let (p, local) = link_local(&description.torso);
     solids.push(solid(p, torso_m * local, palette::TORSO));
     for (i, leg) in description.legs.iter().enumerate() {
-        for (j, (link, color)) in [
-            (&leg.thigh, palette::THIGH),
-            (&leg.crus, palette::CRUS),
-            (&leg.wheel, palette::WHEEL),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            let (pos, rot) = truth.link_poses[1 + 3 * i + j];
+        for (part, link, color) in [
+            (LegLink::Thigh, &leg.thigh, palette::THIGH),
+            (LegLink::Crus, &leg.crus, palette::CRUS),
+            (LegLink::Wheel, &leg.wheel, palette::WHEEL),
+        ] {
+            let (pos, rot) = truth.link_poses[leg_link(i, part)];
             let world = pose_matrix(pos.as_vec3(), rot.as_quat());
             let (p, local) = link_local(link);
             solids.push(solid(p, world * local, color));
@@ -351,7 +349,7 @@ pub fn build(
         if !c.in_contact || c.normal_n <= 0.0 {
             continue;
         }
-        let (axle, _) = truth.link_poses[3 + 3 * w];
+        let axle = truth.axle_m(w);
         let at = Vec3::new(
             if c.point_x_m.is_finite() {
                 c.point_x_m as f32
@@ -417,7 +415,7 @@ pub fn build(
             palette::COM,
         ));
         // its projection on the ground, and the support point below the axles
-        let support_x = 0.5 * (truth.link_poses[3].0.x + truth.link_poses[6].0.x) as f32;
+        let support_x = 0.5 * (truth.axle_m(LEFT).x + truth.axle_m(RIGHT).x) as f32;
         let mut flat = |x: f32, color: Rgba, radius: f32| {
             let mut s = solid(
                 Primitive::Cylinder {

@@ -1,7 +1,7 @@
 //! Physics checks of the simulation itself, with the robot held upright (torso rotation
 //! locked, hips and knees held by a stiff PD at the standing posture) and a constant torque on
 //! both wheels. They protect the contact representation (cylinder wheel on a half-space,
-//! Coulomb friction, impulse joints) against the pitfalls in TECH_NOTES.md.
+//! Coulomb friction, impulse joints) against the pitfalls in docs/tech-notes.md (section 3).
 
 use std::path::Path;
 use wlr_studio::model::RobotDescription;

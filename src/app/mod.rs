@@ -572,7 +572,7 @@ impl WlrApp {
 }
 
 /// Panels without a background fill: the window's clear colour shows through. On a software
-/// rasteriser (lavapipe) filling panel rectangles is most of a frame's cost (TECH_NOTES.md).
+/// rasteriser (lavapipe) filling panel rectangles is most of a frame's cost (docs/tech-notes.md, section 2).
 fn bare_panel() -> egui::Frame {
     egui::Frame::NONE.inner_margin(6)
 }

@@ -6,9 +6,10 @@
 //!
 //! Departure from the paper: K_g multiplies G-hat's gravity part only. The G_theta0'' part
 //! (Eq. 10) assumes the legs turn with the wheel, while a rolling leg does the opposite, so
-//! it feeds the wheel's own acceleration back into the wheel and diverges (NOTES.md); it is
-//! left out. The base-acceleration part G_a is optional, with the axle acceleration low-passed
-//! (the prototype tolerated 2 Hz); `Gains` leaves it off by default.
+//! it feeds the wheel's own acceleration back into the wheel and diverges
+//! (docs/paper-notes.md, Eq. 22); it is left out. The base-acceleration part G_a is computed
+//! only when an axle acceleration is given; the controller gives none, since G_a with the
+//! measured axle acceleration destabilised the ice run here, even low-passed.
 
 use super::torso::Wrench;
 use crate::model::leg::{self, LegJoints, LegParams};
@@ -20,7 +21,8 @@ pub fn leg_wrench(w_d: &Wrench, share: f64) -> [f64; 3] {
     [share * w_d.fx_n, share * w_d.fz_n, -share * w_d.ny_nm]
 }
 
-/// Eq. 22 for one leg. `axle_accel_mps2` feeds G_a when `use_base_accel` is set.
+/// Eq. 22 for one leg. `axle_accel_mps2`, when given, feeds G_a (the controller passes
+/// `None`: see the module's doc).
 pub fn leg_torques(
     p: &LegParams,
     q: &LegJoints,

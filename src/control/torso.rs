@@ -89,7 +89,7 @@ pub fn sat(s: f64, boundary_layer: f64) -> f64 {
 
 /// Eq. 19, the adaptive gain, one explicit Euler step of length `dt_s`.
 ///
-/// Departure from the paper: the printed law is garbled (NOTES.md). This is the standard
+/// Departure from the paper: the printed law is garbled (docs/paper-notes.md, Eq. 19). This is the standard
 /// projection: c-hat' = p |s| while c-hat < M; c-hat is held at M once it reaches it (no
 /// growth), and never leaves [0, M].
 pub fn adapt_c_hat(c_hat: f64, s: f64, adapt_rate: f64, c_max: f64, dt_s: f64) -> f64 {

@@ -70,7 +70,7 @@ pub fn mass_matrix(p: &LegParams, q: &LegJoints) -> Mat3 {
     [[m11, m12, 0.0], [m12, m22, 0.0], [0.0, 0.0, 0.0]]
 }
 
-/// Eq. 8's Coriolis and centrifugal vector C(q, q'), as NOTES.md reads it.
+/// Eq. 8's Coriolis and centrifugal vector C(q, q'), as docs/paper-notes.md (Eq. 8) reads it.
 pub fn coriolis(p: &LegParams, q: &LegJoints) -> [f64; 3] {
     let k = p.l1_m * p.l2_m * p.m2_kg * q.th2_rad.sin();
     let (d01, d2) = (q.dth01_radps(), q.dth2_radps);
@@ -107,7 +107,7 @@ pub struct GHat {
     /// G_g: gravity (N m).
     pub gravity: [f64; 3],
     /// G_a: the floating base's forward acceleration a (N m). Printed as "G_a2" for the second
-    /// row: read G_a1 (NOTES.md).
+    /// row: read G_a1 (docs/paper-notes.md, Eq. 10).
     pub base_accel: [f64; 3],
     /// G_theta0'': the wheel's angular acceleration (N m).
     pub wheel_accel: [f64; 3],
@@ -196,7 +196,7 @@ impl ContactForce {
 /// Eq. 11, re-derived: the ground force on the wheel from Newton's law for the whole leg
 /// (wheel, crus, thigh), given the leg's wrench on the torso `hip_force_n` = (IF_x, IF_z).
 ///
-/// Departure from the printed equation (NOTES.md): summing m_i times each link's CoM
+/// Departure from the printed equation (docs/paper-notes.md, Eq. 11): summing m_i times each link's CoM
 /// acceleration (crus CoM at L1/2, thigh CoM at L1 + L2/2), the (theta0' + theta1')^2 term
 /// carries no "/2" in F or N, the theta2'' term in F carries "/2", and the OCR's "26958" in N
 /// is "+ IF_z". The wheel axle is assumed not to accelerate vertically (flat ground).

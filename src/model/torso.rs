@@ -35,7 +35,7 @@ pub fn skew(p: DVec3) -> DMat3 {
 
 /// Eq. 1: the resultant force and moment about the torso's CoM, inertial frame. The
 /// attachment points bP_i are given in the body frame and rotated by `world_from_torso` first
-/// (the paper leaves that rotation implicit: NOTES.md).
+/// (the paper leaves that rotation implicit: docs/paper-notes.md, Eq. 1-7).
 pub fn resultant_wrench(
     p: &TorsoParams,
     world_from_torso: DMat3,

@@ -4,7 +4,7 @@
 //!
 //! Representation, chosen to pass the physics checks in `tests/physics.rs`:
 //! - seven free rigid bodies joined by impulse revolute joints about +y (multibody joints gave
-//!   wrong friction here: TECH_NOTES.md);
+//!   wrong friction here: docs/tech-notes.md, section 3);
 //! - cylinder wheels on a half-space ground (a cylinder on a cuboid drives itself);
 //! - Coulomb friction per contact point; the contact's mu is the wheel collider's friction
 //!   with the `Min` combine rule against a ground of friction 1e3, set every step from the
