@@ -86,12 +86,15 @@ pub fn run(runs: usize) -> BenchResult {
     for run in 0..runs {
         let mut session = Session::new(scenario.clone());
         let start = Instant::now();
+        let mut done = 0u64;
         for _ in 0..steps {
             if session.step_fast().is_err() {
                 break;
             }
+            done += 1;
         }
-        rates.push(steps as f64 / start.elapsed().as_secs_f64());
+        // the steps actually done: a run that stopped early did fewer than planned
+        rates.push(done as f64 / start.elapsed().as_secs_f64());
         if run == 0 {
             // sensor readings for the controller-only timing, taken outside the timed loop
             let mut s = Session::new(scenario.clone());

@@ -225,6 +225,11 @@ impl MetricsBuilder {
         if (r.t_s - 4.5).abs() < 1e-9 {
             m.speed_error_at_4_5_s_mps = Some(ev);
         }
+        if m.steps == 0 {
+            // start from the first sample (0 would hide an error that never changes sign)
+            (m.height_error_min_m, m.height_error_max_m) = (ez, ez);
+            (m.pitch_error_min_rad, m.pitch_error_max_rad) = (ep, ep);
+        }
         m.height_error_min_m = m.height_error_min_m.min(ez);
         m.height_error_max_m = m.height_error_max_m.max(ez);
         m.pitch_error_min_rad = m.pitch_error_min_rad.min(ep);

@@ -2,8 +2,8 @@
 //! physics rate. Shared by the headless runner, the benchmark and the window, so all three
 //! run the same loop.
 //!
-//! A tick: read the sensors, run the controller, command its torques, step the physics,
-//! read the engine's truth. Faults (a NaN, a fall) are returned, never panicked on.
+//! A tick: read the sensors and the engine's truth, run the controller, command its torques,
+//! step the physics, read the contact forces of that step. Faults (a NaN, a fall) are returned, never panicked on.
 
 use crate::control::{Controller, TickTrace};
 use crate::model::RobotModel;
@@ -16,7 +16,8 @@ pub struct TickRecord {
     /// Time at which the controller ran (s); the physics then stepped to `t_s + dt_s`.
     pub t_s: f64,
     pub control: TickTrace,
-    /// The engine's state after the step.
+    /// The engine's state at `t_s`, paired with `control` of the same instant (see
+    /// [`Session::step`]); its contact forces are those of the step that followed.
     pub truth: Truth,
     /// Joint rates the torques worked against (rad/s), for the powers.
     pub joint_rates_radps: [f64; 6],
@@ -97,15 +98,21 @@ impl Session {
         self.sim.step()
     }
 
-    /// One tick, recorded.
+    /// One tick, recorded. The record pairs quantities of one instant: the reference and
+    /// estimate computed at `t_s` with the engine's state read before the step, which is the
+    /// state the sensors measured at `t_s` (read after it, the state would be `dt` ahead of
+    /// its reference and the speed error off by |a_ref| dt). Contact forces are an exception,
+    /// being impulses over a step: they are read after it, the forces that the torques
+    /// commanded at `t_s` produced, which is what Eq. 11 estimates from the commanded wrench.
     pub fn step(&mut self) -> Result<TickRecord, SimFault> {
         let t_s = self.sim.time_s();
         let dt = self.sim.params().dt_s;
         let sensors = self.sim.sensors();
+        let mut truth = self.sim.truth();
         let control = self.controller.tick(t_s, dt, &sensors);
         self.sim.set_torques(control.torques_nm);
         self.sim.step()?;
-        let truth = self.sim.truth();
+        truth.contacts = [self.sim.wheel_contact(0), self.sim.wheel_contact(1)];
         let joint_rates_radps = std::array::from_fn(|k| sensors.encoders[k].rate_radps);
         Ok(TickRecord {
             t_s,

@@ -1,9 +1,13 @@
 //! The paper's two scenarios, run headless, against the paper's figures (Section IV).
 
 use std::path::Path;
+use wlr_studio::control::estimator::SLIP_GATE_MPS;
+use wlr_studio::control::slip::friction_ratio;
 use wlr_studio::headless::{self, Metrics};
 use wlr_studio::scenario::Scenario;
 use wlr_studio::session::TickRecord;
+
+const ICE: &str = "assets/scenarios/paper_ice.toml";
 
 fn run(file: &str, sets: &[&str]) -> (Metrics, Vec<TickRecord>) {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
@@ -12,24 +16,53 @@ fn run(file: &str, sets: &[&str]) -> (Metrics, Vec<TickRecord>) {
     (r.metrics, r.trace)
 }
 
-/// Section IV-A: no fall, and every error inside the paper's own figures.
+/// Scenario A's bounds, the paper's own (Section IV-A, Fig. 7-9): speed error at most
+/// 2.656 % of 5 m/s, height error in [-2.573, +4.84] mm, pitch error in [-0.0184, +0.0169] rad.
+const PAPER_SPEED_PCT: f64 = 2.656;
+const PAPER_HEIGHT_M: (f64, f64) = (-2.573e-3, 4.84e-3);
+const PAPER_PITCH_RAD: (f64, f64) = (-0.0184, 0.0169);
+
+/// Section IV-A with the moment feedforward (beyond the paper): no fall, and every error
+/// inside the paper's own bounds.
 #[test]
 fn paper_velocity_beats_the_papers_errors() {
-    let (m, _) = run("assets/scenarios/paper_velocity.toml", &[]);
+    let (m, _) = run(
+        "assets/scenarios/paper_velocity.toml",
+        &["gains.moment_feedforward=true"],
+    );
     assert!(!m.fell, "{:?}", m.fault);
     assert!(
-        m.speed_error_max_pct <= 2.656,
+        m.speed_error_max_pct <= PAPER_SPEED_PCT,
         "speed error {} %",
         m.speed_error_max_pct
     );
     assert!(
-        m.height_error_min_m >= -4.84e-3 && m.height_error_max_m <= 4.84e-3,
+        m.height_error_min_m >= PAPER_HEIGHT_M.0 && m.height_error_max_m <= PAPER_HEIGHT_M.1,
         "height {m:?}"
     );
     assert!(
-        m.pitch_error_min_rad >= -0.0184 && m.pitch_error_max_rad <= 0.0184,
+        m.pitch_error_min_rad >= PAPER_PITCH_RAD.0 && m.pitch_error_max_rad <= PAPER_PITCH_RAD.1,
         "pitch {m:?}"
     );
+}
+
+/// Section IV-A with the paper's controller (the shipped gains): no fall, the paper's speed
+/// and height bounds and its pitch minimum. Its pitch maximum, +0.0181 rad, is above the
+/// paper's +0.0169 (README); the moment feedforward meets it (the test above).
+#[test]
+fn paper_velocity_with_the_papers_controller() {
+    let (m, _) = run("assets/scenarios/paper_velocity.toml", &[]);
+    assert!(!m.fell, "{:?}", m.fault);
+    assert!(
+        m.speed_error_max_pct <= PAPER_SPEED_PCT,
+        "speed error {} %",
+        m.speed_error_max_pct
+    );
+    assert!(
+        m.height_error_min_m >= PAPER_HEIGHT_M.0 && m.height_error_max_m <= PAPER_HEIGHT_M.1,
+        "height {m:?}"
+    );
+    assert!(m.pitch_error_min_rad >= PAPER_PITCH_RAD.0, "pitch {m:?}");
     // the paper's knee torque, about 45 N m standing (ours: the 1.14 m stance)
     assert!(
         (m.knee_torque_mean_first_0_2_s_nm.abs() - 45.0).abs() < 4.0,
@@ -44,7 +77,7 @@ fn paper_velocity_beats_the_papers_errors() {
 /// over T_para, no wheel slips, and the robot reaches and holds 3 m/s.
 #[test]
 fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
-    let (m, trace) = run("assets/scenarios/paper_ice.toml", &[]);
+    let (m, trace) = run(ICE, &[]);
     assert!(!m.fell, "{:?}", m.fault);
     let fired = *m.replan_times_s.first().expect("the predictor fired");
     let decel = *m.decel_start_times_s.first().expect("a deceleration phase");
@@ -73,17 +106,39 @@ fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
         (a_mid - a0 / 2.0).abs() < 0.01 * a0.abs().max(1e-3) + 1e-3,
         "a0 {a0} mid {a_mid}"
     );
-    // The engine's friction never exceeds mu (rapier caps it exactly; 1e-4 for f32 rounding).
+    // The engine's |F|/N cannot exceed mu (Coulomb friction caps it); what shows the cone
+    // kept is that the wheels roll: slip below the estimator's own definition of a slipping
+    // wheel (SLIP_GATE_MPS; `gains.c0=0` slips at 0.11-0.13 m/s, no predictor at 120 m/s).
     assert!(
-        m.friction_ratio_max <= 0.15 + 1e-4,
-        "F/N {}",
-        m.friction_ratio_max
-    );
-    assert!(
-        m.slip_speed_max_mps <= 0.05,
+        m.slip_speed_max_mps <= SLIP_GATE_MPS,
         "slip {}",
         m.slip_speed_max_mps
     );
+    // The predictor sees the friction the engine applies: its F/N (Eq. 11 on the commanded
+    // wrench) within eps of the engine's at every tick in contact, so that the engine's ratio
+    // cannot reach mu before the predictor's reaches mu - eps. And Eq. 11's F itself within
+    // eps N of the engine's: its error alone does not use up that margin.
+    let eps = Scenario::load(Path::new(ICE), &[])
+        .unwrap()
+        .controller
+        .slip
+        .eps;
+    for r in &trace {
+        for w in 0..2 {
+            let (e, t) = (&r.control.contact_est[w], &r.truth.contacts[w]);
+            if t.in_contact && t.normal_n > headless::CONTACT_MIN_N {
+                let engine = t.friction_n.abs() / t.normal_n;
+                let d = (friction_ratio(e) - engine).abs();
+                assert!(d < eps, "t = {} s, wheel {w}: F/N off by {d}", r.t_s);
+                let df = (e.friction_n - t.friction_n).abs();
+                assert!(
+                    df < eps * t.normal_n,
+                    "t = {} s, wheel {w}: F off by {df} N",
+                    r.t_s
+                );
+            }
+        }
+    }
     let reached = m.target_reached_s.expect("reaches and holds 3 m/s");
     assert!(reached < 6.0, "reached at {reached}");
     let last = trace.last().unwrap();
@@ -93,7 +148,7 @@ fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
 /// The predictor's value: the same ice run without it spins the wheels out (or falls).
 #[test]
 fn paper_ice_without_the_predictor_slips() {
-    let (m, _) = run("assets/scenarios/paper_ice.toml", &["slip.enabled=false"]);
+    let (m, _) = run(ICE, &["slip.enabled=false"]);
     assert!(m.replan_times_s.is_empty());
     assert!(
         m.slip_speed_max_mps > 0.2 || m.fell,
@@ -103,23 +158,26 @@ fn paper_ice_without_the_predictor_slips() {
     );
 }
 
-/// Eq. 11's normal force against the engine's: within 2 % of the robot's weight standing,
-/// within 5 % during the 2.5 m/s^2 phases of scenario A.
+/// Eq. 11's normal and friction forces against the engine's: within 2 % of the robot's
+/// weight standing, within 5 % during the 3 m/s^2 phases of scenario A. F and N come from
+/// the same Newton's law for the leg with the same inputs (one-tick-old joint accelerations,
+/// thin-rod links), so they share the tolerance.
 #[test]
 fn contact_force_estimate_agrees_with_the_engine() {
-    let (_, trace) = run("assets/scenarios/paper_velocity.toml", &[]);
     let weight = 48.0 * 9.81;
-    let worst = |lo: f64, hi: f64| {
-        trace
-            .iter()
-            .filter(|r| r.t_s >= lo && r.t_s <= hi)
-            .flat_map(|r| {
-                (0..2).map(move |w| {
-                    (r.control.contact_est[w].normal_n - r.truth.contacts[w].normal_n).abs()
-                })
-            })
-            .fold(0.0f64, f64::max)
+    // the largest |estimate - engine| of N and of F over the ticks of `trace` in [lo, hi]
+    let worst = |trace: &[TickRecord], lo: f64, hi: f64| {
+        let mut nf = (0.0f64, 0.0f64);
+        for r in trace.iter().filter(|r| r.t_s >= lo && r.t_s <= hi) {
+            for w in 0..2 {
+                let (e, t) = (&r.control.contact_est[w], &r.truth.contacts[w]);
+                nf.0 = nf.0.max((e.normal_n - t.normal_n).abs());
+                nf.1 = nf.1.max((e.friction_n - t.friction_n).abs());
+            }
+        }
+        nf
     };
+    let (_, trace) = run("assets/scenarios/paper_velocity.toml", &[]);
     let (standing, still) = run(
         "assets/scenarios/paper_velocity.toml",
         &[
@@ -127,25 +185,25 @@ fn contact_force_estimate_agrees_with_the_engine() {
             "duration_s=1.0",
         ],
     );
-    let still_worst = still
-        .iter()
-        .flat_map(|r| {
-            (0..2).map(move |w| {
-                (r.control.contact_est[w].normal_n - r.truth.contacts[w].normal_n).abs()
-            })
-        })
-        .fold(0.0f64, f64::max);
     assert!(!standing.fell);
-    assert!(still_worst < 0.02 * weight, "standing: {still_worst} N");
-    let accel = worst(1.3, 1.7).max(worst(4.3, 4.7));
-    assert!(accel < 0.05 * weight, "accelerating: {accel} N");
+    let (n, f) = worst(&still, 0.0, 1.0);
+    assert!(
+        n < 0.02 * weight && f < 0.02 * weight,
+        "standing: N {n} N, F {f} N"
+    );
+    let (a, b) = (worst(&trace, 1.3, 1.7), worst(&trace, 4.3, 4.7));
+    let (n, f) = (a.0.max(b.0), a.1.max(b.1));
+    assert!(
+        n < 0.05 * weight && f < 0.05 * weight,
+        "accelerating: N {n} N, F {f} N"
+    );
 }
 
 /// Same input, same output: two runs give byte-identical traces.
 #[test]
 fn same_scenario_gives_byte_identical_trace() {
-    let (_, a) = run("assets/scenarios/paper_ice.toml", &["duration_s=2.0"]);
-    let (_, b) = run("assets/scenarios/paper_ice.toml", &["duration_s=2.0"]);
+    let (_, a) = run(ICE, &["duration_s=2.0"]);
+    let (_, b) = run(ICE, &["duration_s=2.0"]);
     assert!(headless::trace_csv(&a) == headless::trace_csv(&b));
 }
 
@@ -160,5 +218,29 @@ fn a_minute_of_standing_does_not_drift_into_a_fall() {
         m.height_error_min_m > -0.005,
         "the torso sank by {} m",
         -m.height_error_min_m
+    );
+}
+
+/// The height and pitch extremes are the trace's, from its first sample: in the first
+/// 0.5 s on ice both errors stay below zero, where extremes started from 0 reported a
+/// maximum of 0.
+#[test]
+fn error_extremes_start_from_the_first_sample() {
+    let (m, trace) = run(ICE, &["duration_s=0.5"]);
+    let ez = |r: &TickRecord| r.truth.torso_com_m.z - r.control.reference.height_m;
+    let ep = |r: &TickRecord| r.truth.pitch_rad;
+    let lo = |f: &dyn Fn(&TickRecord) -> f64| trace.iter().map(f).fold(f64::INFINITY, f64::min);
+    let hi = |f: &dyn Fn(&TickRecord) -> f64| trace.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+    assert!(
+        hi(&ez) < 0.0 && hi(&ep) < 0.0,
+        "the errors change sign: no test"
+    );
+    assert_eq!(
+        (m.height_error_min_m, m.height_error_max_m),
+        (lo(&ez), hi(&ez))
+    );
+    assert_eq!(
+        (m.pitch_error_min_rad, m.pitch_error_max_rad),
+        (lo(&ep), hi(&ep))
     );
 }
