@@ -111,13 +111,13 @@ fn speed_estimate_ignores_spinning_wheels() {
     // which is the engine's speed change), so the prediction is within SPEED_TOL_MPS of the
     // truth, and odometry further than the gate plus that from the truth must be rejected.
     for r in &t {
-        for i in 0..2 {
-            if odometry_err(r, i) > SLIP_GATE_MPS + SPEED_TOL_MPS {
+        for (i, leg) in r.control.estimate.legs.iter().enumerate() {
+            let off_mps = odometry_err(r, i);
+            if off_mps > SLIP_GATE_MPS + SPEED_TOL_MPS {
                 assert!(
-                    r.control.estimate.legs[i].odometry_slipping,
-                    "t = {} s: leg {i}'s odometry, {} m/s off, not rejected",
-                    r.t_s,
-                    odometry_err(r, i)
+                    leg.odometry_slipping,
+                    "t = {} s: leg {i}'s odometry, {off_mps} m/s off, not rejected",
+                    r.t_s
                 );
             }
         }
