@@ -88,11 +88,10 @@ impl MetricsBuilder {
                 speed_error_max_pct: 0.0,
                 speed_error_at_1_5_s_mps: None,
                 speed_error_at_4_5_s_mps: None,
-                // the extremes start from the first sample (infinities until then)
-                height_error_min_m: f64::INFINITY,
-                height_error_max_m: f64::NEG_INFINITY,
-                pitch_error_min_rad: f64::INFINITY,
-                pitch_error_max_rad: f64::NEG_INFINITY,
+                height_error_min_m: 0.0,
+                height_error_max_m: 0.0,
+                pitch_error_min_rad: 0.0,
+                pitch_error_max_rad: 0.0,
                 friction_ratio_max: 0.0,
                 friction_ratio_est_max: 0.0,
                 slip_speed_max_mps: 0.0,
@@ -130,6 +129,11 @@ impl MetricsBuilder {
         }
         if (r.t_s - 4.5).abs() < 1e-9 {
             m.speed_error_at_4_5_s_mps = Some(ev);
+        }
+        if m.steps == 0 {
+            // start from the first sample (0 would hide an error that never changes sign)
+            (m.height_error_min_m, m.height_error_max_m) = (ez, ez);
+            (m.pitch_error_min_rad, m.pitch_error_max_rad) = (ep, ep);
         }
         m.height_error_min_m = m.height_error_min_m.min(ez);
         m.height_error_max_m = m.height_error_max_m.max(ez);
@@ -197,12 +201,6 @@ impl MetricsBuilder {
 
     pub fn finish(mut self, wall_s: f64) -> Metrics {
         let m = &mut self.m;
-        if m.steps == 0 {
-            m.height_error_min_m = 0.0;
-            m.height_error_max_m = 0.0;
-            m.pitch_error_min_rad = 0.0;
-            m.pitch_error_max_rad = 0.0;
-        }
         m.speed_error_max_pct = if self.peak_ref_speed > 0.0 {
             100.0 * m.speed_error_max_abs_mps / self.peak_ref_speed
         } else {
@@ -380,8 +378,8 @@ pub fn scene_of(session: &Session, rec: &TickRecord) -> crate::scene::Scene {
 /// A rendered frame: its simulation time and PNG bytes.
 pub type Frame = (f64, Vec<u8>);
 
-/// Runs `scenario` and renders a frame at each of `plan.times_s` (the state after the tick at
-/// that time). Returns the run and the frames as (time, PNG bytes).
+/// Runs `scenario` and renders a frame at each of `plan.times_s` (the robot's state at that
+/// time, which the tick at that time measured). Returns the run and the frames as (time, PNG bytes).
 pub fn simulate_with_screenshots(
     scenario: Scenario,
     plan: &ScreenshotPlan,
