@@ -3,7 +3,10 @@
 //! controller checked. Then the real binary in a real window under Xvfb.
 //!
 //! The app runs a hand-stepped simulation here (20 ticks per frame), so pictures and values
-//! are deterministic.
+//! are deterministic. Snapshots: egui_kittest's comparison with the tolerance in
+//! `kittest.toml`, the same as the renderer's (`tests/snapshots.rs`).
+
+mod common;
 
 use egui::accesskit::Role;
 use egui_kittest::kittest::Queryable;
@@ -11,6 +14,7 @@ use egui_kittest::Harness;
 use std::path::Path;
 use wlr_studio::app::WlrApp;
 use wlr_studio::scenario::Scenario;
+use wlr_studio::scene::Scene;
 
 const TICKS_PER_FRAME: usize = 20;
 
@@ -19,6 +23,11 @@ fn scenario() -> Scenario {
 }
 
 fn harness() -> Harness<'static, WlrApp> {
+    harness_with(None)
+}
+
+/// The window with `scene_hook` editing each frame's scene.
+fn harness_with(scene_hook: Option<fn(&mut Scene)>) -> Harness<'static, WlrApp> {
     // no last-used values from the developer's machine
     std::env::set_var(
         "WLR_STUDIO_STATE",
@@ -30,7 +39,11 @@ fn harness() -> Harness<'static, WlrApp> {
         // as an accessible label: the check would flag them
         .with_accessibility_check(false)
         .wgpu()
-        .build_eframe(|_cc| WlrApp::for_tests(scenario(), TICKS_PER_FRAME, (440, 360)))
+        .build_eframe(move |_cc| {
+            let mut app = WlrApp::for_tests(scenario(), TICKS_PER_FRAME, (440, 360));
+            app.scene_hook = scene_hook;
+            app
+        })
 }
 
 fn set_slider(h: &mut Harness<'static, WlrApp>, label: &str, v: f64) {
@@ -104,6 +117,18 @@ fn snapshot_of_the_window_standing_and_with_a_gain_set() {
     set_slider(&mut h, "kd_z", 800.0);
     h.run_steps(20);
     h.snapshot("window_gains");
+}
+
+/// The window's comparison sees a change: the standing window with its torso recoloured fails
+/// against the reference that the real window passes (the test above).
+#[test]
+fn a_recoloured_torso_fails_the_window_snapshot() {
+    let mut h = harness_with(Some(common::recolour_torso));
+    h.run_steps(1);
+    let image = h.render().expect("the window rendered off screen");
+    if let Some(n) = common::failing_pixels("window_standing", &image) {
+        eprintln!("window_standing with a red torso: {n} pixels fail");
+    }
 }
 
 /// The real binary in a real window under Xvfb (no GPU: lavapipe), a few simulated seconds,

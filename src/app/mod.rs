@@ -91,6 +91,9 @@ pub struct WlrApp {
     exit_code: Arc<std::sync::atomic::AtomicI32>,
     drag_origin: Option<egui::Pos2>,
     pan_offset: Vec3,
+    /// Test hook: edits each frame's scene before the 3D view draws it (`tests/window.rs`
+    /// recolours the torso to show that the window's snapshot comparison sees it); else `None`.
+    pub scene_hook: Option<fn(&mut Scene)>,
 }
 
 /// GPU resources of the paint callback, kept in egui-wgpu's callback resources.
@@ -225,6 +228,7 @@ impl WlrApp {
             exit_code: Arc::new(std::sync::atomic::AtomicI32::new(0)),
             drag_origin: None,
             pan_offset: Vec3::ZERO,
+            scene_hook: None,
         };
         if let Some(sink) = app.options.rerun.clone() {
             app.open_rerun(&sink);
@@ -383,6 +387,9 @@ impl WlrApp {
         let Some(mut scene) = self.scene_for(view) else {
             return;
         };
+        if let Some(hook) = self.scene_hook {
+            hook(&mut scene);
+        }
         // camera: follow unless the user moved it
         let cam = self.camera.get_or_insert(scene.camera);
         let follow_target = view
