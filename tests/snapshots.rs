@@ -18,14 +18,14 @@ use wlr_studio::scene::Scene;
 const W: u32 = 640;
 const H: u32 = 360;
 
-fn image(rgba: Vec<u8>) -> image::RgbaImage {
+fn rgba_image(rgba: Vec<u8>) -> image::RgbaImage {
     image::RgbaImage::from_raw(W, H, rgba).expect("a W x H RGBA picture")
 }
 
 /// Checks `rgba` against `tests/snapshots/NAME.png`.
 #[track_caller]
 fn check(name: &str, rgba: Vec<u8>) {
-    egui_kittest::image_snapshot(&image(rgba), name);
+    egui_kittest::image_snapshot(&rgba_image(rgba), name);
 }
 
 /// Runs `file` and returns the scenes at `times` (the state after the tick at each time).
@@ -83,7 +83,7 @@ fn a_recoloured_torso_fails_the_comparison() {
     let mut red = scene.clone();
     common::recolour_torso(&mut red);
     let mut r = renderer();
-    if let Some(n) = common::failing_pixels("standing_t0", &image(r.render(&red).unwrap())) {
+    if let Some(n) = common::failing_pixels("standing_t0", &rgba_image(r.render(&red).unwrap())) {
         eprintln!("standing_t0 with a red torso: {n} pixels fail");
     }
     // and the same scene twice gives the same bytes
