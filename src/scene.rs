@@ -308,7 +308,7 @@ pub fn build(
             let world = pose_matrix(pos.as_vec3(), rot.as_quat());
             let (p, local) = link_local(link);
             solids.push(solid(p, world * local, color));
-            if j == 2 {
+            if part == LegLink::Wheel {
                 // spokes: two crossed bars just outside each face, turning with the wheel
                 let r = leg.wheel_radius_m() as f32;
                 let half_w = match link.shape {

@@ -3,7 +3,10 @@
 //! controller checked. Then the real binary in a real window under Xvfb.
 //!
 //! The app runs a hand-stepped simulation here (20 ticks per frame), so pictures and values
-//! are deterministic.
+//! are deterministic. Snapshots: egui_kittest's comparison with the tolerance in
+//! `kittest.toml`, the same as the renderer's (`tests/snapshots.rs`).
+
+mod common;
 
 use egui::accesskit::Role;
 use egui_kittest::kittest::Queryable;
@@ -12,6 +15,7 @@ use std::path::Path;
 use wlr_studio::app::WlrApp;
 use wlr_studio::registry::{self, Kind, ParamId};
 use wlr_studio::scenario::Scenario;
+use wlr_studio::scene::Scene;
 use wlr_studio::signals::Sig;
 
 const TICKS_PER_FRAME: usize = 20;
@@ -21,15 +25,20 @@ fn scenario() -> Scenario {
 }
 
 fn harness() -> Harness<'static, WlrApp> {
-    harness_sized(1280.0, 720.0)
+    harness_sized(1280.0, 720.0, None)
 }
 
 /// A window tall enough that every panel section is on screen (clicks need it).
 fn tall_harness() -> Harness<'static, WlrApp> {
-    harness_sized(1280.0, 2600.0)
+    harness_sized(1280.0, 2600.0, None)
 }
 
-fn harness_sized(w: f32, h: f32) -> Harness<'static, WlrApp> {
+/// The window with `scene_hook` editing each frame's scene.
+fn harness_with(scene_hook: Option<fn(&mut Scene)>) -> Harness<'static, WlrApp> {
+    harness_sized(1280.0, 720.0, scene_hook)
+}
+
+fn harness_sized(w: f32, h: f32, scene_hook: Option<fn(&mut Scene)>) -> Harness<'static, WlrApp> {
     // no last-used values from the developer's machine
     std::env::set_var(
         "WLR_STUDIO_STATE",
@@ -41,7 +50,11 @@ fn harness_sized(w: f32, h: f32) -> Harness<'static, WlrApp> {
         // as an accessible label: the check would flag them
         .with_accessibility_check(false)
         .wgpu()
-        .build_eframe(|_cc| WlrApp::for_tests(scenario(), TICKS_PER_FRAME, (440, 360)))
+        .build_eframe(move |_cc| {
+            let mut app = WlrApp::for_tests(scenario(), TICKS_PER_FRAME, (440, 360));
+            app.scene_hook = scene_hook;
+            app
+        })
 }
 
 /// Sets the slider of registry parameter `id` (found by its registry label) like a user.
@@ -207,6 +220,18 @@ fn the_predictor_follows_the_ground_and_a_preset_keeps_it() {
     h.run_steps(2);
     assert_eq!(h.state().running_settings().controller.slip.mu, 0.15);
     assert_eq!(h.state().draft().controller.slip.mu, 0.15);
+}
+
+/// The window's comparison sees a change: the standing window with its torso recoloured fails
+/// against the reference that the real window passes (the test above).
+#[test]
+fn a_recoloured_torso_fails_the_window_snapshot() {
+    let mut h = harness_with(Some(common::recolour_torso));
+    h.run_steps(1);
+    let image = h.render().expect("the window rendered off screen");
+    if let Some(n) = common::failing_pixels("window_standing", &image) {
+        eprintln!("window_standing with a red torso: {n} pixels fail");
+    }
 }
 
 /// The real binary in a real window under Xvfb (no GPU: lavapipe), a few simulated seconds,

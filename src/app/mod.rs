@@ -113,6 +113,9 @@ pub struct WlrApp {
     exit_code: Arc<std::sync::atomic::AtomicI32>,
     drag_origin: Option<egui::Pos2>,
     pan_offset: Vec3,
+    /// Test hook: edits each frame's scene before the 3D view draws it (`tests/window.rs`
+    /// recolours the torso to show that the window's snapshot comparison sees it); else `None`.
+    pub scene_hook: Option<fn(&mut Scene)>,
 }
 
 /// GPU resources of the paint callback, kept in egui-wgpu's callback resources.
@@ -252,6 +255,7 @@ impl WlrApp {
             exit_code: Arc::new(std::sync::atomic::AtomicI32::new(0)),
             drag_origin: None,
             pan_offset: Vec3::ZERO,
+            scene_hook: None,
         };
         if let Some(sink) = app.options.rerun.clone() {
             app.open_rerun(&sink, 1);
@@ -431,6 +435,9 @@ impl WlrApp {
         let rect = ui.available_rect_before_wrap();
         let resp = ui.allocate_rect(rect, egui::Sense::click_and_drag());
         let mut scene = self.scene_for(view);
+        if let Some(hook) = self.scene_hook {
+            hook(&mut scene);
+        }
         // camera: follow unless the user moved it
         let cam = self.camera.get_or_insert(scene.camera);
         let follow_target = scene::follow_target(&view.truth);
