@@ -93,10 +93,10 @@ pub struct Snapshot {
 }
 
 /// What the thread sends the plots, in order.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Feed {
     /// A plot sample, [`PLOT_RATE_HZ`] per simulated second.
-    Sample(Sample),
+    Sample(Box<Sample>),
     /// The predictor fired (a replanning event) at this time.
     Replan(f64),
     /// The run restarted: clear the history.
@@ -272,7 +272,7 @@ impl Runner {
                 }
                 let every = (1.0 / (PLOT_RATE_HZ * self.session.sim.params().dt_s)).round();
                 if self.ticks.is_multiple_of((every as u64).max(1)) {
-                    let _ = self.feed.send(Feed::Sample(Sample::of(&rec)));
+                    let _ = self.feed.send(Feed::Sample(Box::new(Sample::of(&rec))));
                 }
                 self.ticks += 1;
                 if let Some(t) = &mut self.telemetry {

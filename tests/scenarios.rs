@@ -2,7 +2,7 @@
 
 use std::path::Path;
 use wlr_studio::control::estimator::SLIP_GATE_MPS;
-use wlr_studio::control::slip::friction_ratio;
+use wlr_studio::control::trajectory::Phase;
 use wlr_studio::headless::{self, Metrics};
 use wlr_studio::scenario::Scenario;
 use wlr_studio::session::TickRecord;
@@ -83,18 +83,10 @@ fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
     let decel = *m.decel_start_times_s.first().expect("a deceleration phase");
     assert!(decel > fired);
     // phases in order: nominal (0) before the firing, max-acceleration (1), deceleration (2)
-    let phase_at = |t: f64| {
-        trace
-            .iter()
-            .find(|r| r.t_s >= t)
-            .unwrap()
-            .control
-            .phase
-            .code()
-    };
-    assert_eq!(phase_at(fired - 0.01), 0);
-    assert_eq!(phase_at(0.5 * (fired + decel)), 1);
-    assert_eq!(phase_at(decel + 0.5), 2);
+    let phase_at = |t: f64| trace.iter().find(|r| r.t_s >= t).unwrap().control.phase;
+    assert_eq!(phase_at(fired - 0.01), Phase::Nominal);
+    assert_eq!(phase_at(0.5 * (fired + decel)), Phase::MaxAccel);
+    assert_eq!(phase_at(decel + 0.5), Phase::Decel);
     // Eq. 29: the reference's acceleration falls linearly to zero over T_para = 1.8 s
     let a0 = trace
         .iter()
@@ -128,15 +120,15 @@ fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
     // eps N of the engine's: its error alone does not use up that margin.
     let eps = Scenario::load(Path::new(ICE), &[])
         .unwrap()
+        .settings
         .controller
         .slip
         .eps;
     for r in &trace {
         for w in 0..2 {
-            let (e, t) = (&r.control.contact_est[w], &r.truth.contacts[w]);
-            if t.in_contact && t.normal_n > headless::CONTACT_MIN_N {
-                let engine = t.friction_n.abs() / t.normal_n;
-                let d = (friction_ratio(e) - engine).abs();
+            let (e, t) = (&r.control.contact_est[w], &r.truth.contacts[w].force());
+            if let (Some(engine), Some(demanded)) = (t.friction_ratio(), e.friction_ratio()) {
+                let d = (demanded - engine).abs();
                 assert!(d < eps, "t = {} s, wheel {w}: F/N off by {d}", r.t_s);
                 let df = (e.friction_n - t.friction_n).abs();
                 assert!(

@@ -25,7 +25,7 @@ impl History {
     pub fn extend(&mut self, feed: impl IntoIterator<Item = Feed>) {
         for f in feed {
             match f {
-                Feed::Sample(s) => self.samples.push_back(s),
+                Feed::Sample(s) => self.samples.push_back(*s),
                 Feed::Replan(t) => self.replans.push_back(t),
                 Feed::Reset => {
                     self.samples.clear();
