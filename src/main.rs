@@ -62,6 +62,10 @@ struct RunArgs {
     /// (0.3, false, '[{to_mps=3.0,over_s=2.0}]'), e.g. --set ground.mu=0.3
     #[arg(long = "set", value_name = "KEY=VALUE", verbatim_doc_comment)]
     sets: Vec<String>,
+    /// Apply a gain preset (its [gains] and [slip] tables) over the scenario's values;
+    /// --set still wins.
+    #[arg(long, value_name = "FILE.toml")]
+    preset: Option<PathBuf>,
     /// Output folder [default: out/<scenario name>].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -128,6 +132,8 @@ struct WindowOptions {
 enum BadInput {
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
+    #[error(transparent)]
+    Preset(#[from] wlr_studio::presets::PresetError),
     #[error("{0}")]
     Value(String),
 }
@@ -195,7 +201,15 @@ fn screenshot_times(arg: &str) -> Result<String, String> {
 }
 
 fn cmd_run(a: RunArgs) -> anyhow::Result<ExitCode> {
-    let scenario = Scenario::load(&a.scenario, &a.sets).map_err(BadInput::from)?;
+    // a preset is a list of registry values: applied as `--set`s before the user's own
+    let mut sets = match &a.preset {
+        Some(p) => wlr_studio::presets::Preset::load(p)
+            .map_err(BadInput::from)?
+            .to_sets(),
+        None => Vec::new(),
+    };
+    sets.extend(a.sets.iter().cloned());
+    let scenario = Scenario::load(&a.scenario, &sets).map_err(BadInput::from)?;
     let plan = match &a.screenshot_at {
         Some(times) => Some(headless::ScreenshotPlan {
             times_s: headless::parse_times(times, scenario.settings.duration_s)

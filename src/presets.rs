@@ -56,6 +56,14 @@ impl Preset {
         Ok(changed)
     }
 
+    /// The preset as `--set` arguments (`gains.lambda=75.0`), for a scenario file.
+    pub fn to_sets(&self) -> Vec<String> {
+        self.values
+            .iter()
+            .map(|(id, v)| format!("{}={}", id.param().id, id.param().to_toml(*v)))
+            .collect()
+    }
+
     pub fn to_toml(&self) -> String {
         let mut root = toml::Table::new();
         for (id, v) in &self.values {
@@ -234,6 +242,23 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("gains.c0"), "{e}");
+    }
+
+    /// As `--set`s over a scenario, a preset gives the scenario the preset's values.
+    #[test]
+    fn a_preset_as_sets_reaches_a_scenario() {
+        let mut s = settings();
+        registry::set(&mut s, registry::id("gains.kp_z"), 5000.0).unwrap();
+        registry::set(&mut s, registry::id("slip.enabled"), 0.0).unwrap();
+        let sets = Preset::of(&s).to_sets();
+        let text = "name = \"x\"\nduration_s = 1.0\n[ground]\nmu = 0.15\n[reference]\nheight_m = 1.14\nsegments = [{to_mps = 1.0, over_s = 1.0}]\n";
+        let sc = crate::scenario::Scenario::from_str(text, Path::new("s.toml"), &sets).unwrap();
+        assert_eq!(sc.settings.controller.gains.kp_z, 5000.0);
+        assert!(!sc.settings.controller.slip.enabled);
+        assert_eq!(
+            sc.settings.controller.slip.mu, 0.15,
+            "the scenario's ground stays"
+        );
     }
 
     /// `assets/presets/paper.toml` holds the registry's defaults.

@@ -501,3 +501,33 @@ fn no_adapter_fails_cleanly() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.exists());
 }
+
+/// `--preset FILE` applies a preset's values over the scenario's (`--set` still wins); a
+/// missing or bad preset is bad input.
+#[test]
+fn a_preset_applies_and_a_bad_one_is_refused() {
+    let dir = tmp("preset");
+    let preset = dir.join("p.toml");
+    std::fs::write(&preset, "[gains]\nlambda = 60.0\nkp_z = 5000.0\n").unwrap();
+    let p = preset.to_str().unwrap();
+    let (code, err, out) = run_text(
+        "preset-ok",
+        GOOD,
+        &["--preset", p, "--set", "gains.kp_z=4500"],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(out.join("metrics.json").exists());
+    assert_refused(
+        "preset-missing",
+        GOOD,
+        &["--preset", "no/such/preset.toml"],
+        &["cannot read preset", "no/such/preset.toml"],
+    );
+    std::fs::write(&preset, "[slip]\nmu = 0.3\n").unwrap();
+    assert_refused(
+        "preset-bad",
+        GOOD,
+        &["--preset", p],
+        &["slip.mu", "not a preset value"],
+    );
+}
