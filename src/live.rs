@@ -158,7 +158,7 @@ impl Runner {
         cfg.slip = s.controller.slip;
         cfg.reference.height_m = s.controller.reference.height_m;
         cfg.reference.leg_reach_m = s.controller.reference.leg_reach_m;
-        if changed.contains(&registry::id("ground.mu")) {
+        if changed.contains(&registry::ids::GROUND_MU) {
             self.session.sim.set_ground(s.ground.clone());
         }
     }

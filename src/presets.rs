@@ -47,7 +47,7 @@ impl Preset {
         let mut changed = Vec::new();
         // M before c0, so a preset may raise both
         let mut values = self.values.clone();
-        values.sort_by_key(|(id, _)| *id != registry::id("gains.c_max"));
+        values.sort_by_key(|(id, _)| *id != registry::ids::C_MAX);
         for (id, v) in values {
             if s.get(id) != v {
                 changed.extend(registry::set(s, id, v)?);

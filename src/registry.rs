@@ -510,10 +510,42 @@ pub fn lookup(id: &str) -> Option<ParamId> {
         .map(|i| ParamId(i as u16))
 }
 
-/// The parameter with id `id`, for ids written in the code (tests, the UI's layout); panics on
-/// a typo, which the registry's tests catch.
-pub fn id(id: &str) -> ParamId {
-    lookup(id).unwrap_or_else(|| panic!("`{id}` is a registry id"))
+const fn str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+/// The parameter with id `id`, for ids written in the code. In a `const` (as [`ids`]) a typo
+/// fails the build; elsewhere it panics, which the tests catch.
+pub const fn id(id: &str) -> ParamId {
+    let mut i = 0;
+    while i < PARAMS.len() {
+        if str_eq(PARAMS[i].id, id) {
+            return ParamId(i as u16);
+        }
+        i += 1;
+    }
+    panic!("not a registry id")
+}
+
+/// The parameters that code names (the rules, the live simulation), checked when compiled.
+pub mod ids {
+    use super::{id, ParamId};
+    pub const GROUND_MU: ParamId = id("ground.mu");
+    pub const SLIP_MU: ParamId = id("slip.mu");
+    pub const SLIP_EPS: ParamId = id("slip.eps");
+    pub const C_MAX: ParamId = id("gains.c_max");
+    pub const C0: ParamId = id("gains.c0");
 }
 
 /// A value of the wrong type, or a key the registry does not know.
@@ -647,14 +679,10 @@ pub fn validate(s: &Settings) -> Result<(), RangeError> {
 /// - changing the predictor's mu keeps eps's share of it (so eps < mu holds);
 /// - lowering M below c0 lowers c0 with it.
 pub fn set(s: &mut Settings, id: ParamId, v: f64) -> Result<Vec<ParamId>, RangeError> {
+    use ids::{C0, C_MAX, GROUND_MU, SLIP_EPS, SLIP_MU};
     let p = id.param();
     let mut changed = vec![id];
-    let ground_mu = self::id("ground.mu");
-    let slip_mu = self::id("slip.mu");
-    let eps = self::id("slip.eps");
-    let c_max = self::id("gains.c_max");
-    let c0 = self::id("gains.c0");
-    if id == eps || id == c0 {
+    if id == SLIP_EPS || id == C0 {
         p.check(s, v)?;
     } else {
         p.range.check(p.id, v)?;
@@ -670,17 +698,21 @@ pub fn set(s: &mut Settings, id: ParamId, v: f64) -> Result<Vec<ParamId>, RangeE
             changed.push(target);
         }
     };
-    if id == ground_mu && before.get(slip_mu) == before.get(ground_mu) {
-        follow(s, slip_mu, v);
+    if id == GROUND_MU && before.get(SLIP_MU) == before.get(GROUND_MU) {
+        follow(s, SLIP_MU, v);
     }
-    if before.get(slip_mu) != s.get(slip_mu) {
-        let share = before.get(eps) / before.get(slip_mu);
-        let mu = s.get(slip_mu);
-        follow(s, eps, (share * mu).min(eps.param().allowed(s).clamp(mu)));
+    if before.get(SLIP_MU) != s.get(SLIP_MU) {
+        let share = before.get(SLIP_EPS) / before.get(SLIP_MU);
+        let mu = s.get(SLIP_MU);
+        follow(
+            s,
+            SLIP_EPS,
+            (share * mu).min(SLIP_EPS.param().allowed(s).clamp(mu)),
+        );
     }
-    if s.get(c0) > s.get(c_max) {
-        let m = s.get(c_max);
-        follow(s, c0, m);
+    if s.get(C0) > s.get(C_MAX) {
+        let m = s.get(C_MAX);
+        follow(s, C0, m);
     }
     Ok(changed)
 }
