@@ -422,6 +422,12 @@ pub static PARAMS: &[Param] = &[
         default value(DEFAULT_BLEND_S), eq "beyond the paper", preset true,
         tip "time to blend the reference's acceleration into x_bmax''; 0 is the paper's switch",
         controller.slip.blend_s),
+    param!("slip.traction", Switch, Slip, Live,
+        label "traction control", symbol "", unit "",
+        range ON_OFF, bound None, slider (0.0, 1.0), log false,
+        default flag(true), eq "beyond the paper", preset true,
+        tip "limits a slipping wheel's torque until it grips again; off is the paper's",
+        controller.slip.traction),
     // the world
     param!("ground.mu", Real, Ground, Live,
         label "ground mu", symbol "mu", unit "1",
@@ -480,7 +486,7 @@ pub static PARAMS: &[Param] = &[
 ];
 
 /// The number of entries in [`PARAMS`].
-pub const PARAM_COUNT: usize = 27;
+pub const PARAM_COUNT: usize = 28;
 
 /// The tables whose every key is a registry id.
 const OWNED_TABLES: &[&str] = &["gains", "slip", "sim"];

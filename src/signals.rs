@@ -73,6 +73,7 @@ catalogue! {
     AEst: "a_est_mps2", "tracking/accel/estimate", "m/s^2", "acceleration estimate", |r| r.control.estimate.torso.accel_mps2;
     ATrue: "a_true_mps2", "tracking/accel/actual", "m/s^2", "acceleration", |r| r.truth.torso_accel_mps2.x;
     AMax: "a_max_mps2", "tracking/accel/a_max", "m/s^2", "x_bmax''", |r| r.control.a_max_mps2;
+    ABound: "a_bound_mps2", "tracking/accel/bound", "m/s^2", "cap on x_bmax'' (cone and reach)", |r| r.control.a_bound_mps2;
     ZRef: "z_ref_m", "tracking/height/reference", "m", "height reference", |r| r.control.reference.height_m;
     ZEst: "z_est_m", "tracking/height/estimate", "m", "height estimate", |r| r.control.estimate.torso.height_m;
     ZTrue: "z_true_m", "tracking/height/actual", "m", "height", |r| r.truth.torso_com_m.z;
@@ -132,6 +133,8 @@ catalogue! {
     ReplanEvent: "replan_event", "slip/replan_event", "", "replanning event", |r| b(r.control.replanned);
     DecelEvent: "decel_event", "slip/decel_event", "", "deceleration starts", |r| b(r.control.decel_started);
     HeightReplanned: "height_replanned", "slip/height_replanned", "", "height replanned (Eq. 30)", |r| b(r.control.height_replanned);
+    TractionL: "traction_l", "slip/traction_left", "", "traction control limits the left wheel", |r| b(r.control.traction_limited[LEFT]);
+    TractionR: "traction_r", "slip/traction_right", "", "traction control limits the right wheel", |r| b(r.control.traction_limited[RIGHT]);
     SlipSpeedL: "slip_speed_l_mps", "slip/speed_left", "m/s", "slip speed left", |r| r.truth.slip_speed_mps[LEFT];
     SlipSpeedR: "slip_speed_r_mps", "slip/speed_right", "m/s", "slip speed right", |r| r.truth.slip_speed_mps[RIGHT];
     ComX: "com_x_m", "world/com_x", "m", "whole robot's CoM x", |r| r.truth.com_m.x;

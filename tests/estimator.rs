@@ -95,7 +95,10 @@ fn speed_estimate_follows_the_engine() {
 /// is wrong by as much, and the slip gate must keep it out of the speed estimate.
 #[test]
 fn speed_estimate_ignores_spinning_wheels() {
-    let t = run("assets/scenarios/paper_ice.toml", &["slip.enabled=false"]);
+    let t = run(
+        "assets/scenarios/paper_ice.toml",
+        &["slip.enabled=false", "slip.traction=false"],
+    );
     let odometry_err = |r: &TickRecord, i: usize| {
         (r.control.estimate.legs[i].odometry_speed_mps - r.truth.torso_vel_mps.x).abs()
     };

@@ -16,6 +16,7 @@ pub mod params;
 pub mod slip;
 pub mod solver;
 pub mod torso;
+pub mod traction;
 pub mod trajectory;
 
 use crate::model::leg::{self, ContactForce};
@@ -62,6 +63,10 @@ pub struct TickTrace {
     /// The predictor's flag (Eq. 26 broken at either wheel).
     pub slip_flag: bool,
     pub torques_nm: [f64; 6],
+    /// The cap on x_bmax'' this tick (`trajectory::accel_bound`, m/s^2).
+    pub a_bound_mps2: f64,
+    /// Whether traction control limited each wheel's torque (left, right).
+    pub traction_limited: [bool; 2],
     /// The settings this tick used that the traces show beside the signals: the predictor's
     /// mu and eps, the boundary layer Delta (m/s^2).
     pub mu_assumed: f64,
@@ -89,6 +94,7 @@ pub struct Controller {
     estimator: Estimator,
     smc: SmcMemory,
     trajectory: TrajectoryGenerator,
+    traction: [traction::Traction; 2],
     flag: bool,
 }
 
@@ -104,6 +110,7 @@ impl Controller {
             estimator: Estimator::default(),
             smc,
             trajectory,
+            traction: Default::default(),
             flag: false,
         }
     }
@@ -130,6 +137,19 @@ impl Controller {
         self.trajectory.set_blend_s(self.config.slip.blend_s);
         let cfg = &self.config;
         let est = self.estimator.update(&self.model, sensors, dt_s);
+        // Eq. 30 on the hip's height over the axle (the paper's y_b: see the README).
+        let z1 = self.model.hip_z_in_torso_m();
+        let r = 0.5 * (self.model.legs[0].wheel_radius_m + self.model.legs[1].wheel_radius_m);
+        let hip_nominal = cfg.reference.height_m - r + z1;
+        let g = self.model.torso.g_mps2;
+        let a_bound = trajectory::accel_bound(
+            cfg.slip.mu,
+            cfg.slip.eps,
+            g,
+            hip_nominal,
+            cfg.reference.leg_reach_m,
+        );
+        self.trajectory.set_accel_bound(a_bound);
         let speed: SpeedReference = self.trajectory.update(
             t_s,
             dt_s,
@@ -138,16 +158,8 @@ impl Controller {
             cfg.slip.t_para_s,
             cfg.slip.enabled,
         );
-        // Eq. 30 on the hip's height over the axle (the paper's y_b: see the README).
-        let z1 = self.model.hip_z_in_torso_m();
-        let r = 0.5 * (self.model.legs[0].wheel_radius_m + self.model.legs[1].wheel_radius_m);
-        let hip_nominal = cfg.reference.height_m - r + z1;
-        let (hip_height, height_replanned) = trajectory::replan_height(
-            hip_nominal,
-            speed.accel_mps2,
-            self.model.torso.g_mps2,
-            cfg.reference.leg_reach_m,
-        );
+        let (hip_height, height_replanned) =
+            trajectory::replan_height(hip_nominal, speed.accel_mps2, g, cfg.reference.leg_reach_m);
         let reference = TorsoReference {
             speed_mps: speed.speed_mps,
             accel_mps2: speed.accel_mps2,
@@ -181,6 +193,18 @@ impl Controller {
                 [w_leg[0], w_leg[1]],
             );
         }
+        // Beyond the paper: a wheel that slips anyway gets its torque limited (`traction`).
+        let mut traction_limited = [false; 2];
+        for (i, leg_est) in est.legs.iter().enumerate() {
+            let k = joint_index(i, WHEEL);
+            if cfg.slip.traction {
+                let slip_mps = leg_est.odometry_speed_mps - est.torso.speed_mps;
+                (torques[k], traction_limited[i]) =
+                    self.traction[i].limit(torques[k], slip_mps, dt_s);
+            } else {
+                self.traction[i] = traction::Traction::default();
+            }
+        }
         self.flag = slip::predict_slip(&contact_est, cfg.slip.mu, cfg.slip.eps);
         TickTrace {
             reference,
@@ -194,6 +218,8 @@ impl Controller {
             contact_est,
             slip_flag: self.flag,
             torques_nm: torques,
+            a_bound_mps2: a_bound,
+            traction_limited,
             mu_assumed: cfg.slip.mu,
             eps: cfg.slip.eps,
             boundary_layer_mps2: cfg.gains.boundary_layer,

@@ -191,6 +191,8 @@ pub struct SlipParams {
     /// Beyond the paper: time to blend the reference's acceleration into x_bmax'' (s);
     /// 0 switches at once as the paper does (see `trajectory`).
     pub blend_s: f64,
+    /// Beyond the paper: limit a slipping wheel's torque until it grips (`traction`).
+    pub traction: bool,
 }
 
 /// Default eps as a fraction of mu.
@@ -214,6 +216,7 @@ impl SlipParams {
             eps: DEFAULT_EPS_FRACTION_OF_MU * mu,
             t_para_s: DEFAULT_T_PARA_S,
             blend_s: super::trajectory::DEFAULT_BLEND_S,
+            traction: true,
         }
     }
 }

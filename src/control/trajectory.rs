@@ -17,6 +17,13 @@
 //! - x_bmax'' is the measured acceleration clamped to [A_FLOOR, |current reference
 //!   acceleration|] in the direction of travel: a measured acceleration of the wrong sign
 //!   (a transient) would otherwise stop the robot short of its target forever.
+//! - Departure from Eq. 28, whose wording takes the measured acceleration whatever it is:
+//!   x_bmax'' never exceeds [`accel_bound`], the acceleration the shrunken cone allows the
+//!   whole robot, (mu - eps) g (Eq. 26-27), nor the one the leg's reach allows (Eq. 30). The
+//!   predictor fires when the demand has already left the cone, and at the rising edge the
+//!   robot can measure more than the cone allows (seen: 2.2 m/s^2 on mu = 0.25, whose
+//!   (mu - eps) g is 2.0): replanning at that acceleration spun the wheel out. When the bound
+//!   falls below x_bmax'' (the assumed mu lowered live) x_bmax'' follows it down.
 //! - x_bmax'' is set on the flag's rising edge; a later rising edge in the max-acceleration
 //!   phase may lower it (never raise it), each logged as a replanning event. (Following the
 //!   measured acceleration on every flagged tick made a_ref equal the measured acceleration,
@@ -59,6 +66,25 @@ pub fn quintic_jerk(v0: f64, v1: f64, t_total_s: f64, t_s: f64) -> f64 {
     }
     let u = t_s / t_total_s;
     (v1 - v0) * (6.0 - 12.0 * u) / (t_total_s * t_total_s)
+}
+
+/// The most jerk a nominal segment may ask (m/s^3), and the shortest time it may take to
+/// reach the acceleration bound (s). Beyond the paper: a quintic's peak jerk is 6 dv / T^2,
+/// and a robot that must first lean (its wheels run back under a CoM that moves ahead: the
+/// 2-3 Hz lean mode) cannot follow a steep one: on high friction 3.5 m/s in 1 s (21 m/s^3)
+/// lifted a wheel and fell, 3.5 m/s in 1.4 s (10.7 m/s^3) held; on ice the lean's transient
+/// overshoots the demanded F/N by more than eps unless the acceleration builds up over about
+/// one period of the lean mode. A segment that asks more is stretched (see
+/// [`stretched_duration_s`]); the paper's scenarios ask 3.3 and 2.0 m/s^3 and are unchanged.
+pub const MAX_JERK_MPS3: f64 = 5.0;
+pub const LEAN_S: f64 = 0.5;
+
+/// A segment's duration as run from `v0_mps`: its own, or longer where its quintic's peak jerk
+/// would exceed [`MAX_JERK_MPS3`] or `a_bound_mps2 / LEAN_S`.
+pub fn stretched_duration_s(v0_mps: f64, seg: &Segment, a_bound_mps2: f64) -> f64 {
+    let jerk = MAX_JERK_MPS3.min(a_bound_mps2 / LEAN_S);
+    seg.over_s
+        .max((6.0 * (seg.to_mps - v0_mps).abs() / jerk).sqrt())
 }
 
 /// How long the predictor's flag must stay off before a new firing counts (s).
@@ -114,6 +140,10 @@ pub struct TrajectoryGenerator {
     index: usize,
     segment_start_s: f64,
     segment_v0_mps: f64,
+    /// The current segment's duration as run ([`stretched_duration_s`]), fixed at its first
+    /// tick (when the bound is known).
+    segment_t_s: f64,
+    segment_timed: bool,
     phase: Phase,
     v_ref_mps: f64,
     a_ref_mps2: f64,
@@ -127,6 +157,8 @@ pub struct TrajectoryGenerator {
     blend_a0_mps2: f64,
     blend_j0_mps3: f64,
     blend_s: f64,
+    /// The cap on x_bmax'' ([`accel_bound`]), set each tick.
+    a_bound_mps2: f64,
 }
 
 /// The quintic speed profile from `v0` to `v1` over `t_total_s`, at `t_s` from its start:
@@ -160,6 +192,19 @@ pub fn deceleration_accel(a_max: f64, t_para_s: f64, t_dece_s: f64) -> f64 {
     }
 }
 
+/// The most acceleration a replanned reference may ask (m/s^2): the shrunken friction cone,
+/// (mu - eps) g for the whole robot on flat ground (Eq. 26 with Eq. 27's F = m a, N = m g),
+/// and the leg's reach at the nominal hip height y over the axle (Eq. 30 holds while
+/// sqrt((k y)^2 + y^2) <= L_max, k = a / g), whichever is lower; never below [`A_FLOOR_MPS2`].
+pub fn accel_bound(mu: f64, eps: f64, g_mps2: f64, hip_height_m: f64, l_max_m: f64) -> f64 {
+    let cone = (mu - eps).max(0.0) * g_mps2;
+    let reach = g_mps2
+        * ((l_max_m / hip_height_m.max(1e-6)).powi(2) - 1.0)
+            .max(0.0)
+            .sqrt();
+    cone.min(reach).max(A_FLOOR_MPS2)
+}
+
 /// Eq. 30: the torso height reference, lowered when the leg cannot reach.
 /// `hip_height_nominal_m` is the hip's nominal height above the wheel axle (the paper's y_b;
 /// see the README), `l_max_m` the leg's reach. Returns the hip height to use and whether it
@@ -187,10 +232,11 @@ impl TrajectoryGenerator {
             } else {
                 Phase::Nominal
             },
-            segments,
             index: 0,
             segment_start_s: 0.0,
             segment_v0_mps: v0_mps,
+            segment_t_s: segments.first().map_or(0.0, |seg| seg.over_s),
+            segment_timed: false,
             v_ref_mps: v0_mps,
             a_ref_mps2: 0.0,
             a_max_mps2: 0.0,
@@ -203,7 +249,14 @@ impl TrajectoryGenerator {
             blend_a0_mps2: 0.0,
             blend_j0_mps3: 0.0,
             blend_s: DEFAULT_BLEND_S,
+            a_bound_mps2: f64::INFINITY,
+            segments,
         }
+    }
+
+    /// Sets the cap on x_bmax'' (m/s^2): [`accel_bound`] for the current mu, eps and height.
+    pub fn set_accel_bound(&mut self, a_bound_mps2: f64) {
+        self.a_bound_mps2 = a_bound_mps2.max(A_FLOOR_MPS2);
     }
 
     /// Sets the blend time into x_bmax'' (s); 0 switches at once, as the paper does.
@@ -221,8 +274,25 @@ impl TrajectoryGenerator {
         *self = TrajectoryGenerator {
             segment_start_s: t_s,
             blend_s: self.blend_s,
+            a_bound_mps2: self.a_bound_mps2,
             ..TrajectoryGenerator::new(segments, self.v_ref_mps)
         };
+    }
+
+    /// The current nominal segment's acceleration at `t_s` (0 past its end).
+    fn nominal_accel(&self, t_s: f64) -> f64 {
+        match self.segments.get(self.index) {
+            Some(seg) if t_s - self.segment_start_s < self.segment_t_s => {
+                quintic_speed(
+                    self.segment_v0_mps,
+                    seg.to_mps,
+                    self.segment_t_s,
+                    t_s - self.segment_start_s,
+                )
+                .1
+            }
+            _ => 0.0,
+        }
     }
 
     fn target(&self) -> f64 {
@@ -235,6 +305,7 @@ impl TrajectoryGenerator {
         self.segment_v0_mps = self.target();
         self.v_ref_mps = self.segment_v0_mps;
         self.index += 1;
+        self.segment_timed = false;
         self.segment_start_s = t_s;
         self.phase = if self.index < self.segments.len() {
             Phase::Nominal
@@ -267,27 +338,51 @@ impl TrajectoryGenerator {
         let dir = (target - self.v_ref_mps).signum();
         let remaining = (target - self.v_ref_mps).abs();
 
-        if replanning && flag && remaining > 1e-6 {
+        if self.phase == Phase::Nominal && !self.segment_timed {
+            let seg = self.segments[self.index];
+            self.segment_t_s = stretched_duration_s(self.segment_v0_mps, &seg, self.a_bound_mps2);
+            self.segment_timed = true;
+        }
+        // Beyond the paper: a nominal quintic that would ask more than the bound is replanned
+        // before the predictor has to fire, at the bound, from where it is (no jerk carried
+        // over: the acceleration levels off). A user's steep ramp on ice, or one beyond the
+        // leg's reach, otherwise leaves the cone first and recovers after.
+        let over_bound = replanning
+            && self.phase == Phase::Nominal
+            && remaining > 1e-6
+            && self.nominal_accel(t_s).abs() > self.a_bound_mps2;
+        if replanning && (flag || over_bound) && remaining > 1e-6 {
             let measured_along = (measured_accel_mps2 * dir).max(0.0);
             match self.phase {
                 Phase::Nominal => {
-                    let cap = (self.a_ref_mps2 * dir).max(A_FLOOR_MPS2);
-                    self.a_max_mps2 = dir * measured_along.clamp(A_FLOOR_MPS2, cap);
+                    let cap = (self.a_ref_mps2 * dir)
+                        .min(self.a_bound_mps2)
+                        .max(A_FLOOR_MPS2);
+                    self.a_max_mps2 = if flag {
+                        dir * measured_along.clamp(A_FLOOR_MPS2, cap)
+                    } else {
+                        dir * self.a_bound_mps2
+                    };
                     self.phase = Phase::MaxAccel;
                     let seg = self.segments[self.index];
                     // a_ref_mps2 is last tick's value: the blend starts there
                     self.blend_start_s = t_s - dt_s;
                     self.blend_a0_mps2 = self.a_ref_mps2;
-                    self.blend_j0_mps3 = quintic_jerk(
-                        self.segment_v0_mps,
-                        seg.to_mps,
-                        seg.over_s,
-                        t_s - dt_s - self.segment_start_s,
-                    );
+                    self.blend_j0_mps3 = if flag {
+                        quintic_jerk(
+                            self.segment_v0_mps,
+                            seg.to_mps,
+                            self.segment_t_s,
+                            t_s - dt_s - self.segment_start_s,
+                        )
+                    } else {
+                        0.0
+                    };
                     replanned = true;
                 }
                 Phase::MaxAccel if rising => {
-                    let lowered = measured_along.clamp(A_FLOOR_MPS2, self.a_max_mps2.abs());
+                    let cap = self.a_max_mps2.abs().min(self.a_bound_mps2);
+                    let lowered = measured_along.clamp(A_FLOOR_MPS2, cap);
                     if lowered < self.a_max_mps2.abs() {
                         self.blend_start_s = t_s - dt_s;
                         self.blend_a0_mps2 = self.a_ref_mps2;
@@ -301,15 +396,24 @@ impl TrajectoryGenerator {
             }
         }
 
+        // a bound that fell below x_bmax'' (the assumed mu lowered) takes it down with it
+        if self.phase == Phase::MaxAccel && self.a_max_mps2.abs() > self.a_bound_mps2 {
+            self.blend_start_s = t_s - dt_s;
+            self.blend_a0_mps2 = self.a_ref_mps2;
+            self.blend_j0_mps3 = 0.0;
+            self.a_max_mps2 = self.a_max_mps2.signum() * self.a_bound_mps2;
+        }
+
         match self.phase {
             Phase::Nominal => {
                 let seg = self.segments[self.index];
                 let local = t_s - self.segment_start_s;
-                if local >= seg.over_s {
-                    self.next_segment(self.segment_start_s + seg.over_s);
+                if local >= self.segment_t_s {
+                    self.next_segment(self.segment_start_s + self.segment_t_s);
                     return self.update(t_s, dt_s, false, measured_accel_mps2, t_para_s, false);
                 }
-                let (v, a) = quintic_speed(self.segment_v0_mps, seg.to_mps, seg.over_s, local);
+                let (v, a) =
+                    quintic_speed(self.segment_v0_mps, seg.to_mps, self.segment_t_s, local);
                 self.v_ref_mps = v;
                 self.a_ref_mps2 = a;
             }
@@ -478,6 +582,70 @@ mod tests {
         let last = last.unwrap();
         assert!((last.speed_mps - 3.0).abs() < 1e-9 && last.accel_mps2 == 0.0);
         assert_eq!(last.phase, Phase::Done);
+    }
+
+    /// x_bmax'' never exceeds the cone's bound, whatever was measured, and follows a bound
+    /// lowered while it accelerates.
+    #[test]
+    fn x_bmax_stays_within_the_cone() {
+        // (mu - eps) g at mu 0.25, eps 0.05: 1.962 m/s^2; a tall leg's reach does not bind
+        let bound = accel_bound(0.25, 0.05, 9.81, 0.9, 0.95);
+        assert!((bound - 0.2 * 9.81).abs() < 1e-12);
+        // the reach binds: sqrt((0.95 / 0.9)^2 - 1) g = 3.32 m/s^2 < (1.0 - 0.2) g
+        let reach = accel_bound(1.0, 0.2, 9.81, 0.9, 0.95);
+        assert!((reach - 9.81 * ((0.95f64 / 0.9).powi(2) - 1.0).sqrt()).abs() < 1e-12);
+        let dt = 0.001;
+        let run = |bound: f64, flag_at: Option<usize>, lower_at: usize| {
+            let mut g = TrajectoryGenerator::new(
+                vec![Segment {
+                    to_mps: 4.0,
+                    over_s: 2.0,
+                }],
+                0.0,
+            );
+            g.set_blend_s(0.0);
+            g.set_accel_bound(bound);
+            (0..12000)
+                .map(|k| {
+                    if k == lower_at {
+                        g.set_accel_bound(1.0); // the assumed mu dragged down
+                    }
+                    let flag = flag_at.is_some_and(|f| (f..f + 3).contains(&k));
+                    // the robot measured at 2.2 m/s^2, above the cone
+                    g.update(k as f64 * dt, dt, flag, 2.2, 1.8, true)
+                })
+                .collect::<Vec<_>>()
+        };
+        // the predictor fires at 0.5 s: x_bmax'' is capped, then follows the bound down
+        let r = run(bound, Some(500), 900);
+        assert!(r[600].a_max_mps2 <= bound && r[600].a_max_mps2 > 1.0);
+        assert!(
+            (r[1000].a_max_mps2 - 1.0).abs() < 1e-12,
+            "{}",
+            r[1000].a_max_mps2
+        );
+        assert!(r.iter().all(|x| x.accel_mps2 <= bound + 1e-9));
+        // no firing: the quintic is replanned at the bound before it asks more, and lands
+        let r = run(1.0, None, usize::MAX);
+        assert!(r.iter().all(|x| x.accel_mps2 <= 1.0 + 1e-9));
+        assert!(r.iter().any(|x| x.replanned));
+        let last = r.last().unwrap();
+        assert!(last.phase == Phase::Done && (last.speed_mps - 4.0).abs() < 1e-9);
+    }
+
+    /// A steep segment is stretched to the jerk the lean can follow; a gentle one is not.
+    #[test]
+    fn steep_segments_are_stretched() {
+        let seg = |to_mps, over_s| Segment { to_mps, over_s };
+        // 3.5 m/s in 1 s: 21 m/s^3 > 5 -> sqrt(6 * 3.5 / 5) = 2.05 s
+        let t = stretched_duration_s(0.0, &seg(3.5, 1.0), 10.0);
+        assert!((t - (21.0f64 / 5.0).sqrt()).abs() < 1e-12, "{t}");
+        // on ice the bound sets the jerk: 1.0 m/s^2 / LEAN_S = 2 m/s^3
+        let t = stretched_duration_s(0.0, &seg(1.0, 1.0), 1.0);
+        assert!((t - 3f64.sqrt()).abs() < 1e-12, "{t}");
+        // the paper's scenarios: unchanged
+        assert_eq!(stretched_duration_s(0.0, &seg(5.0, 3.0), 3.66), 3.0);
+        assert_eq!(stretched_duration_s(0.0, &seg(3.0, 3.0), 1.18), 3.0);
     }
 
     /// With a blend, the acceleration leaves the quintic with its value and jerk and reaches
