@@ -10,14 +10,19 @@
 //! Entity paths (documented in the README): `tracking/{speed,accel,height,pitch}/*`,
 //! `tracking/error/*`, `smc/*`, `wrench/{total,feedforward,feedback}/*`,
 //! `joints/<joint>/{torque,speed,power}`, `contact/{left,right}/*`, `contact/limits/*`,
-//! `slip/*`, `events`, `world/robot/<link>`, `world/com`, `world/ground`, `config/gains`,
-//! `config/changes`; timelines `sim_time` (seconds) and `step` (control ticks).
+//! `slip/*`, `events`, `world/robot/<link>`, `world/robot/torso/eye` (the 3D view's camera),
+//! `world/com`, `world/ground`, `config/gains`, `config/changes`; timelines `sim_time` (seconds) and `step` (control ticks).
 
 use crate::control::ControllerConfig;
 use crate::headless::TRACE_COLUMNS;
 use crate::model::description::{Link, RobotDescription, Shape};
 use crate::session::TickRecord;
-use rerun::blueprint::{Blueprint, Horizontal, Spatial3DView, TimePanel, TimeSeriesView, Vertical};
+use rerun::blueprint::{
+    Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial3DView, TimePanel,
+    TimeSeriesView, Vertical,
+};
+use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
+use rerun::log::LogMsg;
 use rerun::{RecordingStream, TimeColumn};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -290,36 +295,138 @@ fn empty_batch(n_series: usize) -> Batch {
     }
 }
 
-/// The default blueprint: the 3D view beside grouped time-series panels.
-pub fn blueprint() -> Blueprint {
-    Blueprint::new(
-        Horizontal::new([
-            Spatial3DView::new("Robot").with_origin("/world").into(),
-            Vertical::new([
-                TimeSeriesView::new("Speed (m/s)")
-                    .with_origin("/tracking/speed")
-                    .into(),
-                TimeSeriesView::new("Height and pitch errors (m, rad)")
-                    .with_origin("/tracking/error")
-                    .into(),
-                TimeSeriesView::new("Sliding variable s and c-hat")
-                    .with_origin("/smc")
-                    .into(),
-                TimeSeriesView::new("Joint torques (N m)")
-                    .with_origin("/joints")
-                    .with_contents(["+ /joints/*/torque"])
-                    .into(),
-                TimeSeriesView::new("Friction |F|/N")
-                    .with_origin("/contact")
-                    .with_contents(["+ /contact/*/ratio_*", "+ /contact/limits/**"])
-                    .into(),
-            ])
-            .into(),
-        ])
-        .with_column_shares([0.55, 0.45]),
-    )
-    .with_time_panel(TimePanel::new().with_timeline("sim_time"))
+/// One time-series panel of the default blueprint: its title and which streamed entity paths
+/// (as in [`series`], no leading `/`) it shows.
+pub struct Panel {
+    pub title: &'static str,
+    pub shows: fn(&str) -> bool,
 }
+
+/// The default blueprint's time-series panels, top to bottom.
+pub const PANELS: [Panel; 5] = [
+    Panel {
+        title: "Speed (m/s)",
+        shows: |p| p.starts_with("tracking/speed/"),
+    },
+    Panel {
+        title: "Height and pitch errors (m, rad)",
+        shows: |p| p == "tracking/error/height" || p == "tracking/error/pitch",
+    },
+    Panel {
+        title: "Sliding variable s and c-hat",
+        shows: |p| p.starts_with("smc/"),
+    },
+    Panel {
+        title: "Joint torques (N m)",
+        shows: |p| p.starts_with("joints/") && p.ends_with("/torque"),
+    },
+    Panel {
+        title: "Friction |F|/N",
+        shows: |p| {
+            p.starts_with("contact/limits/") || (p.starts_with("contact/") && p.contains("/ratio_"))
+        },
+    },
+];
+
+/// Each panel's title and the query expressions of its contents: one `+ /path` per streamed
+/// path it shows, in `paths` order. Explicit paths, since Rerun's queries take `*` only as a
+/// trailing `/**` (`/joints/*/torque` matches nothing).
+pub fn panel_contents(paths: &[&str]) -> Vec<(&'static str, Vec<String>)> {
+    PANELS
+        .iter()
+        .map(|panel| {
+            let rules = paths
+                .iter()
+                .filter(|p| (panel.shows)(p))
+                .map(|p| format!("+ /{p}"))
+                .collect();
+            (panel.title, rules)
+        })
+        .collect()
+}
+
+/// The 3D view's follow camera: a pinhole fixed to the torso (so it follows the robot along its
+/// path; it pitches with the torso, a few hundredths of a radian in the paper's scenarios),
+/// `EYE_DISTANCE_M` to the robot's right looking along +y (the paper's side view), tilted
+/// `EYE_TILT_RAD` down at a point `EYE_AIM_BELOW_TORSO_M` below the torso (about mid-height of
+/// the 1.3 m robot). The default blueprint's 3D view looks through it; orbiting the view leaves
+/// it.
+pub const EYE_ENTITY: &str = "world/robot/torso/eye";
+const EYE_DISTANCE_M: f32 = 3.5;
+const EYE_TILT_RAD: f32 = 0.2;
+const EYE_AIM_BELOW_TORSO_M: f32 = 0.55;
+/// Vertical field of view: 0.7 rad at 3.5 m spans 2.5 m, twice the robot's height.
+const EYE_FOV_Y_RAD: f32 = 0.7;
+
+/// The default blueprint for the streamed series `paths`: the 3D view of `/world` beside the
+/// [`PANELS`], each listing its paths explicitly ([`panel_contents`]). Also returns the 3D
+/// view's blueprint path, which [`send_blueprint`] needs to set its eye.
+pub fn blueprint(paths: &[&str]) -> (Blueprint, String) {
+    let view_3d: ContainerLike = Spatial3DView::new("Robot").with_origin("/world").into();
+    let view_3d_path = match &view_3d {
+        ContainerLike::View(v) => v.blueprint_path().to_string(),
+        _ => unreachable!("a Spatial3DView converts to ContainerLike::View"),
+    };
+    let panels: Vec<ContainerLike> = panel_contents(paths)
+        .into_iter()
+        .map(|(title, rules)| TimeSeriesView::new(title).with_contents(rules).into())
+        .collect();
+    let bp = Blueprint::new(
+        Horizontal::new([view_3d, Vertical::new(panels).into()]).with_column_shares([0.55, 0.45]),
+    )
+    .with_time_panel(TimePanel::new().with_timeline("sim_time"));
+    (bp, view_3d_path)
+}
+
+/// Sends the default blueprint ([`blueprint`] of every streamed series) to `rec`, with the 3D
+/// view's eye tracking [`EYE_ENTITY`]. Rerun 0.36's Rust blueprint API cannot set a 3D view's
+/// `EyeControls3D`, so the blueprint's messages are taken from a memory stream, the eye property
+/// is added into the same blueprint store, and all are sent before the activation command.
+fn send_blueprint(rec: &RecordingStream, paths: &[&str]) -> Result<(), TelemetryError> {
+    let other = |e: rerun::RecordingStreamError| TelemetryError::Other(e.to_string());
+    let (bp, view_3d) = blueprint(paths);
+    let (mem, storage) = rerun::RecordingStreamBuilder::new(APP_ID)
+        .memory()
+        .map_err(other)?;
+    bp.send(
+        &mem,
+        BlueprintActivation {
+            make_active: true,
+            make_default: true,
+        },
+    )
+    .map_err(other)?;
+    let mut msgs: Vec<LogMsg> = storage
+        .take()
+        .into_iter()
+        .filter(|m| m.store_id().is_blueprint())
+        .collect();
+    let Some(LogMsg::BlueprintActivationCommand(activation)) = msgs.pop() else {
+        return Err(TelemetryError::Other(
+            "the blueprint has no activation command".into(),
+        ));
+    };
+    let (eye, eye_storage) = rerun::RecordingStreamBuilder::new(APP_ID)
+        .blueprint()
+        .memory()
+        .map_err(other)?;
+    eye.set_time_sequence("blueprint", 0);
+    eye.log(
+        format!("{view_3d}/EyeControls3D"),
+        &EyeControls3D::new().with_tracking_entity(format!("/{EYE_ENTITY}")),
+    )
+    .map_err(other)?;
+    for m in eye_storage.take() {
+        if let LogMsg::ArrowMsg(_, arrow) = m {
+            msgs.push(LogMsg::ArrowMsg(activation.blueprint_id.clone(), arrow));
+        }
+    }
+    rec.send_blueprint(msgs, activation);
+    Ok(())
+}
+
+/// The application id of every stream (the viewer keys blueprints by it).
+const APP_ID: &str = "wlr-studio";
 
 impl Telemetry {
     /// Opens the sink. `connect` with no viewer returns an inactive stream and a warning; a
@@ -331,9 +438,7 @@ impl Telemetry {
         config: &ControllerConfig,
         every: u64,
     ) -> Result<(Telemetry, Option<String>), TelemetryError> {
-        let builder = rerun::RecordingStreamBuilder::new("wlr-studio")
-            .recording_name(name)
-            .with_blueprint(blueprint());
+        let builder = rerun::RecordingStreamBuilder::new(APP_ID).recording_name(name);
         let rec = match sink {
             Sink::Save(path) => {
                 // fail early and clearly: the folder must exist and the file be writable
@@ -363,10 +468,14 @@ impl Telemetry {
                     .map_err(|e| TelemetryError::Other(e.to_string()))?
             }
         };
-        log_statics(&rec, description, config);
-        let (tx, rx) = std::sync::mpsc::sync_channel(QUEUE_BATCHES);
         let series = series();
         let names: Vec<String> = series.iter().map(|s| s.0.clone()).collect();
+        send_blueprint(&rec, &names.iter().map(String::as_str).collect::<Vec<_>>())?;
+        log_statics(&rec, description, config);
+        // the statics wait in Rerun's batcher, behind every trace batch, unless flushed now: a
+        // viewer would then show no robot until the end of the file or stream
+        let _ = rec.flush_async();
+        let (tx, rx) = std::sync::mpsc::sync_channel(QUEUE_BATCHES);
         let thread = std::thread::Builder::new()
             .name("wlr-rerun".into())
             .spawn(move || writer(rec, rx, names))
@@ -579,6 +688,7 @@ fn log_statics(rec: &RecordingStream, d: &RobotDescription, c: &ControllerConfig
             .with_colors([rgb(palette::GROUND)])
             .with_fill_mode(rerun::FillMode::Solid),
     );
+    log_eye(rec);
     let _ = rec.log_static(
         "config/gains",
         &rerun::TextDocument::from_markdown(gains_markdown(c)),
@@ -594,6 +704,34 @@ fn log_statics(rec: &RecordingStream, d: &RobotDescription, c: &ControllerConfig
     let _ = rec.log_static(
         "tracking/speed",
         &rerun::SeriesLines::new().with_widths([1.5f32]),
+    );
+}
+
+/// The follow camera [`EYE_ENTITY`], in the torso's frame: the camera's axes are right, forward,
+/// up (RFU) = the torso's x, y, z before the tilt about x.
+fn log_eye(rec: &RecordingStream) {
+    let (sin, cos) = (-EYE_TILT_RAD).sin_cos();
+    let eye_in_torso = [
+        0.0,
+        -EYE_DISTANCE_M * cos,
+        -EYE_AIM_BELOW_TORSO_M - EYE_DISTANCE_M * sin,
+    ];
+    let _ = rec.log_static(
+        EYE_ENTITY,
+        &rerun::Transform3D::from_translation_rotation(
+            eye_in_torso,
+            rerun::RotationAxisAngle::new(
+                [1.0, 0.0, 0.0],
+                rerun::Angle::from_radians(-EYE_TILT_RAD),
+            ),
+        ),
+    );
+    let _ = rec.log_static(
+        EYE_ENTITY,
+        &rerun::Pinhole::from_fov_and_aspect_ratio(EYE_FOV_Y_RAD, 1.5)
+            .with_camera_xyz(rerun::components::ViewCoordinates::RFU)
+            // the frustum is drawn in the 3D view: 1 mm long, inside the eye's 10 mm near plane
+            .with_image_plane_distance(0.001),
     );
 }
 

@@ -3,8 +3,8 @@
 //! `pip install rerun-sdk==0.36.3` into the venv `scripts/test-all.sh` makes
 //! (`$WLR_RERUN_VENV`, default `~/.cache/wlr-studio/rerun-venv`).
 
-use std::path::PathBuf;
-use std::process::{Command, Stdio};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_wlr-studio");
@@ -162,18 +162,20 @@ fn an_unwritable_recording_path_fails_early() {
     );
 }
 
-/// A "viewer" that accepts the connection and then goes away mid-run: the run still finishes
-/// with its normal results, and the exit does not hang.
-#[test]
-fn a_viewer_that_goes_away_mid_run_is_survived() {
+/// The dropped-batch warning of `telemetry`, printed once when the queue to the viewer is full.
+const DROPPED_WARNING: &str =
+    "warning: the Rerun stream is not keeping up (viewer gone?): dropping trace batches";
+
+/// A fake viewer on a free port: accepts connections, never reads, holds them `hold` long,
+/// then closes them and the listener.
+fn fake_viewer(hold: Duration) -> (u16, std::thread::JoinHandle<()>) {
     let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let port = listener.local_addr().unwrap().port();
-    // accept for a while, hold the sockets 0.3 s, then close them and the listener
     let server = std::thread::spawn(move || {
         listener.set_nonblocking(true).unwrap();
         let start = Instant::now();
         let mut held = Vec::new();
-        while start.elapsed() < Duration::from_millis(300) {
+        while start.elapsed() < hold {
             if let Ok((s, _)) = listener.accept() {
                 held.push(s);
             }
@@ -181,27 +183,134 @@ fn a_viewer_that_goes_away_mid_run_is_survived() {
         }
         drop(held);
     });
-    let dir = tmp("gone");
-    let start = Instant::now();
-    let o = Command::new(BIN)
-        .args(["run", "assets/scenarios/paper_velocity.toml", "--rerun"])
-        .arg(format!("connect=rerun+http://127.0.0.1:{port}/proxy"))
+    (port, server)
+}
+
+/// `paper_velocity` for `duration_s`, streamed to `connect` (if any); its output and wall time.
+fn timed_run(dir: &Path, duration_s: u32, connect: Option<u16>) -> (Output, Duration) {
+    let mut cmd = Command::new(BIN);
+    cmd.args(["run", "assets/scenarios/paper_velocity.toml", "--set"])
+        .arg(format!("duration_s={duration_s}"))
         .arg("--out")
-        .arg(&dir)
-        .output()
-        .unwrap();
+        .arg(dir);
+    if let Some(port) = connect {
+        cmd.arg("--rerun")
+            .arg(format!("connect=rerun+http://127.0.0.1:{port}/proxy"));
+    }
+    let start = Instant::now();
+    let o = cmd.output().unwrap();
+    (o, start.elapsed())
+}
+
+/// The exit waits at most 10 s for the stream (`main`); 5 s more for the stream's own work on a
+/// shared 2-core machine (connecting, serialising what it still sends, the larger process).
+const FINISH_BOUND: Duration = Duration::from_secs(15);
+
+/// A "viewer" that accepts the connection and then goes away mid-run (closes it): Rerun's client
+/// drops what it cannot send, the run finishes with its normal results, and the exit takes at
+/// most the run without streaming plus [`FINISH_BOUND`].
+#[test]
+fn a_viewer_that_goes_away_mid_run_is_survived() {
+    let dir = tmp("gone");
+    let (port, server) = fake_viewer(Duration::from_millis(300));
+    let (o, took) = timed_run(&dir, 7, Some(port));
     server.join().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     assert!(!err.contains("panicked"), "{err}");
-    // the exit waits at most 10 s for the stream; the run itself takes well under a second
+    let (q, run) = timed_run(&dir.join("quiet"), 7, None);
+    assert!(q.status.success());
     assert!(
-        start.elapsed() < Duration::from_secs(60),
-        "took {:?}",
-        start.elapsed()
+        took < run + FINISH_BOUND,
+        "took {took:?}; alone {run:?}\n{err}"
     );
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
     assert_eq!(m["fell"], false);
     assert!(m["speed_error_max_pct"].as_f64().unwrap() < 2.656);
+}
+
+/// A viewer that stays connected but stops reading (hung, suspended, a dead link): once Rerun's
+/// pipeline applies backpressure (100 MB in flight, about 2 minutes of simulated trace) the
+/// queue to the stream's thread (64 batches of 0.5 s) fills, batches are dropped with exactly
+/// one warning, the simulation does not wait, and the exit takes at most the run without
+/// streaming plus [`FINISH_BOUND`]. 300 s simulated leaves margin over the ~160 s needed.
+#[test]
+fn a_viewer_that_stops_reading_drops_batches_with_one_warning() {
+    let dir = tmp("stalled");
+    let (port, _server) = fake_viewer(Duration::from_secs(600));
+    let (o, took) = timed_run(&dir, 300, Some(port));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.matches(DROPPED_WARNING).count(), 1, "{err}");
+    let (q, run) = timed_run(&dir.join("quiet"), 300, None);
+    assert!(q.status.success());
+    assert!(
+        took < run + FINISH_BOUND,
+        "took {took:?}; alone {run:?}\n{err}"
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["fell"], false);
+    assert_eq!(m["steps"], 300_000, "every tick simulated");
+}
+
+/// The default blueprint in the real viewer: `rerun FILE.rrd` under Xvfb (lavapipe), its
+/// screenshot checked by `rerun_check.py --screenshot`: the torso covers a readable area of
+/// the 3D view (the old whole-ground framing showed a speck of 15 pixels).
+#[test]
+fn the_real_viewer_shows_the_robot_at_a_readable_size() {
+    let dir = tmp("shot");
+    let rrd = dir.join("pv.rrd");
+    let o = Command::new(BIN)
+        .args(["run", "assets/scenarios/paper_velocity.toml", "--out"])
+        .arg(&dir)
+        .arg("--rerun")
+        .arg(format!("save={}", rrd.display()))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let shot = dir.join("shot.png");
+    let mut viewer = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1600x1000x24"])
+        .arg(venv().join("bin/rerun"))
+        .arg(&rrd)
+        .args(["--window-size", "1500x950", "--screenshot-to"])
+        .arg(&shot)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("xvfb-run (apt-get install xvfb xauth; scripts/test-all.sh does)");
+    // the viewer takes 15-20 s here to start on lavapipe and draw; 120 s is a hang
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = viewer.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > Duration::from_secs(120) {
+            let _ = viewer.kill();
+            panic!("the viewer did not write its screenshot within 120 s");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let mut err = String::new();
+    use std::io::Read;
+    let _ = viewer.stderr.take().unwrap().read_to_string(&mut err);
+    // the viewer exits 102 after writing the screenshot
+    assert_eq!(status.code(), Some(102), "{err}");
+    let o = Command::new(venv().join("bin/python"))
+        .arg("tests/rerun_check.py")
+        .arg("--screenshot")
+        .arg(&shot)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{} (look at {}):\n{}{}",
+        "rerun_check.py --screenshot failed",
+        shot.display(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
 }

@@ -1,13 +1,115 @@
 """Reads a wlr-studio .rrd back with the Rerun SDK of the same version (0.36.3) and checks it
 against the run's trace.csv: entity paths, one row per control tick, first and last values,
-the blueprint. Prints one line per check; exits non-zero on the first failure.
+the blueprint (every view's contents match logged entities). Or checks a screenshot of the
+real viewer for the robot's torso. Prints one line per check; exits non-zero on the first
+failure.
 
 usage: python rerun_check.py RECORDING.rrd TRACE.csv
+       python rerun_check.py --blueprint RECORDING.rrd
+       python rerun_check.py --screenshot SHOT.png
 """
 import csv
 import sys
 
 from rerun.experimental import RrdReader
+
+# The torso's colour as telemetry logs it (`rgb(palette::TORSO)`: [0.16, 0.32, 0.62] to sRGB).
+TORSO_RGB = (110, 152, 205)
+
+
+def blueprint_views(reader):
+    """{view entity: {"class", "origin", "name", "queries", "tracking"}} of the first blueprint."""
+    bps = reader.blueprints()
+    assert len(bps) >= 1, "no blueprint in the recording"
+    views = {}
+    for c in reader.stream(store=bps[0]).to_chunks():
+        path = str(c.entity_path)
+        batch = c.to_record_batch()
+        cols = {n: batch.column(n).to_pylist() for n in batch.schema.names if ":" in n}
+        last = lambda name: cols[name][-1] if cols.get(name) else None
+        parts = path.strip("/").split("/")
+        if parts[0] != "view" or len(parts) < 2:
+            continue
+        v = views.setdefault(parts[1], {"queries": [], "tracking": None})
+        if len(parts) == 2 and last("ViewBlueprint:class_identifier"):
+            v["class"] = last("ViewBlueprint:class_identifier")[0]
+            v["origin"] = (last("ViewBlueprint:space_origin") or ["/"])[0]
+            v["name"] = (last("ViewBlueprint:display_name") or [""])[0]
+        elif parts[2:] == ["ViewContents"] and last("ViewContents:query"):
+            v["queries"] = last("ViewContents:query")
+        elif parts[2:] == ["EyeControls3D"] and last("EyeControls3D:tracking_entity"):
+            v["tracking"] = last("EyeControls3D:tracking_entity")[0]
+    return {k: v for k, v in views.items() if "class" in v}
+
+
+def check_blueprint(reader, chunks):
+    """Every time-series view's contents are explicit paths (or a trailing `/**`) that name
+    logged scalar entities; the 3D view's eye tracks a logged camera."""
+    scalars = set()
+    pinholes = set()
+    for c in chunks:
+        names = c.to_record_batch().schema.names
+        if not c.is_static and any(n.endswith(":scalars") for n in names):
+            scalars.add(str(c.entity_path))
+        if any(n.startswith("Pinhole:") for n in names):
+            pinholes.add(str(c.entity_path))
+    views = blueprint_views(reader)
+    series_views = [v for v in views.values() if v["class"] == "TimeSeries"]
+    assert len(series_views) >= 5, f"time-series views: {views}"
+    for v in series_views:
+        shown = set()
+        for q in v["queries"]:
+            rule = q.strip()
+            sign, _, path = rule.partition(" ") if rule[:1] in "+-" else ("+", "", rule)
+            path = path.strip().replace("$origin", v["origin"].rstrip("/"))
+            subtree = path.endswith("/**")
+            stem = path[: -len("/**")] if subtree else path
+            # Rerun's query expressions take `*` only as a trailing `/**`
+            assert "*" not in stem, f"view {v['name']!r}: {q!r} uses `*` mid-path, which matches nothing"
+            if sign == "-":
+                continue
+            if subtree:
+                hits = {p for p in scalars if p == stem or p.startswith(stem.rstrip("/") + "/")}
+                assert hits, f"view {v['name']!r}: {q!r} matches no logged scalar entity"
+                shown |= hits
+            else:
+                assert path in scalars, f"view {v['name']!r}: {q!r} is not a logged scalar entity"
+                shown.add(path)
+        assert shown, f"view {v['name']!r} shows nothing: {v['queries']}"
+        print(f"view {v['name']!r}: {len(shown)} logged series")
+    spatial = [v for v in views.values() if v["class"] == "3D"]
+    assert len(spatial) == 1, f"3D views: {spatial}"
+    eye = spatial[0]["tracking"]
+    assert eye in pinholes, f"the 3D view's eye tracks {eye!r}, not a logged camera {sorted(pinholes)}"
+    print(f"3D view {spatial[0]['name']!r}: eye follows {eye}")
+
+
+def check_screenshot(png):
+    """The robot's torso covers a readable area of the 3D view. The view is the left 55 % of
+    the viewport, right of the 200-point left panel, between the top bar and the time panel:
+    x in 14..49 %, y in 6..72 % of the 1500x950-point window. Torso pixels are those of the
+    torso's hue under any shading: r/b and g/b within 0.06 of the torso colour's. The torso
+    (0.3 x 0.2 m face) seen by the follow camera covers about 15,800 such pixels at 2 pixels per
+    point; the whole-ground framing of the old blueprint showed it as a speck of 15. A minimum of
+    2,000 (at 2 pixels per point, scaled by the pixel density) is a torso of about 22 x 22
+    points: readable, with margin for a different framing."""
+    import numpy as np
+    from PIL import Image
+
+    a = np.asarray(Image.open(png).convert("RGB")).astype(float)
+    h, w, _ = a.shape
+    view = a[int(0.06 * h) : int(0.72 * h), int(0.14 * w) : int(0.49 * w)]
+    b = np.maximum(view[:, :, 2], 1.0)
+    r_b, g_b = TORSO_RGB[0] / TORSO_RGB[2], TORSO_RGB[1] / TORSO_RGB[2]
+    torso = (
+        (view[:, :, 2] >= 60)
+        & (np.abs(view[:, :, 0] / b - r_b) < 0.06)
+        & (np.abs(view[:, :, 1] / b - g_b) < 0.06)
+    )
+    n = int(torso.sum())
+    minimum = int(2000 * (w / 3000.0) ** 2)
+    print(f"torso pixels in the 3D view: {n} (minimum {minimum}, image {w}x{h})")
+    assert n >= minimum, f"the robot is not at a readable size: {n} torso pixels < {minimum}"
 
 
 def main(rrd, trace):
@@ -40,6 +142,7 @@ def main(rrd, trace):
     for p in expected:
         assert p in paths, f"missing entity {p}; have {sorted(paths)[:40]}"
     print(f"entities: {len(paths)}, all {len(expected)} expected present")
+    check_blueprint(reader, chunks)
 
     def series(path, column="v_true_mps"):
         values = []
@@ -70,4 +173,10 @@ def main(rrd, trace):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2])
+    if sys.argv[1] == "--screenshot":
+        check_screenshot(sys.argv[2])
+    elif sys.argv[1] == "--blueprint":
+        r = RrdReader(sys.argv[2])
+        check_blueprint(r, list(r.stream().to_chunks()))
+    else:
+        main(sys.argv[1], sys.argv[2])
