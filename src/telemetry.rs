@@ -11,7 +11,8 @@
 //! `tracking/error/*`, `smc/*`, `wrench/{total,feedforward,feedback}/*`,
 //! `joints/<joint>/{torque,speed,power}`, `contact/{left,right}/*`, `contact/limits/*`,
 //! `slip/*`, `events`, `world/robot/<link>`, `world/robot/torso/eye` (the 3D view's camera),
-//! `world/com`, `world/ground`, `config/gains`, `config/changes`; timelines `sim_time` (seconds) and `step` (control ticks).
+//! `world/com`, `world/ground`, `config/gains`, `config/changes`; timelines `sim_time`
+//! (seconds) and `step` (control ticks).
 
 use crate::control::ControllerConfig;
 use crate::headless::TRACE_COLUMNS;

@@ -1,7 +1,8 @@
 //! The Rerun stream, checked with the real Rerun tooling of the same version (0.36.3):
-//! `rerun rrd verify`, and the Python SDK's reader (`tests/rerun_check.py`). Both come from
-//! `pip install rerun-sdk==0.36.3` into the venv `scripts/test-all.sh` makes
-//! (`$WLR_RERUN_VENV`, default `~/.cache/wlr-studio/rerun-venv`).
+//! `rerun rrd verify`, the Python SDK's reader (`tests/rerun_check.py`), and the viewer itself
+//! under Xvfb (`--screenshot-to`). All come from `pip install rerun-sdk==0.36.3` into the venv
+//! `scripts/test-all.sh` makes (`$WLR_RERUN_VENV`, default `~/.cache/wlr-studio/rerun-venv`);
+//! the screenshot also needs `xvfb-run` and a Vulkan driver (lavapipe), which it installs too.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -279,7 +280,7 @@ fn the_real_viewer_shows_the_robot_at_a_readable_size() {
         .args(["--window-size", "1500x950", "--screenshot-to"])
         .arg(&shot)
         .stdout(Stdio::null())
-        .stderr(Stdio::piped())
+        .stderr(std::fs::File::create(dir.join("viewer.log")).unwrap())
         .spawn()
         .expect("xvfb-run (apt-get install xvfb xauth; scripts/test-all.sh does)");
     // the viewer takes 15-20 s here to start on lavapipe and draw; 120 s is a hang
@@ -294,11 +295,9 @@ fn the_real_viewer_shows_the_robot_at_a_readable_size() {
         }
         std::thread::sleep(Duration::from_millis(100));
     };
-    let mut err = String::new();
-    use std::io::Read;
-    let _ = viewer.stderr.take().unwrap().read_to_string(&mut err);
     // the viewer exits 102 after writing the screenshot
-    assert_eq!(status.code(), Some(102), "{err}");
+    let log = std::fs::read_to_string(dir.join("viewer.log")).unwrap_or_default();
+    assert_eq!(status.code(), Some(102), "{log}");
     let o = Command::new(venv().join("bin/python"))
         .arg("tests/rerun_check.py")
         .arg("--screenshot")
@@ -307,8 +306,7 @@ fn the_real_viewer_shows_the_robot_at_a_readable_size() {
         .unwrap();
     assert!(
         o.status.success(),
-        "{} (look at {}):\n{}{}",
-        "rerun_check.py --screenshot failed",
+        "rerun_check.py --screenshot failed (look at {}):\n{}{}",
         shot.display(),
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr)

@@ -65,7 +65,7 @@ def check_blueprint(reader, chunks):
             subtree = path.endswith("/**")
             stem = path[: -len("/**")] if subtree else path
             # Rerun's query expressions take `*` only as a trailing `/**`
-            assert "*" not in stem, f"view {v['name']!r}: {q!r} uses `*` mid-path, which matches nothing"
+            assert "*" not in stem, f"view {v['name']!r}: {q!r} has a mid-path `*`"
             if sign == "-":
                 continue
             if subtree:
@@ -80,7 +80,7 @@ def check_blueprint(reader, chunks):
     spatial = [v for v in views.values() if v["class"] == "3D"]
     assert len(spatial) == 1, f"3D views: {spatial}"
     eye = spatial[0]["tracking"]
-    assert eye in pinholes, f"the 3D view's eye tracks {eye!r}, not a logged camera {sorted(pinholes)}"
+    assert eye in pinholes, f"the 3D view's eye tracks {eye!r}, not a camera of {sorted(pinholes)}"
     print(f"3D view {spatial[0]['name']!r}: eye follows {eye}")
 
 
