@@ -205,11 +205,15 @@ fn timed_run(dir: &Path, duration_s: u32, connect: Option<u16>) -> (Output, Dura
 
 /// The exit waits at most 10 s for the stream (`main`); 5 s more for the stream's own work on a
 /// shared 2-core machine (connecting, serialising what it still sends, the larger process).
+/// The streaming run itself may take up to twice the quiet one: the stream's thread serialises
+/// and compresses every signal on the core the simulation would otherwise have to itself, and
+/// the tests of this file run side by side (measured: 25.5 s against 8.3 s alone while the
+/// viewer screenshot test ran; a hang would be unbounded).
 const FINISH_BOUND: Duration = Duration::from_secs(15);
 
 /// A "viewer" that accepts the connection and then goes away mid-run (closes it): Rerun's client
 /// drops what it cannot send, the run finishes with its normal results, and the exit takes at
-/// most the run without streaming plus [`FINISH_BOUND`].
+/// most twice the run without streaming plus [`FINISH_BOUND`].
 #[test]
 fn a_viewer_that_goes_away_mid_run_is_survived() {
     let dir = tmp("gone");
@@ -222,7 +226,7 @@ fn a_viewer_that_goes_away_mid_run_is_survived() {
     let (q, run) = timed_run(&dir.join("quiet"), 7, None);
     assert!(q.status.success());
     assert!(
-        took < run + FINISH_BOUND,
+        took < run * 2 + FINISH_BOUND,
         "took {took:?}; alone {run:?}\n{err}"
     );
     let m: serde_json::Value =
@@ -234,7 +238,7 @@ fn a_viewer_that_goes_away_mid_run_is_survived() {
 /// A viewer that stays connected but stops reading (hung, suspended, a dead link): once Rerun's
 /// pipeline applies backpressure (100 MB in flight, about 2 minutes of simulated trace) the
 /// queue to the stream's thread (64 batches of 0.5 s) fills, batches are dropped with exactly
-/// one warning, the simulation does not wait, and the exit takes at most the run without
+/// one warning, the simulation does not wait, and the exit takes at most twice the run without
 /// streaming plus [`FINISH_BOUND`]. 300 s simulated leaves margin over the ~160 s needed.
 #[test]
 fn a_viewer_that_stops_reading_drops_batches_with_one_warning() {
@@ -248,7 +252,7 @@ fn a_viewer_that_stops_reading_drops_batches_with_one_warning() {
     let (q, run) = timed_run(&dir.join("quiet"), 300, None);
     assert!(q.status.success());
     assert!(
-        took < run + FINISH_BOUND,
+        took < run * 2 + FINISH_BOUND,
         "took {took:?}; alone {run:?}\n{err}"
     );
     let m: serde_json::Value =
