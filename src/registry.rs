@@ -422,6 +422,18 @@ pub static PARAMS: &[Param] = &[
         default value(DEFAULT_BLEND_S), eq "beyond the paper", preset true,
         tip "time to blend the reference's acceleration into x_bmax''; 0 is the paper's switch",
         controller.slip.blend_s),
+    param!("slip.x_bmax_share", Real, Slip, Live,
+        label "x_bmax'' share of the cone", symbol "", unit "1",
+        range Range::open_min(0.0, 1.0), bound None, slider (0.3, 1.0), log false,
+        default value(crate::control::trajectory::X_BMAX_SHARE), eq "beyond the paper", preset true,
+        tip "x_bmax'' is at most this share of (mu - eps) g and of the leg's reach; 1 is the whole cone",
+        controller.slip.x_bmax_share),
+    param!("slip.proactive", Switch, Slip, Live,
+        label "replan before the cone", symbol "", unit "",
+        range ON_OFF, bound None, slider (0.0, 1.0), log false,
+        default flag(true), eq "beyond the paper", preset true,
+        tip "replans a nominal segment before it asks more than that share; off waits for the predictor, as the paper does",
+        controller.slip.proactive),
     param!("slip.traction", Switch, Slip, Live,
         label "traction control", symbol "", unit "",
         range ON_OFF, bound None, slider (0.0, 1.0), log false,
@@ -486,7 +498,7 @@ pub static PARAMS: &[Param] = &[
 ];
 
 /// The number of entries in [`PARAMS`].
-pub const PARAM_COUNT: usize = 28;
+pub const PARAM_COUNT: usize = 30;
 
 /// The tables whose every key is a registry id.
 const OWNED_TABLES: &[&str] = &["gains", "slip", "sim"];

@@ -67,11 +67,14 @@ fn velocity_accelerating_and_braking() {
 #[test]
 fn ice_when_the_predictor_fires() {
     let scenario = Scenario::load(Path::new("assets/scenarios/paper_ice.toml"), &[]).unwrap();
+    // the first tick whose demanded force left the cone (the predictor's flag)
     let fired = headless::simulate(scenario, |_, _| {})
-        .metrics
-        .replan_times_s[0];
-    // the flag was raised in the tick before the replanning took effect
-    let scenes = scenes_at("assets/scenarios/paper_ice.toml", &[], &[fired - 0.001]);
+        .trace
+        .iter()
+        .find(|r| r.control.slip_flag)
+        .expect("the predictor fires on ice")
+        .t_s;
+    let scenes = scenes_at("assets/scenarios/paper_ice.toml", &[], &[fired]);
     check("ice_firing", renderer().render(&scenes[0]).unwrap());
 }
 

@@ -150,6 +150,8 @@ impl Controller {
             cfg.reference.leg_reach_m,
         );
         self.trajectory.set_accel_bound(a_bound);
+        self.trajectory
+            .set_bound_policy(cfg.slip.x_bmax_share, cfg.slip.proactive);
         let speed: SpeedReference = self.trajectory.update(
             t_s,
             dt_s,

@@ -193,6 +193,12 @@ pub struct SlipParams {
     pub blend_s: f64,
     /// Beyond the paper: limit a slipping wheel's torque until it grips (`traction`).
     pub traction: bool,
+    /// Beyond the paper: the share of the cone's (and the reach's) acceleration that x_bmax''
+    /// may take (`trajectory::X_BMAX_SHARE`); 1 is the whole cone.
+    pub x_bmax_share: f64,
+    /// Beyond the paper: replan a nominal segment before it asks more than that, rather than
+    /// wait for the predictor (`trajectory`).
+    pub proactive: bool,
 }
 
 /// Default eps as a fraction of mu.
@@ -217,6 +223,8 @@ impl SlipParams {
             t_para_s: DEFAULT_T_PARA_S,
             blend_s: super::trajectory::DEFAULT_BLEND_S,
             traction: true,
+            x_bmax_share: super::trajectory::X_BMAX_SHARE,
+            proactive: true,
         }
     }
 }

@@ -27,7 +27,7 @@ pub const RESTORE_NM_PER_S: f64 = 100.0;
 /// gripping wheel on ice (up to 0.1 m/s while the lean mode swings), which the cap must leave
 /// alone: cutting the torque there loses the balance the wheel torque keeps.
 pub const ENGAGE_MPS: f64 = 0.25;
-/// The cap holds until the slip falls below this (m/s): the estimator's slip gate.
+/// Below this slip the cap is restored (m/s): the estimator's slip gate.
 pub const RELEASE_MPS: f64 = super::estimator::SLIP_GATE_MPS;
 
 /// One wheel's traction state: the torque cap while active (N m).
@@ -38,19 +38,18 @@ pub struct Traction {
 
 impl Traction {
     /// The torque to command for Eq. 22's `tau_nm` given the wheel's slip, and whether it was
-    /// limited.
+    /// limited. Above [`ENGAGE_MPS`] the cap is cut; between [`RELEASE_MPS`] and that it holds
+    /// (a wheel creeping on ice keeps the torque it balances with); below, it is restored.
     pub fn limit(&mut self, tau_nm: f64, slip_mps: f64, dt_s: f64) -> (f64, bool) {
-        let slipping = match self.cap_nm {
-            None => slip_mps.abs() > ENGAGE_MPS,
-            Some(_) => slip_mps.abs() > RELEASE_MPS,
+        let slip = slip_mps.abs();
+        let cap = match self.cap_nm {
+            None if slip <= ENGAGE_MPS => return (tau_nm, false),
+            None => tau_nm.abs(),
+            Some(c) if slip > ENGAGE_MPS => c * (-CUT_PER_S * dt_s).exp(),
+            Some(c) if slip > RELEASE_MPS => c,
+            Some(c) => c + RESTORE_NM_PER_S * dt_s,
         };
-        let cap = match (self.cap_nm, slipping) {
-            (None, false) => return (tau_nm, false),
-            (None, true) => tau_nm.abs(),
-            (Some(c), true) => c * (-CUT_PER_S * dt_s).exp(),
-            (Some(c), false) => c + RESTORE_NM_PER_S * dt_s,
-        };
-        if !slipping && cap >= tau_nm.abs() {
+        if slip <= RELEASE_MPS && cap >= tau_nm.abs() {
             self.cap_nm = None;
             return (tau_nm, false);
         }
@@ -85,13 +84,15 @@ mod tests {
         // 23 ms of slip halve it; Eq. 22 asking for more does not raise it
         let mut tau = 0.0;
         for _ in 0..23 {
-            tau = t.limit(-40.0, -0.1, dt).0; // still above the release
+            tau = t.limit(-40.0, -0.5, dt).0;
         }
         assert!(
             (tau + 20.0 * (-CUT_PER_S * 0.023).exp()).abs() < 1e-9,
             "{tau}"
         );
         assert!((tau + 10.0).abs() < 0.1, "about half: {tau}");
+        // creeping (between release and engage): the cap holds
+        assert_eq!(t.limit(-40.0, -0.1, dt).0, tau);
         // gripping: +0.1 N m per tick, released once the command fits under the cap
         let (tau, limited) = t.limit(-15.0, 0.01, dt);
         assert!(limited && (tau + 10.0 * 1.0).abs() < 0.2);

@@ -18,8 +18,8 @@
 //!   acceleration|] in the direction of travel: a measured acceleration of the wrong sign
 //!   (a transient) would otherwise stop the robot short of its target forever.
 //! - Departure from Eq. 28, whose wording takes the measured acceleration whatever it is:
-//!   x_bmax'' never exceeds [`accel_bound`], the acceleration the shrunken cone allows the
-//!   whole robot, (mu - eps) g (Eq. 26-27), nor the one the leg's reach allows (Eq. 30). The
+//!   x_bmax'' never exceeds [`X_BMAX_SHARE`] of [`accel_bound`], the acceleration the shrunken
+//!   cone allows the whole robot, (mu - eps) g (Eq. 26-27), or the leg's reach (Eq. 30). The
 //!   predictor fires when the demand has already left the cone, and at the rising edge the
 //!   robot can measure more than the cone allows (seen: 2.2 m/s^2 on mu = 0.25, whose
 //!   (mu - eps) g is 2.0): replanning at that acceleration spun the wheel out. When the bound
@@ -157,8 +157,11 @@ pub struct TrajectoryGenerator {
     blend_a0_mps2: f64,
     blend_j0_mps3: f64,
     blend_s: f64,
-    /// The cap on x_bmax'' ([`accel_bound`]), set each tick.
+    /// The bound on the acceleration ([`accel_bound`]), set each tick; the share of it that
+    /// x_bmax'' may take; whether a nominal segment is replanned before it exceeds that.
     a_bound_mps2: f64,
+    x_bmax_share: f64,
+    proactive: bool,
 }
 
 /// The quintic speed profile from `v0` to `v1` over `t_total_s`, at `t_s` from its start:
@@ -191,6 +194,14 @@ pub fn deceleration_accel(a_max: f64, t_para_s: f64, t_dece_s: f64) -> f64 {
         a_max - a_max * t_dece_s / t_para_s
     }
 }
+
+/// The share of [`accel_bound`] that x_bmax'' may take. The robot's lean is built by a
+/// transient in which the demanded F/N overshoots a / g: entering a constant acceleration on
+/// mu = 0.1 at 0.075 g the estimate's F/N peaked at 0.107, 1.4 a / g, past mu itself. At 0.8
+/// of the bound the peak stays under (mu - eps) 1.4 * 0.8 = 0.9 mu. A nominal segment is
+/// replanned when it would exceed the whole bound, so the paper's scenarios, which the
+/// predictor replans first, are unchanged.
+pub const X_BMAX_SHARE: f64 = 0.8;
 
 /// The most acceleration a replanned reference may ask (m/s^2): the shrunken friction cone,
 /// (mu - eps) g for the whole robot on flat ground (Eq. 26 with Eq. 27's F = m a, N = m g),
@@ -250,13 +261,28 @@ impl TrajectoryGenerator {
             blend_j0_mps3: 0.0,
             blend_s: DEFAULT_BLEND_S,
             a_bound_mps2: f64::INFINITY,
+            x_bmax_share: X_BMAX_SHARE,
+            proactive: true,
             segments,
         }
     }
 
-    /// Sets the cap on x_bmax'' (m/s^2): [`accel_bound`] for the current mu, eps and height.
+    /// Sets the bound on the reference's acceleration (m/s^2): [`accel_bound`] for the current
+    /// mu, eps and height. x_bmax'' takes at most [`X_BMAX_SHARE`] of it.
     pub fn set_accel_bound(&mut self, a_bound_mps2: f64) {
         self.a_bound_mps2 = a_bound_mps2.max(A_FLOOR_MPS2);
+    }
+
+    /// Sets the share of the bound that x_bmax'' may take (in (0, 1]) and whether a nominal
+    /// segment is replanned before it asks more (the paper: 1 and false).
+    pub fn set_bound_policy(&mut self, x_bmax_share: f64, proactive: bool) {
+        self.x_bmax_share = x_bmax_share.clamp(1e-3, 1.0);
+        self.proactive = proactive;
+    }
+
+    /// The most x_bmax'' may be (m/s^2).
+    fn x_bmax_cap(&self) -> f64 {
+        (self.x_bmax_share * self.a_bound_mps2).max(A_FLOOR_MPS2)
     }
 
     /// Sets the blend time into x_bmax'' (s); 0 switches at once, as the paper does.
@@ -275,6 +301,8 @@ impl TrajectoryGenerator {
             segment_start_s: t_s,
             blend_s: self.blend_s,
             a_bound_mps2: self.a_bound_mps2,
+            x_bmax_share: self.x_bmax_share,
+            proactive: self.proactive,
             ..TrajectoryGenerator::new(segments, self.v_ref_mps)
         };
     }
@@ -348,20 +376,21 @@ impl TrajectoryGenerator {
         // over: the acceleration levels off). A user's steep ramp on ice, or one beyond the
         // leg's reach, otherwise leaves the cone first and recovers after.
         let over_bound = replanning
+            && self.proactive
             && self.phase == Phase::Nominal
             && remaining > 1e-6
-            && self.nominal_accel(t_s).abs() > self.a_bound_mps2;
+            && self.nominal_accel(t_s).abs() > self.x_bmax_cap();
         if replanning && (flag || over_bound) && remaining > 1e-6 {
             let measured_along = (measured_accel_mps2 * dir).max(0.0);
             match self.phase {
                 Phase::Nominal => {
                     let cap = (self.a_ref_mps2 * dir)
-                        .min(self.a_bound_mps2)
+                        .min(self.x_bmax_cap())
                         .max(A_FLOOR_MPS2);
                     self.a_max_mps2 = if flag {
                         dir * measured_along.clamp(A_FLOOR_MPS2, cap)
                     } else {
-                        dir * self.a_bound_mps2
+                        dir * self.x_bmax_cap()
                     };
                     self.phase = Phase::MaxAccel;
                     let seg = self.segments[self.index];
@@ -381,7 +410,7 @@ impl TrajectoryGenerator {
                     replanned = true;
                 }
                 Phase::MaxAccel if rising => {
-                    let cap = self.a_max_mps2.abs().min(self.a_bound_mps2);
+                    let cap = self.a_max_mps2.abs().min(self.x_bmax_cap());
                     let lowered = measured_along.clamp(A_FLOOR_MPS2, cap);
                     if lowered < self.a_max_mps2.abs() {
                         self.blend_start_s = t_s - dt_s;
@@ -397,11 +426,11 @@ impl TrajectoryGenerator {
         }
 
         // a bound that fell below x_bmax'' (the assumed mu lowered) takes it down with it
-        if self.phase == Phase::MaxAccel && self.a_max_mps2.abs() > self.a_bound_mps2 {
+        if self.phase == Phase::MaxAccel && self.a_max_mps2.abs() > self.x_bmax_cap() {
             self.blend_start_s = t_s - dt_s;
             self.blend_a0_mps2 = self.a_ref_mps2;
             self.blend_j0_mps3 = 0.0;
-            self.a_max_mps2 = self.a_max_mps2.signum() * self.a_bound_mps2;
+            self.a_max_mps2 = self.a_max_mps2.signum() * self.x_bmax_cap();
         }
 
         match self.phase {
@@ -616,18 +645,23 @@ mod tests {
                 })
                 .collect::<Vec<_>>()
         };
-        // the predictor fires at 0.5 s: x_bmax'' is capped, then follows the bound down
+        // the predictor fires at 0.5 s: x_bmax'' is capped at its share of the bound, then
+        // follows the bound down
         let r = run(bound, Some(500), 900);
-        assert!(r[600].a_max_mps2 <= bound && r[600].a_max_mps2 > 1.0);
+        assert!(r[600].a_max_mps2 <= X_BMAX_SHARE * bound && r[600].a_max_mps2 > 1.0);
+        let lowered = X_BMAX_SHARE * 1.0;
         assert!(
-            (r[1000].a_max_mps2 - 1.0).abs() < 1e-12,
+            (r[1000].a_max_mps2 - lowered).abs() < 1e-12,
             "{}",
             r[1000].a_max_mps2
         );
         assert!(r.iter().all(|x| x.accel_mps2 <= bound + 1e-9));
-        // no firing: the quintic is replanned at the bound before it asks more, and lands
+        // no firing: the quintic is replanned before it asks more than the bound, and lands
         let r = run(1.0, None, usize::MAX);
         assert!(r.iter().all(|x| x.accel_mps2 <= 1.0 + 1e-9));
+        assert!(r
+            .iter()
+            .any(|x| (x.a_max_mps2 - X_BMAX_SHARE).abs() < 1e-12));
         assert!(r.iter().any(|x| x.replanned));
         let last = r.last().unwrap();
         assert!(last.phase == Phase::Done && (last.speed_mps - 4.0).abs() < 1e-9);
