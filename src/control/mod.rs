@@ -155,7 +155,8 @@ impl Controller {
         let speed: SpeedReference = self.trajectory.update(
             t_s,
             dt_s,
-            self.flag,
+            // a wheel that slips anyway (traction control engaged) replans as a firing does
+            self.flag || self.traction.iter().any(|t| t.cap_nm.is_some()),
             est.torso.accel_mps2,
             cfg.slip.t_para_s,
             cfg.slip.enabled,
