@@ -191,13 +191,7 @@ fn table(results: &[(Cell, Outcome)], ramps: &[f64], mismatch: bool) -> String {
 
 /// Cells the controller does not hold yet (mu, target, ramp, belief): listed in the README
 /// with what happens; the test keeps every other cell passing.
-const NOT_YET: &[(f64, f64, f64, f64)] = &[
-    (0.1, 3.5, 1.0, 1.0),
-    (0.1, 6.0, 1.0, 1.0),
-    (0.1, 6.0, 4.0, 1.0),
-    (0.15, 4.0, 1.0, 1.3),
-    (0.15, 4.0, 3.0, 1.3),
-];
+const NOT_YET: &[(f64, f64, f64, f64)] = &[(0.15, 4.0, 1.0, 1.3), (0.15, 4.0, 3.0, 1.3)];
 
 fn known(c: &Cell) -> bool {
     NOT_YET

@@ -222,7 +222,7 @@ impl SlipParams {
             eps: DEFAULT_EPS_FRACTION_OF_MU * mu,
             t_para_s: DEFAULT_T_PARA_S,
             blend_s: super::trajectory::DEFAULT_BLEND_S,
-            traction: true,
+            traction: false,
             x_bmax_share: super::trajectory::X_BMAX_SHARE,
             proactive: true,
         }
