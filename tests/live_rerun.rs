@@ -3,26 +3,14 @@
 //! every N-th, with `step` counting control ticks and every replanning, deceleration and
 //! settings change kept as an event.
 
-use std::path::{Path, PathBuf};
+mod rerun_tools;
+use rerun_tools::{venv, verify};
+use std::path::Path;
 use std::process::Command as Process;
 use wlr_studio::live::{Command, Stepped};
 use wlr_studio::registry;
 use wlr_studio::scenario::Scenario;
 use wlr_studio::telemetry::{Sink, Telemetry};
-
-fn venv() -> PathBuf {
-    let v = std::env::var_os("WLR_RERUN_VENV")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(std::env::var_os("HOME").unwrap_or_default())
-                .join(".cache/wlr-studio/rerun-venv")
-        });
-    assert!(
-        v.join("bin/rerun").exists(),
-        "no Rerun CLI in {v:?}: run scripts/test-all.sh"
-    );
-    v
-}
 
 /// Streams `seconds` of `paper_ice` from the live runner, every `every`-th tick, with a gain
 /// change at 1 s; returns the checker's JSON summary.
@@ -48,12 +36,7 @@ fn stream(seconds: f64, every: u64) -> serde_json::Value {
     sim.send(Command::Set(registry::id("gains.lambda"), 60.0));
     sim.advance(ticks - 1000);
     sim.finish();
-    let o = Process::new(venv().join("bin/rerun"))
-        .args(["rrd", "verify"])
-        .arg(&rrd)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    verify(&rrd);
     let rows = ticks.div_ceil(every as usize);
     let o = Process::new(venv().join("bin/python"))
         .arg("tests/live_rerun_check.py")

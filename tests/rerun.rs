@@ -8,41 +8,16 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_wlr-studio");
+mod rerun_tools;
+use rerun_tools::{venv, verify};
 
-fn venv() -> PathBuf {
-    let v = std::env::var_os("WLR_RERUN_VENV")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(std::env::var_os("HOME").unwrap_or_default())
-                .join(".cache/wlr-studio/rerun-venv")
-        });
-    assert!(
-        v.join("bin/rerun").exists(),
-        "no Rerun CLI in {v:?}: run scripts/test-all.sh, or python3 -m venv {v:?} && {v:?}/bin/pip install rerun-sdk==0.36.3"
-    );
-    v
-}
+const BIN: &str = env!("CARGO_BIN_EXE_wlr-studio");
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("wlr-rerun-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn verify(rrd: &PathBuf) {
-    let o = Command::new(venv().join("bin/rerun"))
-        .args(["rrd", "verify"])
-        .arg(rrd)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "rerun rrd verify failed: {}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
 }
 
 #[test]
