@@ -13,6 +13,20 @@ use rerun_tools::{venv, verify};
 
 const BIN: &str = env!("CARGO_BIN_EXE_wlr-studio");
 
+/// `paper_velocity` run into `dir` with its recording saved to `dir/pv.rrd`.
+fn save_run(dir: &Path) -> PathBuf {
+    let rrd = dir.join("pv.rrd");
+    let o = Command::new(BIN)
+        .args(["run", "assets/scenarios/paper_velocity.toml", "--out"])
+        .arg(dir)
+        .arg("--rerun")
+        .arg(format!("save={}", rrd.display()))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    rrd
+}
+
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("wlr-rerun-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -23,15 +37,7 @@ fn tmp(name: &str) -> PathBuf {
 #[test]
 fn saved_recording_verifies_and_matches_the_trace() {
     let dir = tmp("save");
-    let rrd = dir.join("pv.rrd");
-    let o = Command::new(BIN)
-        .args(["run", "assets/scenarios/paper_velocity.toml", "--out"])
-        .arg(&dir)
-        .arg("--rerun")
-        .arg(format!("save={}", rrd.display()))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rrd = save_run(&dir);
     verify(&rrd);
     let o = Command::new(venv().join("bin/python"))
         .arg("tests/rerun_check.py")
@@ -242,15 +248,7 @@ fn a_viewer_that_stops_reading_drops_batches_with_one_warning() {
 #[test]
 fn the_real_viewer_shows_the_robot_at_a_readable_size() {
     let dir = tmp("shot");
-    let rrd = dir.join("pv.rrd");
-    let o = Command::new(BIN)
-        .args(["run", "assets/scenarios/paper_velocity.toml", "--out"])
-        .arg(&dir)
-        .arg("--rerun")
-        .arg(format!("save={}", rrd.display()))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rrd = save_run(&dir);
     let shot = dir.join("shot.png");
     let mut viewer = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1600x1000x24"])
