@@ -7,6 +7,7 @@ use crate::sensors::{LEFT, RIGHT};
 use crate::session::{Session, TickRecord};
 use crate::signals::{Sig, SIGNALS};
 use crate::sim::SimFault;
+use glam::DVec2;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -30,6 +31,12 @@ pub struct Metrics {
     pub height_error_max_m: f64,
     pub pitch_error_min_rad: f64,
     pub pitch_error_max_rad: f64,
+    /// Largest |engine's yaw - heading reference| (rad).
+    pub heading_error_max_rad: f64,
+    /// Largest lateral drift (m): the torso CoM's distance, across the reference heading, from
+    /// the reference path, which starts at the torso's start and advances at the true forward
+    /// speed (the torso's velocity along its true heading) along the reference heading.
+    pub lateral_drift_max_m: f64,
     /// Engine-measured |F|/N, either wheel, while in contact.
     pub friction_ratio_max: f64,
     /// The estimator's (Eq. 11) demanded |F|/N.
@@ -72,6 +79,8 @@ pub struct MetricsBuilder {
     final_target: f64,
     knee_sum: f64,
     knee_count: u64,
+    /// The reference path's point (world x, y, m) and the time it is at (s).
+    path_m: Option<(DVec2, f64)>,
 }
 
 impl MetricsBuilder {
@@ -92,6 +101,8 @@ impl MetricsBuilder {
                 height_error_max_m: 0.0,
                 pitch_error_min_rad: 0.0,
                 pitch_error_max_rad: 0.0,
+                heading_error_max_rad: 0.0,
+                lateral_drift_max_m: 0.0,
                 friction_ratio_max: 0.0,
                 friction_ratio_est_max: 0.0,
                 slip_speed_max_mps: 0.0,
@@ -113,10 +124,12 @@ impl MetricsBuilder {
             final_target: scenario.final_target_mps(),
             knee_sum: 0.0,
             knee_count: 0,
+            path_m: None,
         }
     }
 
     pub fn add(&mut self, r: &TickRecord) {
+        let drift = self.lateral_drift(r);
         let m = &mut self.m;
         let c = &r.control;
         let ev = Sig::ESpeed.read(r);
@@ -139,6 +152,8 @@ impl MetricsBuilder {
         m.height_error_max_m = m.height_error_max_m.max(ez);
         m.pitch_error_min_rad = m.pitch_error_min_rad.min(ep);
         m.pitch_error_max_rad = m.pitch_error_max_rad.max(ep);
+        m.heading_error_max_rad = m.heading_error_max_rad.max(Sig::EHeading.read(r).abs());
+        m.lateral_drift_max_m = m.lateral_drift_max_m.max(drift.abs());
         let slip_speed = [Sig::SlipSpeedL, Sig::SlipSpeedR];
         for w in [LEFT, RIGHT] {
             let truth = r.truth.contacts[w].force();
@@ -177,6 +192,25 @@ impl MetricsBuilder {
         pp.knee_w = pp.knee_w.max(peak([Sig::PowKneeL, Sig::PowKneeR]));
         pp.wheel_w = pp.wheel_w.max(peak([Sig::PowWheelL, Sig::PowWheelR]));
         m.steps += 1;
+    }
+
+    /// The torso's lateral offset from the reference path at `r` (m, + to the left of the
+    /// reference heading), the path advanced from the last tick at this tick's speed and
+    /// reference heading.
+    fn lateral_drift(&mut self, r: &TickRecord) -> f64 {
+        let torso = r.truth.torso_com_m.truncate();
+        let (path, t_path) = *self.path_m.get_or_insert((torso, r.t_s));
+        let dt = r.t_s - t_path;
+        let along = |yaw: f64| DVec2::new(yaw.cos(), yaw.sin());
+        let yaw_ref = Sig::YawRef.read(r);
+        let forward_mps = r
+            .truth
+            .torso_vel_mps
+            .truncate()
+            .dot(along(Sig::Yaw.read(r)));
+        let path = path + along(yaw_ref) * forward_mps * dt;
+        self.path_m = Some((path, r.t_s));
+        along(yaw_ref).perp_dot(torso - path)
     }
 
     pub fn fault(&mut self, f: &SimFault) {
@@ -469,6 +503,15 @@ pub fn summary(m: &Metrics) -> String {
                 m.pitch_error_min_rad, m.pitch_error_max_rad
             ),
             "-0.0184 .. +0.0169 rad (A)",
+        ),
+        (
+            "heading error / lateral drift max".into(),
+            format!(
+                "{:.4} deg / {:.3} m",
+                m.heading_error_max_rad.to_degrees(),
+                m.lateral_drift_max_m
+            ),
+            "- (planar)",
         ),
         (
             "knee torque standing".into(),

@@ -17,7 +17,7 @@ use crate::control::trajectory::Segment;
 use crate::control::TickTrace;
 use crate::presets::Preset;
 use crate::registry::{self, ParamId, Settings};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, MAX_YAW_RATE_RADPS};
 use crate::session::{Session, TickRecord};
 use crate::signals::Sample;
 use crate::sim::Truth;
@@ -51,6 +51,9 @@ pub enum Command {
         force_n: DVec3,
         duration_s: f64,
     },
+    /// Steering by hand (beyond the paper): a yaw-rate reference (rad/s, + turns left) added
+    /// to the plan's while a key is held; 0 on release.
+    Steer(f64),
     /// A held force on the torso (mouse drag), zero to release.
     Drag(DVec3),
     /// Replace the scenario (a new file), keeping nothing.
@@ -120,6 +123,8 @@ struct Runner {
     speed: f64,
     push: Option<(DVec3, f64)>,
     drag: DVec3,
+    /// The steering's yaw-rate reference (rad/s).
+    steer_radps: f64,
     last: Option<TickRecord>,
     /// Ticks since the start (or the last reset): every k-th is a plot sample.
     ticks: u64,
@@ -137,6 +142,7 @@ impl Runner {
             speed: 1.0,
             push: None,
             drag: DVec3::ZERO,
+            steer_radps: 0.0,
             last: None,
             ticks: 0,
             feed,
@@ -235,6 +241,9 @@ impl Runner {
                 self.push = Some((force_n, self.session.sim.time_s() + duration_s));
             }
             Command::Drag(f) => self.drag = f,
+            Command::Steer(r) => {
+                self.steer_radps = r.clamp(-MAX_YAW_RATE_RADPS, MAX_YAW_RATE_RADPS)
+            }
             Command::Load(s) => {
                 let epoch = self.scenario_epoch + 1;
                 let telemetry = self.telemetry.take();
@@ -265,6 +274,7 @@ impl Runner {
             None => DVec3::ZERO,
         };
         self.session.sim.set_push(push + self.drag);
+        self.session.controller.set_steer(self.steer_radps);
         match self.session.step() {
             Ok(rec) => {
                 if rec.control.replanned {
@@ -570,12 +580,38 @@ mod tests {
         let plan = vec![Segment {
             to_mps: 1.0,
             over_s: 2.0,
+            yaw_rate_radps: 0.0,
         }];
         s.send(Command::Plan(plan.clone()));
         s.send(Command::Set(registry::id("gains.lambda"), 90.0));
         s.advance(50);
         assert_eq!(s.session().controller.config().reference.segments, plan);
         assert_eq!(s.settings().controller.reference.segments, plan);
+    }
+
+    /// Steering (the arrow keys' command) turns the robot while held and survives a reset.
+    #[test]
+    fn steering_turns_the_robot_while_held() {
+        let mut s = Stepped::new(scenario());
+        s.send(Command::Steer(0.5));
+        s.advance(1000);
+        let yaw = s.snapshot().control.unwrap().heading;
+        // 0.5 rad/s for 1 s: the reference turned 0.5 rad, the robot with it, lagging by under
+        // 0.1 rad while the plan accelerates it at up to 2.5 m/s^2 (measured: 0.06)
+        assert!((yaw.yaw_ref_rad - 0.5).abs() < 2e-3, "{yaw:?}");
+        assert!((yaw.yaw_rad - 0.5).abs() < 0.1, "{yaw:?}");
+        s.send(Command::Steer(0.0));
+        s.advance(200);
+        let held = s.snapshot().control.unwrap().heading.yaw_ref_rad;
+        s.advance(200);
+        assert_eq!(s.snapshot().control.unwrap().heading.yaw_ref_rad, held);
+        s.send(Command::Steer(0.5));
+        s.send(Command::Reset);
+        s.advance(100);
+        assert_eq!(
+            s.snapshot().control.unwrap().heading.yaw_rate_ref_radps,
+            0.5
+        );
     }
 
     #[test]

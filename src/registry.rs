@@ -137,6 +137,7 @@ pub enum Group {
     Speed,
     HeightPitch,
     Roll,
+    Heading,
     Solver,
     Slip,
     Ground,
@@ -145,10 +146,11 @@ pub enum Group {
 }
 
 impl Group {
-    pub const ALL: [Group; 8] = [
+    pub const ALL: [Group; 9] = [
         Group::Speed,
         Group::HeightPitch,
         Group::Roll,
+        Group::Heading,
         Group::Solver,
         Group::Slip,
         Group::Ground,
@@ -160,6 +162,7 @@ impl Group {
             Group::Speed => "Speed: adaptive sliding mode (Eq. 14-19)",
             Group::HeightPitch => "Height and pitch: PD (Eq. 20-21)",
             Group::Roll => "Roll (beyond the planar paper)",
+            Group::Heading => "Heading (beyond the planar paper)",
             Group::Solver => "Torque solver (Eq. 22)",
             Group::Slip => "Slippage and replanning (Eq. 23-30)",
             Group::Ground => "Ground",
@@ -381,6 +384,31 @@ pub static PARAMS: &[Param] = &[
         default value(G.kd_roll), eq "beyond the paper", preset true,
         tip "roll rate to a difference of the legs' vertical forces",
         controller.gains.kd_roll),
+    // heading
+    param!("gains.kp_yaw", Real, Heading, Live,
+        label "heading stiffness", symbol "k_pyaw", unit "N m/rad",
+        range Range::closed(0.0, 10000.0), bound None, slider (0.0, 500.0), log false,
+        default value(G.kp_yaw), eq "beyond the paper", preset true,
+        tip "heading error to a differential wheel torque; 0 with k_dyaw 0 is the paper's (no yaw control)",
+        controller.gains.kp_yaw),
+    param!("gains.kd_yaw", Real, Heading, Live,
+        label "heading damping", symbol "k_dyaw", unit "N m s/rad",
+        range Range::closed(0.0, 1000.0), bound None, slider (0.0, 100.0), log false,
+        default value(G.kd_yaw), eq "beyond the paper", preset true,
+        tip "yaw-rate error to a differential wheel torque",
+        controller.gains.kd_yaw),
+    param!("gains.ki_yaw", Real, Heading, Live,
+        label "heading integral", symbol "k_iyaw", unit "N m/(rad s)",
+        range Range::closed(0.0, 10000.0), bound None, slider (0.0, 1000.0), log false,
+        default value(G.ki_yaw), eq "beyond the paper", preset true,
+        tip "integral of the heading error to the yaw moment (within 10 N m): no steady drift",
+        controller.gains.ki_yaw),
+    param!("gains.turn_feedforward", Switch, Heading, Live,
+        label "turn feedforward", symbol "m v psi' h", unit "",
+        range ON_OFF, bound None, slider (0.0, 1.0), log false,
+        default flag(G.turn_feedforward), eq "beyond the paper", preset true,
+        tip "while turning, the outer leg pushes more, cancelling the centripetal friction's tipping moment",
+        controller.gains.turn_feedforward),
     // torque solver
     param!("gains.k_g", Real, Solver, Live,
         label "gravity weight", symbol "K_g", unit "1",
@@ -480,7 +508,7 @@ pub static PARAMS: &[Param] = &[
 ];
 
 /// The number of entries in [`PARAMS`].
-pub const PARAM_COUNT: usize = 27;
+pub const PARAM_COUNT: usize = 31;
 
 /// The tables whose every key is a registry id.
 const OWNED_TABLES: &[&str] = &["gains", "slip", "sim"];

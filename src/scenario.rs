@@ -229,6 +229,10 @@ impl RobotTable {
     }
 }
 
+/// The largest |yaw-rate reference| a segment may ask for (rad/s): a turn of radius 1 m at
+/// 5 m/s.
+pub const MAX_YAW_RATE_RADPS: f64 = 5.0;
+
 /// What the registry's ranges cannot know: the patches, the plan, and the heights the legs
 /// can reach.
 fn validate_plan(s: &Settings, robot: &RobotDescription) -> Result<(), RangeError> {
@@ -250,6 +254,10 @@ fn validate_plan(s: &Settings, robot: &RobotDescription) -> Result<(), RangeErro
         Range::closed(-20.0, 20.0).check(&format!("reference.segments[{i}].to_mps"), seg.to_mps)?;
         Range::open_min(0.0, 3600.0)
             .check(&format!("reference.segments[{i}].over_s"), seg.over_s)?;
+        Range::closed(-MAX_YAW_RATE_RADPS, MAX_YAW_RATE_RADPS).check(
+            &format!("reference.segments[{i}].yaw_rate_radps"),
+            seg.yaw_rate_radps,
+        )?;
     }
     let leg = &robot.legs[0];
     let reach = leg.thigh_length_m() + leg.crus_length_m();
@@ -345,7 +353,8 @@ segments = [ { to_mps = 1.0, over_s = 1.0 } ]
             s.settings.controller.reference.segments,
             vec![Segment {
                 to_mps: 3.0,
-                over_s: 2.0
+                over_s: 2.0,
+                yaw_rate_radps: 0.0
             }]
         );
         assert!(!s.settings.controller.slip.enabled);

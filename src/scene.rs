@@ -79,6 +79,13 @@ impl Camera {
         }
     }
 
+    /// The side view of a robot heading `heading_rad` (about +z): from its right.
+    pub fn side_view_of(target: Vec3, heading_rad: f32) -> Self {
+        let mut c = Camera::side_view(target);
+        c.yaw_rad += heading_rad;
+        c
+    }
+
     /// The direction the camera looks in: yaw about +z from +x, pitched down by `pitch_rad`.
     pub fn forward(&self) -> Vec3 {
         let (sy, cy) = self.yaw_rad.sin_cos();
@@ -122,9 +129,15 @@ impl Camera {
     }
 }
 
-/// Where the follow camera looks: above the robot's CoM, on the robot's centre plane.
+/// Where the follow camera looks: above the robot's CoM.
 pub fn follow_target(truth: &Truth) -> Vec3 {
-    Vec3::new(truth.com_m.x as f32, 0.0, 0.60)
+    Vec3::new(truth.com_m.x as f32, truth.com_m.y as f32, 0.60)
+}
+
+/// The robot's heading (rad, about +z; the torso's z-y-x yaw), which the follow camera turns
+/// with so that the side view stays beside the robot.
+pub fn follow_heading_rad(truth: &Truth) -> f32 {
+    truth.world_from_torso.to_euler(glam::EulerRot::ZYX).0 as f32
 }
 
 /// Everything the renderer draws.
@@ -258,8 +271,8 @@ fn arrow(out: &mut Vec<Solid>, from: Vec3, vec: Vec3, radius: f32, color: Rgba) 
     ));
 }
 
-/// Builds the scene of the robot in `truth` on `ground`, the camera following the robot in
-/// the paper's side view unless `camera` is given.
+/// Builds the scene of the robot in `truth` on `ground`, the camera following the robot (and
+/// its heading) in the paper's side view unless `camera` is given.
 pub fn build(
     description: &RobotDescription,
     truth: &Truth,
@@ -466,7 +479,7 @@ pub fn build(
         })
         .collect();
     Scene {
-        camera: camera.unwrap_or_else(|| Camera::side_view(target)),
+        camera: camera.unwrap_or_else(|| Camera::side_view_of(target, follow_heading_rad(truth))),
         light_dir: Vec3::new(0.35, 0.45, -1.0).normalize(),
         light_color: Vec3::splat(0.85),
         ambient: Vec3::splat(0.32),
@@ -494,6 +507,18 @@ mod tests {
         // +x in the world is +x (right) in view space
         let right = v.transform_vector3(Vec3::X);
         assert!(right.x > 0.99, "{right}");
+    }
+
+    /// Turned by a heading, the side view still looks at the robot from its right: along its
+    /// left axis.
+    #[test]
+    fn the_side_view_turns_with_the_heading() {
+        let heading = 0.7f32;
+        let c = Camera::side_view_of(Vec3::ZERO, heading);
+        let left = Vec3::new(-heading.sin(), heading.cos(), 0.0);
+        let f = c.forward();
+        let along = f.dot(left) / f.truncate().length();
+        assert!(along > 0.9999, "{f}");
     }
 
     #[test]

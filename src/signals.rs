@@ -7,6 +7,7 @@
 //! time. Errors are the engine's true state minus the reference; "est" is the controller's
 //! estimate from its sensors; l and r the left and right leg.
 
+use crate::control::heading::{wrap_angle, yaw_of};
 use crate::model::leg::ContactForce;
 use crate::sensors::{joint_index, HIP, KNEE, LEFT, RIGHT, WHEEL};
 use crate::session::TickRecord;
@@ -49,6 +50,20 @@ fn power(r: &TickRecord, leg: usize, joint: usize) -> f64 {
     tau(r, leg, joint) * rate(r, leg, joint)
 }
 
+/// The torso's forward direction, horizontal, along its heading: the speeds and accelerations
+/// are along it (world x until the robot turns).
+fn forward(r: &TickRecord) -> glam::DVec3 {
+    let yaw = yaw_of(r.truth.world_from_torso);
+    glam::DVec3::new(yaw.cos(), yaw.sin(), 0.0)
+}
+
+/// The engine's yaw, unwrapped next to the heading reference (which is unwrapped): the
+/// reference plus the wrapped difference.
+fn yaw_true(r: &TickRecord) -> f64 {
+    let yaw_ref = r.control.heading.yaw_ref_rad;
+    yaw_ref + wrap_angle(yaw_of(r.truth.world_from_torso) - yaw_ref)
+}
+
 macro_rules! catalogue {
     ($( $name:ident : $csv:literal, $path:literal, $unit:literal, $label:literal, $read:expr; )*) => {
         /// A signal's id: its index in [`SIGNALS`].
@@ -68,10 +83,10 @@ macro_rules! catalogue {
 catalogue! {
     VRef: "v_ref_mps", "tracking/speed/reference", "m/s", "speed reference", |r| r.control.reference.speed_mps;
     VEst: "v_est_mps", "tracking/speed/estimate", "m/s", "speed estimate", |r| r.control.estimate.torso.speed_mps;
-    VTrue: "v_true_mps", "tracking/speed/actual", "m/s", "speed", |r| r.truth.torso_vel_mps.x;
+    VTrue: "v_true_mps", "tracking/speed/actual", "m/s", "speed", |r| r.truth.torso_vel_mps.dot(forward(r));
     ARef: "a_ref_mps2", "tracking/accel/reference", "m/s^2", "acceleration reference", |r| r.control.reference.accel_mps2;
     AEst: "a_est_mps2", "tracking/accel/estimate", "m/s^2", "acceleration estimate", |r| r.control.estimate.torso.accel_mps2;
-    ATrue: "a_true_mps2", "tracking/accel/actual", "m/s^2", "acceleration", |r| r.truth.torso_accel_mps2.x;
+    ATrue: "a_true_mps2", "tracking/accel/actual", "m/s^2", "acceleration", |r| r.truth.torso_accel_mps2.dot(forward(r));
     AMax: "a_max_mps2", "tracking/accel/a_max", "m/s^2", "x_bmax''", |r| r.control.a_max_mps2;
     ZRef: "z_ref_m", "tracking/height/reference", "m", "height reference", |r| r.control.reference.height_m;
     ZEst: "z_est_m", "tracking/height/estimate", "m", "height estimate", |r| r.control.estimate.torso.height_m;
@@ -79,7 +94,7 @@ catalogue! {
     PitchRef: "pitch_ref_rad", "tracking/pitch/reference", "rad", "pitch reference", |_| 0.0;
     PitchEst: "pitch_est_rad", "tracking/pitch/estimate", "rad", "pitch estimate", |r| r.control.estimate.torso.pitch_rad;
     PitchTrue: "pitch_true_rad", "tracking/pitch/actual", "rad", "pitch", |r| r.truth.pitch_rad;
-    ESpeed: "e_v_mps", "tracking/error/speed", "m/s", "speed error", |r| r.truth.torso_vel_mps.x - r.control.reference.speed_mps;
+    ESpeed: "e_v_mps", "tracking/error/speed", "m/s", "speed error", |r| r.truth.torso_vel_mps.dot(forward(r)) - r.control.reference.speed_mps;
     EHeight: "e_z_m", "tracking/error/height", "m", "height error", |r| r.truth.torso_com_m.z - r.control.reference.height_m;
     EPitch: "e_pitch_rad", "tracking/error/pitch", "rad", "pitch error", |r| r.truth.pitch_rad;
     S: "s_mps2", "smc/s", "m/s^2", "sliding variable s", |r| r.control.torso.s;
@@ -134,6 +149,11 @@ catalogue! {
     HeightReplanned: "height_replanned", "slip/height_replanned", "", "height replanned (Eq. 30)", |r| b(r.control.height_replanned);
     SlipSpeedL: "slip_speed_l_mps", "slip/speed_left", "m/s", "slip speed left", |r| r.truth.slip_speed_mps[LEFT];
     SlipSpeedR: "slip_speed_r_mps", "slip/speed_right", "m/s", "slip speed right", |r| r.truth.slip_speed_mps[RIGHT];
+    YawRef: "yaw_ref_rad", "tracking/yaw/reference", "rad", "heading reference", |r| r.control.heading.yaw_ref_rad;
+    Yaw: "yaw_true_rad", "tracking/yaw/actual", "rad", "heading (yaw)", yaw_true;
+    YawRateRef: "yaw_rate_ref_radps", "tracking/yaw_rate/reference", "rad/s", "yaw-rate reference", |r| r.control.heading.yaw_rate_ref_radps;
+    YawRate: "yaw_rate_est_radps", "tracking/yaw_rate/estimate", "rad/s", "yaw rate (IMU)", |r| r.control.heading.yaw_rate_radps;
+    EHeading: "e_heading_rad", "tracking/error/heading", "rad", "heading error", |r| yaw_true(r) - r.control.heading.yaw_ref_rad;
     ComX: "com_x_m", "world/com_x", "m", "whole robot's CoM x", |r| r.truth.com_m.x;
     SupportX: "support_x_m", "world/support_x", "m", "support point x (mean of the axles)", |r| 0.5 * (r.truth.axle_m(LEFT).x + r.truth.axle_m(RIGHT).x);
 }

@@ -367,6 +367,8 @@ fn a_good_run_writes_trace_and_metrics() {
         "height_error_max_m",
         "pitch_error_min_rad",
         "pitch_error_max_rad",
+        "heading_error_max_rad",
+        "lateral_drift_max_m",
         "friction_ratio_max",
         "friction_ratio_est_max",
         "slip_speed_max_mps",

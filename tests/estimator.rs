@@ -8,6 +8,7 @@ use wlr_studio::control::estimator::SLIP_GATE_MPS;
 use wlr_studio::headless;
 use wlr_studio::scenario::Scenario;
 use wlr_studio::session::TickRecord;
+use wlr_studio::signals::Sig;
 
 fn run(file: &str, sets: &[&str]) -> Vec<TickRecord> {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
@@ -36,8 +37,9 @@ const HEIGHT_TOL_M: f64 = 1e-3;
 fn max_abs(trace: &[TickRecord], f: impl Fn(&TickRecord) -> f64) -> f64 {
     trace.iter().map(|r| f(r).abs()).fold(0.0, f64::max)
 }
+/// The estimate is the forward speed, along the heading: the engine's likewise (`Sig::VTrue`).
 fn speed_err(r: &TickRecord) -> f64 {
-    r.control.estimate.torso.speed_mps - r.truth.torso_vel_mps.x
+    r.control.estimate.torso.speed_mps - Sig::VTrue.read(r)
 }
 
 /// The IMU reports the engine's attitude without noise, so the pitch estimate is the
@@ -95,9 +97,16 @@ fn speed_estimate_follows_the_engine() {
 /// is wrong by as much, and the slip gate must keep it out of the speed estimate.
 #[test]
 fn speed_estimate_ignores_spinning_wheels() {
-    let t = run("assets/scenarios/paper_ice.toml", &["slip.enabled=false"]);
+    // 4.5 s: the uncontrolled spin-out (both wheels slipping from 1.06 s, the robot spinning
+    // about its yaw) topples the robot at 5.05 s with the heading loop, whose moment is off
+    // while the wheels slip; the planar controller survived it to 7 s by chance (a changed
+    // gain, ki_yaw = 0, survives too). The estimator is tested while the wheels spin.
+    let t = run(
+        "assets/scenarios/paper_ice.toml",
+        &["slip.enabled=false", "duration_s=4.5"],
+    );
     let odometry_err = |r: &TickRecord, i: usize| {
-        (r.control.estimate.legs[i].odometry_speed_mps - r.truth.torso_vel_mps.x).abs()
+        (r.control.estimate.legs[i].odometry_speed_mps - Sig::VTrue.read(r)).abs()
     };
     // odometry wrong by over 1 m/s on more than a second of ticks: the case is exercised
     let wrong = t

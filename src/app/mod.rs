@@ -101,6 +101,8 @@ pub struct WlrApp {
     scenario_epoch: u64,
     view3d: View3d,
     camera: Option<Camera>,
+    /// The robot's heading when the camera last turned with it (rad).
+    camera_heading_rad: f32,
     adapter: String,
     frame_times: std::collections::VecDeque<Instant>,
     fps_samples: Vec<f64>,
@@ -244,6 +246,7 @@ impl WlrApp {
             backend,
             view3d,
             camera: None,
+            camera_heading_rad: 0.0,
             adapter,
             frame_times: Default::default(),
             fps_samples: Vec::new(),
@@ -439,7 +442,17 @@ impl WlrApp {
             hook(&mut scene);
         }
         // camera: follow unless the user moved it
+        let heading = scene::follow_heading_rad(&view.truth);
+        if self.camera.is_none() {
+            self.camera_heading_rad = heading;
+        }
         let cam = self.camera.get_or_insert(scene.camera);
+        // the camera turns with the robot, so the side view (or the user's) stays beside it
+        let turned = (heading - self.camera_heading_rad + std::f32::consts::PI)
+            .rem_euclid(std::f32::consts::TAU)
+            - std::f32::consts::PI;
+        cam.yaw_rad += turned;
+        self.camera_heading_rad = heading;
         let follow_target = scene::follow_target(&view.truth);
         if resp.dragged_by(egui::PointerButton::Secondary) {
             let d = resp.drag_delta();

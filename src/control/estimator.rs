@@ -8,11 +8,13 @@
 //!   theta2 = q_knee, theta1 = q_wheel (the URDF's joint angles about +y equal the paper's
 //!   theta1..3 because the paper's chain runs the other way, wheel to torso, and its angles
 //!   count about the leg plane's z = -y: the two sign flips cancel).
-//! - Forward speed: a complementary filter of the IMU's integrated forward acceleration
-//!   (short term) and wheel odometry with leg kinematics (long term, time constant
+//! - Forward speed: a complementary filter of the IMU's integrated acceleration (short term;
+//!   the horizontal velocity is integrated in the world and split along the heading, so a
+//!   turn or a spin does not lose it) and wheel odometry with leg kinematics (long term, time constant
 //!   [`ODOMETRY_BLEND_S`]). Odometry per leg: axle speed omega_wheel r (rolling without slip),
 //!   plus the hip's velocity relative to the axle (Eq. 9's J), plus the CoM's relative to the
-//!   hip (-z_1 cos(beta) beta'). A leg whose odometry disagrees with the prediction by more
+//!   hip (-z_1 cos(beta) beta' and, beyond the planar paper, the yaw rate times the hip's
+//!   lateral offset). A leg whose odometry disagrees with the prediction by more
 //!   than [`SLIP_GATE_MPS`] is slipping and left out until it agrees again. Without that gate
 //!   a slipping wheel reads as speed, the speed controller brakes, which (through Eq. 22's
 //!   wheel row) spins the wheel faster: on ice that loop spun the wheels out in 20 ms.
@@ -58,11 +60,12 @@ pub const ODOMETRY_BLEND_S: f64 = 0.1;
 /// Odometry further than this from the IMU's prediction is a slipping wheel (m/s).
 pub const SLIP_GATE_MPS: f64 = 0.05;
 
-/// The estimator's memory: last tick's rates (for the joint accelerations) and speed.
+/// The estimator's memory: last tick's rates (for the joint accelerations) and velocity.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Estimator {
     prev: Option<[[f64; 2]; 2]>,
-    speed_mps: Option<f64>,
+    /// The torso's horizontal velocity, world (m/s).
+    velocity_mps: Option<DVec3>,
 }
 
 /// Pitch about +y of an attitude (the twist about +y), in (-pi, pi].
@@ -81,7 +84,7 @@ pub fn pitch_of(world_from_torso: DQuat) -> f64 {
 impl Estimator {
     pub fn reset(&mut self) {
         self.prev = None;
-        self.speed_mps = None;
+        self.velocity_mps = None;
     }
 
     pub fn update(&mut self, model: &RobotModel, s: &Sensors, dt_s: f64) -> Estimate {
@@ -92,6 +95,11 @@ impl Estimator {
         let z1 = model.hip_z_in_torso_m();
         let (sb, cb) = beta.sin_cos();
         let torso_accel_world = s.imu.world_from_torso * s.imu.accel_mps2 + gravity;
+        // forward is along the heading (beyond the planar paper: the robot may turn)
+        let yaw = super::heading::yaw_of(s.imu.world_from_torso);
+        let forward = DVec3::new(yaw.cos(), yaw.sin(), 0.0);
+        let yaw_rate = super::heading::yaw_rate_of(&s.imu);
+        let torso_accel_fwd = torso_accel_world.dot(forward);
 
         let mut legs = [LegEstimate::default(); 2];
         let mut height = 0.0;
@@ -127,8 +135,10 @@ impl Estimator {
             let axle_speed = -joints.dth0_radps * p.wheel_radius_m;
             let world_from_crus =
                 s.imu.world_from_torso * DQuat::from_rotation_y(hip.angle_rad + knee.angle_rad);
-            let axle_accel = (world_from_crus * s.calf_accel_mps2[i] + gravity).x;
-            let odometry = axle_speed + hip_rel_rate[0] - z1 * cb * beta_rate;
+            let axle_accel = (world_from_crus * s.calf_accel_mps2[i] + gravity).dot(forward);
+            // turning, the hips move at the CoM's speed -+ yaw rate x their lateral offset
+            let odometry = axle_speed + hip_rel_rate[0] - z1 * cb * beta_rate
+                + yaw_rate * model.torso.hips_in_torso_m[i].y;
             height += p.wheel_radius_m + hip_rel[1] - z1 * cb;
             height_rate += hip_rel_rate[1] + z1 * sb * beta_rate;
             *leg_est = LegEstimate {
@@ -142,10 +152,16 @@ impl Estimator {
             };
         }
         self.prev = Some(rates);
-        let speed = match self.speed_mps {
-            None => 0.5 * (legs[0].odometry_speed_mps + legs[1].odometry_speed_mps),
+        let left = DVec3::new(-forward.y, forward.x, 0.0);
+        let (speed, lateral) = match self.velocity_mps {
+            None => (
+                0.5 * (legs[0].odometry_speed_mps + legs[1].odometry_speed_mps),
+                0.0,
+            ),
             Some(prev) => {
-                let predicted = prev + torso_accel_world.x * dt_s;
+                // the horizontal velocity integrates in the world, then splits along the heading
+                let v = prev + torso_accel_world * dt_s;
+                let (predicted, lateral) = (v.dot(forward), v.dot(left));
                 let mut sum = 0.0;
                 let mut n = 0;
                 for l in &mut legs {
@@ -156,18 +172,23 @@ impl Estimator {
                     }
                 }
                 if n > 0 {
+                    // a rolling wheel does not slide sideways: the lateral speed decays too
                     let k = (dt_s / ODOMETRY_BLEND_S).min(1.0);
-                    predicted + k * (sum / n as f64 - predicted)
+                    (
+                        predicted + k * (sum / n as f64 - predicted),
+                        lateral * (1.0 - k),
+                    )
                 } else {
-                    predicted
+                    (predicted, lateral)
                 }
             }
         };
-        self.speed_mps = Some(speed);
+        let v = forward * speed + left * lateral;
+        self.velocity_mps = Some(DVec3::new(v.x, v.y, 0.0));
         Estimate {
             torso: TorsoState {
                 speed_mps: speed,
-                accel_mps2: torso_accel_world.x,
+                accel_mps2: torso_accel_fwd,
                 height_m: height / 2.0,
                 height_rate_mps: height_rate / 2.0,
                 pitch_rad: beta,

@@ -1,6 +1,7 @@
 //! The whole-body controller (Xin et al. 2019, Section III, Fig. 3): estimator, torso
 //! controller (Eq. 12-21), two torque solvers (Eq. 22), slippage predictor (Eq. 23-26) and
-//! online trajectory generator (Eq. 27-30).
+//! online trajectory generator (Eq. 27-30); beyond the paper, a roll term and a heading loop
+//! ([`heading`]).
 //!
 //! Reads: [`Sensors`] each tick, the time, the tunable [`ControllerConfig`] (which the UI may
 //! change between ticks). Emits: six joint torques in [`crate::sensors::JOINT_NAMES`] order
@@ -12,6 +13,7 @@
 //! tick.
 
 pub mod estimator;
+pub mod heading;
 pub mod params;
 pub mod slip;
 pub mod solver;
@@ -22,6 +24,7 @@ use crate::model::leg::{self, ContactForce};
 use crate::model::RobotModel;
 use crate::sensors::{joint_index, Sensors, HIP, KNEE, WHEEL};
 use estimator::{Estimate, Estimator};
+use heading::{HeadingMemory, HeadingOutput};
 pub use params::{Gains, Range, RangeError, SlipParams};
 
 use torso::{SmcMemory, TorsoOutput, TorsoReference};
@@ -67,15 +70,15 @@ pub struct TickTrace {
     pub mu_assumed: f64,
     pub eps: f64,
     pub boundary_layer_mps2: f64,
+    /// Beyond the paper: the heading loop's reference, measurement and differential torque.
+    pub heading: HeadingOutput,
 }
 
 /// Beyond the paper (planar): the difference of the two legs' vertical forces that keeps the
 /// torso level side to side, (left, right) in N. Positive roll (left side up) lowers the left
 /// leg's force and raises the right's; the moment arm is the hips' lateral distance.
 pub fn roll_correction(model: &RobotModel, gains: &Gains, torso: &torso::TorsoState) -> [f64; 2] {
-    let track = (model.torso.hips_in_torso_m[0].y - model.torso.hips_in_torso_m[1].y)
-        .abs()
-        .max(1e-3);
+    let track = model.hip_track_m().max(1e-3);
     let moment = gains.kp_roll * torso.roll_rad + gains.kd_roll * torso.roll_rate_radps;
     let df = moment / track;
     [-df, df]
@@ -90,6 +93,9 @@ pub struct Controller {
     smc: SmcMemory,
     trajectory: TrajectoryGenerator,
     flag: bool,
+    heading: HeadingMemory,
+    /// The yaw-rate reference steered by hand (rad/s), added to the plan's.
+    steer_radps: f64,
 }
 
 impl Controller {
@@ -105,6 +111,8 @@ impl Controller {
             smc,
             trajectory,
             flag: false,
+            heading: HeadingMemory::default(),
+            steer_radps: 0.0,
         }
     }
 
@@ -123,6 +131,12 @@ impl Controller {
     pub fn set_segments(&mut self, segments: Vec<Segment>, t_s: f64) {
         self.config.reference.segments = segments.clone();
         self.trajectory.set_segments(segments, t_s);
+    }
+
+    /// Steers by hand: a yaw-rate reference (rad/s, +z: left) added to the plan's until set
+    /// back to 0.
+    pub fn set_steer(&mut self, yaw_rate_radps: f64) {
+        self.steer_radps = yaw_rate_radps;
     }
 
     /// One control tick at time `t_s`.
@@ -161,13 +175,30 @@ impl Controller {
             &mut self.smc,
             dt_s,
         );
+        // heading (beyond the paper): the plan's yaw rate plus the steering
+        let yaw_rate_ref = self.trajectory.current().map_or(0.0, |g| g.yaw_rate_radps);
+        let heading_out = heading::heading(
+            &cfg.gains,
+            &sensors.imu,
+            yaw_rate_ref + self.steer_radps,
+            est.legs.iter().any(|l| l.odometry_slipping),
+            &mut self.heading,
+            dt_s,
+        );
+        let turn_n = heading::turn_lift_n(
+            &self.model,
+            &cfg.gains,
+            est.torso.speed_mps,
+            heading_out.yaw_rate_ref_radps,
+            est.torso.height_m,
+        ); // heading
         let roll_force_n = roll_correction(&self.model, &cfg.gains, &est.torso);
         let mut torques = [0.0; 6];
         let mut contact_est = [ContactForce::default(); 2];
         for (i, leg_est) in est.legs.iter().enumerate() {
             let p = &self.model.legs[i];
             let mut w_leg = solver::leg_wrench(&out.w_d, 0.5);
-            w_leg[1] += roll_force_n[i];
+            w_leg[1] += roll_force_n[i] + turn_n[i]; // heading: + turn_n
             let tau = solver::leg_torques(p, &leg_est.joints, w_leg, cfg.gains.k_g, None);
             torques[joint_index(i, WHEEL)] = tau[0];
             torques[joint_index(i, KNEE)] = tau[1];
@@ -181,6 +212,8 @@ impl Controller {
                 [w_leg[0], w_leg[1]],
             );
         }
+        let heading_nm = heading::joint_torques(&self.model, &heading_out, &est.legs); // heading
+        torques = std::array::from_fn(|k| torques[k] + heading_nm[k]); // heading
         self.flag = slip::predict_slip(&contact_est, cfg.slip.mu, cfg.slip.eps);
         TickTrace {
             reference,
@@ -197,6 +230,7 @@ impl Controller {
             mu_assumed: cfg.slip.mu,
             eps: cfg.slip.eps,
             boundary_layer_mps2: cfg.gains.boundary_layer,
+            heading: heading_out,
         }
     }
 }

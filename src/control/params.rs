@@ -138,6 +138,18 @@ pub struct Gains {
     pub kp_roll: f64,
     /// Roll damping (N m s/rad).
     pub kd_roll: f64,
+    /// Beyond the paper (which is planar): heading stiffness (N m/rad), the differential
+    /// wheel torque per radian of heading error (`control::heading`); without it nothing holds
+    /// the yaw and the robot wanders off its line. 0 with `kd_yaw` 0 is the paper's.
+    pub kp_yaw: f64,
+    /// Heading damping (N m s/rad), per rad/s of yaw-rate error.
+    pub kd_yaw: f64,
+    /// Heading integral gain (N m per rad s): removes the steady error of a steady yaw
+    /// disturbance, which at speed is a steady drift.
+    pub ki_yaw: f64,
+    /// Beyond the paper: while turning, the legs' vertical forces cancel the moment of the
+    /// centripetal friction (`control::heading::turn_lift_n`). Off is the paper's.
+    pub turn_feedforward: bool,
     /// Beyond the paper: add m_b x_ref'' to f_x (acceleration feedforward). Off reproduces the
     /// paper, whose speed error grows with acceleration.
     pub accel_feedforward: bool,
@@ -171,6 +183,10 @@ impl Gains {
         k_g: 1.0,
         kp_roll: 600.0,
         kd_roll: 40.0,
+        kp_yaw: 400.0,
+        kd_yaw: 80.0,
+        ki_yaw: 200.0,
+        turn_feedforward: true,
         accel_feedforward: false,
         moment_feedforward: false,
     };

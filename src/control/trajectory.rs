@@ -28,12 +28,16 @@
 //!   2-3 Hz mode driven by f_x; the paper's instant switch is a jerk step that rang it hard
 //!   enough to slip on ice. `blend_s = 0` is the paper's switch.
 
-/// One nominal segment: reach `to_mps` in `over_s`.
+/// One nominal segment: reach `to_mps` in `over_s`, turning at `yaw_rate_radps` meanwhile.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Segment {
     pub to_mps: f64,
     pub over_s: f64,
+    /// Beyond the paper: the yaw-rate reference held while this segment runs (rad/s, +z: to
+    /// the left; `control::heading`), until its end, replanned or not.
+    #[serde(default)]
+    pub yaw_rate_radps: f64,
 }
 
 /// Default blend from the quintic into x_bmax'' (s); about one period of the lean mode.
@@ -216,6 +220,14 @@ impl TrajectoryGenerator {
         &self.segments
     }
 
+    /// The segment running now, `None` once the plan is done.
+    pub fn current(&self) -> Option<&Segment> {
+        match self.phase {
+            Phase::Done => None,
+            _ => self.segments.get(self.index),
+        }
+    }
+
     /// Replaces the remaining plan with `segments`, starting from the current reference.
     pub fn set_segments(&mut self, segments: Vec<Segment>, t_s: f64) {
         *self = TrajectoryGenerator {
@@ -387,10 +399,12 @@ mod tests {
                 Segment {
                     to_mps: 5.0,
                     over_s: 3.0,
+                    yaw_rate_radps: 0.0,
                 },
                 Segment {
                     to_mps: 0.0,
                     over_s: 3.0,
+                    yaw_rate_radps: 0.0,
                 },
             ],
             0.0,
@@ -437,6 +451,7 @@ mod tests {
             vec![Segment {
                 to_mps: 3.0,
                 over_s: 2.0,
+                yaw_rate_radps: 0.0,
             }],
             0.0,
         );
@@ -489,6 +504,7 @@ mod tests {
             vec![Segment {
                 to_mps: 3.0,
                 over_s: 2.0,
+                yaw_rate_radps: 0.0,
             }],
             0.0,
         );
@@ -526,6 +542,7 @@ mod tests {
             vec![Segment {
                 to_mps: 3.0,
                 over_s: 2.0,
+                yaw_rate_radps: 0.0,
             }],
             0.0,
         );

@@ -51,6 +51,12 @@ impl RobotModel {
         0.5 * (self.torso.hips_in_torso_m[0].z + self.torso.hips_in_torso_m[1].z)
     }
 
+    /// The hips' lateral distance (m): the moment arm of the legs' force differences (roll,
+    /// heading).
+    pub fn hip_track_m(&self) -> f64 {
+        (self.torso.hips_in_torso_m[0].y - self.torso.hips_in_torso_m[1].y).abs()
+    }
+
     /// Total mass (kg).
     pub fn total_mass_kg(&self) -> f64 {
         self.torso.mass_kg

@@ -35,9 +35,9 @@ pub struct InitialPose {
 /// The engine's true contact force on one wheel, world frame (N).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct WheelContact {
-    /// Forward (x) friction force on the wheel.
+    /// Forward friction force on the wheel (along its rolling direction: x until it turns).
     pub friction_n: f64,
-    /// Lateral (y) friction force on the wheel.
+    /// Lateral friction force on the wheel (to its left).
     pub lateral_n: f64,
     /// Normal (z) force on the wheel.
     pub normal_n: f64,
@@ -88,7 +88,7 @@ pub struct Truth {
     /// Whole-robot CoM (m).
     pub com_m: DVec3,
     pub contacts: [WheelContact; 2],
-    /// Wheel centre forward speed minus omega r, per wheel (m/s): slip.
+    /// Wheel centre speed along its rolling direction minus omega r, per wheel (m/s): slip.
     pub slip_speed_mps: [f64; 2],
     /// Poses of the links, world: torso, then thigh, crus, wheel of the left and right leg.
     pub link_poses: [(DVec3, DQuat); 7],
@@ -443,6 +443,13 @@ impl Sim {
             .into_velocity_of(self.body(self.legs[i].wheel))
     }
 
+    /// Wheel `i`'s rolling direction (horizontal) and axle (world): x and y until the robot
+    /// turns.
+    fn wheel_frame(&self, i: usize) -> (DVec3, DVec3) {
+        let axle = dq(*self.body(self.legs[i].wheel).rotation()) * DVec3::Y;
+        (axle.cross(DVec3::Z).normalize_or(DVec3::X), axle)
+    }
+
     /// One physics step of `dt_s` with the commanded torques.
     pub fn step(&mut self) -> Result<(), SimFault> {
         // friction under each wheel, from the patch it is on
@@ -568,9 +575,10 @@ impl Sim {
         } else {
             -force_on_first / dt
         };
+        let (forward, _) = self.wheel_frame(i);
         WheelContact {
-            friction_n: f.x,
-            lateral_n: f.y,
+            friction_n: f.dot(forward),
+            lateral_n: f.dot(DVec3::Z.cross(forward)),
             normal_n: f.z,
             in_contact: n > 0 && f.z > 0.0,
             point_x_m: if n > 0 { xsum / n as f64 } else { f64::NAN },
@@ -601,7 +609,8 @@ impl Sim {
                 mass += link.mass_kg;
             }
             let w = self.body(leg.wheel);
-            slip[i] = w.linvel().x as f64 - w.angvel().y as f64 * d.wheel_radius_m();
+            let (forward, axle) = self.wheel_frame(i);
+            slip[i] = d3(w.linvel()).dot(forward) - d3(w.angvel()).dot(axle) * d.wheel_radius_m();
         }
         let c = d3(torso.center_of_mass());
         Truth {

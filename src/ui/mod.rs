@@ -71,6 +71,8 @@ pub struct UiState {
     pub show_help: bool,
     pub message: Option<String>,
     pub speed: f64,
+    /// The yaw rate the arrow keys ask for now (rad/s, + left).
+    pub steer_radps: f64,
     pub rerun_on: bool,
     /// Stream every N-th control tick to Rerun.
     pub rerun_every: u64,
@@ -90,6 +92,7 @@ impl UiState {
             .unwrap_or(Segment {
                 to_mps: 1.0,
                 over_s: 3.0,
+                yaw_rate_radps: 0.0,
             });
         UiState {
             draft: settings.clone(),
@@ -111,6 +114,7 @@ impl UiState {
             show_help: false,
             message: None,
             speed: 1.0,
+            steer_radps: 0.0,
             rerun_on: false,
             rerun_every: 1,
         }
@@ -327,6 +331,7 @@ fn plan_rows(ui: &mut Ui, st: &mut UiState) -> Vec<Command> {
         let segments = vec![Segment {
             to_mps: st.target_mps,
             over_s: st.ramp_s,
+            yaw_rate_radps: 0.0,
         }];
         st.draft.controller.reference.segments = segments.clone();
         return vec![Command::Plan(segments)];
@@ -493,6 +498,15 @@ pub fn toolbar(
         if key(ui, egui::Key::P) {
             out.push(push(st));
         }
+        // steering (beyond the paper): the arrows set a yaw rate while held
+        let held = |k: egui::Key| !typing && ui.input(|i| i.key_down(k));
+        let steer = STEER_RATE_RADPS
+            * (f64::from(u8::from(held(egui::Key::ArrowLeft)))
+                - f64::from(u8::from(held(egui::Key::ArrowRight))));
+        if steer != st.steer_radps {
+            st.steer_radps = steer;
+            out.push(Command::Steer(steer));
+        }
         ui.separator();
         if ui
             .checkbox(&mut st.rerun_on, "Rerun")
@@ -520,6 +534,9 @@ pub fn toolbar(
     out
 }
 
+/// The yaw rate the arrow keys steer at (rad/s).
+pub const STEER_RATE_RADPS: f64 = 0.5;
+
 /// Shortcuts, for the help panel.
 pub const SHORTCUTS: &[(&str, &str)] = &[
     ("Space", "play / pause"),
@@ -527,6 +544,10 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("R", "reset to the scenario's start, keeping the settings"),
     ("+ / -", "faster / slower (x0.1 .. x4)"),
     ("P", "push the torso (Disturbances)"),
+    (
+        "Left / Right (held)",
+        "steer: turn left / right at 0.5 rad/s",
+    ),
     ("H, F1", "this help"),
     ("drag left", "pull the torso (a spring to the pointer)"),
     ("drag right", "orbit the camera"),
@@ -625,6 +646,7 @@ const PLOTS: &[(&str, &[Curve])] = &[
         &[
             curve(Sig::EHeight, 1000.0, "mm"),
             curve(Sig::EPitch, 1000.0, "mrad"),
+            curve(Sig::EHeading, 1000.0, "mrad"),
         ],
     ),
     (
@@ -648,7 +670,7 @@ const PLOTS: &[(&str, &[Curve])] = &[
     ),
 ];
 
-/// The live plots: speed, height and pitch errors, s with its band, c-hat, |F|/N against the
+/// The live plots: speed, height, pitch and heading errors, s with its band, c-hat, |F|/N against the
 /// cone with the predictor's firings, joint torques. The last seconds, rolling; freeze to
 /// inspect (then drag and zoom).
 pub fn plots(ui: &mut Ui, st: &mut UiState) {

@@ -1,0 +1,422 @@
+//! Heading control, beyond the planar paper (like the roll term): a yaw-rate loop by
+//! differential wheel torque. The paper's controller is planar and nothing in it holds the
+//! yaw, so without this loop the robot wanders off its line.
+//!
+//! Reads: the IMU only (`Sensors.imu`: the attitude world_from_torso and the gyro in the torso
+//! frame), the yaw-rate reference (rad/s, +z: to the left; zero by default), the gains
+//! `kp_yaw`, `kd_yaw`, and the loop's memory (the unwrapped yaw and the heading reference).
+//! Emits: the yaw moment on the torso (N m about +z) as a difference of the two legs' forward
+//! forces (N, added to each leg's f_x before Eq. 22, as the roll term adds to f_z), and the
+//! heading signals for the trace.
+//!
+//! Why forces, not torques added to the wheels after Eq. 22: a wheel torque alone pushes its
+//! wheel forward and, by its reaction on the crus (`sim`: -tau on the parent), the leg's top
+//! backward, so the legs splay and the torso turns the wrong way first (tried: with up to
+//! +-36 N m on the wheels the torso did not follow a 0.5 rad/s turn, and the robot fell at
+//! 4 s). A difference of the legs' f_x is what the hips must push on the torso; Eq. 22's wheel
+//! row turns it into the differential wheel torque (about f r) and its hip and knee rows
+//! hold the legs' posture against it.
+//!
+//! Sign: W is the force a leg applies to the torso at its hip. The right hip sits at -y, the
+//! left at +y, so +f on the right leg and -f on the left is a moment f * track about +z (turns
+//! left); in wheel torques + on the right wheel and - on the left (a wheel torque +tau about
+//! +y rolls the wheel forward: `estimator`).
+//!
+//! With both gains 0 the loop emits nothing: the paper's planar controller.
+
+use super::estimator::LegEstimate;
+use super::params::Gains;
+use crate::model::leg;
+use crate::model::RobotModel;
+use crate::sensors::{joint_index, Imu, HIP, KNEE, LEFT, RIGHT, WHEEL};
+use glam::{DQuat, EulerRot};
+use std::f64::consts::{PI, TAU};
+
+/// The angle `a` wrapped into (-pi, pi].
+pub fn wrap_angle(a: f64) -> f64 {
+    let w = a.rem_euclid(TAU);
+    if w > PI {
+        w - TAU
+    } else {
+        w
+    }
+}
+
+/// Yaw of an attitude (rad, about +z, in (-pi, pi]): the first angle of its z-y-x Euler
+/// decomposition (the estimator's roll is the last).
+pub fn yaw_of(world_from_torso: DQuat) -> f64 {
+    world_from_torso.to_euler(EulerRot::ZYX).0
+}
+
+/// The rate of [`yaw_of`] (rad/s) from the gyro in the torso frame: the z-y-x Euler rate
+/// (q sin(roll) + r cos(roll)) / cos(pitch).
+pub fn yaw_rate_of(imu: &Imu) -> f64 {
+    let (_, pitch, roll) = imu.world_from_torso.to_euler(EulerRot::ZYX);
+    let w = imu.gyro_radps;
+    (w.y * roll.sin() + w.z * roll.cos()) / pitch.cos().max(1e-3)
+}
+
+/// The loop's memory: the yaw unwrapped across +-pi (so a turn of several revolutions is
+/// tracked; `None` until the first tick), the heading reference, and the integral term's
+/// moment (N m).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HeadingMemory {
+    yaw_rad: Option<f64>,
+    yaw_ref_rad: f64,
+    integral_nm: f64,
+}
+
+/// The integral term's bound (N m): 30 times the yaw disturbance it is there for (0.3 N m
+/// on `paper_ice` at 3 m/s), far below what turns the robot.
+pub const MAX_INTEGRAL_NM: f64 = 10.0;
+
+/// What the loop computed in one tick.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HeadingOutput {
+    /// The heading reference (rad, unwrapped; the yaw at the first tick plus the integral of
+    /// the yaw-rate reference).
+    pub yaw_ref_rad: f64,
+    pub yaw_rate_ref_radps: f64,
+    /// The measured yaw (rad, unwrapped) and its rate (rad/s).
+    pub yaw_rad: f64,
+    pub yaw_rate_radps: f64,
+    /// The yaw moment the legs apply to the torso (N m about +z).
+    pub yaw_moment_nm: f64,
+}
+
+impl HeadingOutput {
+    /// The heading error, measured minus reference (rad).
+    pub fn error_rad(&self) -> f64 {
+        self.yaw_rad - self.yaw_ref_rad
+    }
+}
+
+/// The torques the loop adds, in [`crate::sensors::JOINT_NAMES`] order (N m about +y), for the
+/// legs as the estimator sees them (`legs`):
+/// - the yaw moment M as ground forces +-F = +-M / track on the wheels (right +), each made
+///   by the leg as a rigid lever:
+///   by virtual work, a joint's torque is F times the joint's height above the contact point
+///   (wheel r, knee r + L_crus sin(theta01), hip r + the hip's height over the axle), so the
+///   wheel pushes the ground and the knee and hip carry the moment up to the torso, where the
+///   two legs' cancel. A wheel torque alone tilted the legs (one forward, one back) instead
+///   of turning the robot.
+pub fn joint_torques(model: &RobotModel, out: &HeadingOutput, legs: &[LegEstimate; 2]) -> [f64; 6] {
+    let track = model.hip_track_m().max(1e-3);
+    let yaw_moment_nm = out.yaw_moment_nm;
+    let mut tau = [0.0; 6];
+    for (i, sign) in [(LEFT, -1.0), (RIGHT, 1.0)] {
+        let p = &model.legs[i];
+        let q = &legs[i].joints;
+        let force_n = sign * yaw_moment_nm / track;
+        let knee_height_m = p.wheel_radius_m + p.l1_m * q.th01_rad.sin();
+        let hip_height_m = p.wheel_radius_m + leg::hip_in_wheel_m(p, q)[1];
+        tau[joint_index(i, WHEEL)] = force_n * p.wheel_radius_m;
+        tau[joint_index(i, KNEE)] = force_n * knee_height_m;
+        tau[joint_index(i, HIP)] = force_n * hip_height_m;
+    }
+    tau
+}
+
+/// Turning at the yaw-rate reference `yaw_rate_radps` and forward speed `speed_mps`, the
+/// wheels' lateral friction accelerates the robot towards the turn's centre below its CoM and
+/// tips it outward. The feedforward that cancels the moment, m a h with a = v psi'_ref summed
+/// over the torso (at `height_m`) and the legs (at half of it), as the legs' vertical forces
+/// (left, right) in N (the outer leg pushes more: the roll term's convention); 0 when
+/// `gains.turn_feedforward` is off.
+pub fn turn_lift_n(
+    model: &RobotModel,
+    gains: &Gains,
+    speed_mps: f64,
+    yaw_rate_radps: f64,
+    height_m: f64,
+) -> [f64; 2] {
+    if !gains.turn_feedforward {
+        return [0.0; 2];
+    }
+    let legs_kg = model.total_mass_kg() - model.torso.mass_kg;
+    let moment = speed_mps * yaw_rate_radps * height_m * (model.torso.mass_kg + 0.5 * legs_kg);
+    let df = moment / model.hip_track_m().max(1e-3);
+    let mut out = [0.0; 2];
+    out[LEFT] = -df;
+    out[RIGHT] = df;
+    out
+}
+
+/// PD on the heading error plus the rate error, and the integral term `integral_nm`: the yaw
+/// moment (N m) that turns the robot back towards its reference.
+pub fn yaw_moment(gains: &Gains, error_rad: f64, rate_error_radps: f64, integral_nm: f64) -> f64 {
+    -(gains.kp_yaw * error_rad + gains.kd_yaw * rate_error_radps) + integral_nm
+}
+
+/// One step of the integral term: -ki e dt added, kept within +-[`MAX_INTEGRAL_NM`]. A PD
+/// alone leaves the error d / k_p of a steady yaw disturbance d, and at speed v an error e is
+/// a drift of v e: 0.6 mrad at 3 m/s is 11 cm a minute.
+pub fn integrate(integral_nm: f64, gains: &Gains, error_rad: f64, dt_s: f64) -> f64 {
+    (integral_nm - gains.ki_yaw * error_rad * dt_s).clamp(-MAX_INTEGRAL_NM, MAX_INTEGRAL_NM)
+}
+
+/// The largest heading error the loop acts on (rad); the reference is dragged along beyond it.
+/// After a spin (a wheel slipping on ice turns the robot by tens of degrees, which the loop
+/// cannot stop: see below) the robot comes back by at most this, not by the whole spin,
+/// whose correction on ice made it fall.
+pub const MAX_ERROR_RAD: f64 = 0.1;
+
+/// One tick of `dt_s`: integrates the heading reference by `yaw_rate_ref_radps` (from the
+/// first tick's yaw, within [`MAX_ERROR_RAD`] of the yaw), unwraps the IMU's yaw, and returns
+/// the yaw moment. While `slipping` (a wheel's odometry rejected by the estimator) there is
+/// none: a slipping wheel cannot steer, more torque only spins it faster.
+pub fn heading(
+    gains: &Gains,
+    imu: &Imu,
+    yaw_rate_ref_radps: f64,
+    slipping: bool,
+    memory: &mut HeadingMemory,
+    dt_s: f64,
+) -> HeadingOutput {
+    let measured = yaw_of(imu.world_from_torso);
+    let yaw = match memory.yaw_rad {
+        None => {
+            memory.yaw_ref_rad = measured;
+            measured
+        }
+        Some(prev) => {
+            memory.yaw_ref_rad += yaw_rate_ref_radps * dt_s;
+            prev + wrap_angle(measured - prev)
+        }
+    };
+    memory.yaw_rad = Some(yaw);
+    // the reference stays within MAX_ERROR_RAD of the yaw (dragged along beyond it)
+    memory.yaw_ref_rad = yaw - (yaw - memory.yaw_ref_rad).clamp(-MAX_ERROR_RAD, MAX_ERROR_RAD);
+    let rate = yaw_rate_of(imu);
+    let error = yaw - memory.yaw_ref_rad;
+    let integral = memory.integral_nm;
+    if yaw_rate_ref_radps == 0.0 && !slipping {
+        // held while turning: the lag behind a turning reference is no disturbance, and
+        // integrated it overshoots the turn's end
+        memory.integral_nm = integrate(integral, gains, error, dt_s);
+    }
+    HeadingOutput {
+        yaw_ref_rad: memory.yaw_ref_rad,
+        yaw_rate_ref_radps,
+        yaw_rad: yaw,
+        yaw_rate_radps: rate,
+        yaw_moment_nm: if slipping {
+            0.0
+        } else {
+            yaw_moment(gains, error, rate - yaw_rate_ref_radps, integral)
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{RobotDescription, RobotModel};
+    use glam::DVec3;
+
+    fn imu(yaw: f64, pitch: f64, gyro: DVec3) -> Imu {
+        Imu {
+            world_from_torso: DQuat::from_euler(EulerRot::ZYX, yaw, pitch, 0.0),
+            gyro_radps: gyro,
+            ..Imu::default()
+        }
+    }
+
+    fn imu_at(yaw: f64, pitch: f64, gyro: DVec3) -> DQuat {
+        imu(yaw, pitch, gyro).world_from_torso
+    }
+
+    fn gains(kp: f64, kd: f64, ki: f64) -> Gains {
+        Gains {
+            kp_yaw: kp,
+            kd_yaw: kd,
+            ki_yaw: ki,
+            ..Gains::default()
+        }
+    }
+
+    #[test]
+    fn yaw_and_its_rate_come_from_the_imu() {
+        assert!((yaw_of(imu_at(0.4, 0.03, DVec3::ZERO)) - 0.4).abs() < 1e-12);
+        assert!((yaw_of(imu_at(-3.0, 0.0, DVec3::ZERO)) + 3.0).abs() < 1e-12);
+        // pitched by 0.3 rad, a gyro about the torso's z turns the yaw by r / cos(pitch)
+        let r = yaw_rate_of(&imu(0.0, 0.3, DVec3::new(0.0, 0.0, 0.5)));
+        assert!((r - 0.5 / 0.3f64.cos()).abs() < 1e-12, "{r}");
+        assert!(yaw_rate_of(&imu(1.0, 0.0, DVec3::new(0.0, 0.7, 0.0))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn wrap_keeps_angles_in_minus_pi_to_pi() {
+        assert!((wrap_angle(3.5) - (3.5 - TAU)).abs() < 1e-12);
+        assert!((wrap_angle(-3.5) - (TAU - 3.5)).abs() < 1e-12);
+        assert_eq!(wrap_angle(PI), PI);
+        assert!((wrap_angle(7.0 * TAU + 0.25) - 0.25).abs() < 1e-9);
+    }
+
+    /// The reference starts at the first tick's yaw and integrates the rate reference; the
+    /// yaw is unwrapped through +-pi, so a turn past pi is no error.
+    #[test]
+    fn the_reference_integrates_and_the_yaw_unwraps() {
+        let mut mem = HeadingMemory::default();
+        let g = gains(0.0, 0.0, 0.0);
+        let first = heading(&g, &imu(0.2, 0.0, DVec3::ZERO), 0.5, false, &mut mem, 0.001);
+        assert_eq!((first.yaw_ref_rad, first.error_rad()), (0.2, 0.0));
+        let mut out = first;
+        for k in 1..=2000 {
+            // the robot turning with it, 0.05 rad behind
+            let yaw = 0.15 + 0.5e-3 * k as f64;
+            out = heading(&g, &imu(yaw, 0.0, DVec3::ZERO), 0.5, false, &mut mem, 0.001);
+        }
+        assert!((out.yaw_ref_rad - 1.2).abs() < 1e-9, "{}", out.yaw_ref_rad);
+        assert!((out.error_rad() + 0.05).abs() < 1e-9);
+        // measured at 3.1 then -3.1 (wrapped): unwrapped 2 pi - 3.1
+        let mut mem = HeadingMemory::default();
+        heading(&g, &imu(3.1, 0.0, DVec3::ZERO), 0.0, false, &mut mem, 0.001);
+        let o = heading(
+            &g,
+            &imu(-3.1, 0.0, DVec3::ZERO),
+            0.0,
+            false,
+            &mut mem,
+            0.001,
+        );
+        assert!((o.yaw_rad - (TAU - 3.1)).abs() < 1e-9, "{}", o.yaw_rad);
+        assert_eq!(o.yaw_moment_nm, 0.0, "gains 0: the paper's, no moment");
+    }
+
+    /// Worked on paper: kp 50, kd 10, yawed 0.01 rad left of the reference and turning left
+    /// at 0.02 rad/s: M = -(50 * 0.01 + 10 * 0.02) = -0.7 N m.
+    #[test]
+    fn pd_on_the_heading_and_rate_errors() {
+        let mut mem = HeadingMemory::default();
+        let g = gains(50.0, 10.0, 0.0);
+        heading(&g, &imu(0.0, 0.0, DVec3::ZERO), 0.0, false, &mut mem, 0.001);
+        let o = heading(
+            &g,
+            &imu(0.01, 0.0, DVec3::new(0.0, 0.0, 0.02)),
+            0.0,
+            false,
+            &mut mem,
+            0.001,
+        );
+        assert!((o.yaw_moment_nm + 0.7).abs() < 1e-12, "{}", o.yaw_moment_nm);
+        // a rate reference equal to the rate leaves only the heading term
+        let o = heading(
+            &g,
+            &imu(0.01, 0.0, DVec3::new(0.0, 0.0, 0.02)),
+            0.02,
+            false,
+            &mut mem,
+            0.001,
+        );
+        assert!((o.yaw_moment_nm + 50.0 * o.error_rad()).abs() < 1e-12);
+    }
+
+    /// The integral term: -ki e dt a tick, bounded, and held while the reference turns.
+    #[test]
+    fn the_integral_removes_a_steady_error_and_is_bounded() {
+        let g = gains(0.0, 0.0, 200.0);
+        assert!((integrate(0.0, &g, 0.01, 0.001) + 0.002).abs() < 1e-15);
+        assert_eq!(integrate(9.999, &g, -1.0, 0.1), MAX_INTEGRAL_NM);
+        let mut mem = HeadingMemory::default();
+        heading(&g, &imu(0.0, 0.0, DVec3::ZERO), 0.0, false, &mut mem, 0.001);
+        let mut o = heading(
+            &g,
+            &imu(0.01, 0.0, DVec3::ZERO),
+            0.0,
+            false,
+            &mut mem,
+            0.001,
+        );
+        for _ in 0..1000 {
+            o = heading(
+                &g,
+                &imu(0.01, 0.0, DVec3::ZERO),
+                0.0,
+                false,
+                &mut mem,
+                0.001,
+            );
+        }
+        // 1 s of 0.01 rad: -200 * 0.01 * 1 = -2 N m (the first tick's integral is not yet used)
+        assert!((o.yaw_moment_nm + 2.0).abs() < 1e-9, "{}", o.yaw_moment_nm);
+        let held = heading(
+            &g,
+            &imu(0.01, 0.0, DVec3::ZERO),
+            0.5,
+            false,
+            &mut mem,
+            0.001,
+        );
+        let again = heading(
+            &g,
+            &imu(0.01, 0.0, DVec3::ZERO),
+            0.5,
+            false,
+            &mut mem,
+            0.001,
+        );
+        assert_eq!(
+            held.yaw_moment_nm, again.yaw_moment_nm,
+            "held while turning"
+        );
+    }
+
+    /// The sign against the frames and joints: the ground force on each wheel is its torque
+    /// over r (a wheel torque +tau about +y rolls it forward), at the wheel's lateral
+    /// position, the hip's y; the yaw moment about +z is sum(-y F). It equals the loop's
+    /// moment, and for a robot yawed or turning left of its reference it turns the robot back.
+    /// Each joint's torque is F times its height above the contact (virtual work: a joint
+    /// about +y turning by dq moves the contact back by its height dq).
+    #[test]
+    fn the_wheels_turn_the_robot_back_through_rigid_legs() {
+        let model = RobotModel::from_description(&RobotDescription::paper());
+        let hips = model.torso.hips_in_torso_m;
+        assert!(hips[LEFT].y > 0.0 && hips[RIGHT].y < 0.0, "left is +y");
+        let mut legs = [LegEstimate::default(); 2];
+        for l in &mut legs {
+            // 27 degrees from vertical, the stance of the paper scenarios
+            l.joints.th01_rad = (90.0f64 - 27.0).to_radians();
+            l.joints.th2_rad = 54f64.to_radians();
+        }
+        let mut mem = HeadingMemory::default();
+        let g = Gains::default();
+        assert!(g.kp_yaw > 0.0 && g.kd_yaw > 0.0);
+        heading(&g, &imu(0.0, 0.0, DVec3::ZERO), 0.0, false, &mut mem, 0.001);
+        for (yaw, rate) in [(0.01, 0.0), (0.0, 0.05), (-0.02, 0.0)] {
+            let o = heading(
+                &g,
+                &imu(yaw, 0.0, DVec3::new(0.0, 0.0, rate)),
+                0.0,
+                false,
+                &mut mem,
+                0.001,
+            );
+            let tau = joint_torques(&model, &o, &legs);
+            let moment: f64 = [LEFT, RIGHT]
+                .iter()
+                .map(|&w| -hips[w].y * tau[joint_index(w, WHEEL)] / model.legs[w].wheel_radius_m)
+                .sum();
+            assert!((moment - o.yaw_moment_nm).abs() < 1e-9, "{moment} {o:?}");
+            assert!(
+                moment * (yaw + rate) < 0.0,
+                "yaw {yaw} rate {rate}: moment {moment}"
+            );
+            for w in [LEFT, RIGHT] {
+                let p = &model.legs[w];
+                let f = tau[joint_index(w, WHEEL)] / p.wheel_radius_m;
+                // knee 0.15 + 0.5 cos(27 deg) above the ground, hip 0.15 + 1.0 cos(27 deg)
+                let knee = 0.15 + 0.5 * 27f64.to_radians().cos();
+                assert!((tau[joint_index(w, KNEE)] - f * knee).abs() < 1e-9);
+                assert!((tau[joint_index(w, HIP)] - f * (knee + knee - 0.15)).abs() < 1e-9);
+            }
+        }
+        // a slipping wheel: no moment
+        let o = heading(&g, &imu(0.05, 0.0, DVec3::ZERO), 0.0, true, &mut mem, 0.001);
+        assert_eq!(o.yaw_moment_nm, 0.0);
+        assert_eq!(joint_torques(&model, &o, &legs), [0.0; 6]);
+        // a spin of 1 rad: the reference is dragged to within MAX_ERROR_RAD
+        let o = heading(&g, &imu(1.0, 0.0, DVec3::ZERO), 0.0, false, &mut mem, 0.001);
+        assert!((o.error_rad() - MAX_ERROR_RAD).abs() < 1e-12, "{o:?}");
+    }
+}
