@@ -279,3 +279,24 @@ fn the_real_window_runs_under_xvfb_and_exits_cleanly() {
     colours.dedup();
     assert!(colours.len() > 50, "only {} colours", colours.len());
 }
+
+/// The arrow keys steer: held, the controller's yaw-rate reference is +-0.5 rad/s and the
+/// robot turns; released, 0 (the heading then held).
+#[test]
+fn the_arrow_keys_steer_while_held() {
+    let mut h = harness();
+    h.run_steps(2);
+    let heading = |h: &Harness<'static, WlrApp>| h.state().snapshot().control.unwrap().heading;
+    h.key_down(egui::Key::ArrowLeft);
+    // 25 frames of 20 ticks: 0.5 s at 0.5 rad/s, a reference turned by 0.25 rad
+    h.run_steps(25);
+    let turning = heading(&h);
+    assert_eq!(turning.yaw_rate_ref_radps, 0.5);
+    assert!(turning.yaw_rad > 0.15, "{turning:?}");
+    h.key_up(egui::Key::ArrowLeft);
+    h.run_steps(2);
+    assert_eq!(heading(&h).yaw_rate_ref_radps, 0.0);
+    h.key_down(egui::Key::ArrowRight);
+    h.run_steps(2);
+    assert_eq!(heading(&h).yaw_rate_ref_radps, -0.5);
+}
