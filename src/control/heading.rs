@@ -1,28 +1,25 @@
-//! Heading control, beyond the planar paper (like the roll term): a yaw-rate loop by
-//! differential wheel torque. The paper's controller is planar and nothing in it holds the
-//! yaw, so without this loop the robot wanders off its line.
+//! Heading control, beyond the planar paper (like the roll term): a yaw loop by differential
+//! wheel torque. The paper's controller is planar and nothing in it holds the yaw, so without
+//! this loop the robot wanders off its line.
 //!
 //! Reads: the IMU only (`Sensors.imu`: the attitude world_from_torso and the gyro in the torso
-//! frame), the yaw-rate reference (rad/s, +z: to the left; zero by default), the gains
-//! `kp_yaw`, `kd_yaw`, and the loop's memory (the unwrapped yaw and the heading reference).
-//! Emits: the yaw moment on the torso (N m about +z) as a difference of the two legs' forward
-//! forces (N, added to each leg's f_x before Eq. 22, as the roll term adds to f_z), and the
+//! frame) for the yaw and its rate; the yaw-rate reference (rad/s, +z: to the left; zero by
+//! default), integrated into the heading reference; whether the estimator rejects a wheel's
+//! odometry as slipping; the gains `kp_yaw`, `kd_yaw`, `ki_yaw`, `turn_feedforward`; the
+//! legs' joints (the estimator's); the loop's memory (the unwrapped yaw, the heading
+//! reference, the integral term).
+//! Emits: the yaw moment M (N m about +z; PD on the heading and yaw-rate errors plus the
+//! integral), as torques added to the six joints ([`joint_torques`]); while turning, the legs'
+//! vertical forces that keep the robot from tipping outward ([`turn_lift_n`]); and the
 //! heading signals for the trace.
 //!
-//! Why forces, not torques added to the wheels after Eq. 22: a wheel torque alone pushes its
-//! wheel forward and, by its reaction on the crus (`sim`: -tau on the parent), the leg's top
-//! backward, so the legs splay and the torso turns the wrong way first (tried: with up to
-//! +-36 N m on the wheels the torso did not follow a 0.5 rad/s turn, and the robot fell at
-//! 4 s). A difference of the legs' f_x is what the hips must push on the torso; Eq. 22's wheel
-//! row turns it into the differential wheel torque (about f r) and its hip and knee rows
-//! hold the legs' posture against it.
+//! Sign: a wheel torque +tau about +y rolls the wheel forward (`estimator`: a wheel turning
+//! +v/r about +y moves its axle at +v), so the ground pushes it forward by tau / r. The right
+//! wheel sits at -y, the left at +y: + on the right wheel and - on the left is a moment
+//! about +z (turns left).
 //!
-//! Sign: W is the force a leg applies to the torso at its hip. The right hip sits at -y, the
-//! left at +y, so +f on the right leg and -f on the left is a moment f * track about +z (turns
-//! left); in wheel torques + on the right wheel and - on the left (a wheel torque +tau about
-//! +y rolls the wheel forward: `estimator`).
-//!
-//! With both gains 0 the loop emits nothing: the paper's planar controller.
+//! With `kp_yaw`, `kd_yaw`, `ki_yaw` 0 and `turn_feedforward` off the loop emits nothing: the
+//! paper's planar controller.
 
 use super::estimator::LegEstimate;
 use super::params::Gains;
@@ -94,8 +91,7 @@ impl HeadingOutput {
 /// The torques the loop adds, in [`crate::sensors::JOINT_NAMES`] order (N m about +y), for the
 /// legs as the estimator sees them (`legs`):
 /// - the yaw moment M as ground forces +-F = +-M / track on the wheels (right +), each made
-///   by the leg as a rigid lever:
-///   by virtual work, a joint's torque is F times the joint's height above the contact point
+///   by the leg as a rigid lever: by virtual work, a joint's torque is F times the joint's height above the contact point
 ///   (wheel r, knee r + L_crus sin(theta01), hip r + the hip's height over the axle), so the
 ///   wheel pushes the ground and the knee and hip carry the moment up to the torso, where the
 ///   two legs' cancel. A wheel torque alone tilted the legs (one forward, one back) instead
@@ -418,5 +414,27 @@ mod tests {
         // a spin of 1 rad: the reference is dragged to within MAX_ERROR_RAD
         let o = heading(&g, &imu(1.0, 0.0, DVec3::ZERO), 0.0, false, &mut mem, 0.001);
         assert!((o.error_rad() - MAX_ERROR_RAD).abs() < 1e-12, "{o:?}");
+    }
+
+    /// Turning left at 2 m/s and 0.5 rad/s (a = 1 m/s^2 to the left), the right (outer) leg
+    /// pushes more by m a h / track: torso at h = 1.14 m, legs at half of it.
+    #[test]
+    fn the_turn_feedforward_lifts_the_outer_leg() {
+        let model = RobotModel::from_description(&RobotDescription::paper());
+        let g = Gains::default();
+        assert!(g.turn_feedforward);
+        let legs_kg = model.total_mass_kg() - model.torso.mass_kg;
+        let moment = 1.0 * 1.14 * (model.torso.mass_kg + 0.5 * legs_kg);
+        let f = turn_lift_n(&model, &g, 2.0, 0.5, 1.14);
+        assert!(
+            (f[RIGHT] - moment / model.hip_track_m()).abs() < 1e-9,
+            "{f:?}"
+        );
+        assert_eq!(f[LEFT], -f[RIGHT]);
+        let off = Gains {
+            turn_feedforward: false,
+            ..g
+        };
+        assert_eq!(turn_lift_n(&model, &off, 2.0, 0.5, 1.14), [0.0; 2]);
     }
 }

@@ -70,7 +70,7 @@ pub struct TickTrace {
     pub mu_assumed: f64,
     pub eps: f64,
     pub boundary_layer_mps2: f64,
-    /// Beyond the paper: the heading loop's reference, measurement and differential torque.
+    /// Beyond the paper: the heading loop's reference, measurement and yaw moment.
     pub heading: HeadingOutput,
 }
 
