@@ -422,34 +422,37 @@ pub fn build(
 
     if overlays.com {
         let com = truth.com_m.as_vec3();
+        // drawn 0.16 m to the robot's right, towards the side view's camera
+        let heading = follow_heading_rad(truth);
+        let aside = 0.16 * Vec3::new(heading.sin(), -heading.cos(), 0.0);
         solids.push(solid(
             Primitive::Sphere { radius: 0.045 },
-            Mat4::from_translation(com + Vec3::new(0.0, -0.16, 0.0)),
+            Mat4::from_translation(com + aside),
             palette::COM,
         ));
         // its projection on the ground, and the support point below the axles
-        let support_x = 0.5 * (truth.axle_m(LEFT).x + truth.axle_m(RIGHT).x) as f32;
-        let mut flat = |x: f32, color: Rgba, radius: f32| {
+        let support = 0.5 * (truth.axle_m(LEFT) + truth.axle_m(RIGHT)).as_vec3();
+        let mut flat = |at: Vec3, color: Rgba, radius: f32| {
             let mut s = solid(
                 Primitive::Cylinder {
                     radius,
                     half_length: 0.003,
                 },
-                Mat4::from_translation(Vec3::new(x, -0.16, 0.004)),
+                Mat4::from_translation(Vec3::new(at.x, at.y, 0.004) + aside),
                 color,
             );
             s.casts_shadow = false;
             solids.push(s);
         };
-        flat(com.x, palette::COM_SHADOW, 0.035);
-        flat(support_x, palette::SUPPORT, 0.025);
+        flat(com, palette::COM_SHADOW, 0.035);
+        flat(support, palette::SUPPORT, 0.025);
         // a thin plumb line from the CoM to the ground
         let mut line = solid(
             Primitive::Cylinder {
                 radius: 0.004,
                 half_length: 0.5 * com.z,
             },
-            Mat4::from_translation(Vec3::new(com.x, -0.16, 0.5 * com.z)),
+            Mat4::from_translation(Vec3::new(com.x, com.y, 0.5 * com.z) + aside),
             palette::COM_SHADOW,
         );
         line.casts_shadow = false;
