@@ -28,6 +28,7 @@ fn dragging_mu_down_at_4_mps_is_survived_and_the_slip_recovered() {
     sim.send(Command::Plan(vec![Segment {
         to_mps: 4.0,
         over_s: 3.0,
+        yaw_rate_radps: 0.0,
     }]));
     sim.advance(5000); // at 4 m/s
     let v = sim.session().sim.truth().torso_vel_mps.x;
