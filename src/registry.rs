@@ -539,9 +539,6 @@ impl ParamId {
     pub fn param(self) -> &'static Param {
         &PARAMS[self.0 as usize]
     }
-    pub fn index(self) -> usize {
-        self.0 as usize
-    }
     /// Every parameter, in order.
     pub fn all() -> impl Iterator<Item = ParamId> {
         (0..PARAMS.len()).map(|i| ParamId(i as u16))

@@ -171,11 +171,6 @@ impl Sig {
     }
 }
 
-/// The signals under a Rerun path prefix, e.g. every `joints/` path ending in `/torque`.
-pub fn paths_where(pred: impl Fn(&Signal) -> bool) -> Vec<&'static str> {
-    SIGNALS.iter().filter(|s| pred(s)).map(|s| s.path).collect()
-}
-
 /// Every signal of one tick, for the window's plots (decimated and sent by the live
 /// simulation's thread).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -419,14 +419,13 @@ impl Telemetry {
                 )
             })
             .collect();
-        if let Some(tx) = &self.tx {
-            let _ = tx.try_send(Msg::Config(
-                t_s,
-                self.ticks as i64,
-                Box::new(after.clone()),
-                what.join("; "),
-            ));
-        }
+        let msg = Msg::Config(
+            t_s,
+            self.ticks as i64,
+            Box::new(after.clone()),
+            what.join("; "),
+        );
+        self.send(msg);
     }
 
     /// Whether ticks are being recorded.
@@ -435,12 +434,18 @@ impl Telemetry {
     }
 
     fn flush(&mut self) {
-        let Some(tx) = &self.tx else { return };
-        if self.batch.t_s.is_empty() && self.batch.events.is_empty() {
+        if self.tx.is_none() || self.batch.t_s.is_empty() && self.batch.events.is_empty() {
             return;
         }
         let batch = std::mem::replace(&mut self.batch, empty_batch());
-        match tx.try_send(Msg::Batch(Box::new(batch))) {
+        self.send(Msg::Batch(Box::new(batch)));
+    }
+
+    /// Queues `msg` for the stream's thread without waiting: a full queue (a viewer that
+    /// stopped reading) drops it with one warning for the whole run.
+    fn send(&mut self, msg: Msg) {
+        let Some(tx) = &self.tx else { return };
+        match tx.try_send(msg) {
             Ok(()) => {}
             Err(TrySendError::Full(_)) => {
                 if !self.dropped_warned.swap(true, Ordering::Relaxed) {

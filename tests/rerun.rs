@@ -192,6 +192,24 @@ fn timed_run(dir: &Path, duration_s: u32, connect: Option<u16>) -> (Output, Dura
 /// viewer screenshot test ran; a hang would be unbounded).
 const FINISH_BOUND: Duration = Duration::from_secs(15);
 
+/// Runs `duration_s` streaming to the viewer at `port`, then the same without streaming, and
+/// checks the streamed run succeeded within [`FINISH_BOUND`] of twice the quiet one. Returns
+/// the streamed run's stderr and metrics.
+fn streamed_then_quiet(dir: &Path, duration_s: u32, port: u16) -> (String, serde_json::Value) {
+    let (o, took) = timed_run(dir, duration_s, Some(port));
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let (q, run) = timed_run(&dir.join("quiet"), duration_s, None);
+    assert!(q.status.success());
+    assert!(
+        took < run * 2 + FINISH_BOUND,
+        "took {took:?}; alone {run:?}\n{err}"
+    );
+    let m = std::fs::read_to_string(dir.join("metrics.json")).unwrap();
+    (err, serde_json::from_str(&m).unwrap())
+}
+
 /// A "viewer" that accepts the connection and then goes away mid-run (closes it): Rerun's client
 /// drops what it cannot send, the run finishes with its normal results, and the exit takes at
 /// most twice the run without streaming plus [`FINISH_BOUND`].
@@ -199,19 +217,8 @@ const FINISH_BOUND: Duration = Duration::from_secs(15);
 fn a_viewer_that_goes_away_mid_run_is_survived() {
     let dir = tmp("gone");
     let (port, server) = fake_viewer(Duration::from_millis(300));
-    let (o, took) = timed_run(&dir, 7, Some(port));
+    let (_err, m) = streamed_then_quiet(&dir, 7, port);
     server.join().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
-    assert!(!err.contains("panicked"), "{err}");
-    let (q, run) = timed_run(&dir.join("quiet"), 7, None);
-    assert!(q.status.success());
-    assert!(
-        took < run * 2 + FINISH_BOUND,
-        "took {took:?}; alone {run:?}\n{err}"
-    );
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
     assert_eq!(m["fell"], false);
     assert!(m["speed_error_max_pct"].as_f64().unwrap() < 2.656);
 }
@@ -225,19 +232,8 @@ fn a_viewer_that_goes_away_mid_run_is_survived() {
 fn a_viewer_that_stops_reading_drops_batches_with_one_warning() {
     let dir = tmp("stalled");
     let (port, _server) = fake_viewer(Duration::from_secs(600));
-    let (o, took) = timed_run(&dir, 300, Some(port));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
-    assert!(!err.contains("panicked"), "{err}");
+    let (err, m) = streamed_then_quiet(&dir, 300, port);
     assert_eq!(err.matches(DROPPED_WARNING).count(), 1, "{err}");
-    let (q, run) = timed_run(&dir.join("quiet"), 300, None);
-    assert!(q.status.success());
-    assert!(
-        took < run * 2 + FINISH_BOUND,
-        "took {took:?}; alone {run:?}\n{err}"
-    );
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
     assert_eq!(m["fell"], false);
     assert_eq!(m["steps"], 300_000, "every tick simulated");
 }

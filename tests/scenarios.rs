@@ -22,14 +22,8 @@ const PAPER_SPEED_PCT: f64 = 2.656;
 const PAPER_HEIGHT_M: (f64, f64) = (-2.573e-3, 4.84e-3);
 const PAPER_PITCH_RAD: (f64, f64) = (-0.0184, 0.0169);
 
-/// Section IV-A with the moment feedforward (beyond the paper): no fall, and every error
-/// inside the paper's own bounds.
-#[test]
-fn paper_velocity_beats_the_papers_errors() {
-    let (m, _) = run(
-        "assets/scenarios/paper_velocity.toml",
-        &["gains.moment_feedforward=true"],
-    );
+/// No fall, and the speed and height errors inside the paper's bounds (Section IV-A).
+fn assert_speed_and_height_within_the_papers(m: &Metrics) {
     assert!(!m.fell, "{:?}", m.fault);
     assert!(
         m.speed_error_max_pct <= PAPER_SPEED_PCT,
@@ -40,6 +34,17 @@ fn paper_velocity_beats_the_papers_errors() {
         m.height_error_min_m >= PAPER_HEIGHT_M.0 && m.height_error_max_m <= PAPER_HEIGHT_M.1,
         "height {m:?}"
     );
+}
+
+/// Section IV-A with the moment feedforward (beyond the paper): no fall, and every error
+/// inside the paper's own bounds.
+#[test]
+fn paper_velocity_beats_the_papers_errors() {
+    let (m, _) = run(
+        "assets/scenarios/paper_velocity.toml",
+        &["gains.moment_feedforward=true"],
+    );
+    assert_speed_and_height_within_the_papers(&m);
     assert!(
         m.pitch_error_min_rad >= PAPER_PITCH_RAD.0 && m.pitch_error_max_rad <= PAPER_PITCH_RAD.1,
         "pitch {m:?}"
@@ -52,16 +57,7 @@ fn paper_velocity_beats_the_papers_errors() {
 #[test]
 fn paper_velocity_with_the_papers_controller() {
     let (m, _) = run("assets/scenarios/paper_velocity.toml", &[]);
-    assert!(!m.fell, "{:?}", m.fault);
-    assert!(
-        m.speed_error_max_pct <= PAPER_SPEED_PCT,
-        "speed error {} %",
-        m.speed_error_max_pct
-    );
-    assert!(
-        m.height_error_min_m >= PAPER_HEIGHT_M.0 && m.height_error_max_m <= PAPER_HEIGHT_M.1,
-        "height {m:?}"
-    );
+    assert_speed_and_height_within_the_papers(&m);
     assert!(m.pitch_error_min_rad >= PAPER_PITCH_RAD.0, "pitch {m:?}");
     // the paper's knee torque, about 45 N m standing (ours: the 1.14 m stance)
     assert!(

@@ -222,6 +222,19 @@ mod tests {
         imu(yaw, pitch, gyro).world_from_torso
     }
 
+    /// One 1 ms tick, gripping, yawed `yaw_rad` and turning at `rate_radps` about z, with the
+    /// yaw-rate reference `ref_radps`.
+    fn tick(
+        g: &Gains,
+        mem: &mut HeadingMemory,
+        yaw_rad: f64,
+        rate_radps: f64,
+        ref_radps: f64,
+    ) -> HeadingOutput {
+        let gyro = DVec3::new(0.0, 0.0, rate_radps);
+        heading(g, &imu(yaw_rad, 0.0, gyro), ref_radps, false, mem, 0.001)
+    }
+
     fn gains(kp: f64, kd: f64, ki: f64) -> Gains {
         Gains {
             kp_yaw: kp,
@@ -255,27 +268,20 @@ mod tests {
     fn the_reference_integrates_and_the_yaw_unwraps() {
         let mut mem = HeadingMemory::default();
         let g = gains(0.0, 0.0, 0.0);
-        let first = heading(&g, &imu(0.2, 0.0, DVec3::ZERO), 0.5, false, &mut mem, 0.001);
+        let first = tick(&g, &mut mem, 0.2, 0.0, 0.5);
         assert_eq!((first.yaw_ref_rad, first.error_rad()), (0.2, 0.0));
         let mut out = first;
         for k in 1..=2000 {
             // the robot turning with it, 0.05 rad behind
             let yaw = 0.15 + 0.5e-3 * k as f64;
-            out = heading(&g, &imu(yaw, 0.0, DVec3::ZERO), 0.5, false, &mut mem, 0.001);
+            out = tick(&g, &mut mem, yaw, 0.0, 0.5);
         }
         assert!((out.yaw_ref_rad - 1.2).abs() < 1e-9, "{}", out.yaw_ref_rad);
         assert!((out.error_rad() + 0.05).abs() < 1e-9);
         // measured at 3.1 then -3.1 (wrapped): unwrapped 2 pi - 3.1
         let mut mem = HeadingMemory::default();
-        heading(&g, &imu(3.1, 0.0, DVec3::ZERO), 0.0, false, &mut mem, 0.001);
-        let o = heading(
-            &g,
-            &imu(-3.1, 0.0, DVec3::ZERO),
-            0.0,
-            false,
-            &mut mem,
-            0.001,
-        );
+        tick(&g, &mut mem, 3.1, 0.0, 0.0);
+        let o = tick(&g, &mut mem, -3.1, 0.0, 0.0);
         assert!((o.yaw_rad - (TAU - 3.1)).abs() < 1e-9, "{}", o.yaw_rad);
         assert_eq!(o.yaw_moment_nm, 0.0, "gains 0: the paper's, no moment");
     }
@@ -286,25 +292,11 @@ mod tests {
     fn pd_on_the_heading_and_rate_errors() {
         let mut mem = HeadingMemory::default();
         let g = gains(50.0, 10.0, 0.0);
-        heading(&g, &imu(0.0, 0.0, DVec3::ZERO), 0.0, false, &mut mem, 0.001);
-        let o = heading(
-            &g,
-            &imu(0.01, 0.0, DVec3::new(0.0, 0.0, 0.02)),
-            0.0,
-            false,
-            &mut mem,
-            0.001,
-        );
+        tick(&g, &mut mem, 0.0, 0.0, 0.0);
+        let o = tick(&g, &mut mem, 0.01, 0.02, 0.0);
         assert!((o.yaw_moment_nm + 0.7).abs() < 1e-12, "{}", o.yaw_moment_nm);
         // a rate reference equal to the rate leaves only the heading term
-        let o = heading(
-            &g,
-            &imu(0.01, 0.0, DVec3::new(0.0, 0.0, 0.02)),
-            0.02,
-            false,
-            &mut mem,
-            0.001,
-        );
+        let o = tick(&g, &mut mem, 0.01, 0.02, 0.02);
         assert!((o.yaw_moment_nm + 50.0 * o.error_rad()).abs() < 1e-12);
     }
 
@@ -315,43 +307,15 @@ mod tests {
         assert!((integrate(0.0, &g, 0.01, 0.001) + 0.002).abs() < 1e-15);
         assert_eq!(integrate(9.999, &g, -1.0, 0.1), MAX_INTEGRAL_NM);
         let mut mem = HeadingMemory::default();
-        heading(&g, &imu(0.0, 0.0, DVec3::ZERO), 0.0, false, &mut mem, 0.001);
-        let mut o = heading(
-            &g,
-            &imu(0.01, 0.0, DVec3::ZERO),
-            0.0,
-            false,
-            &mut mem,
-            0.001,
-        );
+        tick(&g, &mut mem, 0.0, 0.0, 0.0);
+        let mut o = tick(&g, &mut mem, 0.01, 0.0, 0.0);
         for _ in 0..1000 {
-            o = heading(
-                &g,
-                &imu(0.01, 0.0, DVec3::ZERO),
-                0.0,
-                false,
-                &mut mem,
-                0.001,
-            );
+            o = tick(&g, &mut mem, 0.01, 0.0, 0.0);
         }
         // 1 s of 0.01 rad: -200 * 0.01 * 1 = -2 N m (the first tick's integral is not yet used)
         assert!((o.yaw_moment_nm + 2.0).abs() < 1e-9, "{}", o.yaw_moment_nm);
-        let held = heading(
-            &g,
-            &imu(0.01, 0.0, DVec3::ZERO),
-            0.5,
-            false,
-            &mut mem,
-            0.001,
-        );
-        let again = heading(
-            &g,
-            &imu(0.01, 0.0, DVec3::ZERO),
-            0.5,
-            false,
-            &mut mem,
-            0.001,
-        );
+        let held = tick(&g, &mut mem, 0.01, 0.0, 0.5);
+        let again = tick(&g, &mut mem, 0.01, 0.0, 0.5);
         assert_eq!(
             held.yaw_moment_nm, again.yaw_moment_nm,
             "held while turning"
@@ -378,16 +342,9 @@ mod tests {
         let mut mem = HeadingMemory::default();
         let g = Gains::default();
         assert!(g.kp_yaw > 0.0 && g.kd_yaw > 0.0);
-        heading(&g, &imu(0.0, 0.0, DVec3::ZERO), 0.0, false, &mut mem, 0.001);
+        tick(&g, &mut mem, 0.0, 0.0, 0.0);
         for (yaw, rate) in [(0.01, 0.0), (0.0, 0.05), (-0.02, 0.0)] {
-            let o = heading(
-                &g,
-                &imu(yaw, 0.0, DVec3::new(0.0, 0.0, rate)),
-                0.0,
-                false,
-                &mut mem,
-                0.001,
-            );
+            let o = tick(&g, &mut mem, yaw, rate, 0.0);
             let tau = joint_torques(&model, &o, &legs);
             let moment: f64 = [LEFT, RIGHT]
                 .iter()
@@ -412,7 +369,7 @@ mod tests {
         assert_eq!(o.yaw_moment_nm, 0.0);
         assert_eq!(joint_torques(&model, &o, &legs), [0.0; 6]);
         // a spin of 1 rad: the reference is dragged to within MAX_ERROR_RAD
-        let o = heading(&g, &imu(1.0, 0.0, DVec3::ZERO), 0.0, false, &mut mem, 0.001);
+        let o = tick(&g, &mut mem, 1.0, 0.0, 0.0);
         assert!((o.error_rad() - MAX_ERROR_RAD).abs() < 1e-12, "{o:?}");
     }
 

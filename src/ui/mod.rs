@@ -165,8 +165,8 @@ fn tooltip(p: &Param, allowed: &str) -> String {
 /// One registry parameter's row: a slider over its usual range (log where the registry says),
 /// a number field for exact values within the allowed range, the unit, a tooltip, a reset
 /// button. Switches are checkboxes. Returns the new value when the user changed it.
-pub fn param_row(ui: &mut Ui, p: &Param, draft: &Settings, default: f64) -> Option<f64> {
-    let id = registry::lookup(p.id)?;
+pub fn param_row(ui: &mut Ui, id: ParamId, draft: &Settings, default: f64) -> Option<f64> {
+    let p = id.param();
     let allowed = p.allowed(draft);
     let tip = tooltip(p, &p.describe_allowed(draft));
     let mut v = draft.get(id);
@@ -232,9 +232,8 @@ pub fn param_row(ui: &mut Ui, p: &Param, draft: &Settings, default: f64) -> Opti
 fn group_rows(ui: &mut Ui, st: &mut UiState, group: Group) -> Vec<Command> {
     let mut out = Vec::new();
     for id in ParamId::all().filter(|id| id.param().group == group) {
-        let p = id.param();
         let default = st.defaults.get(id);
-        if let Some(v) = param_row(ui, p, &st.draft, default) {
+        if let Some(v) = param_row(ui, id, &st.draft, default) {
             out.extend(st.set(id, v));
         }
     }
