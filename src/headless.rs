@@ -3,7 +3,7 @@
 
 use crate::control::trajectory::Phase;
 use crate::scenario::Scenario;
-use crate::sensors::{LEFT, RIGHT};
+use crate::sensors::{joint_index, LEFT, RIGHT, WHEEL};
 use crate::session::{Session, TickRecord};
 use crate::signals::{Sig, SIGNALS};
 use crate::sim::SimFault;
@@ -53,6 +53,18 @@ pub struct Metrics {
     /// stays there to the end (s).
     pub target_reached_s: Option<f64>,
     pub knee_torque_mean_first_0_2_s_nm: f64,
+    /// Chattering: the total variation of the six commanded joint torques per simulated
+    /// second, summed over the joints (N m/s): sum over joints and ticks of |tau_k - tau_k-1|,
+    /// over the run's simulated time. A smooth torque profile gives a few N m/s per joint; a
+    /// torque that switches sign every tick gives thousands.
+    pub chatter_torque_tv_nm_per_s: f64,
+    /// Chattering: the mean square of the wheel torques above [`CHATTER_CUTOFF_HZ`]
+    /// ((N m)^2, the two wheels averaged): each commanded wheel torque through a second-order
+    /// Butterworth high-pass filter, squared and averaged over the run.
+    pub chatter_wheel_hf_power: f64,
+    /// The fraction of ticks in which the sliding variable is outside the boundary layer,
+    /// |s| > Delta (Eq. 18: where sat(s) switches as sign(s) rather than s / Delta).
+    pub s_outside_boundary_frac: f64,
     /// Peak mechanical power per joint over the run (W), hip, knee, wheel of the left leg.
     pub peak_power_w: PeakPower,
     pub steps: u64,
@@ -81,6 +93,63 @@ pub struct MetricsBuilder {
     knee_count: u64,
     /// The reference path's point (world x, y, m) and the time it is at (s).
     path_m: Option<(DVec2, f64)>,
+    chatter: Chatter,
+    dt_s: f64,
+}
+
+/// The high-pass cut-off of [`Metrics::chatter_wheel_hf_power`] (Hz): above the speed, height
+/// and pitch loops' bandwidths (a few Hz) and below the 500 Hz Nyquist rate of the 1 kHz
+/// control tick, so what passes is the switching of sat(s), not the manoeuvre.
+pub const CHATTER_CUTOFF_HZ: f64 = 20.0;
+
+/// The chattering sums, tick by tick.
+#[derive(Debug, Clone, Default)]
+struct Chatter {
+    last_tau_nm: Option<[f64; 6]>,
+    tv_nm: f64,
+    wheel_hp: [HighPass; 2],
+    hf_sq_sum: f64,
+    s_outside: u64,
+}
+
+/// A second-order Butterworth high-pass filter, by the bilinear transform with the cut-off
+/// pre-warped (direct form I). It starts as if its first input had always been there, so a
+/// constant input gives exactly 0 and the run's first torque is no step.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct HighPass {
+    b: [f64; 3],
+    a: [f64; 2],
+    x: [f64; 2],
+    y: [f64; 2],
+    started: bool,
+}
+
+impl HighPass {
+    pub fn new(cutoff_hz: f64, dt_s: f64) -> Self {
+        let k = (std::f64::consts::PI * cutoff_hz * dt_s).tan();
+        let norm = 1.0 / (1.0 + std::f64::consts::SQRT_2 * k + k * k);
+        HighPass {
+            b: [norm, -2.0 * norm, norm],
+            a: [
+                2.0 * (k * k - 1.0) * norm,
+                (1.0 - std::f64::consts::SQRT_2 * k + k * k) * norm,
+            ],
+            ..Default::default()
+        }
+    }
+
+    pub fn filter(&mut self, x: f64) -> f64 {
+        if !self.started {
+            self.x = [x, x];
+            self.started = true;
+        }
+        let y = self.b[0] * x + self.b[1] * self.x[0] + self.b[2] * self.x[1]
+            - self.a[0] * self.y[0]
+            - self.a[1] * self.y[1];
+        self.x = [x, self.x[0]];
+        self.y = [y, self.y[0]];
+        y
+    }
 }
 
 impl MetricsBuilder {
@@ -112,6 +181,9 @@ impl MetricsBuilder {
                 reference_done_s: None,
                 target_reached_s: None,
                 knee_torque_mean_first_0_2_s_nm: 0.0,
+                chatter_torque_tv_nm_per_s: 0.0,
+                chatter_wheel_hf_power: 0.0,
+                s_outside_boundary_frac: 0.0,
                 peak_power_w: PeakPower::default(),
                 steps: 0,
                 wall_s: 0.0,
@@ -125,6 +197,11 @@ impl MetricsBuilder {
             knee_sum: 0.0,
             knee_count: 0,
             path_m: None,
+            chatter: Chatter {
+                wheel_hp: [HighPass::new(CHATTER_CUTOFF_HZ, scenario.settings.sim.dt_s); 2],
+                ..Default::default()
+            },
+            dt_s: scenario.settings.sim.dt_s,
         }
     }
 
@@ -185,6 +262,22 @@ impl MetricsBuilder {
         if r.t_s < 0.2 {
             self.knee_sum += 0.5 * (Sig::TauKneeL.read(r) + Sig::TauKneeR.read(r));
             self.knee_count += 1;
+        }
+        let tau = c.torques_nm;
+        let ch = &mut self.chatter;
+        if let Some(last) = ch.last_tau_nm {
+            ch.tv_nm += tau
+                .iter()
+                .zip(last)
+                .map(|(t, l)| (t - l).abs())
+                .sum::<f64>();
+        }
+        ch.last_tau_nm = Some(tau);
+        for (hp, w) in ch.wheel_hp.iter_mut().zip([LEFT, RIGHT]) {
+            ch.hf_sq_sum += 0.5 * hp.filter(tau[joint_index(w, WHEEL)]).powi(2);
+        }
+        if Sig::S.read(r).abs() > c.boundary_layer_mps2 {
+            ch.s_outside += 1;
         }
         let peak = |sigs: [Sig; 2]| sigs.iter().map(|s| s.read(r).abs()).fold(0.0, f64::max);
         let pp = &mut m.peak_power_w;
@@ -250,6 +343,13 @@ impl MetricsBuilder {
         } else {
             0.0
         };
+        let sim_s = m.steps as f64 * self.dt_s;
+        if m.steps > 0 {
+            let ch = &self.chatter;
+            m.chatter_torque_tv_nm_per_s = ch.tv_nm / sim_s;
+            m.chatter_wheel_hf_power = ch.hf_sq_sum / m.steps as f64;
+            m.s_outside_boundary_frac = ch.s_outside as f64 / m.steps as f64;
+        }
         m.wall_s = wall_s;
         m.steps_per_s = if wall_s > 0.0 {
             m.steps as f64 / wall_s
@@ -288,10 +388,27 @@ pub fn simulate_until(
     stop: &std::sync::atomic::AtomicBool,
     mut each: impl FnMut(&Session, &TickRecord),
 ) -> RunResult {
+    let mut trace = Vec::with_capacity(scenario.steps() as usize);
+    let metrics = run_loop(scenario, stop, |session, rec| {
+        each(session, rec);
+        trace.push(*rec);
+    });
+    RunResult { metrics, trace }
+}
+
+/// A run's metrics only, keeping no trace (the sweeps' and the tuner's runs).
+pub fn simulate_metrics(scenario: Scenario, stop: &std::sync::atomic::AtomicBool) -> Metrics {
+    run_loop(scenario, stop, |_, _| {})
+}
+
+fn run_loop(
+    scenario: Scenario,
+    stop: &std::sync::atomic::AtomicBool,
+    mut each: impl FnMut(&Session, &TickRecord),
+) -> Metrics {
     let steps = scenario.steps();
     let mut metrics = MetricsBuilder::new(&scenario);
     let mut session = Session::new(scenario);
-    let mut trace = Vec::with_capacity(steps as usize);
     let start = std::time::Instant::now();
     for _ in 0..steps {
         if stop.load(std::sync::atomic::Ordering::Relaxed) {
@@ -302,7 +419,6 @@ pub fn simulate_until(
             Ok(rec) => {
                 metrics.add(&rec);
                 each(&session, &rec);
-                trace.push(rec);
                 if let Err(f) = session.sim.fall_check() {
                     metrics.fault(&f);
                     break;
@@ -314,11 +430,7 @@ pub fn simulate_until(
             }
         }
     }
-    let wall = start.elapsed().as_secs_f64();
-    RunResult {
-        metrics: metrics.finish(wall),
-        trace,
-    }
+    metrics.finish(start.elapsed().as_secs_f64())
 }
 
 /// The trace as CSV text: a header (`t_s`, then every signal's column), then one row per
@@ -560,6 +672,16 @@ pub fn summary(m: &Metrics) -> String {
             "3.522 s (B)",
         ),
         (
+            "chattering: torque TV / wheel HF / |s|>Delta".into(),
+            format!(
+                "{:.0} N m/s / {:.3} (N m)^2 / {:.1} %",
+                m.chatter_torque_tv_nm_per_s,
+                m.chatter_wheel_hf_power,
+                100.0 * m.s_outside_boundary_frac
+            ),
+            "-",
+        ),
+        (
             "N estimate error rms".into(),
             format!("{:.2} N", m.contact_force_est_error_rms_n),
             "-",
@@ -584,4 +706,32 @@ pub fn summary(m: &Metrics) -> String {
         s.push_str(&format!("fault: {f}\n"));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The mean square of a unit sine at `f_hz` after the chattering filter's transient.
+    fn passed_power(f_hz: f64) -> f64 {
+        let dt = 1e-3;
+        let mut hp = HighPass::new(CHATTER_CUTOFF_HZ, dt);
+        let n = 4000;
+        let ys: Vec<f64> = (0..n)
+            .map(|k| hp.filter((std::f64::consts::TAU * f_hz * k as f64 * dt).sin()))
+            .collect();
+        ys[1000..].iter().map(|y| y * y).sum::<f64>() / (n - 1000) as f64
+    }
+
+    #[test]
+    fn the_chatter_filter_passes_switching_and_stops_the_manoeuvre() {
+        // a unit sine has mean square 0.5; a 2nd-order Butterworth gives |H|^2 =
+        // 1 / (1 + (fc/f)^4): 0.9985 at 100 Hz, 0.5 at the cut-off, 1e-4 at 2 Hz
+        assert!((passed_power(100.0) - 0.5 * 0.9985).abs() < 0.01);
+        assert!((passed_power(CHATTER_CUTOFF_HZ) - 0.25).abs() < 0.02);
+        assert!(passed_power(2.0) < 0.5 * 2e-4);
+        // a constant input gives 0 from the first sample on
+        let mut hp = HighPass::new(CHATTER_CUTOFF_HZ, 1e-3);
+        assert!((0..100).all(|_| hp.filter(45.0) == 0.0));
+    }
 }

@@ -13,7 +13,8 @@
 //! Rules between values ("the predictor's mu follows the ground's", "c0 <= M") live here too,
 //! in [`set`], so the window, the live simulation and the command line share them.
 
-use crate::control::params::{Gains, Range, RangeError, SlipParams, DEFAULT_EPS_FRACTION_OF_MU};
+use crate::control::params::{Gains, SlipParams, DEFAULT_EPS_FRACTION_OF_MU};
+pub use crate::control::params::{Range, RangeError};
 use crate::control::trajectory::DEFAULT_BLEND_S;
 use crate::control::{ControllerConfig, ReferenceParams};
 use crate::model::description::RobotDescription;

@@ -1,0 +1,378 @@
+//! Plots as PNG images, for the workbench's maps, the tuner's convergence and the report:
+//! plotters drawing into an RGB buffer with an embedded font (egui's Ubuntu Light, so no
+//! system font or FreeType is needed), encoded by the `image` crate.
+//!
+//! Charts are drawn by the caller on a [`Canvas`]; this module owns the font, the buffer, the
+//! colour map and the two charts the workbench draws: a heat map of a metric over two
+//! parameters and a metric against one.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::colors::colormaps::ViridisRGB;
+
+/// The font family every chart names.
+pub const FONT: &str = "sans-serif";
+
+/// Why a plot could not be made.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot draw the plot: {0}")]
+pub struct PlotError(pub String);
+
+fn err(e: impl std::fmt::Display) -> PlotError {
+    PlotError(e.to_string())
+}
+
+/// Registers the embedded font once per process (plotters keeps fonts in a global map).
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // the bytes are egui's own default font: valid by construction
+        let _ = plotters::style::register_font(
+            FONT,
+            FontStyle::Normal,
+            epaint_default_fonts::UBUNTU_LIGHT,
+        );
+        let _ = plotters::style::register_font(
+            FONT,
+            FontStyle::Bold,
+            epaint_default_fonts::UBUNTU_LIGHT,
+        );
+    });
+}
+
+/// An RGB picture being drawn.
+pub struct Canvas {
+    pub width: u32,
+    pub height: u32,
+    rgb: Vec<u8>,
+}
+
+impl Canvas {
+    pub fn new(width: u32, height: u32) -> Self {
+        register_font();
+        Canvas {
+            width,
+            height,
+            rgb: vec![255; (width * height * 3) as usize],
+        }
+    }
+
+    /// Draws on the canvas with plotters; the area starts white.
+    pub fn draw(
+        &mut self,
+        f: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), PlotError>,
+    ) -> Result<(), PlotError> {
+        let root = BitMapBackend::with_buffer(&mut self.rgb, (self.width, self.height))
+            .into_drawing_area();
+        f(&root)?;
+        root.present().map_err(err)
+    }
+
+    /// The picture as PNG bytes.
+    pub fn png(&self) -> Result<Vec<u8>, PlotError> {
+        let mut out = Vec::new();
+        image::ImageEncoder::write_image(
+            image::codecs::png::PngEncoder::new(&mut out),
+            &self.rgb,
+            self.width,
+            self.height,
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(err)?;
+        Ok(out)
+    }
+
+    /// The picture's pixels, RGB, row by row.
+    pub fn rgb(&self) -> &[u8] {
+        &self.rgb
+    }
+}
+
+/// The colour of `v` on the viridis scale from `lo` (dark blue) to `hi` (yellow).
+pub fn colour(v: f64, lo: f64, hi: f64) -> RGBColor {
+    let h = if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
+    ViridisRGB::get_color(h.clamp(0.0, 1.0))
+}
+
+/// An axis: its label (with the unit) and whether it is logarithmic.
+#[derive(Debug, Clone)]
+pub struct Axis {
+    pub label: String,
+    pub log: bool,
+}
+
+/// One cell of a heat map: its centre, its value (None: no value, e.g. a fall).
+#[derive(Debug, Clone, Copy)]
+pub struct Cell {
+    pub x: f64,
+    pub y: f64,
+    pub value: Option<f64>,
+    /// Marked with a cross (the robot fell in this run).
+    pub marked: bool,
+}
+
+/// Cell edges around sorted distinct centres: midpoints between neighbours (geometric ones
+/// on a log axis), the ends mirrored.
+fn edges(centres: &[f64], log: bool) -> Vec<f64> {
+    let (to, from): (fn(f64) -> f64, fn(f64) -> f64) = if log {
+        (f64::ln, f64::exp)
+    } else {
+        (|v| v, |v| v)
+    };
+    let c: Vec<f64> = centres.iter().map(|&v| to(v)).collect();
+    if c.len() == 1 {
+        let half = if c[0] == 0.0 { 0.5 } else { c[0].abs() * 0.1 };
+        return vec![from(c[0] - half), from(c[0] + half)];
+    }
+    let mut e = vec![c[0] - 0.5 * (c[1] - c[0])];
+    e.extend(c.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+    e.push(c[c.len() - 1] + 0.5 * (c[c.len() - 1] - c[c.len() - 2]));
+    e.into_iter().map(from).collect()
+}
+
+fn distinct_sorted(v: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = v.collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
+}
+
+/// A heat map of a metric over a grid of two parameters, with a colour bar; marked cells get
+/// a cross (falls), cells with no value are grey.
+pub fn heat_map(
+    title: &str,
+    x: &Axis,
+    y: &Axis,
+    metric_label: &str,
+    cells: &[Cell],
+    size: (u32, u32),
+) -> Result<Vec<u8>, PlotError> {
+    let xs = distinct_sorted(cells.iter().map(|c| c.x));
+    let ys = distinct_sorted(cells.iter().map(|c| c.y));
+    if xs.is_empty() || ys.is_empty() {
+        return Err(PlotError("no cells to draw".into()));
+    }
+    let (xe, ye) = (edges(&xs, x.log), edges(&ys, y.log));
+    let values: Vec<f64> = cells.iter().filter_map(|c| c.value).collect();
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if values.is_empty() {
+        (0.0, 1.0)
+    } else {
+        (lo, hi)
+    };
+    let index = |v: f64, centres: &[f64]| centres.iter().position(|&c| c == v).unwrap_or(0);
+    let mut canvas = Canvas::new(size.0, size.1);
+    canvas.draw(|root| {
+        root.fill(&WHITE).map_err(err)?;
+        let (main, bar) = root.split_horizontally(size.0.saturating_sub(130));
+        let xr = xe[0]..xe[xe.len() - 1];
+        let yr = ye[0]..ye[ye.len() - 1];
+        let mut chart = ChartBuilder::on(&main);
+        chart
+            .caption(title, (FONT, 20))
+            .margin(12)
+            .x_label_area_size(46)
+            .y_label_area_size(70);
+        let draw_cells = |rect: &mut dyn FnMut(f64, f64, f64, f64, RGBColor, bool)| {
+            for c in cells {
+                let (i, j) = (index(c.x, &xs), index(c.y, &ys));
+                let fill = c
+                    .value
+                    .map_or(RGBColor(190, 190, 190), |v| colour(v, lo, hi));
+                rect(xe[i], ye[j], xe[i + 1], ye[j + 1], fill, c.marked);
+            }
+        };
+        macro_rules! body {
+            ($chart:expr) => {{
+                let mut chart = $chart.map_err(err)?;
+                chart
+                    .configure_mesh()
+                    .disable_mesh()
+                    .x_desc(x.label.as_str())
+                    .y_desc(y.label.as_str())
+                    .label_style((FONT, 14))
+                    .axis_desc_style((FONT, 16))
+                    .draw()
+                    .map_err(err)?;
+                let mut rects = Vec::new();
+                let mut crosses = Vec::new();
+                draw_cells(&mut |x0, y0, x1, y1, fill, marked| {
+                    rects.push(Rectangle::new([(x0, y0), (x1, y1)], fill.filled()));
+                    if marked {
+                        crosses.push(PathElement::new(vec![(x0, y0), (x1, y1)], BLACK));
+                        crosses.push(PathElement::new(vec![(x0, y1), (x1, y0)], BLACK));
+                    }
+                });
+                chart.draw_series(rects).map_err(err)?;
+                chart.draw_series(crosses).map_err(err)?;
+            }};
+        }
+        match (x.log, y.log) {
+            (false, false) => body!(chart.build_cartesian_2d(xr, yr)),
+            (true, false) => body!(chart.build_cartesian_2d(xr.log_scale(), yr)),
+            (false, true) => body!(chart.build_cartesian_2d(xr, yr.log_scale())),
+            (true, true) => body!(chart.build_cartesian_2d(xr.log_scale(), yr.log_scale())),
+        }
+        colour_bar(&bar, metric_label, lo, hi)
+    })?;
+    canvas.png()
+}
+
+/// A vertical colour bar from `lo` to `hi` with its label.
+fn colour_bar(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    label: &str,
+    lo: f64,
+    hi: f64,
+) -> Result<(), PlotError> {
+    let hi = if hi > lo { hi } else { lo + 1.0 };
+    let mut chart = ChartBuilder::on(area)
+        .margin_top(44)
+        .margin_bottom(58)
+        .margin_right(8)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(label)
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .draw()
+        .map_err(err)?;
+    let n = 100;
+    chart
+        .draw_series((0..n).map(|k| {
+            let a = lo + (hi - lo) * k as f64 / n as f64;
+            let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
+            Rectangle::new([(0.0, a), (1.0, b)], colour(a, lo, hi).filled())
+        }))
+        .map_err(err)?;
+    Ok(())
+}
+
+/// A metric against one parameter: a line through the runs, falls as red crosses.
+pub fn line(
+    title: &str,
+    x: &Axis,
+    metric_label: &str,
+    points: &[(f64, Option<f64>, bool)],
+    size: (u32, u32),
+) -> Result<Vec<u8>, PlotError> {
+    let mut pts: Vec<(f64, Option<f64>, bool)> = points.to_vec();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    let vals: Vec<f64> = pts.iter().filter_map(|p| p.1).collect();
+    let (x0, x1) = (xs[0], xs[xs.len() - 1]);
+    let (x0, x1) = if x1 > x0 {
+        (x0, x1)
+    } else {
+        (x0 * 0.9 - 0.5, x1 * 1.1 + 0.5)
+    };
+    let lo = vals.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if vals.is_empty() {
+        (0.0, 1.0)
+    } else if hi > lo {
+        (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+    } else {
+        (lo - 0.5 * lo.abs().max(1e-9), hi + 0.5 * hi.abs().max(1e-9))
+    };
+    let mut canvas = Canvas::new(size.0, size.1);
+    canvas.draw(|root| {
+        root.fill(&WHITE).map_err(err)?;
+        let mut chart = ChartBuilder::on(root);
+        chart
+            .caption(title, (FONT, 20))
+            .margin(12)
+            .x_label_area_size(46)
+            .y_label_area_size(80);
+        macro_rules! body {
+            ($chart:expr) => {{
+                let mut chart = $chart.map_err(err)?;
+                chart
+                    .configure_mesh()
+                    .x_desc(x.label.as_str())
+                    .y_desc(metric_label)
+                    .label_style((FONT, 14))
+                    .axis_desc_style((FONT, 16))
+                    .draw()
+                    .map_err(err)?;
+                let line: Vec<(f64, f64)> =
+                    pts.iter().filter_map(|p| p.1.map(|v| (p.0, v))).collect();
+                chart
+                    .draw_series(LineSeries::new(line.clone(), BLUE.stroke_width(2)))
+                    .map_err(err)?;
+                chart
+                    .draw_series(line.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
+                    .map_err(err)?;
+                let fell = pts
+                    .iter()
+                    .filter(|p| p.2)
+                    .map(|p| Cross::new((p.0, p.1.unwrap_or(lo)), 6, RED.stroke_width(2)));
+                chart.draw_series(fell).map_err(err)?;
+            }};
+        }
+        if x.log {
+            body!(chart.build_cartesian_2d((x0..x1).log_scale(), lo..hi))
+        } else {
+            body!(chart.build_cartesian_2d(x0..x1, lo..hi))
+        }
+        Ok(())
+    })?;
+    canvas.png()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cell_edges_are_midpoints_and_geometric_on_a_log_axis() {
+        assert_eq!(edges(&[1.0, 2.0, 4.0], false), vec![0.5, 1.5, 3.0, 5.0]);
+        let e = edges(&[1.0, 4.0], true);
+        assert!((e[1] - 2.0).abs() < 1e-12 && (e[0] - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_heat_map_draws_its_colours_and_marks() {
+        let cells: Vec<Cell> = (0..4)
+            .flat_map(|i| (0..3).map(move |j| (i, j)))
+            .map(|(i, j)| Cell {
+                x: 1.0 + i as f64,
+                y: 10.0 * (1 + j) as f64,
+                value: if (i, j) == (3, 2) {
+                    None
+                } else {
+                    Some((i + j) as f64)
+                },
+                marked: (i, j) == (3, 2),
+            })
+            .collect();
+        let axis = |l: &str, log| Axis {
+            label: l.into(),
+            log,
+        };
+        let png = heat_map(
+            "t",
+            &axis("x (1/s)", false),
+            &axis("y (m/s^2)", true),
+            "v",
+            &cells,
+            (500, 400),
+        )
+        .unwrap();
+        let img = image::load_from_memory(&png).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (500, 400));
+        // the lowest value's dark blue and the highest's yellow are both somewhere
+        let has = |c: RGBColor| img.pixels().any(|p| p.0 == [c.0, c.1, c.2]);
+        assert!(has(colour(0.0, 0.0, 4.0)) && has(colour(4.0, 0.0, 4.0)));
+        assert!(
+            has(RGBColor(190, 190, 190)),
+            "the cell with no value is grey"
+        );
+    }
+}

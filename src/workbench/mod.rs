@@ -1,0 +1,253 @@
+//! The workbench: many headless runs of a scenario with different registry values, on every
+//! core. The sweep (`sweep`) and the tuner build on the pieces here: a run's values applied
+//! by the registry's rules, a pool of runs whose results do not depend on the number of
+//! threads, the metrics as CSV columns, and a progress display.
+
+pub mod sweep;
+
+use crate::headless::{self, Metrics};
+use crate::registry::{self, ParamId, RangeError};
+use crate::scenario::Scenario;
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Registry values of one run, applied over its base scenario in this order.
+pub type Values = Vec<(ParamId, f64)>;
+
+/// `base` with `values` applied by the registry's rules (`registry::set`: the predictor's mu
+/// follows the ground's while they are equal, and so on), each checked against its range.
+pub fn with_values(base: &Scenario, values: &[(ParamId, f64)]) -> Result<Scenario, RangeError> {
+    let mut s = base.clone();
+    for &(id, v) in values {
+        registry::set(&mut s.settings, id, v)?;
+    }
+    registry::validate(&s.settings)?;
+    Ok(s)
+}
+
+/// The number of threads the machine offers (at least 1).
+pub fn available_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Runs every `(index, scenario)` on a pool of `threads` threads, calling `done` on the
+/// calling thread as each run finishes, in the order they finish. Each run is a normal
+/// headless run with no trace; its metrics do not depend on the pool (a run shares nothing).
+/// Once `stop` is set no run starts, the running ones stop at their next tick, and the
+/// interrupted ones are not passed to `done`.
+pub fn run_pool(
+    jobs: Vec<(usize, Scenario)>,
+    threads: usize,
+    stop: &AtomicBool,
+    mut done: impl FnMut(usize, Metrics),
+) -> Result<(), String> {
+    use rayon::prelude::*;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .thread_name(|i| format!("wlr-run-{i}"))
+        .build()
+        .map_err(|e| format!("cannot start {threads} worker threads: {e}"))?;
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, Metrics)>();
+    std::thread::scope(|scope| {
+        scope.spawn(move || {
+            pool.install(|| {
+                jobs.into_par_iter()
+                    .with_max_len(1)
+                    .for_each_with(tx, |tx, (i, s)| {
+                        if stop.load(Ordering::Relaxed) {
+                            return;
+                        }
+                        let m = headless::simulate_metrics(s, stop);
+                        if !m.interrupted {
+                            let _ = tx.send((i, m));
+                        }
+                    })
+            })
+        });
+        for (i, m) in rx {
+            done(i, m);
+        }
+    });
+    Ok(())
+}
+
+/// A metric's value as a CSV cell, or as a number for maps and costs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MetricValue {
+    Number(f64),
+    Flag(bool),
+    Text(String),
+    /// A list of times (replanning events): `;`-separated in one cell.
+    List(Vec<f64>),
+    Missing,
+}
+
+impl MetricValue {
+    /// The value as a number: a number, a flag as 0/1, a list's length; None otherwise.
+    pub fn number(&self) -> Option<f64> {
+        match self {
+            MetricValue::Number(v) => Some(*v),
+            MetricValue::Flag(b) => Some(f64::from(u8::from(*b))),
+            MetricValue::List(l) => Some(l.len() as f64),
+            _ => None,
+        }
+    }
+
+    pub fn csv(&self) -> String {
+        match self {
+            MetricValue::Number(v) => format!("{v}"),
+            MetricValue::Flag(b) => format!("{b}"),
+            MetricValue::Text(t) => format!("\"{}\"", t.replace('"', "\"\"")),
+            MetricValue::List(l) => l
+                .iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(";"),
+            MetricValue::Missing => String::new(),
+        }
+    }
+}
+
+/// The metrics of `metrics.json` that are the same whatever machine and thread ran them, by
+/// name (nested ones as `peak_power_w.hip_w`), in alphabetical order: everything but the
+/// scenario's name, the wall-clock time, the step rate and the adapter.
+pub fn metric_columns(m: &Metrics) -> Vec<(String, MetricValue)> {
+    const LEFT_OUT: [&str; 4] = ["scenario", "wall_s", "steps_per_s", "adapter"];
+    let mut out = Vec::new();
+    fn walk(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, MetricValue)>) {
+        use serde_json::Value as J;
+        let cell = match v {
+            J::Object(map) => {
+                for (k, v) in map {
+                    walk(&format!("{prefix}.{k}"), v, out);
+                }
+                return;
+            }
+            J::Number(n) => MetricValue::Number(n.as_f64().unwrap_or(f64::NAN)),
+            J::Bool(b) => MetricValue::Flag(*b),
+            J::String(s) => MetricValue::Text(s.clone()),
+            J::Array(a) => MetricValue::List(a.iter().filter_map(|x| x.as_f64()).collect()),
+            J::Null => MetricValue::Missing,
+        };
+        out.push((prefix.to_string(), cell));
+    }
+    if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(m) {
+        for (k, v) in &map {
+            if !LEFT_OUT.contains(&k.as_str()) {
+                walk(k, v, &mut out);
+            }
+        }
+    }
+    out
+}
+
+/// The metric names [`metric_columns`] gives (for checking a name before any run).
+pub fn metric_names(any: &Scenario) -> Vec<String> {
+    let m = headless::MetricsBuilder::new(any).finish(0.0);
+    metric_columns(&m).into_iter().map(|(k, _)| k).collect()
+}
+
+/// Progress of a batch of runs on stderr: a bar with the ETA on a terminal, plain lines
+/// (about twenty per batch, and at least one every 10 s) otherwise.
+pub struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    total: u64,
+    done: u64,
+    label: String,
+    start: Instant,
+    last_line: Instant,
+}
+
+impl Progress {
+    /// `already`: runs done before this one started (a resumed sweep).
+    pub fn new(label: &str, total: u64, already: u64) -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::new(total);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{prefix} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed, ETA {eta} {msg}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                .progress_chars("=> "),
+            );
+            bar.set_prefix(label.to_string());
+            bar.set_position(already);
+            bar.reset_eta();
+            bar
+        });
+        Progress {
+            bar,
+            total,
+            done: already,
+            label: label.to_string(),
+            start: Instant::now(),
+            last_line: Instant::now(),
+        }
+    }
+
+    /// One more run done; `msg` is shown beside the count (e.g. the best cost so far).
+    pub fn inc(&mut self, msg: &str) {
+        self.done += 1;
+        if let Some(bar) = &self.bar {
+            bar.set_message(msg.to_string());
+            bar.inc(1);
+            return;
+        }
+        let step = (self.total / 20).max(1);
+        if self.done % step == 0
+            || self.done == self.total
+            || self.last_line.elapsed().as_secs_f64() > 10.0
+        {
+            self.last_line = Instant::now();
+            let elapsed = self.start.elapsed().as_secs_f64();
+            eprintln!(
+                "{}: {}/{} runs, {:.1} s elapsed {}",
+                self.label, self.done, self.total, elapsed, msg
+            );
+        }
+    }
+
+    pub fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metric_columns_leave_out_what_depends_on_the_machine() {
+        let s = Scenario::load(
+            std::path::Path::new(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/assets/scenarios/paper_velocity.toml"
+            )),
+            &[],
+        )
+        .unwrap();
+        let names = metric_names(&s);
+        for k in ["wall_s", "steps_per_s", "adapter", "scenario"] {
+            assert!(!names.iter().any(|n| n == k), "{k}");
+        }
+        for k in [
+            "fell",
+            "speed_error_max_abs_mps",
+            "chatter_torque_tv_nm_per_s",
+            "peak_power_w.wheel_w",
+            "replan_times_s",
+        ] {
+            assert!(names.iter().any(|n| n == k), "{k} missing from {names:?}");
+        }
+    }
+
+    #[test]
+    fn a_text_cell_is_quoted_for_csv() {
+        let t = MetricValue::Text("fell at t = 1.0 s, \"x\"".into());
+        assert_eq!(t.csv(), "\"fell at t = 1.0 s, \"\"x\"\"\"");
+        assert_eq!(MetricValue::List(vec![0.5, 1.25]).csv(), "0.5;1.25");
+    }
+}

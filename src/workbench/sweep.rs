@@ -1,0 +1,605 @@
+//! `wlr-studio sweep`: one to three registry parameters over a grid (or Latin-hypercube
+//! samples), every combination a headless run, on every core. Writes `sweep.csv` (one row
+//! per run: the values and every metric) and, for a grid of two parameters, a heat map per
+//! chosen metric (for one, the metric against it).
+//!
+//! The file is the state: a rerun into the same folder skips the rows already there (by run
+//! index and values), Ctrl-C leaves the finished rows, and the finished file is sorted by run
+//! index, so its bytes do not depend on the number of threads.
+
+use super::{metric_columns, metric_names, run_pool, with_values, Progress, Values};
+use crate::headless::{write_atomic, Metrics, OutputError};
+use crate::plot::{self, Axis, Cell};
+use crate::registry::{self, Kind, ParamId};
+use crate::scenario::Scenario;
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+/// The metrics mapped when `--maps` is not given.
+pub const DEFAULT_MAPS: [&str; 3] = [
+    "speed_error_max_abs_mps",
+    "chatter_torque_tv_nm_per_s",
+    "s_outside_boundary_frac",
+];
+
+/// One swept parameter: `ID=LO..HI:N` (`:N` left out with `--random`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepRange {
+    pub id: ParamId,
+    pub lo: f64,
+    pub hi: f64,
+    pub n: Option<usize>,
+    pub log: bool,
+}
+
+/// Input a sweep refuses before any run (exit status 2).
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    #[error("--param {arg}: {message}")]
+    Param { arg: String, message: String },
+    #[error("{0}")]
+    Plan(String),
+    #[error("run {run} ({values}): {source}")]
+    Point {
+        run: usize,
+        values: String,
+        source: crate::registry::RangeError,
+    },
+    #[error("{0}")]
+    Output(#[from] OutputError),
+}
+
+/// Parses `ID=LO..HI[:N]`; the id and the range are checked against the registry.
+pub fn parse_range(arg: &str) -> Result<SweepRange, SweepError> {
+    let bad = |message: String| SweepError::Param {
+        arg: arg.to_string(),
+        message,
+    };
+    let (id, rest) = arg
+        .split_once('=')
+        .ok_or_else(|| bad("expected ID=LO..HI:N, e.g. gains.lambda=20..200:12".into()))?;
+    let pid = registry::lookup(id.trim()).ok_or_else(|| {
+        let all: Vec<&str> = ParamId::all().map(|p| p.param().id).collect();
+        bad(format!(
+            "unknown parameter `{id}`, expected one of: {}",
+            all.join(", ")
+        ))
+    })?;
+    let p = pid.param();
+    if p.kind == Kind::Switch {
+        return Err(bad(format!(
+            "`{id}` is a switch: sweep it with --set instead"
+        )));
+    }
+    let (range, n) = match rest.split_once(':') {
+        Some((r, n)) => {
+            let n: usize = n
+                .trim()
+                .parse()
+                .ok()
+                .filter(|&n| n >= 1)
+                .ok_or_else(|| bad(format!("N = `{n}` is not a whole number >= 1")))?;
+            (r, Some(n))
+        }
+        None => (rest, None),
+    };
+    let (lo, hi) = range
+        .split_once("..")
+        .ok_or_else(|| bad("expected LO..HI".into()))?;
+    let num = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| bad(format!("`{s}` is not a number")))
+    };
+    let (lo, hi) = (num(lo)?, num(hi)?);
+    if lo > hi {
+        return Err(bad(format!("LO = {lo} is above HI = {hi}")));
+    }
+    for v in [lo, hi] {
+        if !p.range.contains(v) {
+            return Err(bad(format!(
+                "{v} {} is outside {}'s range {}",
+                p.unit,
+                p.id,
+                p.range.describe()
+            )));
+        }
+    }
+    Ok(SweepRange {
+        id: pid,
+        lo,
+        hi,
+        n,
+        log: false,
+    })
+}
+
+/// The runs of a sweep: the ranges and each run's values (one per range, in order).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepPlan {
+    pub ranges: Vec<SweepRange>,
+    pub points: Vec<Vec<f64>>,
+    /// A full grid (maps are drawn only for grids).
+    pub grid: bool,
+}
+
+/// `n` values from `lo` to `hi`, evenly spaced (geometrically on a log axis); whole numbers
+/// for counts.
+fn axis_values(r: &SweepRange, n: usize) -> Vec<f64> {
+    let at = |u: f64| {
+        let v = if r.log {
+            (r.lo.ln() + u * (r.hi.ln() - r.lo.ln())).exp()
+        } else {
+            r.lo + u * (r.hi - r.lo)
+        };
+        let v = v.clamp(r.lo, r.hi); // exp(ln x) can land an ulp outside
+        if r.id.param().kind == Kind::Count {
+            v.round()
+        } else {
+            v
+        }
+    };
+    if n == 1 {
+        return vec![r.lo];
+    }
+    (0..n).map(|k| at(k as f64 / (n - 1) as f64)).collect()
+}
+
+impl SweepPlan {
+    /// Every combination of the ranges' values, the first range varying slowest.
+    pub fn grid(ranges: Vec<SweepRange>) -> Result<SweepPlan, SweepError> {
+        check_ranges(&ranges)?;
+        let mut points: Vec<Vec<f64>> = vec![vec![]];
+        for r in &ranges {
+            let n = r.n.ok_or_else(|| SweepError::Param {
+                arg: r.id.param().id.to_string(),
+                message: "give the number of values, ID=LO..HI:N (or use --random N)".into(),
+            })?;
+            let vals = axis_values(r, n);
+            points = points
+                .into_iter()
+                .flat_map(|p| {
+                    vals.iter().map(move |&v| {
+                        let mut q = p.clone();
+                        q.push(v);
+                        q
+                    })
+                })
+                .collect();
+        }
+        Ok(SweepPlan {
+            ranges,
+            points,
+            grid: true,
+        })
+    }
+
+    /// `n` Latin-hypercube samples seeded by `seed`: each range cut into `n` equal strata (in
+    /// log scale on a log axis), one sample in each, the strata paired by a random
+    /// permutation per range (McKay, Beckman and Conover 1979).
+    pub fn latin_hypercube(
+        ranges: Vec<SweepRange>,
+        n: usize,
+        seed: u64,
+    ) -> Result<SweepPlan, SweepError> {
+        check_ranges(&ranges)?;
+        if n < 1 {
+            return Err(SweepError::Plan("--random N: N must be >= 1".into()));
+        }
+        if let Some(r) = ranges.iter().find(|r| r.n.is_some()) {
+            return Err(SweepError::Param {
+                arg: r.id.param().id.to_string(),
+                message: "--random N sets the number of runs: leave `:N` out".into(),
+            });
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut points = vec![Vec::with_capacity(ranges.len()); n];
+        for r in &ranges {
+            let mut strata: Vec<usize> = (0..n).collect();
+            strata.shuffle(&mut rng);
+            for (p, k) in points.iter_mut().zip(strata) {
+                let u = (k as f64 + rng.random::<f64>()) / n as f64;
+                let one = SweepRange {
+                    n: Some(2),
+                    ..r.clone()
+                };
+                // the value at fraction u of the (log) span
+                let v = axis_values(&one, 2);
+                let v = if r.log {
+                    (v[0].ln() + u * (v[1].ln() - v[0].ln())).exp()
+                } else {
+                    v[0] + u * (v[1] - v[0])
+                };
+                let v = if r.id.param().kind == Kind::Count {
+                    v.round()
+                } else {
+                    v
+                };
+                p.push(v.clamp(r.lo, r.hi));
+            }
+        }
+        Ok(SweepPlan {
+            ranges,
+            points,
+            grid: false,
+        })
+    }
+
+    /// The run's values as registry values.
+    pub fn values(&self, run: usize) -> Values {
+        self.ranges
+            .iter()
+            .zip(&self.points[run])
+            .map(|(r, &v)| (r.id, v))
+            .collect()
+    }
+}
+
+fn check_ranges(ranges: &[SweepRange]) -> Result<(), SweepError> {
+    if ranges.is_empty() || ranges.len() > 3 {
+        return Err(SweepError::Plan(format!(
+            "a sweep takes one to three --param, got {}",
+            ranges.len()
+        )));
+    }
+    for (i, r) in ranges.iter().enumerate() {
+        let id = r.id.param().id;
+        if ranges[..i].iter().any(|q| q.id == r.id) {
+            return Err(SweepError::Plan(format!("--param {id} given twice")));
+        }
+        if r.log && r.lo <= 0.0 {
+            return Err(SweepError::Param {
+                arg: id.to_string(),
+                message: format!("--log needs LO > 0, got {}", r.lo),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// A sweep ready to run: its plan, the scenario of every run, the CSV so far.
+pub struct Sweep {
+    pub plan: SweepPlan,
+    pub dir: PathBuf,
+    scenarios: Vec<Scenario>,
+    header: String,
+    /// Finished rows by run index (read back from a previous run into the same folder).
+    rows: BTreeMap<usize, String>,
+    maps: Vec<String>,
+}
+
+/// What a finished (or interrupted) sweep did.
+#[derive(Debug)]
+pub struct SweepOutcome {
+    pub runs: usize,
+    /// Rows that were already in `sweep.csv` and were not run again.
+    pub skipped: usize,
+    pub fell: usize,
+    pub interrupted: bool,
+    pub csv: PathBuf,
+    pub maps: Vec<PathBuf>,
+}
+
+fn fmt_values(plan: &SweepPlan, run: usize) -> Vec<String> {
+    plan.points[run].iter().map(|v| format!("{v}")).collect()
+}
+
+impl Sweep {
+    /// Checks everything before any run: every run's values against the registry's ranges
+    /// and rules, the map metrics' names, the output folder (created and written to), and a
+    /// `sweep.csv` already there (its header must be this sweep's).
+    pub fn prepare(
+        base: &Scenario,
+        plan: SweepPlan,
+        maps: Vec<String>,
+        dir: &Path,
+    ) -> Result<Sweep, SweepError> {
+        let names = metric_names(base);
+        for m in &maps {
+            if !names.contains(m) {
+                return Err(SweepError::Plan(format!(
+                    "--maps: unknown metric `{m}`, expected one of: {}",
+                    names.join(", ")
+                )));
+            }
+        }
+        let mut scenarios = Vec::with_capacity(plan.points.len());
+        for run in 0..plan.points.len() {
+            let s = with_values(base, &plan.values(run)).map_err(|source| SweepError::Point {
+                run,
+                values: describe(&plan.values(run)),
+                source,
+            })?;
+            scenarios.push(s);
+        }
+        let mut header = vec!["run".to_string()];
+        header.extend(plan.ranges.iter().map(|r| r.id.param().id.to_string()));
+        header.extend(names);
+        let header = header.join(",");
+        crate::headless::prepare_out_dir(dir)?;
+        let csv = dir.join("sweep.csv");
+        let mut rows = BTreeMap::new();
+        if let Ok(text) = std::fs::read_to_string(&csv) {
+            let mut lines = text.lines();
+            if lines.next() != Some(header.as_str()) {
+                return Err(SweepError::Plan(format!(
+                    "{} is from another sweep (its header differs): use another --out or \
+                     remove it",
+                    csv.display()
+                )));
+            }
+            let width = header.split(',').count();
+            for line in lines {
+                // a row is kept when its run index and values are this plan's (and it is
+                // whole: a line cut by a killed process has fewer cells)
+                let cells = split_csv(line);
+                let Some(run) = cells.first().and_then(|c| c.parse::<usize>().ok()) else {
+                    continue;
+                };
+                if cells.len() == width
+                    && run < plan.points.len()
+                    && cells[1..=plan.ranges.len()] == fmt_values(&plan, run)[..]
+                {
+                    rows.insert(run, line.to_string());
+                }
+            }
+        }
+        Ok(Sweep {
+            plan,
+            dir: dir.to_path_buf(),
+            scenarios,
+            header,
+            rows,
+            maps,
+        })
+    }
+
+    /// The rows already done (from a previous run into the same folder).
+    pub fn already_done(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// Runs what is not done yet on `threads` threads; writes each row as it finishes, then
+    /// the whole file sorted by run, then the maps. Ctrl-C (`stop`) keeps the finished rows.
+    pub fn run(mut self, threads: usize, stop: &AtomicBool) -> Result<SweepOutcome, SweepError> {
+        let csv_path = self.dir.join("sweep.csv");
+        let skipped = self.rows.len();
+        // the file as it stands (header and kept rows), then rows appended as runs finish
+        write_atomic(&csv_path, self.csv_text().as_bytes())?;
+        let io = |source| OutputError::Io {
+            path: csv_path.display().to_string(),
+            source,
+        };
+        let mut file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&csv_path)
+            .map_err(io)?;
+        let jobs: Vec<(usize, Scenario)> = (0..self.plan.points.len())
+            .filter(|r| !self.rows.contains_key(r))
+            .map(|r| (r, self.scenarios[r].clone()))
+            .collect();
+        let mut progress = Progress::new("sweep", self.plan.points.len() as u64, skipped as u64);
+        let mut write_err = None;
+        let plan = &self.plan;
+        let rows = &mut self.rows;
+        run_pool(jobs, threads, stop, |run, m| {
+            let line = row(plan, run, &m);
+            // one write per whole line: an interrupted sweep leaves only whole rows
+            if let Err(e) = file.write_all(format!("{line}\n").as_bytes()) {
+                write_err.get_or_insert(e);
+            }
+            rows.insert(run, line);
+            progress.inc(if m.fell { "(fell)" } else { "" });
+        })
+        .map_err(SweepError::Plan)?;
+        progress.finish();
+        if let Some(e) = write_err {
+            return Err(io(e).into());
+        }
+        drop(file);
+        write_atomic(&csv_path, self.csv_text().as_bytes())?;
+        let interrupted = self.rows.len() < self.plan.points.len();
+        let maps = if interrupted {
+            Vec::new()
+        } else {
+            self.draw_maps()?
+        };
+        let fell = self
+            .rows
+            .values()
+            .filter(|l| cell(&self.header, l, "fell").as_deref() == Some("true"))
+            .count();
+        Ok(SweepOutcome {
+            runs: self.rows.len() - skipped,
+            skipped,
+            fell,
+            interrupted,
+            csv: csv_path,
+            maps,
+        })
+    }
+
+    fn csv_text(&self) -> String {
+        let mut out = self.header.clone();
+        out.push('\n');
+        for line in self.rows.values() {
+            out.push_str(line);
+            out.push('\n');
+        }
+        out
+    }
+
+    /// For a grid of two parameters, `map_<metric>.png` per chosen metric; for one, the
+    /// metric against it (`plot_<metric>.png`); none for three or for random samples.
+    fn draw_maps(&self) -> Result<Vec<PathBuf>, SweepError> {
+        let plan = &self.plan;
+        if !plan.grid || plan.ranges.len() > 2 {
+            return Ok(Vec::new());
+        }
+        let axis = |r: &SweepRange| {
+            let p = r.id.param();
+            let unit = if p.unit.is_empty() || p.unit == "1" {
+                String::new()
+            } else {
+                format!(" ({})", p.unit)
+            };
+            Axis {
+                label: format!("{}{unit}", p.id),
+                log: r.log,
+            }
+        };
+        let mut out = Vec::new();
+        for metric in &self.maps {
+            let values: Vec<(usize, Option<f64>, bool)> = self
+                .rows
+                .iter()
+                .map(|(&run, line)| {
+                    let fell = cell(&self.header, line, "fell").as_deref() == Some("true");
+                    let v = cell(&self.header, line, metric)
+                        .and_then(|c| c.parse::<f64>().ok())
+                        .filter(|v| v.is_finite() && !fell);
+                    (run, v, fell)
+                })
+                .collect();
+            let title = format!("{} over {} runs", metric, values.len());
+            let (name, png) = if plan.ranges.len() == 2 {
+                let cells: Vec<Cell> = values
+                    .iter()
+                    .map(|&(run, value, marked)| Cell {
+                        x: plan.points[run][0],
+                        y: plan.points[run][1],
+                        value,
+                        marked,
+                    })
+                    .collect();
+                let png = plot::heat_map(
+                    &title,
+                    &axis(&plan.ranges[0]),
+                    &axis(&plan.ranges[1]),
+                    metric,
+                    &cells,
+                    (900, 700),
+                )
+                .map_err(|e| SweepError::Plan(e.to_string()))?;
+                (format!("map_{metric}.png"), png)
+            } else {
+                let pts: Vec<(f64, Option<f64>, bool)> = values
+                    .iter()
+                    .map(|&(run, v, fell)| (plan.points[run][0], v, fell))
+                    .collect();
+                let png = plot::line(&title, &axis(&plan.ranges[0]), metric, &pts, (900, 600))
+                    .map_err(|e| SweepError::Plan(e.to_string()))?;
+                (format!("plot_{metric}.png"), png)
+            };
+            let path = self.dir.join(name);
+            write_atomic(&path, &png)?;
+            out.push(path);
+        }
+        Ok(out)
+    }
+}
+
+/// One CSV row: the run index, its values, every metric.
+fn row(plan: &SweepPlan, run: usize, m: &Metrics) -> String {
+    let mut cells = vec![run.to_string()];
+    cells.extend(fmt_values(plan, run));
+    cells.extend(metric_columns(m).into_iter().map(|(_, v)| v.csv()));
+    cells.join(",")
+}
+
+/// `id = value unit, ...`, for errors.
+pub fn describe(values: &[(ParamId, f64)]) -> String {
+    values
+        .iter()
+        .map(|&(id, v)| format!("{} = {}", id.param().id, id.param().format(v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Splits a CSV line at commas outside double quotes (the only quoting the rows use).
+pub fn split_csv(line: &str) -> Vec<String> {
+    let mut cells = vec![String::new()];
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                chars.next();
+                cells.last_mut().unwrap().push('"');
+            }
+            '"' => quoted = !quoted,
+            ',' if !quoted => cells.push(String::new()),
+            c => cells.last_mut().unwrap().push(c),
+        }
+    }
+    cells
+}
+
+/// The cell of `column` in `line`, by the header.
+fn cell(header: &str, line: &str, column: &str) -> Option<String> {
+    let i = header.split(',').position(|h| h == column)?;
+    split_csv(line).into_iter().nth(i)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn range(arg: &str) -> SweepRange {
+        parse_range(arg).unwrap()
+    }
+
+    #[test]
+    fn a_grid_varies_the_last_range_fastest_and_spaces_log_axes_geometrically() {
+        let mut b = range("gains.boundary_layer=0.1..10:3");
+        b.log = true;
+        let plan = SweepPlan::grid(vec![range("gains.lambda=10..30:2"), b]).unwrap();
+        assert_eq!(plan.points.len(), 6);
+        assert_eq!(plan.points[0], vec![10.0, 0.1]);
+        assert!((plan.points[1][1] - 1.0).abs() < 1e-12);
+        assert_eq!(plan.points[5], vec![30.0, 10.0]);
+    }
+
+    #[test]
+    fn latin_hypercube_samples_fill_every_stratum_once_and_repeat_with_the_seed() {
+        let r = || vec![range("gains.lambda=10..110"), range("ground.mu=0.1..1.0")];
+        let a = SweepPlan::latin_hypercube(r(), 10, 7).unwrap();
+        assert_eq!(a, SweepPlan::latin_hypercube(r(), 10, 7).unwrap());
+        assert_ne!(a, SweepPlan::latin_hypercube(r(), 10, 8).unwrap());
+        let mut strata: Vec<usize> = a
+            .points
+            .iter()
+            .map(|p| ((p[0] - 10.0) / 10.0).floor() as usize)
+            .collect();
+        strata.sort();
+        assert_eq!(strata, (0..10).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn bad_ranges_are_refused_with_their_reason() {
+        let msg = |arg: &str| parse_range(arg).unwrap_err().to_string();
+        assert!(msg("gains.lamda=1..2:3").contains("unknown parameter `gains.lamda`"));
+        assert!(msg("gains.lambda=1..2:0").contains("not a whole number >= 1"));
+        assert!(msg("gains.lambda=5..2:3").contains("above HI"));
+        assert!(msg("ground.mu=0.1..50:3").contains("outside ground.mu's range"));
+        assert!(msg("gains.lambda").contains("expected ID=LO..HI:N"));
+    }
+
+    #[test]
+    fn csv_cells_split_outside_quotes() {
+        assert_eq!(
+            split_csv("1,\"a, \"\"b\"\"\",2"),
+            vec!["1", "a, \"b\"", "2"]
+        );
+        assert_eq!(
+            cell("run,x,fell", "3,0.5,true", "fell").as_deref(),
+            Some("true")
+        );
+    }
+}
