@@ -137,3 +137,58 @@ pub fn run(runs: usize) -> BenchResult {
         steps_per_run: steps,
     }
 }
+
+/// The sweep's throughput: batches of runs through the workbench's pool on one thread and on
+/// `threads`, alternated so both see the same machine, as medians.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ThroughputResult {
+    pub threads: usize,
+    /// Runs of `paper_velocity` per batch.
+    pub batch: usize,
+    pub repeats: usize,
+    pub runs_per_s_1_thread: f64,
+    pub runs_per_s_n_threads: f64,
+    /// Simulation steps per second, all threads together, on `threads`.
+    pub steps_per_s_n_threads: f64,
+    pub ratio: f64,
+}
+
+/// Runs `repeats` alternated pairs of batches (one thread, then `threads`) of `batch` runs of
+/// the full `paper_velocity` each, with no trace, as `wlr-studio sweep` runs them.
+pub fn sweep_throughput(
+    threads: usize,
+    batch: usize,
+    repeats: usize,
+) -> Result<ThroughputResult, String> {
+    let scenario = Scenario::from_str(
+        BENCH_SCENARIO,
+        std::path::Path::new("assets/scenarios/paper_velocity.toml"),
+        &[],
+    )
+    .expect("the shipped paper_velocity scenario is valid (tested)");
+    let steps = scenario.steps() as f64;
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let time_batch = |n_threads: usize| -> Result<f64, String> {
+        let jobs = (0..batch).map(|i| (i, scenario.clone())).collect();
+        let start = Instant::now();
+        let mut done = 0usize;
+        crate::workbench::run_pool(jobs, n_threads, &stop, |_, _| done += 1)?;
+        Ok(done as f64 / start.elapsed().as_secs_f64())
+    };
+    time_batch(threads)?; // warm-up: threads started, caches filled
+    let (mut one, mut many) = (Vec::new(), Vec::new());
+    for _ in 0..repeats.max(1) {
+        one.push(time_batch(1)?);
+        many.push(time_batch(threads)?);
+    }
+    let (r1, rn) = (median(&mut one), median(&mut many));
+    Ok(ThroughputResult {
+        threads,
+        batch,
+        repeats: repeats.max(1),
+        runs_per_s_1_thread: r1,
+        runs_per_s_n_threads: rn,
+        steps_per_s_n_threads: rn * steps,
+        ratio: rn / r1,
+    })
+}

@@ -672,7 +672,7 @@ pub fn summary(m: &Metrics) -> String {
             "3.522 s (B)",
         ),
         (
-            "chattering: torque TV / wheel HF / |s|>Delta".into(),
+            "chatter TV / wheel HF / |s|>Delta".into(),
             format!(
                 "{:.0} N m/s / {:.3} (N m)^2 / {:.1} %",
                 m.chatter_torque_tv_nm_per_s,

@@ -1,4 +1,4 @@
-//! The `wlr-studio` command line: `run`, `bench`, `gui` (parsed by clap). Errors are reported
+//! The `wlr-studio` command line: `run`, `sweep`, `bench`, `gui` (parsed by clap). Errors are reported
 //! once, here, with their exit status: 0 done, 2 bad input, 1 run-time failure, 130 interrupted.
 
 use clap::{Args, Parser, Subcommand};
@@ -42,6 +42,17 @@ enum Command {
     /// streams every trace to Rerun.
     #[command(after_help = EXIT_STATUS, verbatim_doc_comment)]
     Run(RunArgs),
+    /// Sweep one to three parameters over a grid (or Latin-hypercube samples), every run on
+    /// every core; write DIR/sweep.csv and, for two parameters, DIR/map_<metric>.png
+    ///
+    /// Each run is a headless run of SCENARIO with the values applied (by the registry's
+    /// rules) after --preset and --set. sweep.csv has one row per run: `run`, the values, then
+    /// every metric of metrics.json (`fell` marks falls). A rerun into the same DIR skips the
+    /// rows already there; Ctrl-C leaves the finished rows. The maps are drawn for a grid: a
+    /// heat map per metric for two parameters (falls crossed), the metric against the
+    /// parameter for one.
+    #[command(after_help = EXIT_STATUS, verbatim_doc_comment)]
+    Sweep(SweepArgs),
     /// Simulation steps per second and controller time per tick (medians).
     ///
     /// With --render also the time to render and read back a 1280x720 frame off screen.
@@ -85,6 +96,47 @@ struct RunArgs {
 }
 
 #[derive(Args)]
+struct SweepArgs {
+    /// The scenario file.
+    #[arg(value_name = "SCENARIO.toml")]
+    scenario: PathBuf,
+    /// A swept parameter: its registry id, range and number of values (repeatable, one to
+    /// three), e.g. --param gains.lambda=20..200:12; with --random leave `:N` out.
+    #[arg(long = "param", value_name = "ID=LO..HI:N", required = true)]
+    params: Vec<String>,
+    /// Space this parameter's values geometrically (LO > 0), e.g. --log gains.boundary_layer.
+    #[arg(long = "log", value_name = "ID")]
+    logs: Vec<String>,
+    /// N Latin-hypercube samples of the ranges instead of a grid, N in [1, 100000].
+    #[arg(long, value_name = "N",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000))]
+    random: Option<usize>,
+    /// The seed of --random.
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    seed: u64,
+    /// Override a scenario key for every run (repeatable), as `run --set`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Apply a gain preset to every run before --set.
+    #[arg(long, value_name = "FILE.toml")]
+    preset: Option<PathBuf>,
+    /// The metrics to map, comma-separated [default: speed_error_max_abs_mps,
+    /// chatter_torque_tv_nm_per_s, s_outside_boundary_frac].
+    #[arg(long, value_name = "METRIC,...", value_delimiter = ',')]
+    maps: Option<Vec<String>>,
+    /// Worker threads, N in [1, 256] [default: every core].
+    #[arg(long, value_name = "N",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=256))]
+    threads: Option<usize>,
+    /// Also write each run's trace.csv and metrics.json to DIR/runs/<run>/.
+    #[arg(long)]
+    traces: bool,
+    /// Output folder.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+}
+
+#[derive(Args)]
 struct BenchArgs {
     /// Print one JSON line (steps_per_s, controller_tick_ns, ...).
     #[arg(long)]
@@ -96,6 +148,14 @@ struct BenchArgs {
     /// Also time rendering and reading back a 1280x720 frame off screen.
     #[arg(long)]
     render: bool,
+    /// Instead: the sweep's throughput, runs per second on one thread and on --threads
+    /// (alternated batches of full paper_velocity runs, medians of --runs pairs), and the ratio.
+    #[arg(long)]
+    sweep: bool,
+    /// The threads of --sweep, N in [1, 256] [default: every core].
+    #[arg(long, value_name = "N", requires = "sweep",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=256))]
+    threads: Option<usize>,
 }
 
 #[derive(Args)]
@@ -134,6 +194,8 @@ enum BadInput {
     Scenario(#[from] ScenarioError),
     #[error(transparent)]
     Preset(#[from] wlr_studio::presets::PresetError),
+    #[error(transparent)]
+    Sweep(#[from] wlr_studio::workbench::sweep::SweepError),
     #[error("{0}")]
     Value(String),
 }
@@ -142,6 +204,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse(); // usage errors exit 2, --help 0
     let result = match cli.command {
         Some(Command::Run(a)) => cmd_run(a),
+        Some(Command::Sweep(a)) => cmd_sweep(a),
         Some(Command::Bench(a)) => cmd_bench(a),
         Some(Command::Gui(a)) => cmd_gui(a.scenario, a.window),
         None => cmd_gui(DEFAULT_SCENARIO.to_string(), cli.window),
@@ -200,16 +263,89 @@ fn screenshot_times(arg: &str) -> Result<String, String> {
         .map_err(|e| without_flag(e, "--screenshot-at"))
 }
 
-fn cmd_run(a: RunArgs) -> anyhow::Result<ExitCode> {
-    // a preset is a list of registry values: applied as `--set`s before the user's own
-    let mut sets = match &a.preset {
+/// A scenario with a preset's values (as `--set`s, before the user's own) and the `--set`s.
+fn load_scenario(
+    path: &Path,
+    preset: Option<&Path>,
+    user_sets: &[String],
+) -> anyhow::Result<Scenario> {
+    let mut sets = match preset {
         Some(p) => wlr_studio::presets::Preset::load(p)
             .map_err(BadInput::from)?
             .to_sets(),
         None => Vec::new(),
     };
-    sets.extend(a.sets.iter().cloned());
-    let scenario = Scenario::load(&a.scenario, &sets).map_err(BadInput::from)?;
+    sets.extend(user_sets.iter().cloned());
+    Ok(Scenario::load(path, &sets).map_err(BadInput::from)?)
+}
+
+/// Ctrl-C sets the returned flag (runs stop between ticks and write what they did).
+fn stop_on_ctrl_c(what: &str) -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&stop);
+    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed)) {
+        eprintln!("warning: Ctrl-C will end the {what} without writing its files: {e}");
+    }
+    stop
+}
+
+fn cmd_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
+    use wlr_studio::workbench::{self, sweep};
+    let base = load_scenario(&a.scenario, a.preset.as_deref(), &a.sets)?;
+    let mut ranges = a
+        .params
+        .iter()
+        .map(|p| sweep::parse_range(p))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(BadInput::from)?;
+    for id in &a.logs {
+        let r = ranges
+            .iter_mut()
+            .find(|r| r.id.param().id == id.trim())
+            .ok_or_else(|| BadInput::Value(format!("--log {id}: not one of the --param ids")))?;
+        r.log = true;
+    }
+    let plan = match a.random {
+        Some(n) => sweep::SweepPlan::latin_hypercube(ranges, n, a.seed),
+        None => sweep::SweepPlan::grid(ranges),
+    }
+    .map_err(BadInput::from)?;
+    let maps = a
+        .maps
+        .unwrap_or_else(|| sweep::DEFAULT_MAPS.map(String::from).to_vec());
+    let runs = plan.points.len();
+    let prepared = sweep::Sweep::prepare(&base, plan, maps, &a.out).map_err(BadInput::from)?;
+    let threads = a.threads.unwrap_or_else(workbench::available_threads);
+    eprintln!(
+        "sweep: {runs} runs of {} on {threads} threads ({} already in {})",
+        base.name,
+        prepared.already_done(),
+        a.out.join("sweep.csv").display()
+    );
+    let stop = stop_on_ctrl_c("sweep");
+    let started = std::time::Instant::now();
+    let o = prepared.run(threads, a.traces, &stop)?;
+    let wall_s = started.elapsed().as_secs_f64();
+    println!(
+        "{} runs in {wall_s:.1} s ({:.2} runs/s), {} skipped (already done), {} fell",
+        o.runs,
+        o.runs as f64 / wall_s.max(1e-9),
+        o.skipped,
+        o.fell
+    );
+    println!("wrote {}", o.csv.display());
+    for m in &o.maps {
+        println!("wrote {}", m.display());
+    }
+    if o.interrupted {
+        eprintln!("interrupted: sweep.csv holds the finished rows; rerun to go on");
+        return Ok(ExitCode::from(130));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_run(a: RunArgs) -> anyhow::Result<ExitCode> {
+    let scenario = load_scenario(&a.scenario, a.preset.as_deref(), &a.sets)?;
     let plan = match &a.screenshot_at {
         Some(times) => Some(headless::ScreenshotPlan {
             times_s: headless::parse_times(times, scenario.settings.duration_s)
@@ -266,13 +402,7 @@ fn run_scenario(
         None => telemetry::Telemetry::inactive(),
     };
     // Ctrl-C stops the run between ticks; the recording and the files are still finished
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = Arc::clone(&stop);
-        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed)) {
-            eprintln!("warning: Ctrl-C will end the run without writing its files: {e}");
-        }
-    }
+    let stop = stop_on_ctrl_c("run");
     let (result, frames) = match (plan, renderer.as_mut()) {
         (Some(p), Some(r)) => {
             headless::simulate_with_screenshots(scenario, p, r, &stop, |_, rec| stream.record(rec))?
@@ -330,6 +460,32 @@ fn cmd_gui(path: String, w: WindowOptions) -> anyhow::Result<ExitCode> {
 }
 
 fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
+    if a.sweep {
+        let threads = a
+            .threads
+            .unwrap_or_else(wlr_studio::workbench::available_threads);
+        // a batch of 4 runs per thread keeps every thread busy to the batch's end but for
+        // the last run's length
+        let r = bench::sweep_throughput(threads, 4 * threads.max(2), a.runs)
+            .map_err(anyhow::Error::msg)?;
+        if a.json {
+            println!("{}", serde_json::to_string(&r)?);
+        } else {
+            println!(
+                "sweep throughput: {:.2} runs/s on 1 thread, {:.2} runs/s on {} threads \
+                 ({:.0} steps/s): {:.2}x (medians of {} alternated pairs of {}-run batches of \
+                 paper_velocity)",
+                r.runs_per_s_1_thread,
+                r.runs_per_s_n_threads,
+                r.threads,
+                r.steps_per_s_n_threads,
+                r.ratio,
+                r.repeats,
+                r.batch
+            );
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
     let r = bench::run(a.runs);
     let rendered = if a.render {
         Some(bench::render(1280, 720, a.runs.max(5))?)

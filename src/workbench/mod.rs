@@ -40,7 +40,28 @@ pub fn run_pool(
     jobs: Vec<(usize, Scenario)>,
     threads: usize,
     stop: &AtomicBool,
-    mut done: impl FnMut(usize, Metrics),
+    done: impl FnMut(usize, Metrics),
+) -> Result<(), String> {
+    run_pool_with(
+        jobs,
+        threads,
+        stop,
+        |_, s, stop| {
+            let m = headless::simulate_metrics(s, stop);
+            (!m.interrupted).then_some(m)
+        },
+        done,
+    )
+}
+
+/// [`run_pool`] with the work of a run given: `work` returns None for a run to leave out
+/// (interrupted).
+pub fn run_pool_with<R: Send>(
+    jobs: Vec<(usize, Scenario)>,
+    threads: usize,
+    stop: &AtomicBool,
+    work: impl Fn(usize, Scenario, &AtomicBool) -> Option<R> + Sync,
+    mut done: impl FnMut(usize, R),
 ) -> Result<(), String> {
     use rayon::prelude::*;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -48,8 +69,9 @@ pub fn run_pool(
         .thread_name(|i| format!("wlr-run-{i}"))
         .build()
         .map_err(|e| format!("cannot start {threads} worker threads: {e}"))?;
-    let (tx, rx) = std::sync::mpsc::channel::<(usize, Metrics)>();
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, R)>();
     std::thread::scope(|scope| {
+        let work = &work;
         scope.spawn(move || {
             pool.install(|| {
                 jobs.into_par_iter()
@@ -58,15 +80,14 @@ pub fn run_pool(
                         if stop.load(Ordering::Relaxed) {
                             return;
                         }
-                        let m = headless::simulate_metrics(s, stop);
-                        if !m.interrupted {
-                            let _ = tx.send((i, m));
+                        if let Some(r) = work(i, s, stop) {
+                            let _ = tx.send((i, r));
                         }
                     })
             })
         });
-        for (i, m) in rx {
-            done(i, m);
+        for (i, r) in rx {
+            done(i, r);
         }
     });
     Ok(())

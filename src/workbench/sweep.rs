@@ -7,7 +7,7 @@
 //! index and values), Ctrl-C leaves the finished rows, and the finished file is sorted by run
 //! index, so its bytes do not depend on the number of threads.
 
-use super::{metric_columns, metric_names, run_pool, with_values, Progress, Values};
+use super::{metric_columns, metric_names, run_pool_with, with_values, Progress, Values};
 use crate::headless::{write_atomic, Metrics, OutputError};
 use crate::plot::{self, Axis, Cell};
 use crate::registry::{self, Kind, ParamId};
@@ -138,7 +138,11 @@ fn axis_values(r: &SweepRange, n: usize) -> Vec<f64> {
         } else {
             r.lo + u * (r.hi - r.lo)
         };
-        let v = v.clamp(r.lo, r.hi); // exp(ln x) can land an ulp outside
+        // ten significant digits: exp(ln x) lands an ulp off (0.1 as 0.10000000000000002)
+        let v = format!("{v:.9e}")
+            .parse::<f64>()
+            .unwrap_or(v)
+            .clamp(r.lo, r.hi);
         if r.id.param().kind == Kind::Count {
             v.round()
         } else {
@@ -219,7 +223,7 @@ impl SweepPlan {
                 let v = if r.id.param().kind == Kind::Count {
                     v.round()
                 } else {
-                    v
+                    format!("{v:.9e}").parse::<f64>().unwrap_or(v)
                 };
                 p.push(v.clamp(r.lo, r.hi));
             }
@@ -366,8 +370,14 @@ impl Sweep {
     }
 
     /// Runs what is not done yet on `threads` threads; writes each row as it finishes, then
-    /// the whole file sorted by run, then the maps. Ctrl-C (`stop`) keeps the finished rows.
-    pub fn run(mut self, threads: usize, stop: &AtomicBool) -> Result<SweepOutcome, SweepError> {
+    /// the whole file sorted by run, then the maps. With `traces`, each run's `trace.csv` and
+    /// `metrics.json` go to `DIR/runs/<run>/`. Ctrl-C (`stop`) keeps the finished rows.
+    pub fn run(
+        mut self,
+        threads: usize,
+        traces: bool,
+        stop: &AtomicBool,
+    ) -> Result<SweepOutcome, SweepError> {
         let csv_path = self.dir.join("sweep.csv");
         let skipped = self.rows.len();
         // the file as it stands (header and kept rows), then rows appended as runs finish
@@ -388,11 +398,30 @@ impl Sweep {
         let mut write_err = None;
         let plan = &self.plan;
         let rows = &mut self.rows;
-        run_pool(jobs, threads, stop, |run, m| {
+        let runs_dir = self.dir.join("runs");
+        let work = |run: usize, s: Scenario, stop: &AtomicBool| {
+            if !traces {
+                let m = crate::headless::simulate_metrics(s, stop);
+                return (!m.interrupted).then_some(Ok(m));
+            }
+            let r = crate::headless::simulate_until(s, stop, |_, _| {});
+            if r.metrics.interrupted {
+                return None;
+            }
+            Some(write_run(&runs_dir.join(run.to_string()), &r).map(|_| r.metrics))
+        };
+        run_pool_with(jobs, threads, stop, work, |run, result| {
+            let m = match result {
+                Ok(m) => m,
+                Err(e) => {
+                    write_err.get_or_insert(e);
+                    return;
+                }
+            };
             let line = row(plan, run, &m);
             // one write per whole line: an interrupted sweep leaves only whole rows
             if let Err(e) = file.write_all(format!("{line}\n").as_bytes()) {
-                write_err.get_or_insert(e);
+                write_err.get_or_insert(io(e));
             }
             rows.insert(run, line);
             progress.inc(if m.fell { "(fell)" } else { "" });
@@ -400,7 +429,7 @@ impl Sweep {
         .map_err(SweepError::Plan)?;
         progress.finish();
         if let Some(e) = write_err {
-            return Err(io(e).into());
+            return Err(e.into());
         }
         drop(file);
         write_atomic(&csv_path, self.csv_text().as_bytes())?;
@@ -503,6 +532,17 @@ impl Sweep {
         }
         Ok(out)
     }
+}
+
+/// A run's `trace.csv` and `metrics.json` in `dir`.
+fn write_run(dir: &Path, r: &crate::headless::RunResult) -> Result<(), OutputError> {
+    crate::headless::prepare_out_dir(dir)?;
+    let json = serde_json::to_string_pretty(&r.metrics).unwrap_or_default();
+    write_atomic(
+        &dir.join("trace.csv"),
+        crate::headless::trace_csv(&r.trace).as_bytes(),
+    )?;
+    write_atomic(&dir.join("metrics.json"), json.as_bytes())
 }
 
 /// One CSV row: the run index, its values, every metric.
