@@ -94,6 +94,52 @@ pub fn colour(v: f64, lo: f64, hi: f64) -> RGBColor {
     ViridisRGB::get_color(h.clamp(0.0, 1.0))
 }
 
+/// Whether values from `lo` to `hi` are coloured in log scale: when they are positive and
+/// span more than a factor of 30, where a linear scale would show one colour and an outlier.
+fn log_colours(lo: f64, hi: f64) -> bool {
+    lo > 0.0 && hi / lo > 30.0
+}
+
+/// A tick label: up to 3 significant digits, no trailing zeros, scientific beyond 1e5 or
+/// below 1e-3.
+pub fn tick(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        return format!("{v:.1e}");
+    }
+    let digits = if a >= 100.0 {
+        0
+    } else if a >= 10.0 {
+        1
+    } else if a >= 1.0 {
+        2
+    } else {
+        3
+    };
+    let t = format!("{v:.digits$}");
+    let t = if t.contains('.') {
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        t
+    };
+    if t == "-0" {
+        "0".into()
+    } else {
+        t
+    }
+}
+
+/// A tick label on a log axis: only at 1, 2 and 5 times a power of ten (plotters puts one at
+/// every integer multiple, which crowd).
+fn log_tick(v: f64) -> String {
+    let m = v / 10f64.powf(v.log10().floor());
+    if [1.0, 2.0, 5.0].iter().any(|k| (m - k).abs() < 1e-6) {
+        tick(v)
+    } else {
+        String::new()
+    }
+}
+
 /// An axis: its label (with the unit) and whether it is logarithmic.
 #[derive(Debug, Clone)]
 pub struct Axis {
@@ -145,6 +191,7 @@ pub fn heat_map(
     y: &Axis,
     metric_label: &str,
     cells: &[Cell],
+    marker: Option<(f64, f64, &str)>,
     size: (u32, u32),
 ) -> Result<Vec<u8>, PlotError> {
     let xs = distinct_sorted(cells.iter().map(|c| c.x));
@@ -160,6 +207,14 @@ pub fn heat_map(
         (0.0, 1.0)
     } else {
         (lo, hi)
+    };
+    let log_c = log_colours(lo, hi);
+    let fill_of = |v: f64| {
+        if log_c {
+            colour(v.ln(), lo.ln(), hi.ln())
+        } else {
+            colour(v, lo, hi)
+        }
     };
     let index = |v: f64, centres: &[f64]| centres.iter().position(|&c| c == v).unwrap_or(0);
     let mut canvas = Canvas::new(size.0, size.1);
@@ -177,20 +232,22 @@ pub fn heat_map(
         let draw_cells = |rect: &mut dyn FnMut(f64, f64, f64, f64, RGBColor, bool)| {
             for c in cells {
                 let (i, j) = (index(c.x, &xs), index(c.y, &ys));
-                let fill = c
-                    .value
-                    .map_or(RGBColor(190, 190, 190), |v| colour(v, lo, hi));
+                let fill = c.value.map_or(RGBColor(190, 190, 190), fill_of);
                 rect(xe[i], ye[j], xe[i + 1], ye[j + 1], fill, c.marked);
             }
         };
         macro_rules! body {
             ($chart:expr) => {{
                 let mut chart = $chart.map_err(err)?;
+                let fx = |v: &f64| if x.log { log_tick(*v) } else { tick(*v) };
+                let fy = |v: &f64| if y.log { log_tick(*v) } else { tick(*v) };
                 chart
                     .configure_mesh()
                     .disable_mesh()
                     .x_desc(x.label.as_str())
                     .y_desc(y.label.as_str())
+                    .x_label_formatter(&fx)
+                    .y_label_formatter(&fy)
                     .label_style((FONT, 14))
                     .axis_desc_style((FONT, 16))
                     .draw()
@@ -206,6 +263,24 @@ pub fn heat_map(
                 });
                 chart.draw_series(rects).map_err(err)?;
                 chart.draw_series(crosses).map_err(err)?;
+                if let Some((mx, my, label)) = marker {
+                    let white = WHITE.stroke_width(2);
+                    chart
+                        .draw_series([Circle::new((mx, my), 7, white)])
+                        .map_err(err)?;
+                    chart
+                        .draw_series([Text::new(
+                            label.to_string(),
+                            (mx, my),
+                            (FONT, 15).into_font().color(&WHITE).pos(
+                                plotters::style::text_anchor::Pos::new(
+                                    plotters::style::text_anchor::HPos::Left,
+                                    plotters::style::text_anchor::VPos::Bottom,
+                                ),
+                            ),
+                        )])
+                        .map_err(err)?;
+                }
             }};
         }
         match (x.log, y.log) {
@@ -214,43 +289,62 @@ pub fn heat_map(
             (false, true) => body!(chart.build_cartesian_2d(xr, yr.log_scale())),
             (true, true) => body!(chart.build_cartesian_2d(xr.log_scale(), yr.log_scale())),
         }
-        colour_bar(&bar, metric_label, lo, hi)
+        colour_bar(&bar, metric_label, lo, hi, log_c)
     })?;
     canvas.png()
 }
 
-/// A vertical colour bar from `lo` to `hi` with its label.
+/// A vertical colour bar from `lo` to `hi` with its label, in log scale when `log`.
 fn colour_bar(
     area: &DrawingArea<BitMapBackend<'_>, Shift>,
     label: &str,
     lo: f64,
     hi: f64,
+    log: bool,
 ) -> Result<(), PlotError> {
     let hi = if hi > lo { hi } else { lo + 1.0 };
-    let mut chart = ChartBuilder::on(area)
+    let mut chart = ChartBuilder::on(area);
+    chart
         .margin_top(44)
         .margin_bottom(58)
         .margin_right(8)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.0..1.0, lo..hi)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .disable_x_axis()
-        .y_desc(label)
-        .label_style((FONT, 13))
-        .axis_desc_style((FONT, 14))
-        .draw()
-        .map_err(err)?;
+        .y_label_area_size(70);
     let n = 100;
-    chart
-        .draw_series((0..n).map(|k| {
-            let a = lo + (hi - lo) * k as f64 / n as f64;
-            let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
-            Rectangle::new([(0.0, a), (1.0, b)], colour(a, lo, hi).filled())
-        }))
-        .map_err(err)?;
+    macro_rules! body {
+        ($chart:expr, $at:expr, $fmt:expr) => {{
+            let mut chart = $chart.map_err(err)?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .disable_x_axis()
+                .y_desc(label)
+                .y_label_formatter(&$fmt)
+                .label_style((FONT, 13))
+                .axis_desc_style((FONT, 14))
+                .draw()
+                .map_err(err)?;
+            chart
+                .draw_series((0..n).map(|k| {
+                    let (a, b) = ($at(k as f64 / n as f64), $at((k + 1) as f64 / n as f64));
+                    let c = ViridisRGB::get_color((k as f64 + 0.5) / n as f64);
+                    Rectangle::new([(0.0, a), (1.0, b)], c.filled())
+                }))
+                .map_err(err)?;
+        }};
+    }
+    if log {
+        let at = |u: f64| (lo.ln() + u * (hi.ln() - lo.ln())).exp();
+        body!(
+            chart.build_cartesian_2d(0.0..1.0, (lo..hi).log_scale()),
+            at,
+            |v: &f64| log_tick(*v)
+        );
+    } else {
+        let at = |u: f64| lo + u * (hi - lo);
+        body!(chart.build_cartesian_2d(0.0..1.0, lo..hi), at, |v: &f64| {
+            tick(*v)
+        });
+    }
     Ok(())
 }
 
@@ -293,10 +387,13 @@ pub fn line(
         macro_rules! body {
             ($chart:expr) => {{
                 let mut chart = $chart.map_err(err)?;
+                let fx = |v: &f64| if x.log { log_tick(*v) } else { tick(*v) };
                 chart
                     .configure_mesh()
                     .x_desc(x.label.as_str())
                     .y_desc(metric_label)
+                    .x_label_formatter(&fx)
+                    .y_label_formatter(&|v: &f64| tick(*v))
                     .label_style((FONT, 14))
                     .axis_desc_style((FONT, 16))
                     .draw()
@@ -331,6 +428,16 @@ mod tests {
     use super::*;
 
     #[test]
+    fn ticks_are_short() {
+        assert_eq!(tick(300000.0), "3.0e5");
+        assert_eq!(tick(12.0), "12");
+        assert_eq!(tick(0.125), "0.125");
+        assert_eq!(tick(2.5), "2.5");
+        assert_eq!(log_tick(70.0), "");
+        assert_eq!(log_tick(50.0), "50");
+    }
+
+    #[test]
     fn cell_edges_are_midpoints_and_geometric_on_a_log_axis() {
         assert_eq!(edges(&[1.0, 2.0, 4.0], false), vec![0.5, 1.5, 3.0, 5.0]);
         let e = edges(&[1.0, 4.0], true);
@@ -362,6 +469,7 @@ mod tests {
             &axis("y (m/s^2)", true),
             "v",
             &cells,
+            Some((2.0, 20.0, "here")),
             (500, 400),
         )
         .unwrap();

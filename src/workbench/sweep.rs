@@ -276,6 +276,9 @@ pub struct Sweep {
     /// Finished rows by run index (read back from a previous run into the same folder).
     rows: BTreeMap<usize, String>,
     maps: Vec<String>,
+    /// The base scenario's values of the two swept parameters, marked on the maps when they
+    /// lie inside the swept ranges.
+    base_point: Option<(f64, f64)>,
 }
 
 /// What a finished (or interrupted) sweep did.
@@ -354,7 +357,18 @@ impl Sweep {
                 }
             }
         }
+        let base_point = match &plan.ranges[..] {
+            [x, y] => {
+                let at = |r: &SweepRange| {
+                    let v = (r.id.param().get)(&base.settings);
+                    (r.lo..=r.hi).contains(&v).then_some(v)
+                };
+                at(x).zip(at(y))
+            }
+            _ => None,
+        };
         Ok(Sweep {
+            base_point,
             plan,
             dir: dir.to_path_buf(),
             scenarios,
@@ -513,6 +527,7 @@ impl Sweep {
                     &axis(&plan.ranges[1]),
                     metric,
                     &cells,
+                    self.base_point.map(|(x, y)| (x, y, " scenario")),
                     (900, 700),
                 )
                 .map_err(|e| SweepError::Plan(e.to_string()))?;
