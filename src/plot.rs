@@ -160,7 +160,8 @@ pub struct Cell {
 /// Cell edges around sorted distinct centres: midpoints between neighbours (geometric ones
 /// on a log axis), the ends mirrored.
 fn edges(centres: &[f64], log: bool) -> Vec<f64> {
-    let (to, from): (fn(f64) -> f64, fn(f64) -> f64) = if log {
+    type Map = fn(f64) -> f64;
+    let (to, from): (Map, Map) = if log {
         (f64::ln, f64::exp)
     } else {
         (|v| v, |v| v)

@@ -216,7 +216,7 @@ impl Progress {
             return;
         }
         let step = (self.total / 20).max(1);
-        if self.done % step == 0
+        if self.done.is_multiple_of(step)
             || self.done == self.total
             || self.last_line.elapsed().as_secs_f64() > 10.0
         {
