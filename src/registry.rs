@@ -18,7 +18,7 @@ pub use crate::control::params::{Range, RangeError};
 use crate::control::trajectory::DEFAULT_BLEND_S;
 use crate::control::{ControllerConfig, ReferenceParams};
 use crate::model::description::RobotDescription;
-use crate::world::{Ground, SimParams};
+use crate::world::{Ground, MotorParams, Profile, SensorParams, SimParams};
 
 /// Everything tunable about one run: what the registry's ids name.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,6 +28,9 @@ pub struct Settings {
     pub controller: ControllerConfig,
     pub ground: Ground,
     pub sim: SimParams,
+    /// Beyond the paper: the simulated sensors' and motors' imperfections (`hardware`).
+    pub sensors: SensorParams,
+    pub motors: MotorParams,
 }
 
 /// The leg reach L_max of Eq. 30 as a fraction of L1 + L2, when not given.
@@ -52,6 +55,8 @@ impl Settings {
                 patches: Vec::new(),
             },
             sim: SimParams::default(),
+            sensors: SensorParams::default(),
+            motors: MotorParams::default(),
         };
         for p in PARAMS {
             if let Default::Value(v) | Default::Required(v) = p.default {
@@ -121,6 +126,8 @@ pub enum Kind {
     Count,
     /// On or off (1 or 0).
     Switch,
+    /// One of these names (carried as its index).
+    Choice(&'static [&'static str]),
 }
 
 /// When a change takes effect in a running simulation.
@@ -144,10 +151,11 @@ pub enum Group {
     Ground,
     Reference,
     Sim,
+    Hardware,
 }
 
 impl Group {
-    pub const ALL: [Group; 9] = [
+    pub const ALL: [Group; 10] = [
         Group::Speed,
         Group::HeightPitch,
         Group::Roll,
@@ -157,6 +165,7 @@ impl Group {
         Group::Ground,
         Group::Reference,
         Group::Sim,
+        Group::Hardware,
     ];
     pub fn title(self) -> &'static str {
         match self {
@@ -169,6 +178,7 @@ impl Group {
             Group::Ground => "Ground",
             Group::Reference => "Reference",
             Group::Sim => "Simulation (applies on reset)",
+            Group::Hardware => "Sensors and motors (beyond the paper; on reset)",
         }
     }
 }
@@ -251,6 +261,21 @@ impl Field for bool {
         v != 0.0
     }
 }
+impl Field for Profile {
+    fn to_f64(self) -> f64 {
+        match self {
+            Profile::Ideal => 0.0,
+            Profile::Realistic => 1.0,
+        }
+    }
+    fn from_f64(v: f64) -> Self {
+        if v >= 0.5 {
+            Profile::Realistic
+        } else {
+            Profile::Ideal
+        }
+    }
+}
 impl Field for usize {
     fn to_f64(self) -> f64 {
         self as f64
@@ -263,7 +288,7 @@ impl Field for usize {
 /// One registry entry; the field path after the options is where the value lives in
 /// [`Settings`].
 macro_rules! param {
-    ($id:literal, $kind:ident, $group:ident, $apply:ident,
+    ($id:literal, $kind:ident $(($choices:expr))?, $group:ident, $apply:ident,
      label $label:literal, symbol $symbol:literal, unit $unit:literal,
      range $range:expr, bound $bound:expr, slider ($lo:expr, $hi:expr), log $log:literal,
      default $default:expr, eq $eq:literal, preset $preset:literal, tip $tip:literal,
@@ -273,7 +298,7 @@ macro_rules! param {
             label: $label,
             symbol: $symbol,
             unit: $unit,
-            kind: Kind::$kind,
+            kind: Kind::$kind $(($choices))?,
             range: $range,
             bound: $bound,
             slider: ($lo, $hi),
@@ -292,6 +317,15 @@ macro_rules! param {
 
 const fn value(v: f64) -> Default {
     Default::Value(v)
+}
+/// A sensor's or a motor's value defaults to its profile's.
+macro_rules! profile_rule {
+    ($doc:literal, $table:ident, $params:ident, $field:ident) => {
+        Default::Rule {
+            doc: $doc,
+            of: |s, _| Field::to_f64($params::of(s.$table.profile).$field),
+        }
+    };
 }
 const fn flag(on: bool) -> Default {
     Default::Value(if on { 1.0 } else { 0.0 })
@@ -524,13 +558,119 @@ pub static PARAMS: &[Param] = &[
         default flag(false), eq "", preset false,
         tip "warm-start rapier's joint impulses from the last step",
         sim.warmstart_joints),
+    // beyond the paper: the sensors' and motors' imperfections (`hardware`); each value
+    // defaults to its profile's
+    param!("sensors.profile", Choice(Profile::NAMES), Hardware, Reset,
+        label "sensors", symbol "", unit "",
+        range Range::closed(0.0, 1.0), bound None, slider (0.0, 1.0), log false,
+        default value(0.0), eq "beyond the paper", preset false,
+        tip "ideal: exact readings every tick (the paper); realistic: a BMI088 IMU and 14-bit encoders",
+        sensors.profile),
+    param!("sensors.gyro_noise", Real, Hardware, Reset,
+        label "gyro noise", symbol "", unit "rad/s/sqrt(Hz)",
+        range Range::closed(0.0, 0.1), bound None, slider (0.0, 0.002), log false,
+        default profile_rule!("the profile's: 0, or 2.44e-4 (0.014 deg/s/sqrt(Hz))", sensors, SensorParams, gyro_noise),
+        eq "beyond the paper", preset false,
+        tip "the gyro's white noise density",
+        sensors.gyro_noise),
+    param!("sensors.gyro_bias_walk", Real, Hardware, Reset,
+        label "gyro bias walk", symbol "", unit "rad/s/sqrt(s)",
+        range Range::closed(0.0, 0.01), bound None, slider (0.0, 1e-5), log false,
+        default profile_rule!("the profile's: 0, or 9.7e-7", sensors, SensorParams, gyro_bias_walk),
+        eq "beyond the paper", preset false,
+        tip "the gyro bias's random walk",
+        sensors.gyro_bias_walk),
+    param!("sensors.accel_noise", Real, Hardware, Reset,
+        label "accelerometer noise", symbol "", unit "m/s^2/sqrt(Hz)",
+        range Range::closed(0.0, 1.0), bound None, slider (0.0, 0.01), log false,
+        default profile_rule!("the profile's: 0, or 1.72e-3 (175 ug/sqrt(Hz))", sensors, SensorParams, accel_noise),
+        eq "beyond the paper", preset false,
+        tip "the accelerometers' white noise density (the IMU's and the calves')",
+        sensors.accel_noise),
+    param!("sensors.accel_bias_walk", Real, Hardware, Reset,
+        label "accelerometer bias walk", symbol "", unit "m/s^2/sqrt(s)",
+        range Range::closed(0.0, 0.1), bound None, slider (0.0, 1e-3), log false,
+        default profile_rule!("the profile's: 0, or 3.9e-5", sensors, SensorParams, accel_bias_walk),
+        eq "beyond the paper", preset false,
+        tip "the accelerometers' bias random walk",
+        sensors.accel_bias_walk),
+    param!("sensors.encoder_cpr", Count, Hardware, Reset,
+        label "encoder counts", symbol "", unit "1",
+        range Range::closed(0.0, 1e9), bound None, slider (0.0, 65536.0), log false,
+        default profile_rule!("the profile's: 0 (exact), or 16384 (14 bits)", sensors, SensorParams, encoder_cpr),
+        eq "beyond the paper", preset false,
+        tip "the joint encoders' counts per revolution; 0: exact angles",
+        sensors.encoder_cpr),
+    param!("sensors.imu_rate_hz", Real, Hardware, Reset,
+        label "IMU rate", symbol "", unit "Hz",
+        range Range::closed(0.0, 1e5), bound None, slider (0.0, 1000.0), log false,
+        default profile_rule!("the profile's: 0 (every tick), or 400", sensors, SensorParams, imu_rate_hz),
+        eq "beyond the paper", preset false,
+        tip "the IMU's output data rate, held between samples; 0: every control tick",
+        sensors.imu_rate_hz),
+    param!("sensors.encoder_rate_hz", Real, Hardware, Reset,
+        label "encoder rate", symbol "", unit "Hz",
+        range Range::closed(0.0, 1e5), bound None, slider (0.0, 1000.0), log false,
+        default profile_rule!("the profile's: 0 (every tick), or 500", sensors, SensorParams, encoder_rate_hz),
+        eq "beyond the paper", preset false,
+        tip "the encoders' sample rate, held between samples; 0: every control tick",
+        sensors.encoder_rate_hz),
+    param!("sensors.delay_ticks", Count, Hardware, Reset,
+        label "sensor delay", symbol "", unit "1",
+        range Range::closed(0.0, 1e4),
+        bound Some(Bound { doc: "[0, 1 s / sim.dt_s]", of: |s| Range::closed(0.0, (1.0 / s.sim.dt_s).floor()) }),
+        slider (0.0, 20.0), log false,
+        default profile_rule!("the profile's: 0, or 2", sensors, SensorParams, delay_ticks),
+        eq "beyond the paper", preset false,
+        tip "control ticks from measurement to torque (at most a second)",
+        sensors.delay_ticks),
+    param!("sensors.seed", Count, Hardware, Reset,
+        label "noise seed", symbol "", unit "1",
+        range Range::closed(0.0, 4294967295.0), bound None, slider (0.0, 100.0), log false,
+        default value(1.0), eq "beyond the paper", preset false,
+        tip "the seed of the sensors' noise: same seed, same run",
+        sensors.seed),
+    param!("motors.profile", Choice(Profile::NAMES), Hardware, Reset,
+        label "motors", symbol "", unit "",
+        range Range::closed(0.0, 1.0), bound None, slider (0.0, 1.0), log false,
+        default value(0.0), eq "beyond the paper", preset false,
+        tip "ideal: torque sources (the paper); realistic: limits, 100 Hz bandwidth, friction",
+        motors.profile),
+    param!("motors.limits", Switch, Hardware, Reset,
+        label "torque-speed limits", symbol "", unit "",
+        range ON_OFF, bound None, slider (0.0, 1.0), log false,
+        default profile_rule!("the profile's: false, or true", motors, MotorParams, limits),
+        eq "beyond the paper", preset false,
+        tip "the URDF's effort and velocity limits: torque falling linearly to 0 at the no-load speed",
+        motors.limits),
+    param!("motors.bandwidth_hz", Real, Hardware, Reset,
+        label "torque bandwidth", symbol "", unit "Hz",
+        range Range::closed(0.0, 1e5), bound None, slider (0.0, 500.0), log false,
+        default profile_rule!("the profile's: 0 (instantaneous), or 100", motors, MotorParams, bandwidth_hz),
+        eq "beyond the paper", preset false,
+        tip "first-order lag from commanded to applied torque; 0: none",
+        motors.bandwidth_hz),
+    param!("motors.viscous_nm_s_per_rad", Real, Hardware, Reset,
+        label "viscous friction", symbol "", unit "N m s/rad",
+        range Range::closed(0.0, 100.0), bound None, slider (0.0, 1.0), log false,
+        default profile_rule!("the profile's: 0, or 0.1", motors, MotorParams, viscous_nm_s_per_rad),
+        eq "beyond the paper", preset false,
+        tip "each joint's viscous friction",
+        motors.viscous_nm_s_per_rad),
+    param!("motors.coulomb_nm", Real, Hardware, Reset,
+        label "Coulomb friction", symbol "", unit "N m",
+        range Range::closed(0.0, 100.0), bound None, slider (0.0, 5.0), log false,
+        default profile_rule!("the profile's: 0, or 0.5", motors, MotorParams, coulomb_nm),
+        eq "beyond the paper", preset false,
+        tip "each joint's Coulomb friction",
+        motors.coulomb_nm),
 ];
 
 /// The number of entries in [`PARAMS`].
-pub const PARAM_COUNT: usize = 34;
+pub const PARAM_COUNT: usize = 49;
 
 /// The tables whose every key is a registry id.
-const OWNED_TABLES: &[&str] = &["gains", "slip", "sim"];
+const OWNED_TABLES: &[&str] = &["gains", "slip", "sim", "sensors", "motors"];
 
 /// A parameter, by its index in [`PARAMS`]: what commands and presets carry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -590,6 +730,8 @@ pub mod ids {
     pub const SLIP_EPS: ParamId = id("slip.eps");
     pub const C_MAX: ParamId = id("gains.c_max");
     pub const C0: ParamId = id("gains.c0");
+    pub const SENSORS_PROFILE: ParamId = id("sensors.profile");
+    pub const MOTORS_PROFILE: ParamId = id("motors.profile");
 }
 
 /// A value of the wrong type, or a key the registry does not know.
@@ -633,7 +775,7 @@ impl Param {
 
     /// Checks `v` for this parameter given the other values in `s`.
     pub fn check(&self, s: &Settings, v: f64) -> Result<(), RangeError> {
-        let whole = self.kind != Kind::Count || v.fract() == 0.0;
+        let whole = !matches!(self.kind, Kind::Count | Kind::Choice(_)) || v.fract() == 0.0;
         if self.allowed(s).contains(v) && whole {
             Ok(())
         } else {
@@ -642,6 +784,7 @@ impl Param {
                 value: format!("{v}"),
                 range: match self.kind {
                     Kind::Count => format!("a whole number in {}", self.describe_allowed(s)),
+                    Kind::Choice(names) => format!("one of {}", names.join(", ")),
                     _ => self.describe_allowed(s),
                 },
             })
@@ -662,6 +805,15 @@ impl Param {
             (Kind::Count, _) => Err(bad("a whole number")),
             (Kind::Switch, toml::Value::Boolean(b)) => Ok(Field::to_f64(*b)),
             (Kind::Switch, _) => Err(bad("true or false")),
+            (Kind::Choice(names), toml::Value::String(name)) => names
+                .iter()
+                .position(|n| n == name)
+                .map(|i| i as f64)
+                .ok_or_else(|| FieldError::Type {
+                    field: self.id.to_string(),
+                    message: format!("`{name}` is not one of {}", names.join(", ")),
+                }),
+            (Kind::Choice(names), _) => Err(bad(&format!("one of \"{}\"", names.join("\", \"")))),
         }
     }
 
@@ -671,6 +823,7 @@ impl Param {
             Kind::Real => toml::Value::Float(v),
             Kind::Count => toml::Value::Integer(v.round() as i64),
             Kind::Switch => toml::Value::Boolean(v != 0.0),
+            Kind::Choice(names) => toml::Value::String(choice_name(names, v).to_string()),
         }
     }
 
@@ -678,6 +831,7 @@ impl Param {
     pub fn format(&self, v: f64) -> String {
         match self.kind {
             Kind::Switch => if v != 0.0 { "on" } else { "off" }.to_string(),
+            Kind::Choice(names) => choice_name(names, v).to_string(),
             Kind::Count => format!("{}", v.round() as i64),
             Kind::Real if self.unit.is_empty() || self.unit == "1" => format!("{v}"),
             Kind::Real => format!("{v} {}", self.unit),
@@ -690,6 +844,7 @@ impl Param {
             Default::Required(_) => "required".to_string(),
             Default::Value(v) => match self.kind {
                 Kind::Switch => if v != 0.0 { "true" } else { "false" }.to_string(),
+                Kind::Choice(names) => format!("\"{}\"", choice_name(names, v)),
                 _ => format!("{v}"),
             },
             Default::Rule { doc, .. } => doc.to_string(),
@@ -700,6 +855,14 @@ impl Param {
     pub fn table_key(&self) -> (&'static str, &'static str) {
         self.id.rsplit_once('.').unwrap_or(("", self.id))
     }
+}
+
+/// The name of a choice's value (its index), the first for anything out of range.
+fn choice_name(names: &'static [&'static str], v: f64) -> &'static str {
+    names
+        .get(v.round().max(0.0) as usize)
+        .copied()
+        .unwrap_or(names[0])
 }
 
 /// Checks every value against its range, in registry order with the values that default by a
@@ -730,7 +893,7 @@ pub fn set(s: &mut Settings, id: ParamId, v: f64) -> Result<Vec<ParamId>, RangeE
         p.check(s, v)?;
     } else {
         p.range.check(p.id, v)?;
-        if p.kind == Kind::Count && v.fract() != 0.0 {
+        if matches!(p.kind, Kind::Count | Kind::Choice(_)) && v.fract() != 0.0 {
             return p.check(s, v).map(|_| changed);
         }
     }
@@ -757,6 +920,34 @@ pub fn set(s: &mut Settings, id: ParamId, v: f64) -> Result<Vec<ParamId>, RangeE
     if s.get(C0) > s.get(C_MAX) {
         let m = s.get(C_MAX);
         follow(s, C0, m);
+    }
+    // a sensor's or motor's value follows its profile while it is the old profile's
+    for (table, profile) in [
+        ("sensors", ids::SENSORS_PROFILE),
+        ("motors", ids::MOTORS_PROFILE),
+    ] {
+        if before.get(profile) == s.get(profile) {
+            continue;
+        }
+        let of = |p: Profile| {
+            let mut t = s.clone();
+            t.sensors = SensorParams::of(p);
+            t.motors = MotorParams::of(p);
+            t
+        };
+        let (old, new) = (
+            of(Field::from_f64(before.get(profile))),
+            of(Field::from_f64(s.get(profile))),
+        );
+        for pid in ParamId::all() {
+            let q = pid.param();
+            if q.table_key().0 == table
+                && matches!(q.default, Default::Rule { .. })
+                && before.get(pid) == old.get(pid)
+            {
+                follow(s, pid, new.get(pid));
+            }
+        }
     }
     Ok(changed)
 }
@@ -808,6 +999,11 @@ pub fn markdown_table() -> String {
     for p in PARAMS {
         let allowed = match (p.kind, p.bound) {
             (Kind::Switch, _) => "true, false".to_string(),
+            (Kind::Choice(names), _) => names
+                .iter()
+                .map(|n| format!("\"{n}\""))
+                .collect::<Vec<_>>()
+                .join(", "),
             (_, Some(b)) => b.doc.to_string(),
             (Kind::Count, None) => format!("whole, {}", p.range.describe()),
             (Kind::Real, None) => p.range.describe(),

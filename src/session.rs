@@ -6,6 +6,7 @@
 //! step the physics, read the contact forces of that step. Faults (a NaN, a fall) are returned, never panicked on.
 
 use crate::control::{Controller, TickTrace};
+use crate::hardware::Hardware;
 use crate::model::RobotModel;
 use crate::scenario::Scenario;
 use crate::sensors::{LEFT, RIGHT};
@@ -29,6 +30,8 @@ pub struct Session {
     pub scenario: Scenario,
     pub sim: Sim,
     pub controller: Controller,
+    /// The sensors and motors between them (exact and ideal in the paper's setting).
+    pub hardware: Hardware,
 }
 
 /// How long the robot stands before t = 0 (s): the wheels settle into the ground contact and
@@ -42,10 +45,18 @@ impl Session {
         let ground = scenario.settings.ground.clone();
         let (sim, controller) = Self::start(&scenario, ground, config);
         Session {
+            hardware: Self::hardware_of(&scenario),
             scenario,
             sim,
             controller,
         }
+    }
+
+    /// The scenario's sensor and motor models, fresh (their noise from its seed). The
+    /// settling before t = 0 reads exact sensors: the IMU's filter has converged by then.
+    fn hardware_of(scenario: &Scenario) -> Hardware {
+        let s = &scenario.settings;
+        Hardware::new(&scenario.description, s.sensors, s.motors, s.sim.dt_s)
     }
 
     /// The robot standing still at t = 0: built, then held by the controller with a zero
@@ -89,14 +100,18 @@ impl Session {
         let (sim, controller) = Self::start(&self.scenario, ground, config);
         self.sim = sim;
         self.controller = controller;
+        self.hardware = Self::hardware_of(&self.scenario);
     }
 
     /// One tick without reading the engine's truth (the benchmark's loop).
     pub fn step_fast(&mut self) -> Result<(), SimFault> {
         let dt = self.sim.params().dt_s;
-        let sensors = self.sim.sensors();
+        let exact = self.sim.sensors();
+        let sensors = self.hardware.measure(&exact);
         let trace = self.controller.tick(self.sim.time_s(), dt, &sensors);
-        self.sim.set_torques(trace.torques_nm);
+        let rates = std::array::from_fn(|k| exact.encoders[k].rate_radps);
+        let applied = self.hardware.actuate(trace.torques_nm, rates);
+        self.sim.set_torques(applied);
         self.sim.step()
     }
 
@@ -109,13 +124,15 @@ impl Session {
     pub fn step(&mut self) -> Result<TickRecord, SimFault> {
         let t_s = self.sim.time_s();
         let dt = self.sim.params().dt_s;
-        let sensors = self.sim.sensors();
+        let exact = self.sim.sensors();
+        let sensors = self.hardware.measure(&exact);
         let mut truth = self.sim.truth();
         let control = self.controller.tick(t_s, dt, &sensors);
-        self.sim.set_torques(control.torques_nm);
+        let joint_rates_radps = std::array::from_fn(|k| exact.encoders[k].rate_radps);
+        let applied = self.hardware.actuate(control.torques_nm, joint_rates_radps);
+        self.sim.set_torques(applied);
         self.sim.step()?;
         truth.contacts = [LEFT, RIGHT].map(|leg| self.sim.wheel_contact(leg));
-        let joint_rates_radps = std::array::from_fn(|k| sensors.encoders[k].rate_radps);
         Ok(TickRecord {
             t_s,
             control,

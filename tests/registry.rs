@@ -20,6 +20,7 @@ fn toml_value(kind: Kind, v: f64) -> String {
         Kind::Switch => (v != 0.0).to_string(),
         Kind::Count => format!("{}", v.round() as i64),
         Kind::Real => format!("{v:?}"),
+        Kind::Choice(names) => format!("\"{}\"", names[v.round() as usize]),
     }
 }
 
@@ -62,6 +63,13 @@ fn every_parameter_is_set_and_validated_by_its_id() {
         if p.kind == Kind::Switch {
             let e = load(&[format!("{}=2", p.id)]).unwrap_err();
             assert!(e.contains(p.id) && e.contains("true or false"), "{e}");
+            continue;
+        }
+        if let Kind::Choice(names) = p.kind {
+            let e = load(&[format!("{}=\"x\"", p.id)]).unwrap_err();
+            assert!(e.contains(p.id) && e.contains(&names.join(", ")), "{e}");
+            let e = load(&[format!("{}=1", p.id)]).unwrap_err();
+            assert!(e.contains(p.id) && e.contains("expected one of"), "{e}");
             continue;
         }
         let outside = p.range.max + (p.range.max - p.range.min).abs().max(1.0);
@@ -111,6 +119,49 @@ fn the_readme_tables_are_the_registry_and_the_catalogue() {
     // every id appears in it (the table is generated from PARAMS, but say so plainly)
     for p in PARAMS {
         assert!(readme.contains(&format!("`{}`", p.id)), "{}", p.id);
+    }
+}
+
+/// The sensors' and motors' values follow their profile unless given; the bad values the
+/// hardware issue names are refused with the key and the range.
+#[test]
+fn hardware_profiles_set_their_values_and_bad_ones_are_refused() {
+    let ideal = load(&[]).unwrap().settings;
+    assert_eq!(ideal.sensors, wlr_studio::world::SensorParams::IDEAL);
+    let real = load(&[
+        "sensors.profile=\"realistic\"".into(),
+        "motors.profile=\"realistic\"".into(),
+        "sensors.delay_ticks=5".into(),
+    ])
+    .unwrap()
+    .settings;
+    assert_eq!(
+        real.sensors.gyro_noise,
+        wlr_studio::world::SensorParams::REALISTIC.gyro_noise
+    );
+    assert_eq!(
+        real.sensors.delay_ticks, 5,
+        "a value given wins over its profile's"
+    );
+    assert_eq!(real.motors, wlr_studio::world::MotorParams::REALISTIC);
+    // live: a changed profile carries the values that were the old profile's, not the others
+    let mut s = ideal.clone();
+    registry::set(&mut s, registry::id("sensors.accel_noise"), 0.01).unwrap();
+    registry::set(&mut s, registry::id("sensors.profile"), 1.0).unwrap();
+    assert_eq!(
+        s.sensors.gyro_noise,
+        wlr_studio::world::SensorParams::REALISTIC.gyro_noise
+    );
+    assert_eq!(s.sensors.accel_noise, 0.01, "the user's own value stays");
+    for (set, says) in [
+        ("sensors.gyro_noise=-1e-4", "sensors.gyro_noise = -0.0001 is out of range"),
+        ("sensors.delay_ticks=1001", "sensors.delay_ticks = 1001 is out of range: allowed a whole number in [0, 1 s / sim.dt_s]"),
+        ("sensors.imu_rate_hz=-5.0", "sensors.imu_rate_hz = -5 is out of range"),
+        ("motors.bandwidth_hz=-1.0", "motors.bandwidth_hz = -1 is out of range"),
+        ("motors.profile=\"perfect\"", "`perfect` is not one of ideal, realistic"),
+    ] {
+        let e = load(&[set.to_string()]).unwrap_err();
+        assert!(e.contains(says), "{set}: {e}");
     }
 }
 

@@ -142,12 +142,26 @@ fn snapshot_of_the_window_standing_and_with_a_gain_set() {
 fn every_registry_parameter_has_a_widget_that_reaches_the_simulation() {
     let mut h = tall_harness();
     h.run_steps(1);
+    // the sensors' and motors' section starts closed
+    h.get_by_label(wlr_studio::registry::Group::Hardware.title())
+        .click();
+    h.run_steps(2);
     for id in ParamId::all() {
         let p = id.param();
         match p.kind {
             Kind::Switch => {
                 let before = h.state().running_settings().get(id);
                 h.get_by_role_and_label(Role::CheckBox, p.label).click();
+                h.run_steps(2);
+                assert_ne!(h.state().running_settings().get(id), before, "{}", p.id);
+            }
+            Kind::Choice(names) => {
+                // open the list, pick the other name
+                let before = h.state().running_settings().get(id);
+                h.get_by_role_and_label(Role::ComboBox, p.label).click();
+                h.run_steps(3);
+                let other = names[(before as usize + 1) % names.len()];
+                h.get_by_label(other).click();
                 h.run_steps(2);
                 assert_ne!(h.state().running_settings().get(id), before, "{}", p.id);
             }

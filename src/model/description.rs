@@ -63,6 +63,16 @@ pub struct LegDescription {
     pub knee_in_thigh_m: DVec3,
     /// Wheel joint in the crus frame (m): its z is minus the crus length L1.
     pub wheel_in_crus_m: DVec3,
+    /// The motors' limits from the joints' `<limit effort velocity>`, hip, knee, wheel (None
+    /// where the URDF gives none). Only the realistic motor model applies them.
+    pub limits: [Option<JointLimit>; 3],
+}
+
+/// A motor's limits: its peak torque and its no-load speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLimit {
+    pub effort_nm: f64,
+    pub velocity_radps: f64,
 }
 
 impl LegDescription {
@@ -185,6 +195,33 @@ impl RobotDescription {
             }
             origin_xyz(node, &format!("joint `{name}`"))
         };
+        let joint_limit = |name: &str| -> Result<Option<JointLimit>, DescriptionError> {
+            let Some(limit) = root
+                .children()
+                .find(|n| n.has_tag_name("joint") && n.attribute("name") == Some(name))
+                .and_then(|n| child(n, "limit"))
+            else {
+                return Ok(None);
+            };
+            let value = |attr: &str| -> Result<f64, DescriptionError> {
+                let what = format!("joint `{name}` <limit {attr}>");
+                let s = limit
+                    .attribute(attr)
+                    .ok_or_else(|| DescriptionError::Invalid(format!("{what} is missing")))?;
+                let v = parse_f64(s, &what)?;
+                if v.is_finite() && v > 0.0 && v <= 1e6 {
+                    Ok(v)
+                } else {
+                    Err(DescriptionError::Invalid(format!(
+                        "{what} = {v} is out of range: allowed (0, 1e6]"
+                    )))
+                }
+            };
+            Ok(Some(JointLimit {
+                effort_nm: value("effort")?,
+                velocity_radps: value("velocity")?,
+            }))
+        };
         let leg = |side: &str| -> Result<LegDescription, DescriptionError> {
             Ok(LegDescription {
                 thigh: link(&format!("thigh_{side}"))?,
@@ -193,6 +230,11 @@ impl RobotDescription {
                 hip_in_torso_m: joint_origin(&format!("hip_{side}"))?,
                 knee_in_thigh_m: joint_origin(&format!("knee_{side}"))?,
                 wheel_in_crus_m: joint_origin(&format!("wheel_{side}"))?,
+                limits: [
+                    joint_limit(&format!("hip_{side}"))?,
+                    joint_limit(&format!("knee_{side}"))?,
+                    joint_limit(&format!("wheel_{side}"))?,
+                ],
             })
         };
         let desc = RobotDescription {
@@ -416,6 +458,24 @@ mod tests {
         assert!((d.total_mass_kg() - 48.0).abs() < 1e-12);
         // Wheel: solid cylinder about its axle (y): m r^2 / 2.
         assert!((d.legs[0].wheel.inertia_kgm2.y - 0.0225).abs() < 1e-12);
+    }
+
+    #[test]
+    fn motor_limits_come_from_the_urdf_and_bad_ones_are_refused() {
+        let d = RobotDescription::paper();
+        let hip = d.legs[0].limits[0].unwrap();
+        let wheel = d.legs[1].limits[2].unwrap();
+        assert_eq!((hip.effort_nm, hip.velocity_radps), (300.0, 30.0));
+        assert_eq!((wheel.effort_nm, wheel.velocity_radps), (300.0, 60.0));
+        let text = include_str!("../../assets/wlr.urdf");
+        let bad = text.replacen("effort=\"300\"", "effort=\"-5\"", 1);
+        let e = RobotDescription::from_urdf_str(&bad)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("<limit effort> = -5 is out of range: allowed (0, 1e6]"),
+            "{e}"
+        );
     }
 
     #[test]

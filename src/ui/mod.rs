@@ -178,6 +178,25 @@ pub fn param_row(ui: &mut Ui, id: ParamId, draft: &Settings, default: f64) -> Op
         }
     };
     ui.horizontal(|ui| {
+        if let Kind::Choice(names) = p.kind {
+            let mut i = v.round().max(0.0) as usize;
+            let before = i;
+            egui::ComboBox::from_label(p.label)
+                .selected_text(names.get(i).copied().unwrap_or(""))
+                .show_ui(ui, |ui| {
+                    for (k, name) in names.iter().enumerate() {
+                        ui.selectable_value(&mut i, k, *name);
+                    }
+                })
+                .response
+                .on_hover_text(&tip);
+            if i != before {
+                v = i as f64;
+                changed = true;
+            }
+            on_reset(ui);
+            return;
+        }
         if p.kind == Kind::Switch {
             let mut on = v != 0.0;
             if ui.checkbox(&mut on, p.label).on_hover_text(&tip).changed() {
@@ -251,8 +270,10 @@ pub fn settings_panel(
     egui::ScrollArea::vertical().show(ui, |ui| {
         ui.heading("Controller");
         for group in Group::ALL {
+            // the sensors and motors start closed: the paper's setting needs none of them,
+            // and their long units would widen the panel
             egui::CollapsingHeader::new(group.title())
-                .default_open(true)
+                .default_open(group != Group::Hardware)
                 .show(ui, |ui| {
                     out.extend(group_rows(ui, st, group));
                     if group == Group::Reference {
