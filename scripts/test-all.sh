@@ -5,11 +5,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # System packages: lavapipe (software Vulkan) for the renderer and the window with no GPU,
-# Xvfb for a real window with no display, python3-venv for the Rerun tooling.
+# Xvfb for a real window with no display, python3-venv for the Rerun tooling, Chromium to
+# render the report (tests/report.rs).
 need_apt=()
 ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || need_apt+=(mesa-vulkan-drivers libvulkan1)
 command -v xvfb-run >/dev/null 2>&1 || need_apt+=(xvfb xauth)
 python3 -m venv --help >/dev/null 2>&1 || need_apt+=(python3-venv)
+command -v chromium >/dev/null 2>&1 || need_apt+=(chromium)
 if [ ${#need_apt[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi
   $SUDO apt-get update -qq

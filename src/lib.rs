@@ -14,6 +14,7 @@ pub mod plot;
 pub mod presets;
 pub mod registry;
 pub mod render;
+pub mod report;
 pub mod scenario;
 pub mod scene;
 pub mod sensors;

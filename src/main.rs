@@ -49,6 +49,23 @@ enum Command {
     /// The window: the robot in 3D while it simulates in real time, sliders for every gain,
     /// live plots.
     Gui(GuiArgs),
+    /// The paper's two scenarios against the paper's figures, as one self-contained HTML page
+    ///
+    /// Runs paper_velocity (A) and paper_ice (B), again with --preset when given, and writes
+    /// DIR/report.html: tables of the paper's figures against ours with pass or fail, plots,
+    /// the departures from the paper, the machine and versions.
+    #[command(after_help = EXIT_STATUS, verbatim_doc_comment)]
+    Report(ReportArgs),
+}
+
+#[derive(Args)]
+struct ReportArgs {
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "out/report")]
+    out: PathBuf,
+    /// A tuned gain preset to run both scenarios with as well (a column of its own).
+    #[arg(long, value_name = "FILE.toml")]
+    preset: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -144,6 +161,7 @@ fn main() -> ExitCode {
         Some(Command::Run(a)) => cmd_run(a),
         Some(Command::Bench(a)) => cmd_bench(a),
         Some(Command::Gui(a)) => cmd_gui(a.scenario, a.window),
+        Some(Command::Report(a)) => cmd_report(a),
         None => cmd_gui(DEFAULT_SCENARIO.to_string(), cli.window),
     };
     match result {
@@ -366,5 +384,31 @@ fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
             );
         }
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_report(a: ReportArgs) -> anyhow::Result<ExitCode> {
+    use wlr_studio::report;
+    // every input checked before any run: the preset, the scenarios with it, the folder
+    let preset = match &a.preset {
+        Some(p) => Some(wlr_studio::presets::Preset::load(p).map_err(BadInput::from)?),
+        None => None,
+    };
+    let name = a.preset.as_ref().map(|p| {
+        p.file_name().map_or(p.display().to_string(), |n| {
+            n.to_string_lossy().into_owned()
+        })
+    });
+    let inputs = report::inputs(name.as_deref().zip(preset.as_ref())).map_err(BadInput::from)?;
+    headless::prepare_out_dir(&a.out).map_err(|e| BadInput::Value(format!("--out: {e}")))?;
+    let runs = report::run(inputs);
+    let now_s = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let page = report::html(&runs, &report::Machine::this(), now_s)?;
+    let path = a.out.join("report.html");
+    headless::write_atomic(&path, page.as_bytes())?;
+    print!("{}", report::summary(&runs));
+    println!("wrote {}", path.display());
     Ok(ExitCode::SUCCESS)
 }
