@@ -611,6 +611,7 @@ fn draw(fig: &Figure, t_end_s: f64) -> Result<Vec<u8>, PlotError> {
             .configure_mesh()
             .x_desc("time (s)")
             .y_desc(fig.y_label.as_str())
+            .y_label_formatter(&|v| tick_label(*v, hi - lo))
             .light_line_style(RGBColor(238, 238, 238))
             .bold_line_style(RGBColor(215, 215, 215))
             .label_style((FONT, 13))
@@ -675,6 +676,16 @@ fn draw(fig: &Figure, t_end_s: f64) -> Result<Vec<u8>, PlotError> {
         Ok(())
     })?;
     canvas.png()
+}
+
+/// A tick's label with the decimals a twentieth of `span` needs, and no "-0".
+fn tick_label(v: f64, span: f64) -> String {
+    let decimals = (-(span / 20.0).log10()).ceil().clamp(0.0, 6.0) as usize;
+    let s = format!("{v:.decimals$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
 }
 
 /// A legend's sample line, 20 pixels long.
@@ -1131,6 +1142,15 @@ mod tests {
             "<strong>Eq. 19</strong>: c &lt; M, <code>a&lt;b</code> <strong>x <code>y</code> \
              z</strong>"
         );
+    }
+
+    #[test]
+    fn tick_labels_have_the_decimals_of_the_range() {
+        assert_eq!(tick_label(-0.00001, 0.4), "0.00");
+        assert_eq!(tick_label(0.05, 0.4), "0.05");
+        assert_eq!(tick_label(0.5, 4.0), "0.5");
+        assert_eq!(tick_label(6.0, 12.0), "6.0");
+        assert_eq!(tick_label(20.0, 40.0), "20");
     }
 
     #[test]

@@ -95,7 +95,9 @@ fn the_report_is_self_contained_complete_and_renders_in_chromium() {
     let preset = dir.join("feedforward.toml");
     std::fs::write(&preset, PRESET).unwrap();
     let out = dir.join("out");
+    // from a folder with no assets: the scenarios are embedded in the binary
     let o = Command::new(BIN)
+        .current_dir(&dir)
         .args(["report", "--out"])
         .arg(&out)
         .arg("--preset")
@@ -128,7 +130,7 @@ fn the_report_is_self_contained_complete_and_renders_in_chromium() {
     for src in &sources {
         let b64 = src
             .strip_prefix("data:image/png;base64,")
-            .unwrap_or_else(|| panic!("a source that is not a data: PNG: {:.60}", src));
+            .unwrap_or_else(|| panic!("a source that is not a data: PNG: {src:.60}"));
         use base64::Engine as _;
         let png = base64::engine::general_purpose::STANDARD
             .decode(b64)
@@ -185,7 +187,7 @@ fn the_report_is_self_contained_complete_and_renders_in_chromium() {
     // rendered by a real browser: not blank
     let shot = dir.join("shot.png");
     let profile = dir.join("chromium-profile");
-    let status = Command::new("chromium")
+    let browser = Command::new("chromium")
         .args([
             "--headless",
             "--no-sandbox",
@@ -207,9 +209,9 @@ fn the_report_is_self_contained_complete_and_renders_in_chromium() {
             )
         });
     assert!(
-        status.status.success(),
+        browser.status.success(),
         "chromium failed: {}",
-        String::from_utf8_lossy(&status.stderr)
+        String::from_utf8_lossy(&browser.stderr)
     );
     let img = image::open(&shot).expect("chromium wrote a PNG").to_rgb8();
     assert_eq!(img.dimensions(), (1280, 2000));
