@@ -46,6 +46,15 @@ enum Command {
     ///
     /// With --render also the time to render and read back a 1280x720 frame off screen.
     Bench(BenchArgs),
+    /// Tune preset parameters by CMA-ES on one or more scenarios; write DIR/best.toml,
+    /// DIR/history.csv and DIR/convergence.png
+    ///
+    /// Searches the --params in log scale within their registry ranges, starting from the
+    /// first scenario's values after --set. Each candidate runs every scenario; its cost is
+    /// the sum of --cost over them. best.toml is a preset (`run SCENARIO --preset
+    /// DIR/best.toml`, the window's "load preset").
+    #[command(after_help = EXIT_STATUS, verbatim_doc_comment)]
+    Tune(TuneArgs),
     /// The window: the robot in 3D while it simulates in real time, sliders for every gain,
     /// live plots.
     Gui(GuiArgs),
@@ -82,6 +91,41 @@ struct RunArgs {
     #[arg(long, value_name = "N", default_value_t = 1,
           value_parser = clap::value_parser!(u64).range(1..=1000))]
     rerun_every: u64,
+}
+
+#[derive(Args)]
+struct TuneArgs {
+    /// The scenario files (the first one's values are the start point).
+    #[arg(value_name = "SCENARIO.toml", required = true)]
+    scenarios: Vec<PathBuf>,
+    /// The preset parameters to search, comma-separated (gains.lambda,gains.kp_z).
+    #[arg(long, value_name = "ID,ID,...")]
+    params: String,
+    /// Override a scenario key in every scenario (repeatable), as for `run`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// The cost of one run, over its metrics (a candidate's: the sum over the scenarios).
+    ///
+    /// Numbers, metric names (metrics.json's, nested ones dotted), + - * / ( ), unary
+    /// minus, max(a, b, ...), min(a, b, ...), abs(a); a flag is 0 or 1, a metric with no
+    /// value NaN (the run then costs 10000). The default is explained in the README.
+    #[arg(long, value_name = "EXPR", verbatim_doc_comment,
+          default_value = wlr_studio::workbench::cost::DEFAULT_COST)]
+    cost: String,
+    /// Candidate evaluations in all (each runs every scenario), N >= 1.
+    #[arg(long, value_name = "N", default_value_t = 200,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    budget: usize,
+    /// The optimiser's seed: the same seed gives the same files.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    seed: u64,
+    /// Worker threads, N in [1, 256] [default: every core].
+    #[arg(long, value_name = "N",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=256))]
+    threads: Option<usize>,
+    /// Output folder.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -143,6 +187,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Run(a)) => cmd_run(a),
         Some(Command::Bench(a)) => cmd_bench(a),
+        Some(Command::Tune(a)) => cmd_tune(a),
         Some(Command::Gui(a)) => cmd_gui(a.scenario, a.window),
         None => cmd_gui(DEFAULT_SCENARIO.to_string(), cli.window),
     };
@@ -365,6 +410,68 @@ fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
                 a.name, a.backend, a.device_type
             );
         }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_tune(a: TuneArgs) -> anyhow::Result<ExitCode> {
+    use wlr_studio::workbench::{self, sweep, tune};
+    let bad = |e: tune::TuneError| -> anyhow::Error {
+        if e.is_bad_input() {
+            BadInput::Value(e.to_string()).into()
+        } else {
+            e.into()
+        }
+    };
+    let params = tune::parse_params(&a.params).map_err(bad)?;
+    let scenarios = a
+        .scenarios
+        .iter()
+        .map(|p| Scenario::load(p, &a.sets))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(BadInput::from)?;
+    let names: Vec<String> = scenarios.iter().map(|s| s.name.clone()).collect();
+    let t =
+        tune::Tune::prepare(scenarios, params, &a.cost, a.budget, a.seed, &a.out).map_err(bad)?;
+    let threads = a.threads.unwrap_or_else(workbench::available_threads);
+    eprintln!(
+        "tune: {} evaluations of {} on {threads} threads, seed {}",
+        a.budget,
+        names.join(" + "),
+        a.seed
+    );
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = Arc::clone(&stop);
+        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed)) {
+            eprintln!("warning: Ctrl-C will end the tune without writing its files: {e}");
+        }
+    }
+    let started = std::time::Instant::now();
+    let o = match t.run(threads, &stop) {
+        Ok(o) => o,
+        Err(e) if stop.load(Ordering::Relaxed) => {
+            eprintln!("interrupted: {e}");
+            return Ok(ExitCode::from(130));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    println!(
+        "{} evaluations in {:.1} s; start cost {:.4}, best cost {:.4} (generation {}, candidate {})",
+        o.evaluations,
+        started.elapsed().as_secs_f64(),
+        o.start_cost,
+        o.best.cost,
+        o.best.generation,
+        o.best.index
+    );
+    println!("best values: {}", sweep::describe(&o.best_values));
+    for f in &o.files {
+        println!("wrote {}", f.display());
+    }
+    if o.interrupted {
+        eprintln!("interrupted: the files hold the finished evaluations");
+        return Ok(ExitCode::from(130));
     }
     Ok(ExitCode::SUCCESS)
 }

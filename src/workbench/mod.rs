@@ -3,7 +3,10 @@
 //! by the registry's rules, a pool of runs whose results do not depend on the number of
 //! threads, the metrics as CSV columns, and a progress display.
 
+pub mod cost;
+pub mod optimiser;
 pub mod sweep;
+pub mod tune;
 
 use crate::headless::{self, Metrics};
 use crate::registry::{self, ParamId, RangeError};

@@ -1,0 +1,629 @@
+//! `wlr-studio tune`: CMA-ES ([`super::optimiser`]) over some of the registry's preset
+//! parameters, each candidate a headless run of every given scenario, its cost the sum over
+//! the scenarios of a cost expression ([`super::cost`]).
+//!
+//! The search is in log scale: a candidate's coordinates are the natural logs of the values,
+//! starting at the first scenario's values (after `--set`) with step size [`SIGMA0_LN`], kept
+//! within the registry's range (a range that starts at 0 starts its log search at
+//! [`LOG_FLOOR`] of its top): a coordinate outside is clamped to it and the candidate pays
+//! [`BOUND_PENALTY`] per squared log unit clamped. Evaluation 0 is the start itself, so the
+//! best is never worse than the start. A generation's candidates x scenarios run together on
+//! the run pool; costs are gathered by index, so the history, the optimiser's path and every
+//! file are the same bytes whatever the number of threads.
+
+use super::cost::CostExpr;
+use super::optimiser::{Cmaes, Optimiser};
+use super::{metric_names, run_pool, Progress, Values};
+use crate::headless::{write_atomic, Metrics, OutputError};
+use crate::plot::{self, Canvas, PlotError};
+use crate::presets::Preset;
+use crate::registry::{self, ids, Kind, ParamId, RangeError};
+use crate::scenario::Scenario;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+/// The initial step size in natural-log units: a candidate's values start about a factor
+/// e^0.5 = 1.65 from the start point (one standard deviation).
+pub const SIGMA0_LN: f64 = 0.5;
+
+/// The cost added per squared natural-log unit a candidate lies outside a range.
+pub const BOUND_PENALTY: f64 = 100.0;
+
+/// Where a range starts at 0, the log search starts at this share of its top.
+pub const LOG_FLOOR: f64 = 1e-6;
+
+/// The metrics `history.csv` keeps per scenario (besides its cost).
+pub const HISTORY_METRICS: [&str; 5] = [
+    "fell",
+    "speed_error_max_abs_mps",
+    "chatter_torque_tv_nm_per_s",
+    "slip_speed_max_mps",
+    "target_reached_s",
+];
+
+/// Why a tune cannot start or finish.
+#[derive(Debug, thiserror::Error)]
+pub enum TuneError {
+    /// Bad input, found before any run (exit status 2).
+    #[error("{0}")]
+    Input(String),
+    /// The output folder cannot be written, found before any run (exit status 2).
+    #[error("--out: {0}")]
+    Dir(OutputError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    #[error(transparent)]
+    Preset(#[from] crate::presets::PresetError),
+    #[error("{0}")]
+    Pool(String),
+}
+
+impl TuneError {
+    /// Whether the input was refused before any run.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, TuneError::Input(_) | TuneError::Dir(_))
+    }
+}
+
+/// The parameters a tune may search: the registry's real-valued preset parameters.
+pub fn tunable() -> Vec<ParamId> {
+    ParamId::all()
+        .filter(|id| id.param().preset && id.param().kind == Kind::Real)
+        .collect()
+}
+
+/// `--params ID,ID,...`: each a tunable registry parameter, none twice.
+pub fn parse_params(arg: &str) -> Result<Vec<ParamId>, TuneError> {
+    let names = || {
+        tunable()
+            .iter()
+            .map(|id| id.param().id)
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut out = Vec::new();
+    for name in arg.split(',').map(str::trim) {
+        let bad =
+            |why: &str| TuneError::Input(format!("--params: {why}; a tune searches {}", names()));
+        let id =
+            registry::lookup(name).ok_or_else(|| bad(&format!("unknown parameter `{name}`")))?;
+        let p = id.param();
+        if !p.preset {
+            return Err(bad(&format!(
+                "`{name}` is not a preset parameter (it belongs to the scenario)"
+            )));
+        }
+        if p.kind != Kind::Real {
+            return Err(bad(&format!("`{name}` is a switch, not a number")));
+        }
+        if out.contains(&id) {
+            return Err(TuneError::Input(format!("--params: `{name}` given twice")));
+        }
+        out.push(id);
+    }
+    Ok(out)
+}
+
+/// One searched parameter: its id and its log range.
+#[derive(Debug, Clone, Copy)]
+struct Dim {
+    id: ParamId,
+    lo_ln: f64,
+    hi_ln: f64,
+}
+
+impl Dim {
+    fn new(id: ParamId) -> Self {
+        let r = id.param().range;
+        let lo = if r.min > 0.0 {
+            r.min
+        } else {
+            LOG_FLOOR * r.max
+        };
+        Dim {
+            id,
+            lo_ln: r.clamp(lo).ln(),
+            hi_ln: r.clamp(r.max).ln(),
+        }
+    }
+    /// The registry value of coordinate `x` (clamped) and the squared distance clamped.
+    fn value(&self, x: f64) -> (f64, f64) {
+        let c = x.clamp(self.lo_ln, self.hi_ln);
+        (self.id.param().range.clamp(c.exp()), (x - c).powi(2))
+    }
+}
+
+/// `values` over `base` with the registry's rules; a value whose allowed range depends on
+/// another's (c0 <= M) is clamped to it, M applied first.
+fn apply(base: &Scenario, values: &[(ParamId, f64)]) -> Result<Scenario, RangeError> {
+    let mut s = base.clone();
+    let mut values = values.to_vec();
+    values.sort_by_key(|(id, _)| *id != ids::C_MAX);
+    for (id, v) in values {
+        let v = id.param().allowed(&s.settings).clamp(v);
+        registry::set(&mut s.settings, id, v)?;
+    }
+    registry::validate(&s.settings)?;
+    Ok(s)
+}
+
+/// One evaluated candidate.
+#[derive(Debug, Clone)]
+pub struct Candidate {
+    pub generation: usize,
+    pub index: usize,
+    /// The values run (after clamping), in `--params` order.
+    pub values: Vec<f64>,
+    pub bound_penalty: f64,
+    /// The total: the scenarios' costs and the bound penalty.
+    pub cost: f64,
+    /// Per scenario: its cost and the [`HISTORY_METRICS`] as CSV cells.
+    pub scenarios: Vec<(f64, Vec<String>)>,
+}
+
+/// A tune ready to run: every input checked, the output folder writable.
+pub struct Tune {
+    scenarios: Vec<Scenario>,
+    dims: Vec<Dim>,
+    cost: CostExpr,
+    budget: usize,
+    seed: u64,
+    dir: PathBuf,
+    /// History column names per scenario (its name, or `name#k` when names repeat).
+    labels: Vec<String>,
+}
+
+/// What a finished (or interrupted) tune did.
+#[derive(Debug)]
+pub struct TuneOutcome {
+    pub evaluations: usize,
+    pub start_cost: f64,
+    pub best: Candidate,
+    /// The tuned parameters' best values.
+    pub best_values: Values,
+    pub interrupted: bool,
+    pub files: Vec<PathBuf>,
+}
+
+impl Tune {
+    /// Checks everything before any run: at least one scenario and parameter, the budget,
+    /// the cost expression against the metric names, the start values, the output folder.
+    pub fn prepare(
+        scenarios: Vec<Scenario>,
+        params: Vec<ParamId>,
+        cost: &str,
+        budget: usize,
+        seed: u64,
+        dir: &Path,
+    ) -> Result<Tune, TuneError> {
+        let first = scenarios
+            .first()
+            .ok_or_else(|| TuneError::Input("tune needs at least one scenario".into()))?;
+        if params.is_empty() {
+            return Err(TuneError::Input("--params: give at least one id".into()));
+        }
+        if budget < 1 {
+            return Err(TuneError::Input(format!(
+                "--budget {budget}: N must be >= 1"
+            )));
+        }
+        let cost = CostExpr::parse(cost, &metric_names(first))
+            .map_err(|e| TuneError::Input(e.to_string()))?;
+        let dims: Vec<Dim> = params.iter().map(|&id| Dim::new(id)).collect();
+        let labels = scenarios
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                if scenarios.iter().filter(|o| o.name == s.name).count() > 1 {
+                    format!("{}#{k}", s.name)
+                } else {
+                    s.name.clone()
+                }
+            })
+            .collect();
+        let tune = Tune {
+            scenarios,
+            dims,
+            cost,
+            budget,
+            seed,
+            dir: dir.to_path_buf(),
+            labels,
+        };
+        // the start must run on every scenario
+        let start = tune.start_values();
+        for s in &tune.scenarios {
+            apply(s, &start).map_err(|e| TuneError::Input(format!("start point: {e}")))?;
+        }
+        crate::headless::prepare_out_dir(dir).map_err(TuneError::Dir)?;
+        Ok(tune)
+    }
+
+    /// The start point: the first scenario's values, each clamped into its log range.
+    fn start_values(&self) -> Values {
+        self.dims
+            .iter()
+            .map(|d| {
+                let v = self.scenarios[0].settings.get(d.id);
+                (d.id, v.clamp(d.lo_ln.exp(), d.hi_ln.exp()))
+            })
+            .collect()
+    }
+
+    /// Coordinates to registry values and the bound penalty.
+    fn candidate_values(&self, x: &[f64]) -> (Values, f64) {
+        let mut dist = 0.0;
+        let values = self
+            .dims
+            .iter()
+            .zip(x)
+            .map(|(d, &x)| {
+                let (v, d2) = d.value(x);
+                dist += d2;
+                (d.id, v)
+            })
+            .collect();
+        (values, BOUND_PENALTY * dist)
+    }
+
+    /// The history's header.
+    fn header(&self) -> String {
+        let mut h = vec![
+            "generation".to_string(),
+            "index".into(),
+            "evaluation".into(),
+        ];
+        h.extend(self.dims.iter().map(|d| d.id.param().id.to_string()));
+        h.push("bound_penalty".into());
+        h.push("cost".into());
+        for l in &self.labels {
+            h.push(format!("{l}.cost"));
+            h.extend(HISTORY_METRICS.iter().map(|m| format!("{l}.{m}")));
+        }
+        h.join(",")
+    }
+
+    /// Runs `candidates` (one generation: values and bound penalty) on every scenario;
+    /// returns those whose runs all finished, in order (fewer only when `stop` was set).
+    fn evaluate(
+        &self,
+        generation: usize,
+        candidates: Vec<(Values, f64)>,
+        threads: usize,
+        stop: &AtomicBool,
+        progress: &mut Progress,
+        best_cost: &mut f64,
+    ) -> Result<Vec<Candidate>, TuneError> {
+        let n_s = self.scenarios.len();
+        let n_c = candidates.len();
+        let mut jobs = Vec::with_capacity(n_c * n_s);
+        for (c, (values, _)) in candidates.iter().enumerate() {
+            for (k, s) in self.scenarios.iter().enumerate() {
+                // the values are inside their ranges by construction
+                let run = apply(s, values).map_err(|e| TuneError::Pool(e.to_string()))?;
+                jobs.push((c * n_s + k, run));
+            }
+        }
+        let prepared = candidates;
+        let mut metrics: Vec<Option<Metrics>> = vec![None; n_c * n_s];
+        let mut left = vec![n_s; n_c];
+        let mut partial = vec![0.0; n_c];
+        run_pool(jobs, threads, stop, |i, m| {
+            let c = i / n_s;
+            partial[c] += self.cost.cost(&m);
+            metrics[i] = Some(m);
+            left[c] -= 1;
+            if left[c] == 0 {
+                // display only: the history's costs are summed in scenario order below
+                *best_cost = best_cost.min(partial[c] + prepared[c].1);
+            }
+            progress.inc(&format!("best cost {best_cost:.4}"));
+        })
+        .map_err(TuneError::Pool)?;
+        let mut out = Vec::new();
+        for (c, (values, penalty)) in prepared.into_iter().enumerate() {
+            let runs = &metrics[c * n_s..(c + 1) * n_s];
+            if runs.iter().any(Option::is_none) {
+                continue;
+            }
+            let mut total = penalty;
+            let scenarios = runs
+                .iter()
+                .flatten()
+                .map(|m| {
+                    let cost = self.cost.cost(m);
+                    total += cost;
+                    let cols = super::metric_columns(m);
+                    let cells = HISTORY_METRICS
+                        .iter()
+                        .map(|name| {
+                            cols.iter()
+                                .find(|(k, _)| k == name)
+                                .map_or(String::new(), |(_, v)| v.csv())
+                        })
+                        .collect();
+                    (cost, cells)
+                })
+                .collect();
+            out.push(Candidate {
+                generation,
+                index: c,
+                values: values.iter().map(|(_, v)| *v).collect(),
+                bound_penalty: penalty,
+                cost: total,
+                scenarios,
+            });
+        }
+        Ok(out)
+    }
+
+    /// Runs the tune on `threads` threads: the start, then CMA-ES generations until the
+    /// budget is spent (the last generation cut to what is left) or `stop` is set. Writes
+    /// `history.csv` and `best.toml` after every generation, `convergence.png` at the end.
+    pub fn run(self, threads: usize, stop: &AtomicBool) -> Result<TuneOutcome, TuneError> {
+        let n_s = self.scenarios.len();
+        let mut progress = Progress::new("tune", (self.budget * n_s) as u64, 0);
+        let mut shown_best = f64::INFINITY;
+        let mut history: Vec<Candidate> = Vec::new();
+        let mut best: Option<Candidate> = None;
+        let start = self.start_values();
+        let start_ln: Vec<f64> = start.iter().map(|(_, v)| v.ln()).collect();
+        let mut opt = Cmaes::new(&start_ln, SIGMA0_LN, self.seed);
+        let mut generation = 0;
+        // the start runs at its exact values (exp(ln v) may differ from v in the last bit)
+        let mut pending = vec![(start, 0.0)];
+        let mut interrupted = false;
+        loop {
+            let take = pending.len().min(self.budget - history.len());
+            let asked = pending.len();
+            pending.truncate(take);
+            let done = self.evaluate(
+                generation,
+                pending,
+                threads,
+                stop,
+                &mut progress,
+                &mut shown_best,
+            )?;
+            let whole = done.len() == take;
+            for c in &done {
+                if best.as_ref().is_none_or(|b| c.cost < b.cost) {
+                    best = Some(c.clone());
+                }
+            }
+            if generation > 0 && whole && take == asked {
+                opt.tell(&done.iter().map(|c| c.cost).collect::<Vec<_>>());
+            }
+            history.extend(done);
+            self.write_history(&history)?;
+            if let Some(b) = &best {
+                self.write_best(b, history.len())?;
+            }
+            if !whole {
+                interrupted = true;
+                break;
+            }
+            if history.len() >= self.budget {
+                break;
+            }
+            generation += 1;
+            pending = opt.ask().iter().map(|x| self.candidate_values(x)).collect();
+        }
+        progress.finish();
+        let Some(best) = best else {
+            // stopped before the start point's runs finished: nothing to write but the header
+            return Err(TuneError::Pool(
+                "interrupted before the start point was evaluated".into(),
+            ));
+        };
+        let convergence = self.dir.join("convergence.png");
+        write_atomic(&convergence, &convergence_png(&history)?)?;
+        Ok(TuneOutcome {
+            evaluations: history.len(),
+            start_cost: history[0].cost,
+            best_values: self
+                .dims
+                .iter()
+                .map(|d| d.id)
+                .zip(best.values.iter().copied())
+                .collect(),
+            best,
+            interrupted,
+            files: vec![
+                self.dir.join("best.toml"),
+                self.dir.join("history.csv"),
+                convergence,
+            ],
+        })
+    }
+
+    fn write_history(&self, history: &[Candidate]) -> Result<(), TuneError> {
+        let mut text = self.header();
+        text.push('\n');
+        for (e, c) in history.iter().enumerate() {
+            let mut cells = vec![c.generation.to_string(), c.index.to_string(), e.to_string()];
+            cells.extend(c.values.iter().map(|v| format!("{v}")));
+            cells.push(format!("{}", c.bound_penalty));
+            cells.push(format!("{}", c.cost));
+            for (cost, metrics) in &c.scenarios {
+                cells.push(format!("{cost}"));
+                cells.extend(metrics.iter().cloned());
+            }
+            text.push_str(&cells.join(","));
+            text.push('\n');
+        }
+        write_atomic(&self.dir.join("history.csv"), text.as_bytes())?;
+        Ok(())
+    }
+
+    /// `best.toml`: every preset value of the first scenario (after `--set`) with the best
+    /// candidate's values, as a preset.
+    fn write_best(&self, best: &Candidate, evaluations: usize) -> Result<(), TuneError> {
+        let values: Values = self
+            .dims
+            .iter()
+            .map(|d| d.id)
+            .zip(best.values.iter().copied())
+            .collect();
+        let s = apply(&self.scenarios[0], &values).map_err(|e| TuneError::Pool(e.to_string()))?;
+        let names: Vec<&str> = self.scenarios.iter().map(|s| s.name.as_str()).collect();
+        let ids: Vec<&str> = self.dims.iter().map(|d| d.id.param().id).collect();
+        let text = format!(
+            "# wlr-studio tune: best of {evaluations} evaluations (generation {}, candidate {}), \
+             cost {} on {}\n# searched: {}; seed {}\n# cost: {}\n{}",
+            best.generation,
+            best.index,
+            best.cost,
+            names.join(", "),
+            ids.join(", "),
+            self.seed,
+            self.cost.text(),
+            Preset::of(&s.settings).to_toml()
+        );
+        write_atomic(&self.dir.join("best.toml"), text.as_bytes())?;
+        Ok(())
+    }
+}
+
+/// The best cost so far against the evaluations, every candidate a point (log cost axis
+/// when every cost is positive).
+pub fn convergence_png(history: &[Candidate]) -> Result<Vec<u8>, PlotError> {
+    use plotters::prelude::*;
+    let err = |e: &dyn std::fmt::Display| PlotError(e.to_string());
+    let points: Vec<(f64, f64)> = history
+        .iter()
+        .enumerate()
+        .map(|(e, c)| (e as f64, c.cost))
+        .collect();
+    let mut best = Vec::new();
+    let mut so_far = f64::INFINITY;
+    for &(e, c) in &points {
+        so_far = so_far.min(c);
+        best.push((e, so_far));
+    }
+    let lo = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let hi = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    let x1 = (points.len().max(2) - 1) as f64;
+    let mut canvas = Canvas::new(900, 600);
+    canvas.draw(|root| {
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let mut chart = ChartBuilder::on(root);
+        chart
+            .caption(
+                format!(
+                    "tune: best cost {:.4} after {} evaluations",
+                    so_far,
+                    points.len()
+                ),
+                (plot::FONT, 20),
+            )
+            .margin(12)
+            .x_label_area_size(46)
+            .y_label_area_size(80);
+        macro_rules! body {
+            ($chart:expr) => {{
+                let mut chart = $chart.map_err(|e| err(&e))?;
+                chart
+                    .configure_mesh()
+                    .x_desc("evaluation")
+                    .y_desc("cost")
+                    .x_label_formatter(&|x| format!("{x:.0}"))
+                    .y_label_formatter(&|y| format!("{y}"))
+                    .label_style((plot::FONT, 14))
+                    .axis_desc_style((plot::FONT, 16))
+                    .draw()
+                    .map_err(|e| err(&e))?;
+                chart
+                    .draw_series(
+                        points
+                            .iter()
+                            .map(|&p| Circle::new(p, 3, RGBColor(120, 150, 200).filled())),
+                    )
+                    .map_err(|e| err(&e))?
+                    .label("candidate")
+                    .legend(|(x, y)| Circle::new((x + 10, y), 3, RGBColor(120, 150, 200).filled()));
+                chart
+                    .draw_series(LineSeries::new(best.clone(), RED.stroke_width(2)))
+                    .map_err(|e| err(&e))?
+                    .label("best so far")
+                    .legend(|(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2))
+                    });
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .label_font((plot::FONT, 14))
+                    .draw()
+                    .map_err(|e| err(&e))?;
+            }};
+        }
+        if lo > 0.0 && hi.is_finite() {
+            let (lo, hi) = (lo / 1.2, hi * 1.2);
+            body!(chart.build_cartesian_2d(0.0..x1, (lo..hi).log_scale()))
+        } else {
+            let pad = 0.05 * (hi - lo).abs().max(1e-9);
+            body!(chart.build_cartesian_2d(0.0..x1, (lo - pad)..(hi + pad)))
+        }
+        Ok(())
+    })?;
+    canvas.png()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn params_must_be_known_real_preset_values() {
+        let msg = |a: &str| parse_params(a).unwrap_err().to_string();
+        assert_eq!(
+            parse_params("gains.lambda, gains.kp_z").unwrap(),
+            vec![registry::id("gains.lambda"), registry::id("gains.kp_z")]
+        );
+        let m = msg("gains.lamda");
+        assert!(
+            m.contains("unknown parameter `gains.lamda`") && m.contains("gains.kp_pitch"),
+            "{m}"
+        );
+        assert!(msg("ground.mu").contains("not a preset parameter"));
+        assert!(msg("slip.mu").contains("not a preset parameter"));
+        assert!(msg("gains.accel_feedforward").contains("is a switch"));
+        assert!(msg("gains.lambda,gains.lambda").contains("given twice"));
+    }
+
+    #[test]
+    fn the_log_search_clamps_to_the_range_and_pays_for_it() {
+        let d = Dim::new(registry::id("gains.kp_z")); // [0, 100000]: log search from 0.1
+        assert!((d.lo_ln - 0.1f64.ln()).abs() < 1e-12);
+        let (v, pen) = d.value(75.0f64.ln());
+        assert!((v - 75.0).abs() < 1e-9 && pen == 0.0);
+        let (v, pen) = d.value(100000f64.ln() + 2.0);
+        assert_eq!(v, 100000.0);
+        assert!((pen - 4.0).abs() < 1e-9);
+        // (0, 1]: the excluded 0 is never reached
+        let d = Dim::new(registry::id("slip.x_bmax_share"));
+        assert!(d.value(-100.0).0 > 0.0);
+    }
+
+    #[test]
+    fn c0_is_clamped_below_the_candidates_c_max() {
+        let base = Scenario::load(
+            Path::new(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/assets/scenarios/paper_velocity.toml"
+            )),
+            &[],
+        )
+        .unwrap();
+        let s = apply(
+            &base,
+            &[(registry::id("gains.c0"), 300.0), (ids::C_MAX, 200.0)],
+        )
+        .unwrap();
+        assert_eq!(s.settings.controller.gains.c_max, 200.0);
+        assert_eq!(s.settings.controller.gains.c0, 200.0);
+    }
+}
