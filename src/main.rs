@@ -435,9 +435,10 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<ExitCode> {
         tune::Tune::prepare(scenarios, params, &a.cost, a.budget, a.seed, &a.out).map_err(bad)?;
     let threads = a.threads.unwrap_or_else(workbench::available_threads);
     eprintln!(
-        "tune: {} evaluations of {} on {threads} threads, seed {}",
+        "tune: {} evaluations of {} on {threads} thread{}, seed {}",
         a.budget,
         names.join(" + "),
+        if threads == 1 { "" } else { "s" },
         a.seed
     );
     let stop = Arc::new(AtomicBool::new(false));

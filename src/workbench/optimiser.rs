@@ -194,7 +194,7 @@ impl Optimiser for Cmaes {
         let ps_norm = self.p_sigma.norm();
         let h_sigma = ps_norm / (1.0 - (1.0 - cs).powi(2 * self.generation as i32)).sqrt()
             < (1.4 + 2.0 / (nf + 1.0)) * p.chi_n;
-        let h = if h_sigma { 1.0 } else { 0.0 };
+        let h = f64::from(u8::from(h_sigma));
         // p_c <- (1 - c_c) p_c + h_sigma sqrt(c_c (2 - c_c) mu_eff) <y>_w (Eq. 45)
         let cc = p.c_c;
         self.p_c = (1.0 - cc) * &self.p_c + h * (cc * (2.0 - cc) * p.mu_eff).sqrt() * &y_w;
@@ -247,7 +247,7 @@ mod tests {
         let mut best = f64::INFINITY;
         while evals < max_evals && best > target {
             let xs = opt.ask();
-            let costs: Vec<f64> = xs.iter().map(|x| f(x)).collect();
+            let costs: Vec<f64> = xs.iter().map(|x| f(x.as_slice())).collect();
             evals += costs.len();
             best = costs.iter().copied().fold(best, f64::min);
             opt.tell(&costs);
