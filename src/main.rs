@@ -112,9 +112,9 @@ struct TuneArgs {
     #[arg(long, value_name = "EXPR", verbatim_doc_comment,
           default_value = wlr_studio::workbench::cost::DEFAULT_COST)]
     cost: String,
-    /// Candidate evaluations in all (each runs every scenario), N >= 1.
+    /// Candidate evaluations in all (each runs every scenario), N in [1, 1000000].
     #[arg(long, value_name = "N", default_value_t = 200,
-          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000))]
     budget: usize,
     /// The optimiser's seed: the same seed gives the same files.
     #[arg(long, value_name = "S", default_value_t = 1)]

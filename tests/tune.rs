@@ -60,7 +60,7 @@ fn bad_input_is_refused_before_any_run() {
             "budget 0",
             vec![VELOCITY, "--params", "gains.lambda", "--budget", "0"],
             dir.join("o4"),
-            &["--budget", "0"],
+            &["--budget", "0 is not in 1..=1000000"],
         ),
         (
             "unknown metric",
