@@ -136,21 +136,26 @@ fn opt_s(t: Option<f64>) -> String {
     t.map_or("none".into(), |t| format!("{t:.3} s"))
 }
 
+/// The first row of both tables: the robot did not fall.
+fn falls_row() -> Row {
+    Row {
+        quantity: "falls",
+        paper: "no".into(),
+        bound: "no fall, no fault".into(),
+        judge: |r| {
+            let m = &r.result.metrics;
+            (
+                m.fault.clone().unwrap_or("no".into()),
+                !m.fell && m.fault.is_none(),
+            )
+        },
+    }
+}
+
 fn rows_velocity() -> Vec<Row> {
     use paper::*;
     vec![
-        Row {
-            quantity: "falls",
-            paper: "no".into(),
-            bound: "no fall, no fault".into(),
-            judge: |r| {
-                let m = &r.result.metrics;
-                (
-                    m.fault.clone().unwrap_or("no".into()),
-                    !m.fell && m.fault.is_none(),
-                )
-            },
-        },
+        falls_row(),
         Row {
             quantity: "speed error, max (of the 5 m/s peak)",
             paper: format!("{SPEED_ERROR_MAX_PCT} %"),
@@ -265,18 +270,7 @@ fn first_ramp_end_s(s: &Scenario) -> f64 {
 fn rows_ice() -> Vec<Row> {
     use paper::*;
     vec![
-        Row {
-            quantity: "falls",
-            paper: "no".into(),
-            bound: "no fall, no fault".into(),
-            judge: |r| {
-                let m = &r.result.metrics;
-                (
-                    m.fault.clone().unwrap_or("no".into()),
-                    !m.fell && m.fault.is_none(),
-                )
-            },
-        },
+        falls_row(),
         Row {
             quantity: "first replanning (Eq. 26)",
             paper: format!("{FIRST_REPLAN_S} s"),
