@@ -142,6 +142,32 @@ impl Hardware {
         }
     }
 
+    /// The sensor and motor settings in use.
+    pub fn params(&self) -> (SensorParams, MotorParams) {
+        (self.sensors, self.motors)
+    }
+
+    /// New settings while running (the window's profiles and values apply live): the sample
+    /// clocks restart, the noise is reseeded when the seed changes, the biases, the IMU's
+    /// attitude and the motors' torques carry on.
+    pub fn set_params(&mut self, sensors: SensorParams, motors: MotorParams) {
+        if sensors != self.sensors {
+            if sensors.seed != self.sensors.seed {
+                self.rng = rand_chacha::ChaCha8Rng::seed_from_u64(sensors.seed as u64);
+            }
+            self.imu_clock = SampleClock::new(sensors.imu_rate_hz, self.dt_s);
+            self.enc_clock = SampleClock::new(sensors.encoder_rate_hz, self.dt_s);
+            if self.sensors_ideal() {
+                // from exact readings: the filter and the encoders start from the truth
+                self.attitude = None;
+                self.enc_last_q = None;
+                self.delayed.clear();
+            }
+            self.sensors = sensors;
+        }
+        self.motors = motors;
+    }
+
     fn sensors_ideal(&self) -> bool {
         let s = &self.sensors;
         s.gyro_noise == 0.0
@@ -251,6 +277,8 @@ impl Hardware {
     /// The torques the joints get for the commanded ones, given the joints' true rates.
     pub fn actuate(&mut self, commanded_nm: [f64; 6], rates_radps: [f64; 6]) -> [f64; 6] {
         if self.motors_ideal() {
+            // the lag starts from here when the motors turn realistic while running
+            self.torque_nm = commanded_nm;
             return commanded_nm;
         }
         let m = self.motors;

@@ -167,6 +167,9 @@ impl Runner {
         if changed.contains(&registry::ids::GROUND_MU) {
             self.session.sim.set_ground(s.ground.clone());
         }
+        if (s.sensors, s.motors) != self.session.hardware.params() {
+            self.session.hardware.set_params(s.sensors, s.motors);
+        }
     }
 
     /// Applies `changed` settings (already in the scenario) and logs them to Rerun.
@@ -553,6 +556,35 @@ mod tests {
             s.session().controller.config().gains.boundary_layer,
             20.0,
             "reset keeps the edited gains"
+        );
+    }
+
+    /// The sensors' and motors' profiles switch while the robot runs, their values with them.
+    #[test]
+    fn hardware_profiles_switch_live() {
+        let mut s = Stepped::new(scenario());
+        s.advance(100);
+        s.send(Command::Set(registry::ids::SENSORS_PROFILE, 1.0));
+        s.send(Command::Set(registry::ids::MOTORS_PROFILE, 1.0));
+        let (sensors, motors) = s.session().hardware.params();
+        assert_eq!(sensors, crate::world::SensorParams::REALISTIC);
+        assert_eq!(motors, crate::world::MotorParams::REALISTIC);
+        s.advance(500);
+        let v = s.snapshot();
+        assert_eq!(
+            v.state,
+            RunState::Running,
+            "the robot stands through the switch"
+        );
+        assert!(
+            (v.truth.torso_com_m.z - 1.14).abs() < 0.05,
+            "height {}",
+            v.truth.torso_com_m.z
+        );
+        s.send(Command::Set(registry::ids::SENSORS_PROFILE, 0.0));
+        assert_eq!(
+            s.session().hardware.params().0,
+            crate::world::SensorParams::IDEAL
         );
     }
 
