@@ -466,8 +466,8 @@ pub static PARAMS: &[Param] = &[
     param!("slip.traction", Switch, Slip, Live,
         label "traction control", symbol "", unit "",
         range ON_OFF, bound None, slider (0.0, 1.0), log false,
-        default flag(false), eq "beyond the paper", preset true,
-        tip "caps a spinning wheel's torque until it grips again (experimental: README); off is the paper's",
+        default flag(true), eq "beyond the paper", preset true,
+        tip "damps the lean mode that a slip kicks, so a ground more slippery than assumed does not spin a wheel out (README: Friction envelope); off is the paper's",
         controller.slip.traction),
     // the world
     param!("ground.mu", Real, Ground, Live,

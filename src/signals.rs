@@ -148,8 +148,7 @@ catalogue! {
     ReplanEvent: "replan_event", "slip/replan_event", "", "replanning event", |r| b(r.control.replanned);
     DecelEvent: "decel_event", "slip/decel_event", "", "deceleration starts", |r| b(r.control.decel_started);
     HeightReplanned: "height_replanned", "slip/height_replanned", "", "height replanned (Eq. 30)", |r| b(r.control.height_replanned);
-    TractionL: "traction_l", "slip/traction_left", "", "traction control limits the left wheel", |r| b(r.control.traction_limited[LEFT]);
-    TractionR: "traction_r", "slip/traction_right", "", "traction control limits the right wheel", |r| b(r.control.traction_limited[RIGHT]);
+    LeanDamping: "lean_damping_n", "slip/lean_damping", "N", "traction control: lean damping on f_x", |r| r.control.lean_damping_n;
     SlipSpeedL: "slip_speed_l_mps", "slip/speed_left", "m/s", "slip speed left", |r| r.truth.slip_speed_mps[LEFT];
     SlipSpeedR: "slip_speed_r_mps", "slip/speed_right", "m/s", "slip speed right", |r| r.truth.slip_speed_mps[RIGHT];
     YawRef: "yaw_ref_rad", "tracking/yaw/reference", "rad", "heading reference", |r| r.control.heading.yaw_ref_rad;

@@ -14,9 +14,8 @@ use wlr_studio::signals::Sig;
 
 /// A slip above this counts (m/s): the estimator's slip gate.
 const SLIP_MPS: f64 = 0.05;
-/// The longest a slip may last before the wheel grips again (s): traction control cuts the
-/// torque to half in 23 ms and the spin decays in tens of ms; 0.3 s leaves room for the
-/// torque to be restored and cut again once.
+/// The longest a slip may last before the wheel grips again (s): about one period of the
+/// lean mode (2-3 Hz), whose swing a slip rides on; traction control damps it within that.
 const RECOVERY_S: f64 = 0.3;
 /// How soon after a replanning the demanded F/N must be back under mu - eps (s): the blend
 /// into x_bmax'' takes 0.3 s, the lean mode settles in about one more period (0.4 s).
@@ -190,8 +189,9 @@ fn table(results: &[(Cell, Outcome)], ramps: &[f64], mismatch: bool) -> String {
 }
 
 /// Cells the controller does not hold yet (mu, target, ramp, belief): listed in the README
-/// with what happens; the test keeps every other cell passing.
-const NOT_YET: &[(f64, f64, f64, f64)] = &[(0.15, 4.0, 1.0, 1.3), (0.15, 4.0, 3.0, 1.3)];
+/// with what happens; the test keeps every other cell passing. None with the defaults (with
+/// `slip.traction=false`, the paper's controller, 32 cells of the mismatched grid fail).
+const NOT_YET: &[(f64, f64, f64, f64)] = &[];
 
 fn known(c: &Cell) -> bool {
     NOT_YET

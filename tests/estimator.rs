@@ -93,8 +93,10 @@ fn speed_estimate_follows_the_engine() {
     }
 }
 
-/// On ice without the predictor the wheels spin out (slip speeds of 100 m/s): their odometry
-/// is wrong by as much, and the slip gate must keep it out of the speed estimate.
+/// On ice without the predictor and traction control (the paper's controller, replanning
+/// off) the wheels spin out (slip speeds of 100 m/s): their odometry is wrong by as much, and
+/// the slip gate must keep it out of the speed estimate. (With traction control on, the
+/// default, the wheels do not spin out here.)
 #[test]
 fn speed_estimate_ignores_spinning_wheels() {
     // 4.5 s: the uncontrolled spin-out (both wheels slipping from 1.06 s, the robot spinning
@@ -103,7 +105,11 @@ fn speed_estimate_ignores_spinning_wheels() {
     // gain, ki_yaw = 0, survives too). The estimator is tested while the wheels spin.
     let t = run(
         "assets/scenarios/paper_ice.toml",
-        &["slip.enabled=false", "duration_s=4.5"],
+        &[
+            "slip.enabled=false",
+            "slip.traction=false",
+            "duration_s=4.5",
+        ],
     );
     let odometry_err = |r: &TickRecord, i: usize| {
         (r.control.estimate.legs[i].odometry_speed_mps - Sig::VTrue.read(r)).abs()

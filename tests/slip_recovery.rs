@@ -65,8 +65,7 @@ fn dragging_mu_down_at_4_mps_is_survived_and_the_slip_recovered() {
 
 /// A patch of mu = 0.1 from 6 to 12 m on high-friction ground, met at the end of a ramp to
 /// 3 m/s with the predictor assuming the ground's 1.0 (it cannot see the patch): no fall, no
-/// slip lasting over 0.3 s, the robot crossing the patch. (Met while still accelerating
-/// beyond what the patch allows, the robot does not hold yet: README, "Friction envelope".)
+/// slip lasting over 0.3 s, the robot crossing the patch.
 #[test]
 fn an_ice_patch_the_predictor_does_not_know_is_crossed_at_speed() {
     let scenario = Scenario::load(
@@ -86,8 +85,15 @@ fn an_ice_patch_the_predictor_does_not_know_is_crossed_at_speed() {
         "crossed: x = {}",
         last.truth.torso_com_m.x
     );
+    let longest = longest_slip_s(&r.trace);
+    assert!(longest <= 0.3, "slip lasted {longest} s");
+}
+
+/// The longest stretch of slip above the estimator's 0.05 m/s gate (s); a slip still going at
+/// the end counts as endless.
+fn longest_slip_s(trace: &[TickRecord]) -> f64 {
     let (mut longest, mut since): (f64, Option<f64>) = (0.0, None);
-    for rec in &r.trace {
+    for rec in trace {
         match (slip(rec) > 0.05, since) {
             (true, None) => since = Some(rec.t_s),
             (false, Some(t0)) => {
@@ -97,5 +103,64 @@ fn an_ice_patch_the_predictor_does_not_know_is_crossed_at_speed() {
             _ => {}
         }
     }
-    assert!(since.is_none() && longest <= 0.3, "slip lasted {longest} s");
+    if since.is_some() {
+        return f64::INFINITY;
+    }
+    longest
+}
+
+/// A patch of mu = 0.15 from 1 to 8 m met while still accelerating (3 m/s over 3 s: at 1 m
+/// the robot accelerates at 1.45 m/s^2, a demanded F/N of 0.156 on 0.15), the predictor
+/// assuming the ground's 1.0: the wheels slip as the patch begins (measured: up to 0.35 m/s)
+/// and grip again within 0.3 s; no fall, the target reached and held on the patch. With the paper's
+/// controller (`slip.traction=false`) this patch is crossed too (0.39 m/s for 0.22 s); met
+/// at an acceleration well beyond the patch's friction (mu = 0.12 or 0.1 at 1.5 m/s^2) the
+/// robot falls with and without traction control (README, "Friction envelope").
+#[test]
+fn an_ice_patch_met_while_accelerating_is_recovered() {
+    let scenario = Scenario::load(
+        Path::new("assets/scenarios/paper_velocity.toml"),
+        &[
+            "ground.patch=[{from_m=1.0,to_m=8.0,mu=0.15}]".into(),
+            "reference.segments=[{to_mps=3.0,over_s=3.0}]".into(),
+            "duration_s=6".into(),
+        ],
+    )
+    .unwrap();
+    let r = headless::simulate(scenario, |_, _| {});
+    assert!(!r.metrics.fell, "{:?}", r.metrics.fault);
+    // the patch is met while accelerating, and the wheels do slip on it
+    let at_patch = r
+        .trace
+        .iter()
+        .find(|rec| rec.truth.torso_com_m.x >= 1.0)
+        .unwrap();
+    assert!(
+        at_patch.control.reference.accel_mps2 > 1.2,
+        "accelerating at {} m/s^2",
+        at_patch.control.reference.accel_mps2
+    );
+    let worst = r.trace.iter().map(slip).fold(0.0, f64::max);
+    assert!(worst > 0.1, "the case is exercised: slip {worst} m/s");
+    let longest = longest_slip_s(&r.trace);
+    assert!(longest <= 0.3, "slip lasted {longest} s");
+    // 3 m/s reached on the patch (the ramp ends at 3 s and 4.5 m), held there and after it
+    // (0.1 m/s: the speed loop's error at cruise is a few cm/s)
+    for rec in r.trace.iter().filter(|rec| rec.t_s >= 3.5) {
+        let v = rec.truth.torso_vel_mps.x;
+        assert!((v - 3.0).abs() < 0.1, "t = {} s: {v} m/s", rec.t_s);
+    }
+    let x_at = |t_s: f64| {
+        r.trace
+            .iter()
+            .find(|rec| rec.t_s >= t_s)
+            .unwrap()
+            .truth
+            .torso_com_m
+            .x
+    };
+    assert!(
+        x_at(3.5) < 8.0 && x_at(5.9) > 8.0,
+        "on the patch at 3.5 s, past it at 5.9 s"
+    );
 }

@@ -63,10 +63,14 @@ fn velocity_accelerating_and_braking() {
     check("velocity_4.5s", r.render(&scenes[1]).unwrap());
 }
 
-/// The moment the predictor first fires on ice: the cones at the edge of mu - eps, red.
+/// The moment the predictor first fires on ice: the cones at the edge of mu - eps, red. With
+/// the paper's controller: with traction control (the default) it does not fire on
+/// `paper_ice` (README, "Results beside the paper").
 #[test]
 fn ice_when_the_predictor_fires() {
-    let scenario = Scenario::load(Path::new("assets/scenarios/paper_ice.toml"), &[]).unwrap();
+    let sets = ["slip.traction=false"];
+    let owned: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let scenario = Scenario::load(Path::new("assets/scenarios/paper_ice.toml"), &owned).unwrap();
     // the first tick whose demanded force left the cone (the predictor's flag)
     let fired = headless::simulate(scenario, |_, _| {})
         .trace
@@ -74,7 +78,7 @@ fn ice_when_the_predictor_fires() {
         .find(|r| r.control.slip_flag)
         .expect("the predictor fires on ice")
         .t_s;
-    let scenes = scenes_at("assets/scenarios/paper_ice.toml", &[], &[fired]);
+    let scenes = scenes_at("assets/scenarios/paper_ice.toml", &sets, &[fired]);
     check("ice_firing", renderer().render(&scenes[0]).unwrap());
 }
 

@@ -1,7 +1,7 @@
 //! The whole-body controller (Xin et al. 2019, Section III, Fig. 3): estimator, torso
 //! controller (Eq. 12-21), two torque solvers (Eq. 22), slippage predictor (Eq. 23-26) and
-//! online trajectory generator (Eq. 27-30); beyond the paper, a roll term and a heading loop
-//! ([`heading`]).
+//! online trajectory generator (Eq. 27-30); beyond the paper, a roll term, a heading loop
+//! ([`heading`]) and traction control ([`traction`]).
 //!
 //! Reads: [`Sensors`] each tick, the time, the tunable [`ControllerConfig`] (which the UI may
 //! change between ticks). Emits: six joint torques in [`crate::sensors::JOINT_NAMES`] order
@@ -68,8 +68,8 @@ pub struct TickTrace {
     pub torques_nm: [f64; 6],
     /// The cap on x_bmax'' this tick (`trajectory::accel_bound`, m/s^2).
     pub a_bound_mps2: f64,
-    /// Whether traction control limited each wheel's torque (left, right).
-    pub traction_limited: [bool; 2],
+    /// Traction control's lean damping added to f_x (N; 0 when off, `traction`).
+    pub lean_damping_n: f64,
     /// The settings this tick used that the traces show beside the signals: the predictor's
     /// mu and eps, the boundary layer Delta (m/s^2).
     pub mu_assumed: f64,
@@ -97,7 +97,6 @@ pub struct Controller {
     estimator: Estimator,
     smc: SmcMemory,
     trajectory: TrajectoryGenerator,
-    traction: [traction::Traction; 2],
     flag: bool,
     heading: HeadingMemory,
     /// The yaw-rate reference steered by hand (rad/s), added to the plan's.
@@ -116,7 +115,6 @@ impl Controller {
             estimator: Estimator::default(),
             smc,
             trajectory,
-            traction: Default::default(),
             flag: false,
             heading: HeadingMemory::default(),
             steer_radps: 0.0,
@@ -169,8 +167,7 @@ impl Controller {
         let speed: SpeedReference = self.trajectory.update(
             t_s,
             dt_s,
-            // a wheel that slips anyway (traction control engaged) replans as a firing does
-            self.flag || self.traction.iter().any(|t| t.cap_nm.is_some()),
+            self.flag,
             est.torso.accel_mps2,
             cfg.slip.t_para_s,
             cfg.slip.enabled,
@@ -182,7 +179,7 @@ impl Controller {
             accel_mps2: speed.accel_mps2,
             height_m: hip_height + r - z1,
         };
-        let out = torso::torso_wrench(
+        let mut out = torso::torso_wrench(
             &self.model.torso,
             &cfg.gains,
             &est.torso,
@@ -190,6 +187,14 @@ impl Controller {
             &mut self.smc,
             dt_s,
         );
+        // beyond the paper: traction control damps the lean mode (`traction`)
+        let lean_damping_n = if cfg.slip.traction {
+            let joints = [&est.legs[0].joints, &est.legs[1].joints];
+            traction::lean_damping_n(&self.model.legs, joints)
+        } else {
+            0.0
+        };
+        out.w_d.fx_n += lean_damping_n;
         // heading (beyond the paper): the plan's yaw rate plus the steering
         let yaw_rate_ref = self.trajectory.current().map_or(0.0, |g| g.yaw_rate_radps);
         let heading_out = heading::heading(
@@ -229,18 +234,6 @@ impl Controller {
         }
         let heading_nm = heading::joint_torques(&self.model, &heading_out, &est.legs); // heading
         torques = std::array::from_fn(|k| torques[k] + heading_nm[k]); // heading
-                                                                       // Beyond the paper: a wheel that slips anyway gets its torque limited (`traction`).
-        let mut traction_limited = [false; 2];
-        for (i, leg_est) in est.legs.iter().enumerate() {
-            let k = joint_index(i, WHEEL);
-            if cfg.slip.traction {
-                let slip_mps = leg_est.odometry_speed_mps - est.torso.speed_mps;
-                (torques[k], traction_limited[i]) =
-                    self.traction[i].limit(torques[k], slip_mps, dt_s);
-            } else {
-                self.traction[i] = traction::Traction::default();
-            }
-        }
         self.flag = slip::predict_slip(&contact_est, cfg.slip.mu, cfg.slip.eps);
         TickTrace {
             reference,
@@ -255,7 +248,7 @@ impl Controller {
             slip_flag: self.flag,
             torques_nm: torques,
             a_bound_mps2: a_bound,
-            traction_limited,
+            lean_damping_n,
             mu_assumed: cfg.slip.mu,
             eps: cfg.slip.eps,
             boundary_layer_mps2: cfg.gains.boundary_layer,

@@ -207,7 +207,8 @@ pub struct SlipParams {
     /// Beyond the paper: time to blend the reference's acceleration into x_bmax'' (s);
     /// 0 switches at once as the paper does (see `trajectory`).
     pub blend_s: f64,
-    /// Beyond the paper: limit a slipping wheel's torque until it grips (`traction`).
+    /// Beyond the paper: traction control (`traction`): the lean mode damped through f_x.
+    /// Off is the paper's.
     pub traction: bool,
     /// Beyond the paper: the share of the cone's (and the reach's) acceleration that x_bmax''
     /// may take (`trajectory::X_BMAX_SHARE`); 1 is the whole cone.
@@ -238,7 +239,7 @@ impl SlipParams {
             eps: DEFAULT_EPS_FRACTION_OF_MU * mu,
             t_para_s: DEFAULT_T_PARA_S,
             blend_s: super::trajectory::DEFAULT_BLEND_S,
-            traction: false,
+            traction: true,
             x_bmax_share: super::trajectory::X_BMAX_SHARE,
             proactive: true,
         }

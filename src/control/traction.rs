@@ -1,106 +1,98 @@
-//! Traction control, beyond the paper: a wheel that slips anyway has its torque limited until
-//! it grips again.
+//! Traction control, beyond the paper: the robot's lean mode damped, so that a ground more
+//! slippery than the predictor assumes does not pump it into a spin-out.
 //!
-//! Reads: each wheel's torque from Eq. 22, the wheel's slip as the estimator sees it (its
-//! odometry minus the torso's estimated speed, m/s), the time step. Emits: the wheel torques
-//! to command and whether each was limited.
+//! Reads: the legs' joints as the estimator sees them. Emits: a force added to W_d's f_x (N).
 //!
-//! The paper's predictor acts before the cone is left, on the friction it assumes; a patch
-//! more slippery than assumed, a push or a mu slider dragged down live still make a wheel
-//! slip, and then the speed loop keeps raising f_x against a saturated contact, Eq. 22 turns
-//! that into more wheel torque, and the wheel spins up. As wheeled robots' and cars'
-//! traction control does (which needs no friction model), the torque's magnitude is capped:
-//! at the torque of the tick the slip was seen, cut by [`CUT_PER_S`] while the wheel still
-//! slips (the torque falls below what the ground transmits, and the wheel's spin decays
-//! onto the ground speed), then raised by [`RESTORE_NM_PER_S`] once it grips, until the cap
-//! no longer binds. `slip.traction = false` is the paper's behaviour.
+//! The paper's predictor acts before the cone is left, on the friction it assumes. When the
+//! ground gives less (the predictor's mu set too high, a patch), the reference planned on it
+//! makes a wheel slip, and the slip and re-grip kick the robot's lean mode: the hips swinging
+//! over the axles at 2-3 Hz, which the speed loop barely sees (f_x stays steady while the
+//! demanded F/N swings by +-0.05 on mu = 0.1). Its swing then reaches the friction limit
+//! every period; the stick-slip pumps it until a wheel spins out (about 120 m/s) or the
+//! robot falls. Here f_x gets -[`LEAN_DAMPING_NS_PER_M`] times the rate of the hips' offset
+//! ahead of the axles. By Eq. 22 the wheel torque is x f_y - y f_x (+ n_z) for the hip at
+//! (x, y) over the axle, so a lower f_x raises the wheel's push while the hip swings ahead and
+//! lowers it while it swings back: the swing is damped and its F/N peaks stay inside the
+//! cone. It is zero in a steady lean, so speed tracking is unchanged.
+//!
+//! Measured and dropped (README, "Friction envelope"), on the envelope grid with the
+//! predictor's mu 30 % above the ground's (216 cells; 1 falls and 31 fail with the paper's
+//! controller):
+//! - capping a slipping wheel's torque, as cars' traction control does: the wheel torque is
+//!   also what holds the leg about the axle (its reaction on the crus), and capped below
+//!   what the posture needs the legs fold: 49 cells fell with a cap decaying from the slip's
+//!   torque, 52 with a cap at 0.8 mu N r. A wheel that spins briefly gives that reaction;
+//! - a friction belief lowered to the demanded |F|/N at a slip's onset (the predictor's cone
+//!   and the acceleration bound following it): alone 1 fall and 29 failures; with this
+//!   damping the grid passes with or without it, and on ice patches met while accelerating
+//!   it made the slips worse (a mu = 0.2 patch met at 2.25 m/s^2: a fall, against a 0.12 s
+//!   slip without it): its sudden lower reference kicks the lean mode again.
+//!
+//! `slip.traction = false` is the paper's behaviour.
 
-/// While slipping, the cap decays as exp(-CUT_PER_S t): halved in 23 ms, about the time a
-/// slipping wheel's spin takes to decay onto the ground speed on ice (the wheel's inertia is
-/// 0.0225 kg m^2 against a friction torque of about 5 N m at mu = 0.15).
-pub const CUT_PER_S: f64 = 30.0;
-/// Once gripping, the cap rises by this much per second (N m/s): back to a standing robot's
-/// wheel torque within about 0.1 s, slowly enough not to slip again at once.
-pub const RESTORE_NM_PER_S: f64 = 100.0;
+use crate::model::leg::{self, LegJoints, LegParams};
 
-/// A wheel spinning up: slip beyond this engages the cap (m/s). Well above the creep of a
-/// gripping wheel on ice (up to 0.1 m/s while the lean mode swings), which the cap must leave
-/// alone: cutting the torque there loses the balance the wheel torque keeps.
-pub const ENGAGE_MPS: f64 = 0.25;
-/// Below this slip the cap is restored (m/s): the estimator's slip gate.
-pub const RELEASE_MPS: f64 = super::estimator::SLIP_GATE_MPS;
+/// Lean damping (N s/m, on W_d's f_x per m/s of the hips' mean rate ahead of the axles).
+/// Measured on both envelope grids (432 cells), no cell falling at any value: 10 leaves 4
+/// cells of the mismatched grid slipping over 0.3 s, 15: 3, 20, 25 and 30: none, 40: 20 (the
+/// damping's own force pushes F/N out of the cone); 25 is the middle of the passing band.
+/// On mu = 0.1 the hips swing at up to about 0.8 m/s: 20 N against the 25-30 N of f_x that
+/// accelerates the robot there.
+pub const LEAN_DAMPING_NS_PER_M: f64 = 25.0;
 
-/// One wheel's traction state: the torque cap while active (N m).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Traction {
-    pub cap_nm: Option<f64>,
-}
-
-impl Traction {
-    /// The torque to command for Eq. 22's `tau_nm` given the wheel's slip, and whether it was
-    /// limited. Above [`ENGAGE_MPS`] the cap is cut; between [`RELEASE_MPS`] and that it holds
-    /// (a wheel creeping on ice keeps the torque it balances with); below, it is restored.
-    pub fn limit(&mut self, tau_nm: f64, slip_mps: f64, dt_s: f64) -> (f64, bool) {
-        let slip = slip_mps.abs();
-        let cap = match self.cap_nm {
-            None if slip <= ENGAGE_MPS => return (tau_nm, false),
-            None => tau_nm.abs(),
-            Some(c) if slip > ENGAGE_MPS => c * (-CUT_PER_S * dt_s).exp(),
-            Some(c) if slip > RELEASE_MPS => c,
-            Some(c) => c + RESTORE_NM_PER_S * dt_s,
-        };
-        if slip <= RELEASE_MPS && cap >= tau_nm.abs() {
-            self.cap_nm = None;
-            return (tau_nm, false);
-        }
-        self.cap_nm = Some(cap);
-        (tau_nm.clamp(-cap, cap), true)
-    }
+/// The force added to W_d's f_x (N): -[`LEAN_DAMPING_NS_PER_M`] times the mean over the
+/// legs of the rate of the hip's forward offset from its axle.
+pub fn lean_damping_n(legs: &[LegParams; 2], joints: [&LegJoints; 2]) -> f64 {
+    let rate: f64 = (0..2)
+        .map(|i| leg::hip_rate_in_wheel_mps(&legs[i], joints[i])[0])
+        .sum::<f64>()
+        / 2.0;
+    -LEAN_DAMPING_NS_PER_M * rate
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// The hip swinging ahead of the axle gets f_x lowered, swinging back raised; a leg at rest
+    /// gets nothing.
     #[test]
-    fn gripping_wheels_are_left_alone() {
-        let mut t = Traction::default();
-        for _ in 0..100 {
-            assert_eq!(
-                t.limit(20.0, 0.1, 0.001),
-                (20.0, false),
-                "creep is left alone"
-            );
-        }
-    }
-
-    /// Slipping: the cap starts at the torque of the first slipping tick and decays; gripping
-    /// again, it rises at the restore rate until it no longer binds.
-    #[test]
-    fn the_cap_falls_while_slipping_and_recovers_after() {
-        let dt = 0.001;
-        let mut t = Traction::default();
-        assert_eq!(t.limit(-20.0, -0.5, dt), (-20.0, true));
-        // 23 ms of slip halve it; Eq. 22 asking for more does not raise it
-        let mut tau = 0.0;
-        for _ in 0..23 {
-            tau = t.limit(-40.0, -0.5, dt).0;
-        }
-        assert!(
-            (tau + 20.0 * (-CUT_PER_S * 0.023).exp()).abs() < 1e-9,
-            "{tau}"
-        );
-        assert!((tau + 10.0).abs() < 0.1, "about half: {tau}");
-        // creeping (between release and engage): the cap holds
-        assert_eq!(t.limit(-40.0, -0.1, dt).0, tau);
-        // gripping: +0.1 N m per tick, released once the command fits under the cap
-        let (tau, limited) = t.limit(-15.0, 0.01, dt);
-        assert!(limited && (tau + 10.0 * 1.0).abs() < 0.2);
-        let mut ticks = 1;
-        while t.limit(-15.0, 0.01, dt).1 {
-            ticks += 1;
-        }
-        assert!((45..=55).contains(&ticks), "released after {ticks} ticks");
-        assert_eq!(t.cap_nm, None);
+    fn lean_damping_opposes_the_hips_swing() {
+        let p = LegParams {
+            l1_m: 0.5,
+            l2_m: 0.5,
+            m0_kg: 2.0,
+            m1_kg: 1.0,
+            m2_kg: 1.0,
+            wheel_radius_m: 0.15,
+            g_mps2: 9.81,
+        };
+        // crus leaning back (from forward: 100 degrees), thigh forward; crus turning towards
+        // forward (negative rate) swings the hip ahead
+        let q = LegJoints {
+            th01_rad: 100f64.to_radians(),
+            th2_rad: -20f64.to_radians(),
+            dth0_radps: -5.0,
+            dth1_radps: 4.9,
+            dth2_radps: 0.0,
+        };
+        let ahead = leg::hip_rate_in_wheel_mps(&p, &q)[0];
+        assert!(ahead > 0.0, "{ahead}");
+        let f = lean_damping_n(&[p, p], [&q, &q]);
+        assert!((f + LEAN_DAMPING_NS_PER_M * ahead).abs() < 1e-12 && f < 0.0);
+        let still = LegJoints {
+            dth1_radps: 5.0,
+            ..q
+        };
+        assert_eq!(lean_damping_n(&[p, p], [&still, &still]), 0.0);
+        // the rate is the derivative of hip_in_wheel_m
+        let h = 1e-7;
+        let q2 = LegJoints {
+            th01_rad: q.th01_rad + h * q.dth01_radps(),
+            th2_rad: q.th2_rad + h * q.dth2_radps,
+            ..q
+        };
+        let fd = (leg::hip_in_wheel_m(&p, &q2)[0] - leg::hip_in_wheel_m(&p, &q)[0]) / h;
+        assert!((fd - ahead).abs() < 1e-5, "{fd} vs {ahead}");
     }
 }
