@@ -21,7 +21,8 @@
 //! - Height: wheel radius plus the hip's height over the axle minus z_1 cos(beta) (flat ground).
 //! - Forward acceleration of the torso: the IMU's specific force rotated into the world, plus
 //!   gravity. Of the axle: the calf accelerometer likewise.
-//! - Joint accelerations: differences of encoder rates, one tick old.
+//! - Joint accelerations: differences of encoder rates, one tick old, low-passed at
+//!   [`JOINT_ACCEL_CUTOFF_HZ`].
 
 use super::torso::TorsoState;
 use crate::model::leg::{self, LegJoints};
@@ -60,10 +61,19 @@ pub const ODOMETRY_BLEND_S: f64 = 0.1;
 /// Odometry further than this from the IMU's prediction is a slipping wheel (m/s).
 pub const SLIP_GATE_MPS: f64 = 0.05;
 
-/// The estimator's memory: last tick's rates (for the joint accelerations) and velocity.
+/// The joint accelerations (differences of encoder rates) are low-passed at this cut-off (Hz)
+/// before Eq. 11 uses them. With exact rates it changes little (a 8 ms lag on signals of a
+/// few Hz); with real encoders it is what keeps Eq. 11 usable: one count of a 14-bit encoder
+/// differenced twice over 2 ms is a 190 rad/s^2 spike, which put the demanded F/N at 1.4 and
+/// fired the slippage predictor at once (README, "Sensors and motors").
+pub const JOINT_ACCEL_CUTOFF_HZ: f64 = 20.0;
+
+/// The estimator's memory: last tick's rates (for the joint accelerations), the filtered
+/// accelerations, and velocity.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Estimator {
     prev: Option<[[f64; 2]; 2]>,
+    accel_lp: [[f64; 2]; 2],
     /// The torso's horizontal velocity, world (m/s).
     velocity_mps: Option<DVec3>,
 }
@@ -84,6 +94,7 @@ pub fn pitch_of(world_from_torso: DQuat) -> f64 {
 impl Estimator {
     pub fn reset(&mut self) {
         self.prev = None;
+        self.accel_lp = [[0.0; 2]; 2];
         self.velocity_mps = None;
     }
 
@@ -120,10 +131,17 @@ impl Estimator {
             };
             rates[i] = [dth01, knee.rate_radps];
             let (dd01, dd2) = match self.prev {
-                Some(prev) => (
-                    (dth01 - prev[i][0]) / dt_s,
-                    (knee.rate_radps - prev[i][1]) / dt_s,
-                ),
+                Some(prev) => {
+                    let a = 1.0 - (-std::f64::consts::TAU * JOINT_ACCEL_CUTOFF_HZ * dt_s).exp();
+                    let raw = [
+                        (dth01 - prev[i][0]) / dt_s,
+                        (knee.rate_radps - prev[i][1]) / dt_s,
+                    ];
+                    for (f, r) in self.accel_lp[i].iter_mut().zip(raw) {
+                        *f += a * (r - *f);
+                    }
+                    (self.accel_lp[i][0], self.accel_lp[i][1])
+                }
                 None => (0.0, 0.0),
             };
             let j = leg::jacobian(p, &joints);
