@@ -62,15 +62,19 @@ pub struct Hardware {
     torque_nm: [f64; 6],
 }
 
-/// A standard normal sample (Box-Muller).
-fn normal(rng: &mut impl Rng) -> f64 {
+/// A standard normal sample (Box-Muller's cosine branch); the tuner's CMA-ES draws with it too.
+pub fn standard_normal(rng: &mut impl Rng) -> f64 {
     let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]: ln is finite
     let u2: f64 = rng.random();
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 fn normal3(rng: &mut impl Rng) -> DVec3 {
-    DVec3::new(normal(rng), normal(rng), normal(rng))
+    DVec3::new(
+        standard_normal(rng),
+        standard_normal(rng),
+        standard_normal(rng),
+    )
 }
 
 /// A sample clock: samples at `rate_hz` on a control tick of `dt_s` (every tick at 0 or at a

@@ -717,14 +717,9 @@ fn tuned_series(
         .into_iter()
 }
 
-/// Scenario A's figures: speed reference vs actual, the speed, height and pitch errors.
-fn figures_velocity(a: &Run, tuned: Option<&Run>) -> Vec<Figure> {
-    use paper::*;
-    let t_end = a.scenario.settings.duration_s;
-    let tr = &a.result.trace;
-    let peak = a.scenario.peak_reference_speed_mps();
-    let bound_mps = SPEED_ERROR_MAX_PCT / 100.0 * peak;
-    let mut speed = vec![
+/// The speed reference (dashed) and the engine's speed, the first lines of both speed plots.
+fn speed_lines(tr: &[TickRecord]) -> Vec<Series> {
+    vec![
         line(
             "reference",
             REFERENCE,
@@ -737,7 +732,17 @@ fn figures_velocity(a: &Run, tuned: Option<&Run>) -> Vec<Figure> {
             Stroke::Solid,
             signal(tr, Sig::VTrue, 1.0),
         ),
-    ];
+    ]
+}
+
+/// Scenario A's figures: speed reference vs actual, the speed, height and pitch errors.
+fn figures_velocity(a: &Run, tuned: Option<&Run>) -> Vec<Figure> {
+    use paper::*;
+    let t_end = a.scenario.settings.duration_s;
+    let tr = &a.result.trace;
+    let peak = a.scenario.peak_reference_speed_mps();
+    let bound_mps = SPEED_ERROR_MAX_PCT / 100.0 * peak;
+    let mut speed = speed_lines(tr);
     speed.extend(tuned_series(tuned, Sig::VTrue, 1.0, "tuned"));
     let mut e_speed = vec![
         level("paper's bound +-2.656 %", PAPER, bound_mps, t_end),
@@ -833,20 +838,7 @@ fn events(b: &Run, with_paper: bool) -> Vec<Event> {
 fn figures_ice(b: &Run, tuned: Option<&Run>) -> Vec<Figure> {
     let tr = &b.result.trace;
     let t_end = b.scenario.settings.duration_s;
-    let mut speed = vec![
-        line(
-            "reference",
-            REFERENCE,
-            Stroke::Dashed,
-            signal(tr, Sig::VRef, 1.0),
-        ),
-        line(
-            "wlr-studio",
-            OURS,
-            Stroke::Solid,
-            signal(tr, Sig::VTrue, 1.0),
-        ),
-    ];
+    let mut speed = speed_lines(tr);
     if let Some(t) = tuned {
         speed.push(line(
             "tuned reference",

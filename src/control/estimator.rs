@@ -144,12 +144,8 @@ impl Estimator {
                 }
                 None => (0.0, 0.0),
             };
-            let j = leg::jacobian(p, &joints);
             let hip_rel = leg::hip_in_wheel_m(p, &joints);
-            let hip_rel_rate = [
-                j[0][0] * dth01 + j[0][1] * joints.dth2_radps,
-                j[1][0] * dth01 + j[1][1] * joints.dth2_radps,
-            ];
+            let hip_rel_rate = leg::hip_rate_in_wheel_mps(p, &joints);
             let axle_speed = -joints.dth0_radps * p.wheel_radius_m;
             let world_from_crus =
                 s.imu.world_from_torso * DQuat::from_rotation_y(hip.angle_rad + knee.angle_rad);

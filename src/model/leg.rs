@@ -103,13 +103,10 @@ pub fn hip_in_wheel_m(p: &LegParams, q: &LegJoints) -> [f64; 2] {
 
 /// The rate of [`hip_in_wheel_m`] (m/s).
 pub fn hip_rate_in_wheel_mps(p: &LegParams, q: &LegJoints) -> [f64; 2] {
-    let (s01, c01) = q.th01_rad.sin_cos();
-    let (s012, c012) = q.th012_rad().sin_cos();
-    let (d01, d012) = (q.dth01_radps(), q.dth01_radps() + q.dth2_radps);
-    [
-        -p.l1_m * s01 * d01 - p.l2_m * s012 * d012,
-        p.l1_m * c01 * d01 + p.l2_m * c012 * d012,
-    ]
+    // Eq. 9's J times (theta0' + theta1', theta2')
+    let j = jacobian(p, q);
+    let (d01, d2) = (q.dth01_radps(), q.dth2_radps);
+    [j[0][0] * d01 + j[0][1] * d2, j[1][0] * d01 + j[1][1] * d2]
 }
 
 /// Eq. 10's G-hat, split into its three parts so the torque solver can weigh them separately.

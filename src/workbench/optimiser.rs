@@ -12,7 +12,7 @@
 //! does not depend on the threads.
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 /// An ask/tell optimiser minimising a cost: `ask` a generation of candidates, evaluate them
@@ -131,10 +131,7 @@ impl Cmaes {
 
     /// One standard normal number (Box-Muller's cosine branch).
     fn normal(&mut self) -> f64 {
-        // u1 in (0, 1]: ln(u1) is finite
-        let u1 = 1.0 - self.rng.random::<f64>();
-        let u2 = self.rng.random::<f64>();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        crate::hardware::standard_normal(&mut self.rng)
     }
 
     /// C^(-1/2) = B D^-1 B^T.
