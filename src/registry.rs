@@ -350,11 +350,23 @@ pub static PARAMS: &[Param] = &[
         tip "sat(s) is linear inside |s| < Delta: wider is smoother, narrower tracks tighter",
         controller.gains.boundary_layer),
     param!("gains.adapt_rate", Real, Speed, Live,
-        label "adaptation rate", symbol "p", unit "N s/m", // c-hat' = p |s|
-        range Range::closed(0.0, 10000.0), bound None, slider (0.0, 500.0), log false,
+        label "adaptation rate", symbol "p", unit "N s/m", // c-hat' = p (|s| - delta)
+        range Range::closed(0.0, 100000.0), bound None, slider (1.0, 20000.0), log true,
         default value(G.adapt_rate), eq "Eq. 19", preset true,
-        tip "c-hat grows by p |s| per second",
+        tip "c-hat grows by p (|s| - delta) per second while |s| is above the dead zone",
         controller.gains.adapt_rate),
+    param!("gains.adapt_dead_zone", Real, Speed, Live,
+        label "adaptation dead zone", symbol "delta", unit "m/s^2",
+        range Range::closed(0.0, 1000.0), bound None, slider (0.0, 12.0), log false,
+        default value(G.adapt_dead_zone), eq "Eq. 19, beyond the paper", preset true,
+        tip "c-hat adapts only while |s| is above it: keeps sensor noise from pumping c-hat up; 0 is the paper's",
+        controller.gains.adapt_dead_zone),
+    param!("gains.c_leak", Real, Speed, Live,
+        label "c-hat leakage", symbol "sigma", unit "1/s",
+        range Range::closed(0.0, 1000.0), bound None, slider (0.0, 10.0), log false,
+        default value(G.c_leak), eq "Eq. 19, beyond the paper", preset true,
+        tip "c-hat decays by sigma c-hat per second, so it falls when the disturbance does; 0 is the paper's",
+        controller.gains.c_leak),
     param!("gains.c_max", Real, Speed, Live,
         label "c-hat bound", symbol "M", unit "N",
         range Range::closed(0.0, 10000.0), bound None, slider (0.0, 600.0), log false,
@@ -667,7 +679,7 @@ pub static PARAMS: &[Param] = &[
 ];
 
 /// The number of entries in [`PARAMS`].
-pub const PARAM_COUNT: usize = 49;
+pub const PARAM_COUNT: usize = 51;
 
 /// The tables whose every key is a registry id.
 const OWNED_TABLES: &[&str] = &["gains", "slip", "sim", "sensors", "motors"];

@@ -115,8 +115,16 @@ pub struct Gains {
     pub lambda: f64,
     /// Delta of Eq. 18 (m/s^2): boundary layer of sat(s).
     pub boundary_layer: f64,
-    /// p of Eq. 19 (N s^2/m^2 per s): adaptation rate of c-hat.
+    /// p of Eq. 19 (N s/m): adaptation rate of c-hat, per m/s^2 of |s| outside the dead zone.
     pub adapt_rate: f64,
+    /// Beyond the paper: the dead zone of Eq. 19 (m/s^2): c-hat adapts only on the part of |s|
+    /// above it, so that sensor noise on s does not pump c-hat up to M (`torso::adapt_c_hat`).
+    /// 0 is the paper's law.
+    pub adapt_dead_zone: f64,
+    /// Beyond the paper: leakage of c-hat (1/s), sigma in c-hat' = ... - sigma c-hat: c-hat
+    /// falls back when the disturbance that raised it is gone. 0 (the default) is the paper's
+    /// law, under which c-hat never falls.
+    pub c_leak: f64,
     /// M of Eq. 19 (N): the bound of c-hat.
     pub c_max: f64,
     /// Initial c-hat (N), in [0, c_max].
@@ -169,12 +177,20 @@ impl Gains {
     pub const DEFAULT: Gains = Gains {
         lambda: 75.0,
         boundary_layer: 12.0,
-        adapt_rate: 50.0,
+        // Fast: at the prototype's p = 50, c-hat took 0.5 s to rise from 0 on a ramp, the lag
+        // that built up meanwhile was caught up faster than the reference asked, and on ice
+        // that extra friction spun a wheel (slip 4.1 m/s). At 5000, c-hat reaches what the
+        // disturbance needs within tens of ms of |s| leaving the dead zone.
+        adapt_rate: 5000.0,
+        // Above the noise on s with the realistic sensors (rms 0.7-0.8 m/s^2, peaks 1.5 m/s^2
+        // at constant speed on ice): with no dead zone that noise alone raises c-hat from 0
+        // to 117 N in 5 s of standing.
+        adapt_dead_zone: 1.5,
+        c_leak: 0.0,
         c_max: 120.0,
-        // c-hat starts at its bound. Eq. 19 only grows c-hat (|s| >= 0), so adaptation is
-        // a start-up transient: from 0 it takes 0.5 s, during which the rising gain makes
-        // the robot catch up on its lag faster than the reference asks, and on ice that
-        // extra friction slipped the wheels. `c0 = 0` shows the adaptation.
+        // c-hat starts at its bound, where the paper's figures were reproduced: the ramps
+        // without acceleration feedforward need all of M (the speed error is
+        // m_b x'' / ((1 + M/Delta) lambda)). `c0 = 0` shows the adaptation.
         c0: 120.0,
         kp_z: 4000.0,
         kd_z: 400.0,

@@ -87,13 +87,26 @@ pub fn sat(s: f64, boundary_layer: f64) -> f64 {
     }
 }
 
-/// Eq. 19, the adaptive gain, one explicit Euler step of length `dt_s`.
+/// Eq. 19, the adaptive gain, one explicit Euler step of length `dt_s`:
+/// c-hat' = p max(|s| - delta, 0) - sigma c-hat, projected onto [0, M].
 ///
-/// Departure from the paper: the printed law is garbled (docs/paper-notes.md, Eq. 19). This is the standard
-/// projection: c-hat' = p |s| while c-hat < M; c-hat is held at M once it reaches it (no
-/// growth), and never leaves [0, M].
-pub fn adapt_c_hat(c_hat: f64, s: f64, adapt_rate: f64, c_max: f64, dt_s: f64) -> f64 {
-    (c_hat + adapt_rate * s.abs() * dt_s).clamp(0.0, c_max)
+/// Departure from the paper: the printed law is garbled (docs/paper-notes.md, Eq. 19). Its
+/// readable part, c-hat' = p |s| while c-hat < M, is the standard projection onto [0, M]
+/// (Ioannou & Sun, *Robust Adaptive Control*, 1996, Sec. 4.11.3 and 8.5.2). Two standard
+/// robust modifications are added, each 0 for the paper's law:
+/// - a dead zone delta (`gains.adapt_dead_zone`): c-hat adapts only on the part of |s| above
+///   delta, as in Slotine & Coetsee's adaptation on the distance to the boundary layer
+///   (*Int. J. Control* 43(6), 1986; Slotine & Li, *Applied Nonlinear Control*, 1991, Ch. 8)
+///   and Ioannou & Sun's dead-zone modification (Sec. 8.5.4): with noisy sensors |s| is
+///   never 0, and p |s| alone integrates the noise until c-hat sits at M whatever the
+///   disturbance needs;
+/// - leakage sigma (`gains.c_leak`, the sigma-modification of Ioannou & Kokotovic, 1983;
+///   Ioannou & Sun Sec. 8.5.3): c-hat decays when |s| stays inside the dead zone, so it
+///   follows a disturbance down as well as up.
+pub fn adapt_c_hat(c_hat: f64, s: f64, gains: &Gains, dt_s: f64) -> f64 {
+    let outside = (s.abs() - gains.adapt_dead_zone).max(0.0);
+    let rate = gains.adapt_rate * outside - gains.c_leak * c_hat;
+    (c_hat + rate * dt_s).clamp(0.0, gains.c_max)
 }
 
 /// The controller's memory: c-hat.
@@ -146,7 +159,7 @@ pub fn torso_wrench(
         // The hip force's moment about the CoM is z_1 cos(beta) f_x: cancel it.
         w_c.ny_nm -= z1 * state.pitch_rad.cos() * (fx + w_c.fx_n);
     }
-    memory.c_hat = adapt_c_hat(c_hat, s, gains.adapt_rate, gains.c_max, dt_s);
+    memory.c_hat = adapt_c_hat(c_hat, s, gains, dt_s);
     TorsoOutput {
         w_d: w_aux + w_c,
         w_aux,
@@ -182,17 +195,59 @@ mod tests {
         assert_eq!(sat(0.0, 12.0), 0.0);
     }
 
+    fn law(p: f64, dead_zone: f64, leak: f64, c_max: f64) -> Gains {
+        Gains {
+            adapt_rate: p,
+            adapt_dead_zone: dead_zone,
+            c_leak: leak,
+            c_max,
+            ..Gains::default()
+        }
+    }
+
     #[test]
     fn c_hat_grows_with_abs_s_and_is_projected_onto_0_m() {
+        let g = law(50.0, 0.0, 0.0, 120.0);
         // grows by p |s| dt whatever the sign of s
-        assert!((adapt_c_hat(10.0, -2.0, 50.0, 120.0, 0.001) - 10.1).abs() < 1e-12);
-        assert!((adapt_c_hat(10.0, 2.0, 50.0, 120.0, 0.001) - 10.1).abs() < 1e-12);
+        assert!((adapt_c_hat(10.0, -2.0, &g, 0.001) - 10.1).abs() < 1e-12);
+        assert!((adapt_c_hat(10.0, 2.0, &g, 0.001) - 10.1).abs() < 1e-12);
         // held at M
-        assert_eq!(adapt_c_hat(119.99, 5.0, 50.0, 120.0, 0.001), 120.0);
-        assert_eq!(adapt_c_hat(120.0, 5.0, 50.0, 120.0, 0.001), 120.0);
+        assert_eq!(adapt_c_hat(119.99, 5.0, &g, 0.001), 120.0);
+        assert_eq!(adapt_c_hat(120.0, 5.0, &g, 0.001), 120.0);
         // an M lowered below c-hat pulls it down; never negative
-        assert_eq!(adapt_c_hat(150.0, 0.0, 50.0, 120.0, 0.001), 120.0);
-        assert_eq!(adapt_c_hat(0.0, 0.0, 50.0, 120.0, 0.001), 0.0);
+        assert_eq!(adapt_c_hat(150.0, 0.0, &g, 0.001), 120.0);
+        assert_eq!(adapt_c_hat(0.0, 0.0, &g, 0.001), 0.0);
+    }
+
+    #[test]
+    fn c_hat_adapts_only_outside_the_dead_zone_and_leaks_back() {
+        let g = law(1000.0, 1.5, 0.0, 120.0);
+        // |s| inside the dead zone: no change, whatever its sign
+        assert_eq!(adapt_c_hat(10.0, 1.4, &g, 0.001), 10.0);
+        assert_eq!(adapt_c_hat(10.0, -1.5, &g, 0.001), 10.0);
+        // outside: only the part above delta counts, 1000 * (2.5 - 1.5) * 0.001 = 1
+        assert!((adapt_c_hat(10.0, -2.5, &g, 0.001) - 11.0).abs() < 1e-12);
+        // leakage: c-hat' = -sigma c-hat inside the dead zone, never below 0
+        let leaky = law(1000.0, 1.5, 2.0, 120.0);
+        assert!(
+            (adapt_c_hat(10.0, 0.5, &leaky, 0.001) - (10.0 - 2.0 * 10.0 * 0.001)).abs() < 1e-12
+        );
+        let mut c = 10.0;
+        for _ in 0..100_000 {
+            c = adapt_c_hat(c, 0.0, &leaky, 0.001);
+        }
+        assert!((0.0..1e-6).contains(&c));
+        // zero-mean noise inside the dead zone leaves c-hat where it was; the paper's law
+        // (no dead zone) integrates it
+        let paper = law(1000.0, 0.0, 0.0, 120.0);
+        let (mut robust, mut plain) = (0.0, 0.0);
+        for k in 0..5000 {
+            let noise = if k % 2 == 0 { 0.8 } else { -0.8 };
+            robust = adapt_c_hat(robust, noise, &g, 0.001);
+            plain = adapt_c_hat(plain, noise, &paper, 0.001);
+        }
+        assert_eq!(robust, 0.0);
+        assert_eq!(plain, 120.0);
     }
 
     #[test]
@@ -204,6 +259,11 @@ mod tests {
             height_m: 1.14,
         };
         let mut mem = SmcMemory { c_hat: 60.0 };
+        let gains = Gains {
+            adapt_rate: 50.0,
+            adapt_dead_zone: 0.0,
+            ..gains
+        };
         // too fast, too high, pitched nose-down
         let state = TorsoState {
             speed_mps: 1.1,
