@@ -25,7 +25,7 @@ const G_MPS2: f64 = 9.80665;
 /// The IMU filter's correction gain (1/s): the accelerometer's tilt pulls the integrated
 /// attitude with a time constant of 10 s (Mahony, Hamel and Pflimlin 2008, the proportional
 /// term of their complementary filter on SO(3)), slow next to the controller's loops.
-pub const ATTITUDE_GAIN_PER_S: f64 = 0.1;
+pub const ATTITUDE_GAIN_PER_S: f64 = 0.02;
 /// The tilt correction applies only while the specific force is within this of g (m/s^2):
 /// while the robot accelerates, the accelerometer's "down" is tilted by a/g and would pull
 /// the attitude off (at 1.5 m/s^2 the specific force is 0.11 m/s^2 above g).

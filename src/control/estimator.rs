@@ -15,7 +15,9 @@
 //!   plus the hip's velocity relative to the axle (Eq. 9's J), plus the CoM's relative to the
 //!   hip (-z_1 cos(beta) beta' and, beyond the planar paper, the yaw rate times the hip's
 //!   lateral offset). A leg whose odometry disagrees with the prediction by more
-//!   than [`SLIP_GATE_MPS`] is slipping and left out until it agrees again. Without that gate
+//!   than [`SLIP_GATE_MPS`] (the disagreement low-passed at [`SLIP_GATE_FILTER_HZ`], or by
+//!   more than [`SLIP_GATE_FAST_MPS`] on one tick) is slipping and left out until it agrees
+//!   again. Without that gate
 //!   a slipping wheel reads as speed, the speed controller brakes, which (through Eq. 22's
 //!   wheel row) spins the wheel faster: on ice that loop spun the wheels out in 20 ms.
 //! - Height: wheel radius plus the hip's height over the axle minus z_1 cos(beta) (flat ground).
@@ -58,8 +60,22 @@ pub struct Estimate {
 
 /// Time constant of the odometry correction in the speed filter (s).
 pub const ODOMETRY_BLEND_S: f64 = 0.1;
-/// Odometry further than this from the IMU's prediction is a slipping wheel (m/s).
+/// Odometry further than this from the IMU's prediction, low-passed at
+/// [`SLIP_GATE_FILTER_HZ`], is a slipping wheel (m/s).
 pub const SLIP_GATE_MPS: f64 = 0.05;
+/// The gate compares the innovation (odometry less prediction) low-passed at this cut-off
+/// (Hz). With exact sensors it only delays the gate (by 9 ms for a wheel slipping at 0.2 m/s;
+/// [`SLIP_GATE_FAST_MPS`] catches a spin-out at once). With real encoders it is what makes the
+/// gate usable: one count of a 14-bit hip encoder per 2 ms sample is a 0.19 rad/s rate step,
+/// about 0.19 m/s at the hip over the axle, and a good wheel's raw odometry was 0.06 m/s rms
+/// (0.23 m/s at worst) from the truth: the 0.05 m/s gate rejected it on two ticks in three
+/// and the speed estimate ran on the IMU alone. At 5 Hz the innovation's noise peaks at about
+/// 0.035 m/s (README, "Sensors and motors").
+pub const SLIP_GATE_FILTER_HZ: f64 = 5.0;
+/// Odometry further than this from the prediction on any one tick is slipping at once (m/s):
+/// above the raw noise of real encoders' odometry (0.23 m/s at worst), well below a wheel
+/// spinning out (metres per second within tens of ms).
+pub const SLIP_GATE_FAST_MPS: f64 = 0.4;
 
 /// The joint accelerations (differences of encoder rates) are low-passed at this cut-off (Hz)
 /// before Eq. 11 uses them. With exact rates it changes little (a 8 ms lag on signals of a
@@ -76,6 +92,9 @@ pub struct Estimator {
     accel_lp: [[f64; 2]; 2],
     /// The torso's horizontal velocity, world (m/s).
     velocity_mps: Option<DVec3>,
+    /// Each leg's innovation (odometry less the prediction, m/s), low-passed at
+    /// [`SLIP_GATE_FILTER_HZ`].
+    innovation_lp_mps: [f64; 2],
 }
 
 /// Pitch about +y of an attitude (the twist about +y), in (-pi, pi].
@@ -96,6 +115,7 @@ impl Estimator {
         self.prev = None;
         self.accel_lp = [[0.0; 2]; 2];
         self.velocity_mps = None;
+        self.innovation_lp_mps = [0.0; 2];
     }
 
     pub fn update(&mut self, model: &RobotModel, s: &Sensors, dt_s: f64) -> Estimate {
@@ -178,8 +198,12 @@ impl Estimator {
                 let (predicted, lateral) = (v.dot(forward), v.dot(left));
                 let mut sum = 0.0;
                 let mut n = 0;
-                for l in &mut legs {
-                    l.odometry_slipping = (l.odometry_speed_mps - predicted).abs() > SLIP_GATE_MPS;
+                let a = 1.0 - (-std::f64::consts::TAU * SLIP_GATE_FILTER_HZ * dt_s).exp();
+                for (l, lp) in legs.iter_mut().zip(&mut self.innovation_lp_mps) {
+                    let innovation = l.odometry_speed_mps - predicted;
+                    *lp += a * (innovation - *lp);
+                    l.odometry_slipping =
+                        lp.abs() > SLIP_GATE_MPS || innovation.abs() > SLIP_GATE_FAST_MPS;
                     if !l.odometry_slipping {
                         sum += l.odometry_speed_mps;
                         n += 1;
