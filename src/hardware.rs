@@ -23,8 +23,13 @@ use std::collections::VecDeque;
 /// Standard gravity (m/s^2): the IMU filter's reference magnitude.
 const G_MPS2: f64 = 9.80665;
 /// The IMU filter's correction gain (1/s): the accelerometer's tilt pulls the integrated
-/// attitude with a time constant of 10 s (Mahony, Hamel and Pflimlin 2008, the proportional
-/// term of their complementary filter on SO(3)), slow next to the controller's loops.
+/// attitude with a time constant of 50 s (Mahony, Hamel and Pflimlin 2008, the proportional
+/// term of their complementary filter on SO(3)), slow next to the controller's loops. The
+/// gate below cannot tell a forward acceleration from a tilt (at 0.9 m/s^2 the specific force
+/// is 0.04 m/s^2 above g, inside it, but tilted by 0.09 rad), so the pull is kept weak: at
+/// 10 s the pitch estimate was off by 6 mrad on both paper scenarios, at 50 s by 1-2 mrad. The
+/// gyro's angle random walk it holds down is then N / sqrt(2 k) = 1.2 mrad (BMI088), and its
+/// bias walk adds 1e-5 rad over a run.
 pub const ATTITUDE_GAIN_PER_S: f64 = 0.02;
 /// The tilt correction applies only while the specific force is within this of g (m/s^2):
 /// while the robot accelerates, the accelerometer's "down" is tilted by a/g and would pull

@@ -1,0 +1,135 @@
+//! A held-out family (issue 11): 20 runs with the realistic sensors and motors, each with its
+//! own noise seed, target speed, ground friction and a push from a random direction at a
+//! random time, all on the default gains. None may fall; the worst of each metric is printed
+//! (`cargo test --release --test noise_family -- --nocapture`) and quoted in the README.
+
+use glam::DVec3;
+use rand::{Rng, SeedableRng};
+use std::path::Path;
+use wlr_studio::headless::{Metrics, MetricsBuilder};
+use wlr_studio::scenario::Scenario;
+use wlr_studio::session::Session;
+
+/// One member of the family, drawn from `seed`.
+#[derive(Debug, Clone, Copy)]
+struct Member {
+    seed: u32,
+    target_mps: f64,
+    ramp_s: f64,
+    mu: f64,
+    push_at_s: f64,
+    push_n: DVec3,
+}
+
+/// The push lasts this long (s). Its force is 30-60 N, an impulse of 6-12 N s: a shove by
+/// hand. Larger pushes are where the controller's limit lies, with or without noise (README,
+/// "Sensors and motors": from about 85 N over 0.2 s the lean mode the push starts outgrows
+/// the ground's friction and the robot can fall, in the ideal mode too).
+const PUSH_S: f64 = 0.2;
+const DURATION_S: f64 = 8.0;
+
+fn member(seed: u32) -> Member {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1000 + seed as u64);
+    let heading = rng.random_range(0.0..std::f64::consts::TAU);
+    let force = rng.random_range(30.0..60.0);
+    Member {
+        seed,
+        target_mps: rng.random_range(0.5..3.0),
+        ramp_s: rng.random_range(2.0..3.5),
+        mu: rng.random_range(0.5..1.0),
+        push_at_s: rng.random_range(3.5..6.0),
+        push_n: DVec3::new(heading.cos() * force, heading.sin() * force, 0.0),
+    }
+}
+
+fn run(m: &Member) -> Metrics {
+    let sets = vec![
+        "sensors.profile=\"realistic\"".to_string(),
+        "motors.profile=\"realistic\"".to_string(),
+        format!("sensors.seed={}", m.seed),
+        format!("ground.mu={}", m.mu),
+        format!(
+            "reference.segments=[{{to_mps={},over_s={}}}]",
+            m.target_mps, m.ramp_s
+        ),
+        format!("duration_s={DURATION_S}"),
+    ];
+
+    let scenario = Scenario::load(Path::new("assets/scenarios/paper_velocity.toml"), &sets)
+        .expect("scenario loads");
+    let steps = scenario.steps();
+    let mut metrics = MetricsBuilder::new(&scenario);
+    let mut session = Session::new(scenario);
+    for _ in 0..steps {
+        let t = session.sim.time_s();
+        let pushing = t >= m.push_at_s && t < m.push_at_s + PUSH_S;
+        session
+            .sim
+            .set_push(if pushing { m.push_n } else { DVec3::ZERO });
+        match session.step() {
+            Ok(rec) => {
+                metrics.add(&rec);
+                if let Err(f) = session.sim.fall_check() {
+                    metrics.fault(&f);
+                    break;
+                }
+            }
+            Err(f) => {
+                metrics.fault(&f);
+                break;
+            }
+        }
+    }
+    metrics.finish(0.0)
+}
+
+/// Zero falls in the family; the worst metrics printed. The speed error includes the push's
+/// own effect (up to 12 N s on the robot's mass, about 0.2 m/s, before the loop answers), so
+/// it is bounded by that rather than by the paper's ramp error: 0.25 m/s. A sideways push
+/// turns the heading, which is then brought back: within 0.05 rad (measured: 0.013). No wheel
+/// slips beyond the estimator's gate (0.05 m/s; measured 0.021).
+#[test]
+fn twenty_seeds_of_noise_and_a_push_each_and_no_fall() {
+    let members: Vec<Member> = (1..=20).map(member).collect();
+    let results: Vec<Metrics> = members.iter().map(run).collect();
+    let mut falls = Vec::new();
+    for (m, r) in members.iter().zip(&results) {
+        if r.fell {
+            falls.push(format!("seed {}: {:?} ({m:?})", m.seed, r.fault));
+        }
+    }
+    let worst = |f: &dyn Fn(&Metrics) -> f64| {
+        results
+            .iter()
+            .zip(&members)
+            .map(|(r, m)| (f(r), m.seed))
+            .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
+    };
+    let speed = worst(&|r| r.speed_error_max_abs_mps);
+    let height = worst(&|r| r.height_error_min_m.abs().max(r.height_error_max_m.abs()));
+    let pitch = worst(&|r| r.pitch_error_min_rad.abs().max(r.pitch_error_max_rad.abs()));
+    let slip = worst(&|r| r.slip_speed_max_mps);
+    let heading = worst(&|r| r.heading_error_max_rad);
+    let chatter = worst(&|r| r.chatter_torque_tv_nm_per_s);
+    eprintln!("worst of 20 (value, seed):");
+    eprintln!("  speed error      {:.3} m/s (seed {})", speed.0, speed.1);
+    eprintln!(
+        "  height error     {:.2} mm (seed {})",
+        height.0 * 1e3,
+        height.1
+    );
+    eprintln!("  pitch error      {:.4} rad (seed {})", pitch.0, pitch.1);
+    eprintln!("  slip speed       {:.3} m/s (seed {})", slip.0, slip.1);
+    eprintln!(
+        "  heading error    {:.4} rad (seed {})",
+        heading.0, heading.1
+    );
+    eprintln!(
+        "  torque variation {:.0} N m/s (seed {})",
+        chatter.0, chatter.1
+    );
+    assert!(falls.is_empty(), "falls: {falls:#?}");
+    assert!(speed.0 < 0.25, "speed error {speed:?}");
+    assert!(heading.0 < 0.05, "heading error {heading:?}");
+    assert!(slip.0 < 0.05, "slip {slip:?}");
+}
