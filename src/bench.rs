@@ -14,12 +14,23 @@ pub const BENCH_SCENARIO: &str = include_str!("../assets/scenarios/paper_velocit
 
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct BenchResult {
-    /// Median over runs of physics + controller steps per second.
+    /// Steps per second with the ideal sensors and motors (the paper's setting): median, min,
+    /// max over the runs.
     pub steps_per_s: f64,
     pub steps_per_s_min: f64,
     pub steps_per_s_max: f64,
-    /// Median over runs of the controller's time per tick (ns).
+    /// Steps per second with both realistic profiles (`hardware`), the runs alternated with
+    /// the ideal ones, and its ratio to the ideal median.
+    pub steps_per_s_realistic: f64,
+    pub realistic_ratio: f64,
+    /// The controller alone per tick (ns, median), on the ideal run's sensor readings and on
+    /// the realistic run's (noisy, quantised, delayed: the estimator's filters and gates at
+    /// work).
     pub controller_tick_ns: f64,
+    pub controller_tick_ns_noisy: f64,
+    /// The sensor and motor models alone per tick (ns, median): `Hardware::measure` and
+    /// `Hardware::actuate` on the realistic run's readings.
+    pub hardware_tick_ns: f64,
     pub runs: usize,
     pub steps_per_run: u64,
 }
@@ -77,17 +88,24 @@ pub fn render(
 
 /// Runs the benchmark `runs` times.
 pub fn run(runs: usize) -> BenchResult {
-    let scenario = Scenario::from_str(
+    let ideal = Scenario::from_str(
         BENCH_SCENARIO,
         std::path::Path::new("assets/scenarios/paper_velocity.toml"),
         &[],
     )
     .expect("the shipped paper_velocity scenario is valid (tested)");
-    let steps = scenario.steps();
+    let realistic = Scenario::from_str(
+        BENCH_SCENARIO,
+        std::path::Path::new("assets/scenarios/paper_velocity.toml"),
+        &[
+            "sensors.profile=\"realistic\"".into(),
+            "motors.profile=\"realistic\"".into(),
+        ],
+    )
+    .expect("the realistic profiles are valid (tested)");
+    let steps = ideal.steps();
     let runs = runs.max(1);
-    let mut rates = Vec::with_capacity(runs);
-    let mut sensors_log: Vec<Sensors> = Vec::new();
-    for run in 0..runs {
+    let rate = |scenario: &Scenario| {
         let mut session = Session::new(scenario.clone());
         let start = Instant::now();
         let mut done = 0u64;
@@ -97,49 +115,90 @@ pub fn run(runs: usize) -> BenchResult {
             }
             done += 1;
         }
-        // the steps actually done: a run that stopped early did fewer than planned
-        rates.push(done as f64 / start.elapsed().as_secs_f64());
-        if run == 0 {
-            // sensor readings for the controller-only timing, taken outside the timed loop
-            let mut s = Session::new(scenario.clone());
-            for _ in 0..steps {
-                sensors_log.push(s.sim.sensors());
-                if s.step_fast().is_err() {
-                    break;
-                }
+        done as f64 / start.elapsed().as_secs_f64()
+    };
+    // alternated, so a change of the machine's load falls on both alike
+    let (mut rates, mut rates_realistic) = (Vec::with_capacity(runs), Vec::with_capacity(runs));
+    for _ in 0..runs {
+        rates.push(rate(&ideal));
+        rates_realistic.push(rate(&realistic));
+    }
+    // the readings each controller sees: exact, and through the realistic sensor models
+    let log = |scenario: &Scenario| {
+        let mut s = Session::new(scenario.clone());
+        let mut exact: Vec<Sensors> = Vec::with_capacity(steps as usize);
+        let mut measured: Vec<Sensors> = Vec::with_capacity(steps as usize);
+        let mut torques = Vec::with_capacity(steps as usize);
+        for _ in 0..steps {
+            let e = s.sim.sensors();
+            let m = s.hardware.measure(&e);
+            let t = s.controller.tick(s.sim.time_s(), s.sim.params().dt_s, &m);
+            exact.push(e);
+            measured.push(m);
+            torques.push(t.torques_nm);
+            let rates = std::array::from_fn(|k| e.encoders[k].rate_radps);
+            let applied = s.hardware.actuate(t.torques_nm, rates);
+            s.sim.set_torques(applied);
+            if s.sim.step().is_err() {
+                break;
             }
         }
-    }
-    let model = RobotModel::from_description(&scenario.description);
-    let dt = scenario.settings.sim.dt_s;
-    let mut tick_ns = Vec::with_capacity(runs);
+        (exact, measured, torques)
+    };
+    let (ideal_log, _, _) = log(&ideal);
+    let (exact_log, noisy_log, torque_log) = log(&realistic);
+    let model = RobotModel::from_description(&ideal.description);
+    let dt = ideal.settings.sim.dt_s;
     let mut sink = 0.0;
-    for _ in 0..runs {
+    let mut time_controller = |scenario: &Scenario, readings: &[Sensors]| {
         let mut controller = Controller::new(model, scenario.settings.controller.clone());
         let start = Instant::now();
-        for (k, s) in sensors_log.iter().enumerate() {
+        for (k, s) in readings.iter().enumerate() {
             let t = controller.tick(k as f64 * dt, dt, s);
             sink += t.torques_nm
                 [crate::sensors::joint_index(crate::sensors::LEFT, crate::sensors::KNEE)];
         }
-        tick_ns.push(start.elapsed().as_nanos() as f64 / sensors_log.len().max(1) as f64);
+        start.elapsed().as_nanos() as f64 / readings.len().max(1) as f64
+    };
+    let (mut tick_ns, mut tick_ns_noisy) = (Vec::with_capacity(runs), Vec::with_capacity(runs));
+    for _ in 0..runs {
+        tick_ns.push(time_controller(&ideal, &ideal_log));
+        tick_ns_noisy.push(time_controller(&realistic, &noisy_log));
+    }
+    let mut hardware_ns = Vec::with_capacity(runs);
+    for _ in 0..runs {
+        let s = &realistic.settings;
+        let mut hw =
+            crate::hardware::Hardware::new(&realistic.description, s.sensors, s.motors, dt);
+        let start = Instant::now();
+        for (e, t) in exact_log.iter().zip(&torque_log) {
+            let m = hw.measure(e);
+            let rates = std::array::from_fn(|k| e.encoders[k].rate_radps);
+            let applied = hw.actuate(*t, rates);
+            sink += m.imu.gyro_radps.y + applied[0];
+        }
+        hardware_ns.push(start.elapsed().as_nanos() as f64 / exact_log.len().max(1) as f64);
     }
     std::hint::black_box(sink);
     let (min, max) = rates
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
+    let steps_per_s = median(&mut rates);
+    let steps_per_s_realistic = median(&mut rates_realistic);
     BenchResult {
-        steps_per_s: median(&mut rates),
+        steps_per_s,
         steps_per_s_min: min,
         steps_per_s_max: max,
+        steps_per_s_realistic,
+        realistic_ratio: steps_per_s_realistic / steps_per_s,
         controller_tick_ns: median(&mut tick_ns),
+        controller_tick_ns_noisy: median(&mut tick_ns_noisy),
+        hardware_tick_ns: median(&mut hardware_ns),
         runs,
         steps_per_run: steps,
     }
 }
 
-/// The sweep's throughput: batches of runs through the workbench's pool on one thread and on
-/// `threads`, alternated so both see the same machine, as medians.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct ThroughputResult {
     pub threads: usize,

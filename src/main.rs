@@ -560,6 +560,10 @@ fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
         let mut v = serde_json::json!({
             "steps_per_s": r.steps_per_s,
             "controller_tick_ns": r.controller_tick_ns,
+            "controller_tick_ns_noisy": r.controller_tick_ns_noisy,
+            "hardware_tick_ns": r.hardware_tick_ns,
+            "steps_per_s_realistic": r.steps_per_s_realistic,
+            "realistic_ratio": r.realistic_ratio,
             "steps_per_s_min": r.steps_per_s_min,
             "steps_per_s_max": r.steps_per_s_max,
             "runs": r.runs,
@@ -576,8 +580,14 @@ fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
             r.steps_per_s, r.runs, r.steps_per_run, r.steps_per_s_min, r.steps_per_s_max
         );
         println!(
-            "controller alone: {:.0} ns per tick (median)",
-            r.controller_tick_ns
+            "with realistic sensors and motors: {:.0} steps/s (median, runs alternated with the \
+             ideal ones): {:.2}x the ideal",
+            r.steps_per_s_realistic, r.realistic_ratio
+        );
+        println!(
+            "controller alone: {:.0} ns per tick on exact readings, {:.0} ns on noisy ones \
+             (medians); the sensor and motor models {:.0} ns per tick",
+            r.controller_tick_ns, r.controller_tick_ns_noisy, r.hardware_tick_ns
         );
         if let Some((ms, a)) = &rendered {
             println!(

@@ -420,6 +420,15 @@ fn bench_prints_json_with_both_numbers() {
         serde_json::from_str(String::from_utf8_lossy(&o.stdout).trim()).unwrap();
     assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
     assert!(v["controller_tick_ns"].as_f64().unwrap() > 0.0);
+    // the realistic profiles measured beside the ideal: a rate, its ratio, the noisy tick
+    let (ideal, realistic) = (
+        v["steps_per_s"].as_f64().unwrap(),
+        v["steps_per_s_realistic"].as_f64().unwrap(),
+    );
+    assert!(realistic > 0.0);
+    assert!((v["realistic_ratio"].as_f64().unwrap() - realistic / ideal).abs() < 1e-9);
+    assert!(v["controller_tick_ns_noisy"].as_f64().unwrap() > 0.0);
+    assert!(v["hardware_tick_ns"].as_f64().unwrap() > 0.0);
 }
 
 #[test]
