@@ -97,8 +97,11 @@ pub fn colour(v: f64, lo: f64, hi: f64) -> RGBColor {
 /// Whether values from `lo` to `hi` are coloured in log scale: when they are positive and
 /// span more than a factor of 30, where a linear scale would show one colour and an outlier.
 fn log_colours(lo: f64, hi: f64) -> bool {
-    lo > 0.0 && hi / lo > 30.0
+    lo > 0.0 && hi / lo > LOG_SPAN
 }
+
+/// The span of positive values (hi / lo) beyond which a scale turns logarithmic.
+pub const LOG_SPAN: f64 = 30.0;
 
 /// A tick label: up to 3 significant digits, no trailing zeros, scientific beyond 1e5 or
 /// below 1e-3.
@@ -418,6 +421,158 @@ pub fn line(
             body!(chart.build_cartesian_2d((x0..x1).log_scale(), lo..hi))
         } else {
             body!(chart.build_cartesian_2d(x0..x1, lo..hi))
+        }
+        Ok(())
+    })?;
+    canvas.png()
+}
+
+/// Two metrics against one parameter, on a left and a right axis (a trade-off: what one
+/// gains as the other is lost), with a legend. The right axis is logarithmic when its values
+/// are positive and span more than a factor of 10; the left metric's falls are red crosses on
+/// its axis.
+pub fn two_lines(
+    title: &str,
+    x: &Axis,
+    left: (&str, &[(f64, Option<f64>, bool)]),
+    right: (&str, &[(f64, Option<f64>, bool)]),
+    size: (u32, u32),
+) -> Result<Vec<u8>, PlotError> {
+    let sorted = |p: &[(f64, Option<f64>, bool)]| {
+        let mut v = p.to_vec();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        v
+    };
+    let (a, b) = (sorted(left.1), sorted(right.1));
+    let xs: Vec<f64> = a.iter().chain(&b).map(|p| p.0).collect();
+    let x0 = xs.iter().copied().fold(f64::INFINITY, f64::min);
+    let x1 = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (x0, x1) = if x1 > x0 {
+        (x0, x1)
+    } else {
+        (x0 * 0.9 - 0.5, x1 * 1.1 + 0.5)
+    };
+    let span = |p: &[(f64, Option<f64>, bool)]| {
+        let v: Vec<f64> = p.iter().filter_map(|p| p.1).collect();
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if v.is_empty() {
+            (0.0, 1.0)
+        } else if hi > lo {
+            (lo, hi)
+        } else {
+            (lo - 0.5 * lo.abs().max(1e-9), hi + 0.5 * hi.abs().max(1e-9))
+        }
+    };
+    let pad = |(lo, hi): (f64, f64)| (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo));
+    let (la, ha) = pad(span(&a));
+    let (lb, hb) = span(&b);
+    // a lower threshold than the colour bar's: a trade-off's tail is what the plot is for
+    let right_log = lb > 0.0 && hb / lb > 10.0;
+    let (lb, hb) = if right_log {
+        (lb / 1.15, hb * 1.15)
+    } else {
+        pad((lb, hb))
+    };
+    let line_of = |p: &[(f64, Option<f64>, bool)]| -> Vec<(f64, f64)> {
+        p.iter().filter_map(|p| p.1.map(|v| (p.0, v))).collect()
+    };
+    let (line_a, line_b) = (line_of(&a), line_of(&b));
+    let fell: Vec<f64> = a.iter().filter(|p| p.2).map(|p| p.0).collect();
+    let colour_b = RGBColor(200, 60, 30);
+    let mut canvas = Canvas::new(size.0, size.1);
+    canvas.draw(|root| {
+        root.fill(&WHITE).map_err(err)?;
+        let mut chart = ChartBuilder::on(root);
+        chart
+            .caption(title, (FONT, 20))
+            .margin(12)
+            .x_label_area_size(46)
+            .y_label_area_size(80)
+            .right_y_label_area_size(80);
+        macro_rules! body {
+            ($xr:expr, $xr2:expr, $yr2:expr, $fy2:expr) => {{
+                let mut chart = chart
+                    .build_cartesian_2d($xr, la..ha)
+                    .map_err(err)?
+                    .set_secondary_coord($xr2, $yr2);
+                let fx = |v: &f64| if x.log { log_tick(*v) } else { tick(*v) };
+                chart
+                    .configure_mesh()
+                    .x_desc(x.label.as_str())
+                    .y_desc(left.0)
+                    .x_label_formatter(&fx)
+                    .y_label_formatter(&|v: &f64| tick(*v))
+                    .label_style((FONT, 14))
+                    .axis_desc_style((FONT, 16))
+                    .draw()
+                    .map_err(err)?;
+                chart
+                    .configure_secondary_axes()
+                    .y_desc(right.0)
+                    .y_label_formatter(&$fy2)
+                    .label_style((FONT, 14))
+                    .axis_desc_style((FONT, 16))
+                    .draw()
+                    .map_err(err)?;
+                chart
+                    .draw_series(LineSeries::new(line_a.clone(), BLUE.stroke_width(2)))
+                    .map_err(err)?
+                    .label(format!("{} (left)", left.0))
+                    .legend(|(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2))
+                    });
+                chart
+                    .draw_series(line_a.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
+                    .map_err(err)?;
+                chart
+                    .draw_secondary_series(LineSeries::new(
+                        line_b.clone(),
+                        colour_b.stroke_width(2),
+                    ))
+                    .map_err(err)?
+                    .label(format!("{} (right)", right.0))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour_b.stroke_width(2))
+                    });
+                chart
+                    .draw_secondary_series(
+                        line_b
+                            .iter()
+                            .map(|&p| TriangleMarker::new(p, 4, colour_b.filled())),
+                    )
+                    .map_err(err)?;
+                chart
+                    .draw_series(
+                        fell.iter()
+                            .map(|&x| Cross::new((x, la), 6, RED.stroke_width(2))),
+                    )
+                    .map_err(err)?;
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::UpperMiddle)
+                    .label_font((FONT, 14))
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .draw()
+                    .map_err(err)?;
+            }};
+        }
+        match (x.log, right_log) {
+            (true, true) => body!(
+                (x0..x1).log_scale(),
+                (x0..x1).log_scale(),
+                (lb..hb).log_scale(),
+                |v: &f64| log_tick(*v)
+            ),
+            (true, false) => body!(
+                (x0..x1).log_scale(),
+                (x0..x1).log_scale(),
+                lb..hb,
+                |v: &f64| tick(*v)
+            ),
+            (false, true) => body!(x0..x1, x0..x1, (lb..hb).log_scale(), |v: &f64| log_tick(*v)),
+            (false, false) => body!(x0..x1, x0..x1, lb..hb, |v: &f64| tick(*v)),
         }
         Ok(())
     })?;

@@ -202,6 +202,35 @@ fn falls_are_marked_and_one_parameter_gets_a_plot() {
     assert_eq!(rows[0][fell], "true");
     assert_eq!(rows[1][fell], "false");
     assert!(dir.join("plot_speed_error_max_abs_mps.png").exists());
+    // one metric: no trade-off plot
+    assert!(!dir.join("plot_trade_off.png").exists());
+}
+
+/// One parameter and two metrics: the two share a trade-off plot, one line on each axis.
+#[test]
+fn one_parameter_and_two_metrics_get_a_trade_off_plot() {
+    let dir = tmp("trade_off");
+    ok(&sweep(
+        &dir,
+        &[
+            "--param",
+            "gains.boundary_layer=4..40:3",
+            "--log",
+            "gains.boundary_layer",
+            "--set",
+            "duration_s=2.0",
+            "--maps",
+            "speed_error_max_abs_mps,chatter_torque_tv_nm_per_s",
+        ],
+    ));
+    let img = image::load_from_memory(&read(&dir.join("plot_trade_off.png")))
+        .unwrap()
+        .to_rgb8();
+    assert_eq!(img.dimensions(), (900, 600));
+    // the left line's blue and the right line's red are both drawn
+    let count = |c: [u8; 3]| img.pixels().filter(|p| p.0 == c).count();
+    assert!(count([0, 0, 255]) > 200, "left line");
+    assert!(count([200, 60, 30]) > 200, "right line");
 }
 
 /// Exit status 2, the message, and no sweep.csv.

@@ -498,6 +498,7 @@ impl Sweep {
             }
         };
         let mut out = Vec::new();
+        let mut lines = Vec::new();
         for metric in &self.maps {
             let values: Vec<(usize, Option<f64>, bool)> = self
                 .rows
@@ -539,9 +540,19 @@ impl Sweep {
                     .collect();
                 let png = plot::line(&title, &axis(&plan.ranges[0]), metric, &pts, (900, 600))
                     .map_err(|e| SweepError::Plan(e.to_string()))?;
+                lines.push((metric.clone(), pts));
                 (format!("plot_{metric}.png"), png)
             };
             let path = self.dir.join(name);
+            write_atomic(&path, &png)?;
+            out.push(path);
+        }
+        // one parameter: the first two metrics on one plot, the trade-off between them
+        if let [(a, pa), (b, pb), ..] = lines.as_slice() {
+            let title = format!("{a} and {b} over {} runs", pa.len());
+            let png = plot::two_lines(&title, &axis(&plan.ranges[0]), (a, pa), (b, pb), (900, 600))
+                .map_err(|e| SweepError::Plan(e.to_string()))?;
+            let path = self.dir.join("plot_trade_off.png");
             write_atomic(&path, &png)?;
             out.push(path);
         }
