@@ -195,6 +195,30 @@ fn every_registry_parameter_has_a_widget_that_reaches_the_simulation() {
     }
 }
 
+/// The toolbar's "realistic hardware" switches both profiles live, and N switches them back;
+/// the simulation's sensor and motor models follow (their values are the profiles').
+#[test]
+fn the_toolbar_switches_realistic_hardware_live() {
+    use wlr_studio::registry::ids::{MOTORS_PROFILE, SENSORS_PROFILE};
+    use wlr_studio::world::{MotorParams, SensorParams};
+    let mut h = harness();
+    h.run_steps(5);
+    let t0 = h.state().snapshot().t_s;
+    h.get_by_role_and_label(Role::CheckBox, wlr_studio::ui::REALISTIC_TOGGLE)
+        .click();
+    h.run_steps(3);
+    let s = h.state().running_settings();
+    assert_eq!((s.get(SENSORS_PROFILE), s.get(MOTORS_PROFILE)), (1.0, 1.0));
+    assert_eq!(s.sensors, SensorParams::REALISTIC);
+    assert_eq!(s.motors, MotorParams::REALISTIC);
+    assert!(h.state().snapshot().t_s > t0, "live: no reset");
+    h.key_press(egui::Key::N);
+    h.run_steps(3);
+    let s = h.state().running_settings();
+    assert_eq!((s.get(SENSORS_PROFILE), s.get(MOTORS_PROFILE)), (0.0, 0.0));
+    assert_eq!(s.sensors, SensorParams::IDEAL);
+}
+
 /// "Go to target" changes the plan, and a gain changed afterwards keeps it (the UI sends
 /// the change, not a stale copy of the whole configuration).
 #[test]

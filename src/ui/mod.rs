@@ -6,9 +6,9 @@
 
 use crate::control::trajectory::Segment;
 use crate::live::{Command, Feed, RunState, Snapshot, HISTORY_S};
-use crate::registry::{self, Apply, Group, Kind, Param, ParamId, Settings, PARAMS};
+use crate::registry::{self, ids, Apply, Group, Kind, Param, ParamId, Settings, PARAMS};
 use crate::signals::{Sample, Sig};
-use crate::world::FrictionPatch;
+use crate::world::{FrictionPatch, Profile};
 use egui::{Color32, RichText, Ui};
 use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, VLine};
 use std::collections::VecDeque;
@@ -528,6 +528,32 @@ pub fn toolbar(
             out.push(Command::Steer(steer));
         }
         ui.separator();
+        // beyond the paper: both hardware profiles at once, live (`hardware`)
+        let (sensors, motors) = (ids::SENSORS_PROFILE, ids::MOTORS_PROFILE);
+        let realistic = Profile::Realistic as usize as f64;
+        let mut on = st.draft.get(sensors) == realistic && st.draft.get(motors) == realistic;
+        let clicked = ui
+            .checkbox(&mut on, REALISTIC_TOGGLE)
+            .on_hover_text(
+                "N: the realistic sensors (IMU noise and bias, encoder counts, sample rates, \
+                 delay) and motors (torque-speed limits, bandwidth, friction), applied live; \
+                 off: ideal, the paper's. Each value is in \"Sensors and motors\".",
+            )
+            .changed();
+        let pressed = key(ui, egui::Key::N);
+        if pressed {
+            on = !on;
+        }
+        if clicked || pressed {
+            let v = if on {
+                realistic
+            } else {
+                Profile::Ideal as usize as f64
+            };
+            out.extend(st.set(sensors, v));
+            out.extend(st.set(motors, v));
+        }
+        ui.separator();
         if ui
             .checkbox(&mut st.rerun_on, "Rerun")
             .on_hover_text(
@@ -554,6 +580,9 @@ pub fn toolbar(
     out
 }
 
+/// The toolbar's checkbox for both hardware profiles.
+pub const REALISTIC_TOGGLE: &str = "realistic hardware";
+
 /// The yaw rate the arrow keys steer at (rad/s).
 pub const STEER_RATE_RADPS: f64 = 0.5;
 
@@ -564,6 +593,7 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("R", "reset to the scenario's start, keeping the settings"),
     ("+ / -", "faster / slower (x0.1 .. x4)"),
     ("P", "push the torso (Disturbances)"),
+    ("N", "realistic / ideal sensors and motors"),
     (
         "Left / Right (held)",
         "steer: turn left / right at 0.5 rad/s",
