@@ -352,15 +352,19 @@ fn colour_bar(
     Ok(())
 }
 
+/// A run's point on a line plot: the parameter's value, the metric's (None: no value, e.g. a
+/// fall) and whether the robot fell.
+pub type Point = (f64, Option<f64>, bool);
+
 /// A metric against one parameter: a line through the runs, falls as red crosses.
 pub fn line(
     title: &str,
     x: &Axis,
     metric_label: &str,
-    points: &[(f64, Option<f64>, bool)],
+    points: &[Point],
     size: (u32, u32),
 ) -> Result<Vec<u8>, PlotError> {
-    let mut pts: Vec<(f64, Option<f64>, bool)> = points.to_vec();
+    let mut pts: Vec<Point> = points.to_vec();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     let xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
     let vals: Vec<f64> = pts.iter().filter_map(|p| p.1).collect();
@@ -434,11 +438,11 @@ pub fn line(
 pub fn two_lines(
     title: &str,
     x: &Axis,
-    left: (&str, &[(f64, Option<f64>, bool)]),
-    right: (&str, &[(f64, Option<f64>, bool)]),
+    left: (&str, &[Point]),
+    right: (&str, &[Point]),
     size: (u32, u32),
 ) -> Result<Vec<u8>, PlotError> {
-    let sorted = |p: &[(f64, Option<f64>, bool)]| {
+    let sorted = |p: &[Point]| {
         let mut v = p.to_vec();
         v.sort_by(|a, b| a.0.total_cmp(&b.0));
         v
@@ -452,7 +456,7 @@ pub fn two_lines(
     } else {
         (x0 * 0.9 - 0.5, x1 * 1.1 + 0.5)
     };
-    let span = |p: &[(f64, Option<f64>, bool)]| {
+    let span = |p: &[Point]| {
         let v: Vec<f64> = p.iter().filter_map(|p| p.1).collect();
         let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -474,7 +478,7 @@ pub fn two_lines(
     } else {
         pad((lb, hb))
     };
-    let line_of = |p: &[(f64, Option<f64>, bool)]| -> Vec<(f64, f64)> {
+    let line_of = |p: &[Point]| -> Vec<(f64, f64)> {
         p.iter().filter_map(|p| p.1.map(|v| (p.0, v))).collect()
     };
     let (line_a, line_b) = (line_of(&a), line_of(&b));
