@@ -485,6 +485,12 @@ pub static PARAMS: &[Param] = &[
         eq "Eq. 26", preset false,
         tip "the cone's margin: the predictor fires at |F| > (mu - eps) N",
         controller.slip.eps),
+    param!("slip.filter_hz", Real, Slip, Live,
+        label "predictor filter", symbol "", unit "Hz",
+        range Range::closed(0.0, 500.0), bound None, slider (0.0, 100.0), log false,
+        default value(crate::control::slip::DEFAULT_FILTER_HZ), eq "Eq. 23-26, beyond the paper", preset true,
+        tip "the contact forces the predictor compares with the cone are low-passed at this cut-off, so sensor noise does not fire it; 0 is the paper's (unfiltered)",
+        controller.slip.filter_hz),
     param!("slip.t_para_s", Real, Slip, Live,
         label "T_para", symbol "T_para", unit "s",
         range Range::open_min(0.0, 60.0), bound None, slider (0.1, 5.0), log false,
@@ -679,7 +685,7 @@ pub static PARAMS: &[Param] = &[
 ];
 
 /// The number of entries in [`PARAMS`].
-pub const PARAM_COUNT: usize = 51;
+pub const PARAM_COUNT: usize = 52;
 
 /// The tables whose every key is a registry id.
 const OWNED_TABLES: &[&str] = &["gains", "slip", "sim", "sensors", "motors"];

@@ -61,7 +61,8 @@ pub struct TickTrace {
     pub height_replanned: bool,
     pub estimate: Estimate,
     pub torso: TorsoOutput,
-    /// Eq. 11's estimate per wheel, from the commanded wrench.
+    /// Eq. 11's estimate per wheel, from the commanded wrench, low-passed at
+    /// `slip.filter_hz`: what the predictor compares with the cone.
     pub contact_est: [ContactForce; 2],
     /// The predictor's flag (Eq. 26 broken at either wheel).
     pub slip_flag: bool,
@@ -101,6 +102,8 @@ pub struct Controller {
     heading: HeadingMemory,
     /// The yaw-rate reference steered by hand (rad/s), added to the plan's.
     steer_radps: f64,
+    /// The predictor's low-pass on the contact forces (beyond the paper).
+    contact_filter: slip::ContactFilter,
 }
 
 impl Controller {
@@ -118,6 +121,7 @@ impl Controller {
             flag: false,
             heading: HeadingMemory::default(),
             steer_radps: 0.0,
+            contact_filter: slip::ContactFilter::default(),
         }
     }
 
@@ -234,6 +238,10 @@ impl Controller {
         }
         let heading_nm = heading::joint_torques(&self.model, &heading_out, &est.legs); // heading
         torques = std::array::from_fn(|k| torques[k] + heading_nm[k]); // heading
+                                                                       // beyond the paper: the predictor reads the estimate low-passed (`slip::DEFAULT_FILTER_HZ`)
+        let contact_est = self
+            .contact_filter
+            .update(contact_est, cfg.slip.filter_hz, dt_s);
         self.flag = slip::predict_slip(&contact_est, cfg.slip.mu, cfg.slip.eps);
         TickTrace {
             reference,

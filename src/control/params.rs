@@ -218,6 +218,9 @@ pub struct SlipParams {
     pub mu: f64,
     /// eps of Eq. 26: the margin, in [0, mu).
     pub eps: f64,
+    /// Beyond the paper: the cut-off (Hz) of the low-pass on the contact forces the predictor
+    /// reads (`slip::ContactFilter`); 0 reads them unfiltered, as the paper does.
+    pub filter_hz: f64,
     /// T_para of Eq. 28-29 (s): duration of the deceleration phase.
     pub t_para_s: f64,
     /// Beyond the paper: time to blend the reference's acceleration into x_bmax'' (s);
@@ -253,6 +256,7 @@ impl SlipParams {
             enabled: true,
             mu,
             eps: DEFAULT_EPS_FRACTION_OF_MU * mu,
+            filter_hz: super::slip::DEFAULT_FILTER_HZ,
             t_para_s: DEFAULT_T_PARA_S,
             blend_s: super::trajectory::DEFAULT_BLEND_S,
             traction: true,
