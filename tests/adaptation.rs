@@ -138,7 +138,7 @@ fn sensor_noise_does_not_pump_c_hat_up() {
 }
 
 /// Leakage: with sigma = 1/s, c-hat rises on the ice run's ramp and decays once the speed is
-/// held (measured: 75 N at most, 0.1 N at the end), so it follows the need down as well as up.
+/// held (measured: 86 N at most, 0.1 N at the end), so it follows the need down as well as up.
 #[test]
 fn with_leakage_c_hat_falls_when_the_need_is_gone() {
     let (m, trace) = run(
