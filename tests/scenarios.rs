@@ -201,6 +201,20 @@ fn same_scenario_gives_byte_identical_trace() {
     let (_, a) = run(ICE, &["duration_s=2.0"]);
     let (_, b) = run(ICE, &["duration_s=2.0"]);
     assert!(headless::trace_csv(&a) == headless::trace_csv(&b));
+    // with noise: the same seed gives the same bytes, another seed another run
+    let noisy = |seed: u32| {
+        let sets = [
+            "duration_s=2.0".to_string(),
+            "sensors.profile=\"realistic\"".to_string(),
+            "motors.profile=\"realistic\"".to_string(),
+            format!("sensors.seed={seed}"),
+        ];
+        let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+        headless::trace_csv(&run(ICE, &sets).1)
+    };
+    let (x, y, z) = (noisy(7), noisy(7), noisy(8));
+    assert!(x == y, "same seed, same run");
+    assert!(x != z, "another seed, another run");
 }
 
 /// A minute of standing after the paper's manoeuvre: the two legs' posture difference (a
@@ -239,4 +253,39 @@ fn error_extremes_start_from_the_first_sample() {
         (m.pitch_error_min_rad, m.pitch_error_max_rad),
         (lo(&ep), hi(&ep))
     );
+}
+
+/// Both paper scenarios with the realistic sensors and motors (`hardware`) and the default
+/// gains: no fall, the speed error within 1.5 times the ideal mode's, no wheel slip on ice
+/// (under the estimator's gate), and B's reference still reaching 3 m/s no later than with
+/// exact sensors (the predictor's filter, `slip.filter_hz`, keeps noise from firing it).
+#[test]
+fn both_paper_scenarios_hold_with_realistic_sensors_and_motors() {
+    let realistic = [
+        "sensors.profile=\"realistic\"",
+        "motors.profile=\"realistic\"",
+    ];
+    for file in ["assets/scenarios/paper_velocity.toml", ICE] {
+        let (ideal, _) = run(file, &[]);
+        let (real, _) = run(file, &realistic);
+        assert!(!real.fell, "{file}: {:?}", real.fault);
+        assert!(
+            real.speed_error_max_abs_mps <= 1.5 * ideal.speed_error_max_abs_mps,
+            "{file}: speed error {} against {} ideal",
+            real.speed_error_max_abs_mps,
+            ideal.speed_error_max_abs_mps
+        );
+        if file == ICE {
+            assert!(
+                real.slip_speed_max_mps <= SLIP_GATE_MPS,
+                "slip {}",
+                real.slip_speed_max_mps
+            );
+            let (t, t0) = (real.target_reached_s, ideal.target_reached_s.unwrap());
+            assert!(
+                t.is_some_and(|t| t <= t0 + 1e-9),
+                "target at {t:?}, ideal {t0}"
+            );
+        }
+    }
 }
