@@ -300,13 +300,7 @@ impl Hardware {
             let w = rates_radps[k];
             let mut tau = commanded_nm[k];
             if let (true, Some(l)) = (m.limits, self.limits[k]) {
-                // driving (torque along the motion) the torque falls with speed; braking not
-                let peak = if tau * w > 0.0 {
-                    l.effort_nm * (1.0 - w.abs() / l.velocity_radps).max(0.0)
-                } else {
-                    l.effort_nm
-                };
-                tau = tau.clamp(-peak, peak);
+                tau = l.clamp(tau, w);
             }
             self.torque_nm[k] += alpha * (tau - self.torque_nm[k]);
             self.torque_nm[k]

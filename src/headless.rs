@@ -43,7 +43,8 @@ pub struct Metrics {
     pub friction_ratio_est_max: f64,
     /// Largest |wheel centre speed - omega r| while in contact (m/s).
     pub slip_speed_max_mps: f64,
-    /// RMS of estimated minus engine-measured normal force, both wheels, in contact (N).
+    /// RMS of Eq. 11's estimated (unfiltered) minus engine-measured normal force, both
+    /// wheels, in contact (N).
     pub contact_force_est_error_rms_n: f64,
     pub replan_times_s: Vec<f64>,
     pub decel_start_times_s: Vec<f64>,
@@ -62,6 +63,9 @@ pub struct Metrics {
     /// ((N m)^2, the two wheels averaged): each commanded wheel torque through a second-order
     /// Butterworth high-pass filter, squared and averaged over the run.
     pub chatter_wheel_hf_power: f64,
+    /// The fraction of ticks in which a commanded torque met its motor's limit
+    /// (`gains.torque_limits`).
+    pub torque_limited_frac: f64,
     /// The fraction of ticks in which the sliding variable is outside the boundary layer,
     /// |s| > Delta (Eq. 18: where sat(s) switches as sign(s) rather than s / Delta).
     pub s_outside_boundary_frac: f64,
@@ -110,6 +114,7 @@ struct Chatter {
     wheel_hp: [HighPass; 2],
     hf_sq_sum: f64,
     s_outside: u64,
+    torque_limited: u64,
 }
 
 /// A second-order Butterworth high-pass filter, by the bilinear transform with the cut-off
@@ -184,6 +189,7 @@ impl MetricsBuilder {
                 chatter_torque_tv_nm_per_s: 0.0,
                 chatter_wheel_hf_power: 0.0,
                 s_outside_boundary_frac: 0.0,
+                torque_limited_frac: 0.0,
                 peak_power_w: PeakPower::default(),
                 steps: 0,
                 wall_s: 0.0,
@@ -237,7 +243,7 @@ impl MetricsBuilder {
             if let Some(ratio) = truth.friction_ratio() {
                 m.friction_ratio_max = m.friction_ratio_max.max(ratio);
                 m.slip_speed_max_mps = m.slip_speed_max_mps.max(slip_speed[w].read(r).abs());
-                self.n_err_sq += (c.contact_est[w].normal_n - truth.normal_n).powi(2);
+                self.n_err_sq += (c.contact_raw[w].normal_n - truth.normal_n).powi(2);
                 self.n_err_count += 1;
             }
             if let Some(ratio) = c.contact_est[w].friction_ratio() {
@@ -279,6 +285,7 @@ impl MetricsBuilder {
         if Sig::S.read(r).abs() > c.boundary_layer_mps2 {
             ch.s_outside += 1;
         }
+        ch.torque_limited += u64::from(c.torque_limited);
         let peak = |sigs: [Sig; 2]| sigs.iter().map(|s| s.read(r).abs()).fold(0.0, f64::max);
         let pp = &mut m.peak_power_w;
         pp.hip_w = pp.hip_w.max(peak([Sig::PowHipL, Sig::PowHipR]));
@@ -349,6 +356,7 @@ impl MetricsBuilder {
             m.chatter_torque_tv_nm_per_s = ch.tv_nm / sim_s;
             m.chatter_wheel_hf_power = ch.hf_sq_sum / m.steps as f64;
             m.s_outside_boundary_frac = ch.s_outside as f64 / m.steps as f64;
+            m.torque_limited_frac = ch.torque_limited as f64 / m.steps as f64;
         }
         m.wall_s = wall_s;
         m.steps_per_s = if wall_s > 0.0 {

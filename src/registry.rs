@@ -463,6 +463,12 @@ pub static PARAMS: &[Param] = &[
         default value(G.k_g), eq "Eq. 22", preset true,
         tip "weight of G-hat's gravity part in the leg torques",
         controller.gains.k_g),
+    param!("gains.torque_limits", Switch, Solver, Live,
+        label "respect the motors' limits", symbol "", unit "",
+        range ON_OFF, bound None, slider (0.0, 1.0), log false,
+        default flag(G.torque_limits), eq "beyond the paper", preset true,
+        tip "commanded torques are clamped to each motor's torque-speed curve (the URDF's <limit effort velocity>); off commands whatever Eq. 22 gives",
+        controller.gains.torque_limits),
     // slippage predictor and trajectory generator
     param!("slip.enabled", Switch, Slip, Live,
         label "predictor replans", symbol "", unit "",
@@ -685,7 +691,7 @@ pub static PARAMS: &[Param] = &[
 ];
 
 /// The number of entries in [`PARAMS`].
-pub const PARAM_COUNT: usize = 52;
+pub const PARAM_COUNT: usize = 53;
 
 /// The tables whose every key is a registry id.
 const OWNED_TABLES: &[&str] = &["gains", "slip", "sim", "sensors", "motors"];

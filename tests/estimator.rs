@@ -103,11 +103,15 @@ fn speed_estimate_ignores_spinning_wheels() {
     // about its yaw) topples the robot at 5.05 s with the heading loop, whose moment is off
     // while the wheels slip; the planar controller survived it to 7 s by chance (a changed
     // gain, ki_yaw = 0, survives too). The estimator is tested while the wheels spin.
+    // The paper's controller entirely: no torque limits either. With them the spinning wheel
+    // is held below the motor's 60 rad/s when driving, and this uncontrolled run falls at
+    // 1.9 s instead.
     let t = run(
         "assets/scenarios/paper_ice.toml",
         &[
             "slip.enabled=false",
             "slip.traction=false",
+            "gains.torque_limits=false",
             "duration_s=4.5",
         ],
     );

@@ -289,3 +289,43 @@ fn both_paper_scenarios_hold_with_realistic_sensors_and_motors() {
         }
     }
 }
+
+/// The controller knows its motors' limits (`gains.torque_limits`, on by default): on ice with
+/// the paper's predictor and traction control off, the wheels spin out, and the commanded
+/// wheel torques stay on the motor's torque-speed curve (300 N m falling to 0 at the URDF's
+/// 60 rad/s when driving); the clamp acts, and the share of ticks clamped is in the metrics.
+/// The paper runs never meet the limits.
+#[test]
+fn commanded_torques_stay_within_the_motors_limits() {
+    let (m, trace) = run(
+        ICE,
+        &[
+            "slip.enabled=false",
+            "slip.traction=false",
+            "duration_s=1.8",
+        ],
+    );
+    for r in &trace {
+        for k in [2, 5] {
+            let (tau, w) = (r.control.torques_nm[k], r.joint_rates_radps[k]);
+            if tau * w > 0.0 {
+                let peak = 300.0 * (1.0 - w.abs() / 60.0).max(0.0);
+                assert!(
+                    tau.abs() <= peak + 1e-9,
+                    "t = {} s: {tau} N m driving at {w} rad/s",
+                    r.t_s
+                );
+            }
+        }
+    }
+    let clamped = trace.iter().filter(|r| r.control.torque_limited).count();
+    assert!(
+        clamped > 0,
+        "the limits never acted: the case is not exercised"
+    );
+    assert!((m.torque_limited_frac - clamped as f64 / trace.len() as f64).abs() < 1e-12);
+    for file in ["assets/scenarios/paper_velocity.toml", ICE] {
+        let (m, _) = run(file, &[]);
+        assert_eq!(m.torque_limited_frac, 0.0, "{file}");
+    }
+}

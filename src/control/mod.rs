@@ -61,6 +61,10 @@ pub struct TickTrace {
     pub height_replanned: bool,
     pub estimate: Estimate,
     pub torso: TorsoOutput,
+    /// A commanded torque was clamped to its motor's limit this tick (`gains.torque_limits`).
+    pub torque_limited: bool,
+    /// Eq. 11's estimate per wheel as computed this tick, before the predictor's filter.
+    pub contact_raw: [ContactForce; 2],
     /// Eq. 11's estimate per wheel, from the commanded wrench, low-passed at
     /// `slip.filter_hz`: what the predictor compares with the cone.
     pub contact_est: [ContactForce; 2],
@@ -238,7 +242,19 @@ impl Controller {
         }
         let heading_nm = heading::joint_torques(&self.model, &heading_out, &est.legs); // heading
         torques = std::array::from_fn(|k| torques[k] + heading_nm[k]); // heading
-                                                                       // beyond the paper: the predictor reads the estimate low-passed (`slip::DEFAULT_FILTER_HZ`)
+                                                                       // beyond the paper: the controller knows its motors' limits
+        let mut torque_limited = false;
+        if cfg.gains.torque_limits {
+            for (k, tau) in torques.iter_mut().enumerate() {
+                if let Some(limit) = self.model.limits[k / 3][k % 3] {
+                    let clamped = limit.clamp(*tau, sensors.encoders[k].rate_radps);
+                    torque_limited |= clamped != *tau;
+                    *tau = clamped;
+                }
+            }
+        }
+        // beyond the paper: the predictor reads the estimate low-passed (`slip::DEFAULT_FILTER_HZ`)
+        let contact_raw = contact_est;
         let contact_est = self
             .contact_filter
             .update(contact_est, cfg.slip.filter_hz, dt_s);
@@ -253,8 +269,10 @@ impl Controller {
             estimate: est,
             torso: out,
             contact_est,
+            contact_raw,
             slip_flag: self.flag,
             torques_nm: torques,
+            torque_limited,
             a_bound_mps2: a_bound,
             lean_damping_n,
             mu_assumed: cfg.slip.mu,

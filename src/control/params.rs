@@ -139,6 +139,10 @@ pub struct Gains {
     pub kd_pitch: f64,
     /// K_g of Eq. 22 (1): weight of G-hat's gravity part.
     pub k_g: f64,
+    /// Beyond the paper: clamp the commanded joint torques to the motors' torque-speed limits
+    /// (the URDF's), as a controller that knows its motors does; off commands whatever Eq. 22
+    /// gives, as to the paper's ideal torque sources.
+    pub torque_limits: bool,
     /// Beyond the paper (which is planar): roll stiffness (N m/rad). The legs' vertical
     /// forces differ by (k_roll roll + d_roll roll') / track so the torso stays level
     /// side to side; without it the difference between the two legs' postures is a neutral
@@ -197,6 +201,7 @@ impl Gains {
         kp_pitch: 550.0,
         kd_pitch: 45.0,
         k_g: 1.0,
+        torque_limits: true,
         kp_roll: 600.0,
         kd_roll: 40.0,
         kp_yaw: 400.0,

@@ -64,7 +64,8 @@ pub struct LegDescription {
     /// Wheel joint in the crus frame (m): its z is minus the crus length L1.
     pub wheel_in_crus_m: DVec3,
     /// The motors' limits from the joints' `<limit effort velocity>`, hip, knee, wheel (None
-    /// where the URDF gives none). Only the realistic motor model applies them.
+    /// where the URDF gives none). The realistic motor model applies them; the controller
+    /// clamps its commands to them (`gains.torque_limits`).
     pub limits: [Option<JointLimit>; 3],
 }
 
@@ -73,6 +74,20 @@ pub struct LegDescription {
 pub struct JointLimit {
     pub effort_nm: f64,
     pub velocity_radps: f64,
+}
+
+impl JointLimit {
+    /// `tau_nm` within what the motor gives at `rate_radps`: the linear torque-speed curve of
+    /// a DC motor when driving (torque along the motion: the peak falls from `effort` at rest
+    /// to 0 at `velocity`), the full `effort` when braking.
+    pub fn clamp(&self, tau_nm: f64, rate_radps: f64) -> f64 {
+        let peak = if tau_nm * rate_radps > 0.0 {
+            self.effort_nm * (1.0 - rate_radps.abs() / self.velocity_radps).max(0.0)
+        } else {
+            self.effort_nm
+        };
+        tau_nm.clamp(-peak, peak)
+    }
 }
 
 impl LegDescription {
@@ -442,6 +457,26 @@ fn parse_link(name: &str, node: roxmltree::Node) -> Result<Link, DescriptionErro
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_limit_is_the_torque_speed_curve_driving_and_the_peak_braking() {
+        let l = JointLimit {
+            effort_nm: 300.0,
+            velocity_radps: 60.0,
+        };
+        // at rest, the peak either way
+        assert_eq!(l.clamp(500.0, 0.0), 300.0);
+        assert_eq!(l.clamp(-500.0, 0.0), -300.0);
+        // driving at half the no-load speed: half the peak
+        assert_eq!(l.clamp(500.0, 30.0), 150.0);
+        assert_eq!(l.clamp(-500.0, -30.0), -150.0);
+        // braking at that speed: the full peak
+        assert_eq!(l.clamp(-500.0, 30.0), -300.0);
+        // beyond the no-load speed no driving torque at all; inside the curve, unchanged
+        assert_eq!(l.clamp(10.0, 90.0), 0.0);
+        assert_eq!(l.clamp(-10.0, 90.0), -10.0);
+        assert_eq!(l.clamp(42.0, 10.0), 42.0);
+    }
 
     #[test]
     fn shipped_urdf_has_the_papers_numbers() {

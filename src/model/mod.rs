@@ -6,7 +6,7 @@ pub mod description;
 pub mod leg;
 pub mod torso;
 
-pub use description::{RobotDescription, RobotOverrides};
+pub use description::{JointLimit, RobotDescription, RobotOverrides};
 pub use leg::{LegJoints, LegParams};
 pub use torso::TorsoParams;
 
@@ -19,6 +19,8 @@ pub struct RobotModel {
     pub torso: TorsoParams,
     /// Left, right.
     pub legs: [LegParams; 2],
+    /// The motors' limits (the URDF's `<limit effort velocity>`) per leg: hip, knee, wheel.
+    pub limits: [[Option<JointLimit>; 3]; 2],
 }
 
 impl RobotModel {
@@ -43,6 +45,7 @@ impl RobotModel {
                 g_mps2: GRAVITY_MPS2,
             },
             legs,
+            limits: [d.legs[0].limits, d.legs[1].limits],
         }
     }
 
