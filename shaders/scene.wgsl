@@ -136,3 +136,24 @@ fn fs_ground(in: VsOut) -> @location(0) vec4<f32> {
     let fog = clamp((length(in.world - frame.eye.xyz) - 12.0) / 30.0, 0.0, 1.0);
     return out_color(mix(lit, frame.sky_color.rgb, fog), 1.0);
 }
+
+// The sky, for a pass not cleared to it (the window's): one triangle covering the view at the
+// far plane; the depth test leaves it only where nothing opaque was drawn.
+struct SkyOut {
+    @builtin(position) clip: vec4<f32>,
+};
+
+@vertex
+fn vs_sky(@builtin(vertex_index) i: u32) -> SkyOut {
+    // (-1, -1), (3, -1), (-1, 3): the view's square and more
+    let x = f32(i32(i & 1u) * 4 - 1);
+    let y = f32(i32(i >> 1u) * 4 - 1);
+    var out: SkyOut;
+    out.clip = vec4<f32>(x, y, 1.0, 1.0);
+    return out;
+}
+
+@fragment
+fn fs_sky(in: SkyOut) -> @location(0) vec4<f32> {
+    return out_color(frame.sky_color.rgb, 1.0);
+}

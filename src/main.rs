@@ -247,6 +247,18 @@ struct WindowOptions {
     /// Stream to Rerun: spawn | connect[=URL] | save=FILE.rrd.
     #[arg(long, value_name = "SINK", value_parser = sink)]
     rerun: Option<telemetry::Sink>,
+    /// Leave parts of the window out, comma-separated: the 3D view, the plots (a slow
+    /// machine; `scripts/bench-window.sh` times the frame with each left out).
+    #[arg(long, value_name = "PART,...", value_delimiter = ',')]
+    hide: Vec<HidePart>,
+}
+
+/// A part of the window `gui --hide` leaves out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum HidePart {
+    #[value(name = "3d")]
+    View3d,
+    Plots,
 }
 
 /// Input that passed the parser but not the checks that need the scenario: exit status 2.
@@ -517,6 +529,8 @@ fn cmd_gui(path: String, w: WindowOptions) -> anyhow::Result<ExitCode> {
         screenshot: w.screenshot,
         report: w.report,
         rerun: w.rerun,
+        hide_3d: w.hide.contains(&HidePart::View3d),
+        hide_plots: w.hide.contains(&HidePart::Plots),
     };
     let size = (w.size.0 as f32, w.size.1 as f32);
     let code = app::run(scenario, &path, options, size).map_err(anyhow::Error::msg)?;

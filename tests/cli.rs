@@ -188,6 +188,7 @@ fn usage_errors_exit_2() {
         vec!["run"],
         vec!["run", "a.toml", "--bogus"],
         vec!["bench", "--runs", "0"],
+        vec!["gui", "--hide", "nose"],
     ] {
         let o = Command::new(BIN).args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);

@@ -316,6 +316,51 @@ fn the_real_window_runs_under_xvfb_and_exits_cleanly() {
     colours.sort();
     colours.dedup();
     assert!(colours.len() > 50, "only {} colours", colours.len());
+    // the sky, which the 3D view's own pass draws in the window (`Renderer::draw_with_sky`),
+    // above the horizon at the top of the view: palette::SKY in sRGB, (231, 239, 247)
+    let sky = img.get_pixel(660, 60).0;
+    let want = wlr_studio::scene::palette::SKY.map(|c| {
+        let s = if c <= 0.0031308 {
+            12.92 * c
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        };
+        (s * 255.0).round()
+    });
+    for i in 0..3 {
+        assert!(
+            (f32::from(sky[i]) - want[i]).abs() <= 2.0,
+            "sky {sky:?}, want {want:?}"
+        );
+    }
+    // with the 3D view and the plots left out (`--hide`), the window still runs and exits
+    let o = std::process::Command::new("xvfb-run")
+        .args([
+            "-a",
+            "-s",
+            "-screen 0 1400x900x24",
+            bin,
+            "gui",
+            "assets/scenarios/paper_velocity.toml",
+            "--quit-after-s",
+            "1",
+            "--size",
+            "1280x720",
+            "--hide",
+            "3d,plots",
+            "--screenshot",
+        ])
+        .arg(&shot)
+        .env("WLR_STUDIO_STATE", dir.join("last.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(&shot).unwrap().to_rgba8();
+    assert_ne!(
+        img.get_pixel(660, 60).0[..3],
+        sky[..3],
+        "no 3D view, no sky"
+    );
 }
 
 /// The arrow keys steer: held, the controller's yaw-rate reference is +-0.5 rad/s and the

@@ -91,6 +91,10 @@ pub struct GuiOptions {
     pub screenshot: Option<PathBuf>,
     pub report: bool,
     pub rerun: Option<Sink>,
+    /// Leave the 3D view out (`gui --hide 3d`).
+    pub hide_3d: bool,
+    /// Leave the plots out (`gui --hide plots`).
+    pub hide_plots: bool,
 }
 
 pub struct WlrApp {
@@ -154,7 +158,7 @@ impl egui_wgpu::CallbackTrait for SceneCallback {
     ) {
         if let Some(r) = resources.get::<CallbackResources>() {
             if let Some(list) = &r.list {
-                r.renderer.draw(pass, list);
+                r.renderer.draw_with_sky(pass, list);
             }
         }
     }
@@ -507,10 +511,7 @@ impl WlrApp {
         let aspect = rect.width() / rect.height().max(1.0);
         match &mut self.view3d {
             View3d::Callback => {
-                // the sky: the paint callback draws the ground and the robot over it
-                let sky = scene.sky_color;
-                ui.painter()
-                    .rect_filled(rect, 0.0, egui::Rgba::from_rgb(sky[0], sky[1], sky[2]));
+                // the callback draws the sky too (`Renderer::draw_with_sky`)
                 ui.painter().add(egui_wgpu::Callback::new_paint_callback(
                     rect,
                     SceneCallback { scene, aspect },
@@ -651,14 +652,22 @@ impl eframe::App for WlrApp {
             .show(ui, |ui| {
                 commands.extend(ui::settings_panel(ui, &mut self.st, &mut requests));
             });
-        egui::Panel::right("plots")
-            .frame(bare_panel())
-            .resizable(true)
-            .default_size(380.0)
-            .show(ui, |ui| {
-                ui::plots(ui, &mut self.st);
-            });
-        egui::CentralPanel::no_frame().show(ui, |ui| self.view_3d(ui, &view));
+        if !self.options.hide_plots {
+            egui::Panel::right("plots")
+                .frame(bare_panel())
+                .resizable(true)
+                .default_size(380.0)
+                .show(ui, |ui| {
+                    ui::plots(ui, &mut self.st);
+                });
+        }
+        egui::CentralPanel::no_frame().show(ui, |ui| {
+            if self.options.hide_3d {
+                ui.centered_and_justified(|ui| ui.label("3D view hidden (gui --hide 3d)"));
+            } else {
+                self.view_3d(ui, &view);
+            }
+        });
         ui::help_window(ui.ctx(), &mut self.st);
 
         if commands

@@ -124,6 +124,9 @@ pub struct Renderer {
     translucent: wgpu::RenderPipeline,
     shadow: wgpu::RenderPipeline,
     ground: wgpu::RenderPipeline,
+    /// The sky where nothing opaque was drawn: for a pass that was not cleared to it (the
+    /// window's, shared with egui).
+    sky: wgpu::RenderPipeline,
     uniform: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     meshes: Vec<Mesh>,
@@ -298,6 +301,43 @@ impl Renderer {
             false,
             Default::default(),
         );
+        // a triangle over the whole view at the far plane, depth-tested against what the
+        // opaque passes left (LessEqual on a depth cleared to 1.0), written nowhere else
+        let sky = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("sky"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_sky"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: depth_format,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: sample_count,
+                mask: !0,
+                alpha_to_coverage_enabled: false,
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_sky"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: color_format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
         let upload = |m: mesh::MeshData| Mesh {
             vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("vertices"),
@@ -325,6 +365,7 @@ impl Renderer {
             translucent,
             shadow,
             ground,
+            sky,
             uniform,
             bind_group,
             meshes,
@@ -440,12 +481,29 @@ impl Renderer {
 
     /// Records the draws of `list` (from [`Renderer::prepare`]) into an open render pass.
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, list: &DrawList) {
+        self.draw_inner(pass, list, false);
+    }
+
+    /// [`Renderer::draw`] into a pass that was not cleared to the sky (the window's, shared
+    /// with egui): the sky is drawn after the opaque passes, where they left the far plane.
+    /// It replaced an egui rectangle under the view, which cost a third of the window's frame
+    /// on a software rasteriser (blended and textured, and drawn over by the ground).
+    pub fn draw_with_sky(&self, pass: &mut wgpu::RenderPass<'_>, list: &DrawList) {
+        self.draw_inner(pass, list, true);
+    }
+
+    fn draw_inner(&self, pass: &mut wgpu::RenderPass<'_>, list: &DrawList, sky: bool) {
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.set_vertex_buffer(1, self.instances.slice(..));
         if self.stencil {
             pass.set_stencil_reference(0);
         }
+        let mut sky_due = sky;
         for b in &list.batches {
+            if sky_due && matches!(b.pass, Pass::Shadow | Pass::Translucent) {
+                self.draw_sky(pass);
+                sky_due = false;
+            }
             let pipeline = match b.pass {
                 Pass::Ground => &self.ground,
                 Pass::Solid => &self.solid,
@@ -458,6 +516,14 @@ impl Renderer {
             pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..m.count, 0, b.first..b.first + b.count);
         }
+        if sky_due {
+            self.draw_sky(pass);
+        }
+    }
+
+    fn draw_sky(&self, pass: &mut wgpu::RenderPass<'_>) {
+        pass.set_pipeline(&self.sky);
+        pass.draw(0..3, 0..1);
     }
 }
 

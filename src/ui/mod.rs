@@ -758,7 +758,7 @@ pub fn decimate_min_max(points: &[[f64; 2]], columns: usize) -> Vec<[f64; 2]> {
 }
 
 /// The live plots: speed, height, pitch and heading errors, s with its band, c-hat, |F|/N against the
-/// cone with the predictor's firings, joint torques. The last seconds, rolling; freeze to
+/// cone with the replannings (the predictor's and the proactive ones), joint torques. The last seconds, rolling; freeze to
 /// inspect (then drag and zoom).
 pub fn plots(ui: &mut Ui, st: &mut UiState) {
     ui.horizontal(|ui| {
@@ -823,7 +823,7 @@ pub fn plots(ui: &mut Ui, st: &mut UiState) {
                         p.hline(HLine::new("mu - eps", last.get(Sig::MuMinusEps)).color(orange));
                         p.hline(HLine::new("mu", last.get(Sig::MuAssumed)).color(red));
                         for &t in &history.replans {
-                            p.vline(VLine::new("predictor fired", t).color(red));
+                            p.vline(VLine::new("replanned", t).color(red));
                         }
                     }
                     _ => {}
