@@ -356,6 +356,44 @@ fn colour_bar(
 /// fall) and whether the robot fell.
 pub type Point = (f64, Option<f64>, bool);
 
+/// The points sorted by their parameter's value.
+fn sorted(points: &[Point]) -> Vec<Point> {
+    let mut v = points.to_vec();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    v
+}
+
+/// The x axis's extent over `xs`, widened around a single value.
+fn x_extent(xs: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    if x1 > x0 {
+        (x0, x1)
+    } else {
+        (x0 * 0.9 - 0.5, x1 * 1.1 + 0.5)
+    }
+}
+
+/// The extent of the points' values: (0, 1) with none, widened around a single value.
+fn value_extent(points: &[Point]) -> (f64, f64) {
+    let v: Vec<f64> = points.iter().filter_map(|p| p.1).collect();
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if v.is_empty() {
+        (0.0, 1.0)
+    } else if hi > lo {
+        (lo, hi)
+    } else {
+        (lo - 0.5 * lo.abs().max(1e-9), hi + 0.5 * hi.abs().max(1e-9))
+    }
+}
+
+/// An extent with 5 % of it added at each end.
+fn padded((lo, hi): (f64, f64)) -> (f64, f64) {
+    (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+}
+
 /// A metric against one parameter: a line through the runs, falls as red crosses.
 pub fn line(
     title: &str,
@@ -364,24 +402,15 @@ pub fn line(
     points: &[Point],
     size: (u32, u32),
 ) -> Result<Vec<u8>, PlotError> {
-    let mut pts: Vec<Point> = points.to_vec();
-    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
-    let vals: Vec<f64> = pts.iter().filter_map(|p| p.1).collect();
-    let (x0, x1) = (xs[0], xs[xs.len() - 1]);
-    let (x0, x1) = if x1 > x0 {
-        (x0, x1)
+    let pts = sorted(points);
+    let (x0, x1) = x_extent(pts.iter().map(|p| p.0));
+    // padded when the values differ (one value, or none, is already widened)
+    let values = || pts.iter().filter_map(|p| p.1);
+    let differ = values().any(|v| Some(v) != values().next());
+    let (lo, hi) = if differ {
+        padded(value_extent(&pts))
     } else {
-        (x0 * 0.9 - 0.5, x1 * 1.1 + 0.5)
-    };
-    let lo = vals.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let (lo, hi) = if vals.is_empty() {
-        (0.0, 1.0)
-    } else if hi > lo {
-        (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
-    } else {
-        (lo - 0.5 * lo.abs().max(1e-9), hi + 0.5 * hi.abs().max(1e-9))
+        value_extent(&pts)
     };
     let mut canvas = Canvas::new(size.0, size.1);
     canvas.draw(|root| {
@@ -442,41 +471,16 @@ pub fn two_lines(
     right: (&str, &[Point]),
     size: (u32, u32),
 ) -> Result<Vec<u8>, PlotError> {
-    let sorted = |p: &[Point]| {
-        let mut v = p.to_vec();
-        v.sort_by(|a, b| a.0.total_cmp(&b.0));
-        v
-    };
     let (a, b) = (sorted(left.1), sorted(right.1));
-    let xs: Vec<f64> = a.iter().chain(&b).map(|p| p.0).collect();
-    let x0 = xs.iter().copied().fold(f64::INFINITY, f64::min);
-    let x1 = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let (x0, x1) = if x1 > x0 {
-        (x0, x1)
-    } else {
-        (x0 * 0.9 - 0.5, x1 * 1.1 + 0.5)
-    };
-    let span = |p: &[Point]| {
-        let v: Vec<f64> = p.iter().filter_map(|p| p.1).collect();
-        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        if v.is_empty() {
-            (0.0, 1.0)
-        } else if hi > lo {
-            (lo, hi)
-        } else {
-            (lo - 0.5 * lo.abs().max(1e-9), hi + 0.5 * hi.abs().max(1e-9))
-        }
-    };
-    let pad = |(lo, hi): (f64, f64)| (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo));
-    let (la, ha) = pad(span(&a));
-    let (lb, hb) = span(&b);
+    let (x0, x1) = x_extent(a.iter().chain(&b).map(|p| p.0));
+    let (la, ha) = padded(value_extent(&a));
+    let (lb, hb) = value_extent(&b);
     // a lower threshold than the colour bar's: a trade-off's tail is what the plot is for
     let right_log = lb > 0.0 && hb / lb > 10.0;
     let (lb, hb) = if right_log {
         (lb / 1.15, hb * 1.15)
     } else {
-        pad((lb, hb))
+        padded((lb, hb))
     };
     let line_of = |p: &[Point]| -> Vec<(f64, f64)> {
         p.iter().filter_map(|p| p.1.map(|v| (p.0, v))).collect()

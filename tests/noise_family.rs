@@ -6,9 +6,8 @@
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use std::path::Path;
-use wlr_studio::headless::{Metrics, MetricsBuilder};
+use wlr_studio::headless::{self, Metrics};
 use wlr_studio::scenario::Scenario;
-use wlr_studio::session::Session;
 
 /// One member of the family, drawn from `seed`.
 #[derive(Debug, Clone, Copy)]
@@ -58,30 +57,13 @@ fn run(m: &Member) -> Metrics {
 
     let scenario = Scenario::load(Path::new("assets/scenarios/paper_velocity.toml"), &sets)
         .expect("scenario loads");
-    let steps = scenario.steps();
-    let mut metrics = MetricsBuilder::new(&scenario);
-    let mut session = Session::new(scenario);
-    for _ in 0..steps {
+    headless::simulate_metrics_with(scenario, |session| {
         let t = session.sim.time_s();
         let pushing = t >= m.push_at_s && t < m.push_at_s + PUSH_S;
         session
             .sim
             .set_push(if pushing { m.push_n } else { DVec3::ZERO });
-        match session.step() {
-            Ok(rec) => {
-                metrics.add(&rec);
-                if let Err(f) = session.sim.fall_check() {
-                    metrics.fault(&f);
-                    break;
-                }
-            }
-            Err(f) => {
-                metrics.fault(&f);
-                break;
-            }
-        }
-    }
-    metrics.finish(0.0)
+    })
 }
 
 /// Zero falls in the family; the worst metrics printed. The speed error includes the push's

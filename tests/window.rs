@@ -272,33 +272,36 @@ fn a_recoloured_torso_fails_the_window_snapshot() {
     }
 }
 
+/// The real binary in a window under Xvfb for `quit_s` simulated seconds, written to `shot`
+/// before it closes; `extra` are more `gui` options.
+fn real_window(dir: &Path, shot: &Path, quit_s: &str, extra: &[&str]) -> std::process::Output {
+    std::process::Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1400x900x24"])
+        .arg(env!("CARGO_BIN_EXE_wlr-studio"))
+        .args([
+            "gui",
+            "assets/scenarios/paper_velocity.toml",
+            "--quit-after-s",
+            quit_s,
+        ])
+        .args(["--size", "1280x720"])
+        .args(extra)
+        .arg("--screenshot")
+        .arg(shot)
+        .env("WLR_STUDIO_STATE", dir.join("last.toml"))
+        .output()
+        .expect("xvfb-run (Debian's xvfb): scripts/test-all.sh installs it")
+}
+
 /// The real binary in a real window under Xvfb (no GPU: lavapipe), a few simulated seconds,
 /// the window captured to PNG, a clean exit.
 #[test]
 fn the_real_window_runs_under_xvfb_and_exits_cleanly() {
-    let bin = env!("CARGO_BIN_EXE_wlr-studio");
     let dir = std::env::temp_dir().join(format!("wlr-xvfb-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let shot = dir.join("window.png");
     let _ = std::fs::remove_file(&shot);
-    let o = std::process::Command::new("xvfb-run")
-        .args([
-            "-a",
-            "-s",
-            "-screen 0 1400x900x24",
-            bin,
-            "gui",
-            "assets/scenarios/paper_velocity.toml",
-            "--quit-after-s",
-            "2",
-            "--size",
-            "1280x720",
-            "--screenshot",
-        ])
-        .arg(&shot)
-        .env("WLR_STUDIO_STATE", dir.join("last.toml"))
-        .output()
-        .expect("xvfb-run (Debian's xvfb): scripts/test-all.sh installs it");
+    let o = real_window(&dir, &shot, "2", &[]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "exit {:?}: {err}", o.status.code());
     assert!(!err.contains("panicked"), "{err}");
@@ -334,26 +337,7 @@ fn the_real_window_runs_under_xvfb_and_exits_cleanly() {
         );
     }
     // with the 3D view and the plots left out (`--hide`), the window still runs and exits
-    let o = std::process::Command::new("xvfb-run")
-        .args([
-            "-a",
-            "-s",
-            "-screen 0 1400x900x24",
-            bin,
-            "gui",
-            "assets/scenarios/paper_velocity.toml",
-            "--quit-after-s",
-            "1",
-            "--size",
-            "1280x720",
-            "--hide",
-            "3d,plots",
-            "--screenshot",
-        ])
-        .arg(&shot)
-        .env("WLR_STUDIO_STATE", dir.join("last.toml"))
-        .output()
-        .unwrap();
+    let o = real_window(&dir, &shot, "1", &["--hide", "3d,plots"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let img = image::open(&shot).unwrap().to_rgba8();
     assert_ne!(
@@ -361,6 +345,7 @@ fn the_real_window_runs_under_xvfb_and_exits_cleanly() {
         sky[..3],
         "no 3D view, no sky"
     );
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The arrow keys steer: held, the controller's yaw-rate reference is +-0.5 rad/s and the
