@@ -69,8 +69,8 @@ pub const SLIP_GATE_MPS: f64 = 0.05;
 /// gate usable: one count of a 14-bit hip encoder per 2 ms sample is a 0.19 rad/s rate step,
 /// about 0.19 m/s at the hip over the axle, and a good wheel's raw odometry was 0.06 m/s rms
 /// (0.23 m/s at worst) from the truth: the 0.05 m/s gate rejected it on two ticks in three
-/// and the speed estimate ran on the IMU alone. At 5 Hz the innovation's noise peaks at about
-/// 0.035 m/s (README, "Sensors and motors").
+/// and the speed estimate ran on the IMU alone. At 5 Hz the good wheels' innovation peaked at
+/// 0.010-0.016 m/s on the paper scenarios, well inside the gate (README, "Sensors and motors").
 pub const SLIP_GATE_FILTER_HZ: f64 = 5.0;
 /// Odometry further than this from the prediction on any one tick is slipping at once (m/s):
 /// above the raw noise of real encoders' odometry (0.23 m/s at worst), well below a wheel

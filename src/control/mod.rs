@@ -242,7 +242,8 @@ impl Controller {
         }
         let heading_nm = heading::joint_torques(&self.model, &heading_out, &est.legs); // heading
         torques = std::array::from_fn(|k| torques[k] + heading_nm[k]); // heading
-                                                                       // beyond the paper: the controller knows its motors' limits
+
+        // beyond the paper: the controller knows its motors' limits
         let mut torque_limited = false;
         if cfg.gains.torque_limits {
             for (k, tau) in torques.iter_mut().enumerate() {
