@@ -125,6 +125,15 @@ struct Row {
     judge: Judge,
 }
 
+/// A speed error that may be missing (the run ended before it), shown and judged against
+/// `range`.
+fn speed_error_within(e: Option<f64>, range: std::ops::RangeInclusive<f64>) -> (String, bool) {
+    (
+        e.map_or("none".into(), |e| format!("{e:+.4} m/s")),
+        e.is_some_and(|e| range.contains(&e)),
+    )
+}
+
 fn pct_of_peak(m: &Metrics) -> String {
     format!(
         "{:.3} % ({:.4} m/s)",
@@ -170,10 +179,9 @@ fn rows_velocity() -> Vec<Row> {
             paper: format!("{SPEED_ERROR_AT_1_5_S_MPS:+} m/s"),
             bound: format!("behind, by at most the paper's: [{SPEED_ERROR_AT_1_5_S_MPS}, 0] m/s"),
             judge: |r| {
-                let e = r.result.metrics.speed_error_at_1_5_s_mps;
-                (
-                    e.map_or("none".into(), |e| format!("{e:+.4} m/s")),
-                    e.is_some_and(|e| (SPEED_ERROR_AT_1_5_S_MPS..=0.0).contains(&e)),
+                speed_error_within(
+                    r.result.metrics.speed_error_at_1_5_s_mps,
+                    SPEED_ERROR_AT_1_5_S_MPS..=0.0,
                 )
             },
         },
@@ -182,10 +190,9 @@ fn rows_velocity() -> Vec<Row> {
             paper: format!("{SPEED_ERROR_AT_4_5_S_MPS:+} m/s"),
             bound: format!("ahead, by at most the paper's: [0, {SPEED_ERROR_AT_4_5_S_MPS}] m/s"),
             judge: |r| {
-                let e = r.result.metrics.speed_error_at_4_5_s_mps;
-                (
-                    e.map_or("none".into(), |e| format!("{e:+.4} m/s")),
-                    e.is_some_and(|e| (0.0..=SPEED_ERROR_AT_4_5_S_MPS).contains(&e)),
+                speed_error_within(
+                    r.result.metrics.speed_error_at_4_5_s_mps,
+                    0.0..=SPEED_ERROR_AT_4_5_S_MPS,
                 )
             },
         },

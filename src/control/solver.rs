@@ -53,15 +53,7 @@ mod tests {
 
     #[test]
     fn torques_are_jtw_plus_c_plus_kg_gravity() {
-        let p = LegParams {
-            l1_m: 0.5,
-            l2_m: 0.5,
-            m0_kg: 2.0,
-            m1_kg: 1.0,
-            m2_kg: 1.0,
-            wheel_radius_m: 0.15,
-            g_mps2: 9.81,
-        };
+        let p = crate::model::leg::TEST_LEG;
         let q = LegJoints {
             th01_rad: 1.0,
             th2_rad: 1.0,

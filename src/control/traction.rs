@@ -58,15 +58,7 @@ mod tests {
     /// gets nothing.
     #[test]
     fn lean_damping_opposes_the_hips_swing() {
-        let p = LegParams {
-            l1_m: 0.5,
-            l2_m: 0.5,
-            m0_kg: 2.0,
-            m1_kg: 1.0,
-            m2_kg: 1.0,
-            wheel_radius_m: 0.15,
-            g_mps2: 9.81,
-        };
+        let p = crate::model::leg::TEST_LEG;
         // crus leaning back (from forward: 100 degrees), thigh forward; crus turning towards
         // forward (negative rate) swings the hip ahead
         let q = LegJoints {

@@ -11,6 +11,19 @@
 //! the paper's M(q) assumes; the simulated links are 3 cm cylinders, whose inertia is 1 % larger.
 //! That small model error is left in on purpose: it is the paper's model.
 
+/// A round-numbered leg for the model's and the controller's unit tests: 0.5 m links, a 2 kg
+/// wheel of 0.15 m, 1 kg links.
+#[cfg(test)]
+pub(crate) const TEST_LEG: LegParams = LegParams {
+    l1_m: 0.5,
+    l2_m: 0.5,
+    m0_kg: 2.0,
+    m1_kg: 1.0,
+    m2_kg: 1.0,
+    wheel_radius_m: 0.15,
+    g_mps2: 9.81,
+};
+
 /// Constant parameters of one leg (the paper's L1, L2, m0, m1, m2, r).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LegParams {
@@ -490,15 +503,7 @@ mod tests {
     /// The standing robot's knee torque: the paper reports about 45 N m (Section IV-A).
     #[test]
     fn standing_knee_torque_is_about_the_papers() {
-        let p = LegParams {
-            l1_m: 0.5,
-            l2_m: 0.5,
-            m0_kg: 2.0,
-            m1_kg: 1.0,
-            m2_kg: 1.0,
-            wheel_radius_m: 0.15,
-            g_mps2: 9.81,
-        };
+        let p = TEST_LEG;
         let a = 27f64.to_radians();
         let q = LegJoints {
             th01_rad: std::f64::consts::FRAC_PI_2 - a,

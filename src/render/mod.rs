@@ -204,6 +204,7 @@ impl Renderer {
         let make = |label: &str,
                     vs: &str,
                     fs: &str,
+                    buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
                     depth_write: bool,
                     blend: Option<wgpu::BlendState>,
                     cull: bool,
@@ -215,7 +216,7 @@ impl Renderer {
                     module: &shader,
                     entry_point: Some(vs),
                     compilation_options: Default::default(),
-                    buffers: &vertex_layouts,
+                    buffers,
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
@@ -269,6 +270,7 @@ impl Renderer {
             "solid",
             "vs_solid",
             "fs_solid",
+            &vertex_layouts,
             true,
             None,
             true,
@@ -278,6 +280,7 @@ impl Renderer {
             "translucent",
             "vs_solid",
             "fs_solid",
+            &vertex_layouts,
             false,
             blend,
             false,
@@ -287,6 +290,7 @@ impl Renderer {
             "shadow",
             "vs_shadow",
             "fs_shadow",
+            &vertex_layouts,
             false,
             blend,
             false,
@@ -296,6 +300,7 @@ impl Renderer {
             "ground",
             "vs_ground",
             "fs_ground",
+            &vertex_layouts,
             true,
             None,
             false,
@@ -303,41 +308,16 @@ impl Renderer {
         );
         // a triangle over the whole view at the far plane, depth-tested against what the
         // opaque passes left (LessEqual on a depth cleared to 1.0), written nowhere else
-        let sky = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("sky"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_sky"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: depth_format,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: sample_count,
-                mask: !0,
-                alpha_to_coverage_enabled: false,
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_sky"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: color_format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let sky = make(
+            "sky",
+            "vs_sky",
+            "fs_sky",
+            &[],
+            false,
+            None,
+            false,
+            Default::default(),
+        );
         let upload = |m: mesh::MeshData| Mesh {
             vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("vertices"),
