@@ -43,6 +43,13 @@ pub struct Metrics {
     pub friction_ratio_est_max: f64,
     /// Largest |wheel centre speed - omega r| while in contact (m/s).
     pub slip_speed_max_mps: f64,
+    /// The longest stretch of ticks in which a load-bearing wheel slips faster than
+    /// [`SLIP_STRETCH_MPS`] (s): how long a slip took to recover (the friction envelope's
+    /// check, README).
+    pub slip_longest_s: f64,
+    /// The longest time from a replanning until the demanded |F|/N of both wheels is back
+    /// under the predictor's mu - eps (s); 0 with no replanning, none if one never came back.
+    pub back_in_cone_max_s: Option<f64>,
     /// RMS of Eq. 11's estimated (unfiltered) minus engine-measured normal force, both
     /// wheels, in contact (N).
     pub contact_force_est_error_rms_n: f64,
@@ -99,7 +106,16 @@ pub struct MetricsBuilder {
     path_m: Option<(DVec2, f64)>,
     chatter: Chatter,
     dt_s: f64,
+    /// Ticks of the slip stretch going on.
+    slip_ticks: u64,
+    /// The predictor's mu - eps, and the earliest replanning not yet back inside it (s).
+    cone_limit: f64,
+    out_of_cone_since_s: Option<f64>,
 }
+
+/// A slip faster than this counts toward [`Metrics::slip_longest_s`] (m/s): the estimator's
+/// slip gate, below which a wheel's odometry is still believed.
+pub const SLIP_STRETCH_MPS: f64 = 0.05;
 
 /// The high-pass cut-off of [`Metrics::chatter_wheel_hf_power`] (Hz): above the speed, height
 /// and pitch loops' bandwidths (a few Hz) and below the 500 Hz Nyquist rate of the 1 kHz
@@ -180,6 +196,8 @@ impl MetricsBuilder {
                 friction_ratio_max: 0.0,
                 friction_ratio_est_max: 0.0,
                 slip_speed_max_mps: 0.0,
+                slip_longest_s: 0.0,
+                back_in_cone_max_s: Some(0.0),
                 contact_force_est_error_rms_n: 0.0,
                 replan_times_s: vec![],
                 decel_start_times_s: vec![],
@@ -208,6 +226,10 @@ impl MetricsBuilder {
                 ..Default::default()
             },
             dt_s: scenario.settings.sim.dt_s,
+            slip_ticks: 0,
+            cone_limit: scenario.settings.controller.slip.mu
+                - scenario.settings.controller.slip.eps,
+            out_of_cone_since_s: None,
         }
     }
 
@@ -238,11 +260,14 @@ impl MetricsBuilder {
         m.heading_error_max_rad = m.heading_error_max_rad.max(Sig::EHeading.read(r).abs());
         m.lateral_drift_max_m = m.lateral_drift_max_m.max(drift.abs());
         let slip_speed = [Sig::SlipSpeedL, Sig::SlipSpeedR];
+        let mut slipping = false;
         for w in [LEFT, RIGHT] {
             let truth = r.truth.contacts[w].force();
             if let Some(ratio) = truth.friction_ratio() {
                 m.friction_ratio_max = m.friction_ratio_max.max(ratio);
-                m.slip_speed_max_mps = m.slip_speed_max_mps.max(slip_speed[w].read(r).abs());
+                let slip = slip_speed[w].read(r).abs();
+                m.slip_speed_max_mps = m.slip_speed_max_mps.max(slip);
+                slipping |= slip > SLIP_STRETCH_MPS;
                 self.n_err_sq += (c.contact_raw[w].normal_n - truth.normal_n).powi(2);
                 self.n_err_count += 1;
             }
@@ -250,8 +275,21 @@ impl MetricsBuilder {
                 m.friction_ratio_est_max = m.friction_ratio_est_max.max(ratio);
             }
         }
+        self.slip_ticks = if slipping { self.slip_ticks + 1 } else { 0 };
+        m.slip_longest_s = m.slip_longest_s.max(self.slip_ticks as f64 * self.dt_s);
+        // back in the cone: both demanded ratios at most mu - eps (none, off the ground, is in)
+        let in_cone = [Sig::RatioEstL, Sig::RatioEstR]
+            .iter()
+            .all(|s| s.read(r).is_nan() || s.read(r) <= self.cone_limit);
+        if let (Some(t0), true) = (self.out_of_cone_since_s, in_cone) {
+            if let Some(back) = &mut m.back_in_cone_max_s {
+                *back = back.max(r.t_s - t0);
+            }
+            self.out_of_cone_since_s = None;
+        }
         if c.replanned {
             m.replan_times_s.push(r.t_s);
+            self.out_of_cone_since_s.get_or_insert(r.t_s);
         }
         if c.decel_started {
             m.decel_start_times_s.push(r.t_s);
@@ -357,6 +395,9 @@ impl MetricsBuilder {
             m.chatter_wheel_hf_power = ch.hf_sq_sum / m.steps as f64;
             m.s_outside_boundary_frac = ch.s_outside as f64 / m.steps as f64;
             m.torque_limited_frac = ch.torque_limited as f64 / m.steps as f64;
+        }
+        if self.out_of_cone_since_s.is_some() {
+            m.back_in_cone_max_s = None;
         }
         m.wall_s = wall_s;
         m.steps_per_s = if wall_s > 0.0 {

@@ -164,6 +164,15 @@ impl Runner {
         cfg.slip = s.controller.slip;
         cfg.reference.height_m = s.controller.reference.height_m;
         cfg.reference.leg_reach_m = s.controller.reference.leg_reach_m;
+        if changed
+            .iter()
+            .any(|id| [registry::ids::TARGET_MPS, registry::ids::RAMP_S].contains(id))
+        {
+            // the plan restarts from the current reference with its new first segment
+            let t_s = self.session.sim.time_s();
+            let segments = s.controller.reference.segments.clone();
+            self.session.controller.set_segments(segments, t_s);
+        }
         if changed.contains(&registry::ids::GROUND_MU) {
             self.session.sim.set_ground(s.ground.clone());
         }
@@ -619,6 +628,24 @@ mod tests {
         s.advance(50);
         assert_eq!(s.session().controller.config().reference.segments, plan);
         assert_eq!(s.settings().controller.reference.segments, plan);
+    }
+
+    /// The target speed's row: the plan restarts from the current reference with its new
+    /// first segment, at once (the reference's acceleration turns toward the new target).
+    #[test]
+    fn a_new_target_replans_live() {
+        let mut s = Stepped::new(scenario());
+        s.advance(500);
+        let before = s.snapshot().control.unwrap().reference.speed_mps;
+        s.send(Command::Set(registry::ids::TARGET_MPS, -1.0));
+        assert_eq!(s.settings().controller.reference.segments[0].to_mps, -1.0);
+        assert_eq!(
+            s.session().controller.config().reference.segments[0].to_mps,
+            -1.0
+        );
+        s.advance(400);
+        let after = s.snapshot().control.unwrap().reference.speed_mps;
+        assert!(after < before, "{before} -> {after}");
     }
 
     /// Steering (the arrow keys' command) turns the robot while held and survives a reset.

@@ -44,14 +44,15 @@ enum Command {
     #[command(after_help = EXIT_STATUS, verbatim_doc_comment)]
     Run(RunArgs),
     /// Sweep one to three parameters over a grid (or Latin-hypercube samples), every run on
-    /// every core; write DIR/sweep.csv and, for two parameters, DIR/map_<metric>.png
+    /// every core; write DIR/sweep.csv and, for a grid, maps (DIR/map_<metric>.png)
     ///
     /// Each run is a headless run of SCENARIO with the values applied (by the registry's
     /// rules) after --preset and --set. sweep.csv has one row per run: `run`, the values, then
     /// every metric of metrics.json (`fell` marks falls). A rerun into the same DIR skips the
     /// rows already there; Ctrl-C leaves the finished rows. The maps are drawn for a grid: a
     /// heat map per metric for two parameters (falls crossed), the metric against the
-    /// parameter for one.
+    /// parameter for one, and for three a heat map of the last two per value of the first
+    /// (DIR/map_<metric>_<first id>_<value>.png).
     #[command(after_help = EXIT_STATUS, verbatim_doc_comment)]
     Sweep(SweepArgs),
     /// Simulation steps per second and controller time per tick (medians).

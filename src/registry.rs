@@ -15,7 +15,7 @@
 
 use crate::control::params::{Gains, SlipParams, DEFAULT_EPS_FRACTION_OF_MU};
 pub use crate::control::params::{Range, RangeError};
-use crate::control::trajectory::DEFAULT_BLEND_S;
+use crate::control::trajectory::{Segment, DEFAULT_BLEND_S};
 use crate::control::{ControllerConfig, ReferenceParams};
 use crate::model::description::RobotDescription;
 use crate::world::{Ground, MotorParams, Profile, SensorParams, SimParams};
@@ -46,7 +46,7 @@ impl Settings {
                 slip: SlipParams::with_mu(1.0),
                 reference: ReferenceParams {
                     height_m: 0.0,
-                    segments: Vec::new(),
+                    segments: vec![REST_SEGMENT],
                     leg_reach_m: 0.0,
                 },
             },
@@ -84,8 +84,20 @@ impl Settings {
         table: &mut toml::Table,
         robot: &RobotDescription,
     ) -> Result<Settings, FieldError> {
+        Settings::from_table_with_plan(table, robot, vec![REST_SEGMENT])
+    }
+
+    /// [`Settings::from_table`] over a scenario's speed plan, in place before the values are
+    /// read, so the plan's own keys (`reference.target_mps`, `reference.ramp_s`: its first
+    /// segment) apply to it.
+    pub fn from_table_with_plan(
+        table: &mut toml::Table,
+        robot: &RobotDescription,
+        plan: Vec<Segment>,
+    ) -> Result<Settings, FieldError> {
         check_unknown_keys(table)?;
         let mut s = Settings::defaults(robot);
+        s.controller.reference.segments = plan;
         let mut given = [false; PARAM_COUNT];
         for (i, p) in PARAMS.iter().enumerate() {
             if let Some(v) = take(table, p.id)? {
@@ -286,13 +298,25 @@ impl Field for usize {
 }
 
 /// One registry entry; the field path after the options is where the value lives in
-/// [`Settings`].
+/// [`Settings`] (or `via GET, SET` for a value that is not one field).
 macro_rules! param {
     ($id:literal, $kind:ident $(($choices:expr))?, $group:ident, $apply:ident,
      label $label:literal, symbol $symbol:literal, unit $unit:literal,
      range $range:expr, bound $bound:expr, slider ($lo:expr, $hi:expr), log $log:literal,
      default $default:expr, eq $eq:literal, preset $preset:literal, tip $tip:literal,
      $($path:ident).+) => {
+        param!($id, $kind $(($choices))?, $group, $apply,
+            label $label, symbol $symbol, unit $unit,
+            range $range, bound $bound, slider ($lo, $hi), log $log,
+            default $default, eq $eq, preset $preset, tip $tip,
+            via |s| Field::to_f64(s.$($path).+), |s, v| s.$($path).+ = Field::from_f64(v))
+    };
+    // a value that is not one field: read and written by these two functions
+    ($id:literal, $kind:ident $(($choices:expr))?, $group:ident, $apply:ident,
+     label $label:literal, symbol $symbol:literal, unit $unit:literal,
+     range $range:expr, bound $bound:expr, slider ($lo:expr, $hi:expr), log $log:literal,
+     default $default:expr, eq $eq:literal, preset $preset:literal, tip $tip:literal,
+     via $get:expr, $set:expr) => {
         Param {
             id: $id,
             label: $label,
@@ -309,8 +333,8 @@ macro_rules! param {
             tip: $tip,
             group: Group::$group,
             preset: $preset,
-            get: |s| Field::to_f64(s.$($path).+),
-            set: |s, v| s.$($path).+ = Field::from_f64(v),
+            get: $get,
+            set: $set,
         }
     };
 }
@@ -551,6 +575,20 @@ pub static PARAMS: &[Param] = &[
         eq "Eq. 30", preset false,
         tip "the leg's reach, hip to axle, that bounds the height while accelerating",
         controller.reference.leg_reach_m),
+    param!("reference.target_mps", Real, Reference, Live,
+        label "target speed", symbol "", unit "m/s",
+        range Range::closed(-20.0, 20.0), bound None, slider (-5.0, 8.0), log false,
+        default Default::Rule { doc: "the plan's first segment", of: |s, _| first_segment(s).to_mps },
+        eq "", preset false,
+        tip "the first segment's target speed (the rest of the plan is kept); changed live, the plan restarts from the current reference",
+        via |s| first_segment(s).to_mps, |s, v| first_segment_mut(s).to_mps = v),
+    param!("reference.ramp_s", Real, Reference, Live,
+        label "ramp time", symbol "", unit "s",
+        range Range::open_min(0.0, 3600.0), bound None, slider (0.5, 10.0), log false,
+        default Default::Rule { doc: "the plan's first segment", of: |s, _| first_segment(s).over_s },
+        eq "", preset false,
+        tip "the first segment's duration: its quintic's time to the target",
+        via |s| first_segment(s).over_s, |s, v| first_segment_mut(s).over_s = v),
     // the run and the engine
     param!("duration_s", Real, Sim, Reset,
         label "duration", symbol "", unit "s",
@@ -691,7 +729,33 @@ pub static PARAMS: &[Param] = &[
 ];
 
 /// The number of entries in [`PARAMS`].
-pub const PARAM_COUNT: usize = 53;
+pub const PARAM_COUNT: usize = 55;
+
+/// The speed plan's first segment, which `reference.target_mps` and `reference.ramp_s` name (a
+/// plan has at least one: [`Settings::defaults`] starts with one, a scenario must give one).
+fn first_segment(s: &Settings) -> Segment {
+    s.controller
+        .reference
+        .segments
+        .first()
+        .copied()
+        .unwrap_or(REST_SEGMENT)
+}
+
+fn first_segment_mut(s: &mut Settings) -> &mut Segment {
+    let segments = &mut s.controller.reference.segments;
+    if segments.is_empty() {
+        segments.push(REST_SEGMENT);
+    }
+    &mut segments[0]
+}
+
+/// The plan where there is no scenario: one second to rest.
+const REST_SEGMENT: Segment = Segment {
+    to_mps: 0.0,
+    over_s: 1.0,
+    yaw_rate_radps: 0.0,
+};
 
 /// The tables whose every key is a registry id.
 const OWNED_TABLES: &[&str] = &["gains", "slip", "sim", "sensors", "motors"];
@@ -756,6 +820,8 @@ pub mod ids {
     pub const C0: ParamId = id("gains.c0");
     pub const SENSORS_PROFILE: ParamId = id("sensors.profile");
     pub const MOTORS_PROFILE: ParamId = id("motors.profile");
+    pub const TARGET_MPS: ParamId = id("reference.target_mps");
+    pub const RAMP_S: ParamId = id("reference.ramp_s");
 }
 
 /// A value of the wrong type, or a key the registry does not know.

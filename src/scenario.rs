@@ -45,8 +45,21 @@ struct ScenarioFile {
     name: String,
     #[serde(default)]
     ground: GroundTable,
+    /// What is left of `[reference]` (its registry values and segments are read before): any
+    /// key here is unknown.
+    #[serde(default, rename = "reference")]
+    _reference: EmptyTable,
+}
+
+/// The speed plan, `reference.segments`.
+#[derive(Debug, Deserialize)]
+struct PlanPart {
     reference: ReferenceTable,
 }
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EmptyTable {}
 
 /// The robot: `urdf` and `[robot]`, read before the rest (defaults depend on the legs).
 #[derive(Debug, Default, Deserialize)]
@@ -156,17 +169,43 @@ impl Scenario {
             crus_length_m: r.crus_length_m,
             wheel_radius_m: r.wheel_radius_m,
         })?;
-        // the registry's values, then what is left
-        let mut settings = Settings::from_table(&mut table, &description).map_err(|source| {
-            ScenarioError::Param {
+        // the speed plan next: the registry's plan keys (`reference.target_mps`, ...) name
+        // its first segment
+        let mut reference = toml::Table::new();
+        if let Some(segments) = table
+            .get_mut("reference")
+            .and_then(|r| r.as_table_mut())
+            .and_then(|r| r.remove("segments"))
+        {
+            reference.insert("segments".into(), segments);
+        }
+        let mut plan_table = toml::Table::new();
+        plan_table.insert("reference".into(), toml::Value::Table(reference));
+        let plan: Result<PlanPart, _> =
+            serde_path_to_error::deserialize(toml::Value::Table(plan_table));
+        let segments = plan
+            .as_ref()
+            .map(|p| p.reference.segments.clone())
+            .unwrap_or_default();
+        let no_plan = segments.is_empty();
+        // the registry's values (whose errors come first, in the registry's order), then the
+        // plan's, then what is left
+        let mut settings = Settings::from_table_with_plan(&mut table, &description, segments)
+            .map_err(|source| ScenarioError::Param {
                 path: shown.clone(),
                 source,
-            }
-        })?;
+            })?;
+        plan.map_err(field_err)?;
+        if no_plan {
+            return Err(err(RangeError {
+                field: "reference.segments".into(),
+                value: "[]".into(),
+                range: "a list of at least one { to_mps, over_s }".into(),
+            }));
+        }
         let file: ScenarioFile =
             serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(field_err)?;
         settings.ground.patches = file.ground.patch;
-        settings.controller.reference.segments = file.reference.segments;
         crate::registry::validate(&settings).map_err(err)?;
         validate_plan(&settings, &description).map_err(err)?;
         Ok(Scenario {
@@ -243,13 +282,6 @@ fn validate_plan(s: &Settings, robot: &RobotDescription) -> Result<(), RangeErro
             .check(&format!("ground.patch[{i}].to_m (>= from_m)"), p.to_m)?;
     }
     let segments = &s.controller.reference.segments;
-    if segments.is_empty() {
-        return Err(RangeError {
-            field: "reference.segments".into(),
-            value: "[]".into(),
-            range: "a list of at least one { to_mps, over_s }".into(),
-        });
-    }
     for (i, seg) in segments.iter().enumerate() {
         Range::closed(-20.0, 20.0).check(&format!("reference.segments[{i}].to_mps"), seg.to_mps)?;
         Range::open_min(0.0, 3600.0)
@@ -361,6 +393,37 @@ segments = [ { to_mps = 1.0, over_s = 1.0 } ]
         assert_eq!(s.description.torso.mass_kg, 30.0);
         // eps follows the overridden mu
         assert!((s.settings.controller.slip.eps - 0.03).abs() < 1e-12);
+    }
+
+    /// The plan's registry keys name its first segment, in a file or by `--set`, whichever
+    /// order the file gives them in; the rest of the plan is kept.
+    #[test]
+    fn the_plan_keys_name_the_first_segment() {
+        let two = MIN.replace(
+            "segments = [ { to_mps = 1.0, over_s = 1.0 } ]",
+            "target_mps = 2.5\nsegments = [ { to_mps = 1.0, over_s = 1.0 }, { to_mps = 0.0, over_s = 4.0 } ]",
+        );
+        let s = load(&two, &["reference.ramp_s=3"]).unwrap();
+        let plan = &s.settings.controller.reference.segments;
+        assert_eq!((plan[0].to_mps, plan[0].over_s), (2.5, 3.0));
+        assert_eq!((plan[1].to_mps, plan[1].over_s), (0.0, 4.0));
+        assert_eq!(s.settings.get(crate::registry::ids::TARGET_MPS), 2.5);
+        let e = load(MIN, &["reference.ramp_s=0"]).unwrap_err().to_string();
+        assert!(
+            e.contains("reference.ramp_s") && e.contains("(0, 3600]"),
+            "{e}"
+        );
+        let e = load(MIN, &["reference.segments=[]"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("reference.segments") && e.contains("at least one"),
+            "{e}"
+        );
+        let e = load(MIN, &["reference.segmentz=1"])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("segmentz") && e.contains("unknown field"), "{e}");
     }
 
     #[test]

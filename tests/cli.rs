@@ -373,6 +373,8 @@ fn a_good_run_writes_trace_and_metrics() {
         "friction_ratio_max",
         "friction_ratio_est_max",
         "slip_speed_max_mps",
+        "slip_longest_s",
+        "back_in_cone_max_s",
         "contact_force_est_error_rms_n",
         "replan_times_s",
         "decel_start_times_s",

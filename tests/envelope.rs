@@ -7,13 +7,10 @@
 //! tables.
 
 use std::path::Path;
+use std::sync::atomic::AtomicBool;
 use wlr_studio::headless;
 use wlr_studio::scenario::Scenario;
-use wlr_studio::session::TickRecord;
-use wlr_studio::signals::Sig;
 
-/// A slip above this counts (m/s): the estimator's slip gate.
-const SLIP_MPS: f64 = 0.05;
 /// The longest a slip may last before the wheel grips again (s): about one period of the
 /// lean mode (2-3 Hz), whose swing a slip rides on; traction control damps it within that.
 const RECOVERY_S: f64 = 0.3;
@@ -34,7 +31,7 @@ struct Cell {
 struct Outcome {
     fell: bool,
     slip_max_mps: f64,
-    /// The longest stretch of slip above SLIP_MPS (s).
+    /// The longest stretch of slip above `headless::SLIP_STRETCH_MPS` (s).
     slip_longest_s: f64,
     reached: bool,
     /// The longest time from a replanning to F/N back under mu - eps (s).
@@ -52,80 +49,38 @@ impl Outcome {
     }
 }
 
+/// The cell as `wlr-studio sweep` makes it: `assets/scenarios/envelope.toml` with the
+/// registry's values set.
 fn scenario(c: Cell) -> Scenario {
     let eps_frac = 0.2;
     // long enough: the ramp, the target at the cone's acceleration, T_para, 3 s to settle
     let a = (1.0 - eps_frac) * c.mu * 9.81;
     let duration = c.ramp_s + 1.3 * c.target_mps / a + 1.8 + 3.0;
-    let text = format!(
-        "name = \"envelope\"\nduration_s = {duration}\n[ground]\nmu = {}\n[reference]\nheight_m = 1.14\nsegments = [ {{ to_mps = {}, over_s = {} }} ]\n[slip]\nmu = {}\n",
-        c.mu,
-        c.target_mps,
-        c.ramp_s,
-        c.mu * c.belief
-    );
+    let mut sets = vec![
+        format!("duration_s={duration}"),
+        format!("ground.mu={}", c.mu),
+        format!("slip.mu={}", c.mu * c.belief),
+        format!("reference.target_mps={}", c.target_mps),
+        format!("reference.ramp_s={}", c.ramp_s),
+    ];
     // WLR_ENVELOPE_SET="slip.traction=false;..." adds overrides, for comparing variants
-    let sets: Vec<String> = std::env::var("WLR_ENVELOPE_SET")
-        .map(|v| {
-            v.split(';')
-                .filter(|s| !s.is_empty())
-                .map(String::from)
-                .collect()
-        })
-        .unwrap_or_default();
-    Scenario::from_str(&text, Path::new("envelope.toml"), &sets).expect("a valid cell")
+    if let Ok(v) = std::env::var("WLR_ENVELOPE_SET") {
+        sets.extend(v.split(';').filter(|s| !s.is_empty()).map(String::from));
+    }
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/envelope.toml");
+    Scenario::load(&path, &sets).expect("a valid cell")
 }
 
+/// One cell, judged by the run's own metrics (`slip_longest_s`, `back_in_cone_max_s`: the
+/// same checks `wlr-studio sweep` writes for every run).
 fn run(c: Cell) -> Outcome {
-    let s = scenario(c);
-    let (mu, eps) = (
-        s.settings.controller.slip.mu,
-        s.settings.controller.slip.eps,
-    );
-    let r = headless::simulate(s, |_, _| {});
-    let trace: &[TickRecord] = &r.trace;
-    let mut slip_max: f64 = 0.0;
-    let (mut longest, mut since): (f64, Option<f64>) = (0.0, None);
-    for rec in trace {
-        let slip = [Sig::SlipSpeedL, Sig::SlipSpeedR]
-            .iter()
-            .zip(rec.truth.contacts)
-            .filter(|(_, c)| c.force().bears_load())
-            .map(|(s, _)| s.read(rec).abs())
-            .fold(0.0, f64::max);
-        slip_max = slip_max.max(slip);
-        match (slip > SLIP_MPS, since) {
-            (true, None) => since = Some(rec.t_s),
-            (false, Some(t0)) => {
-                longest = longest.max(rec.t_s - t0);
-                since = None;
-            }
-            _ => {}
-        }
-    }
-    if let (Some(t0), Some(last)) = (since, trace.last()) {
-        longest = longest.max(last.t_s - t0);
-    }
-    let limit = mu - eps;
-    let inside = |rec: &TickRecord| {
-        [Sig::RatioEstL, Sig::RatioEstR]
-            .iter()
-            .all(|s| s.read(rec).is_nan() || s.read(rec) <= limit)
-    };
-    let mut back: f64 = 0.0;
-    for t_r in &r.metrics.replan_times_s {
-        let t_in = trace
-            .iter()
-            .find(|rec| rec.t_s > *t_r && inside(rec))
-            .map_or(f64::INFINITY, |rec| rec.t_s - t_r);
-        back = back.max(t_in);
-    }
+    let m = headless::simulate_metrics(scenario(c), &AtomicBool::new(false));
     Outcome {
-        fell: r.metrics.fell,
-        slip_max_mps: slip_max,
-        slip_longest_s: longest,
-        reached: r.metrics.reference_done_s.is_some(),
-        back_in_cone_s: back,
+        fell: m.fell,
+        slip_max_mps: m.slip_speed_max_mps,
+        slip_longest_s: m.slip_longest_s,
+        reached: m.reference_done_s.is_some(),
+        back_in_cone_s: m.back_in_cone_max_s.unwrap_or(f64::INFINITY),
     }
 }
 

@@ -233,6 +233,57 @@ fn one_parameter_and_two_metrics_get_a_trade_off_plot() {
     assert!(count([200, 60, 30]) > 200, "right line");
 }
 
+/// Three parameters, two of them the plan's (its first segment's target and ramp): each
+/// run's plan is the swept one, and each value of the first parameter gets a map of the
+/// other two.
+#[test]
+fn three_parameters_get_a_map_per_value_of_the_first_and_the_plan_is_swept() {
+    let dir = tmp("three");
+    ok(&sweep(
+        &dir,
+        &[
+            "--param",
+            "ground.mu=0.5..1:2",
+            "--param",
+            "reference.target_mps=1..2:2",
+            "--param",
+            "reference.ramp_s=1..2:2",
+            "--set",
+            "duration_s=2.5",
+            "--traces",
+            "--maps",
+            "speed_error_max_abs_mps",
+        ],
+    ));
+    for mu in ["0.5", "1"] {
+        let png = dir.join(format!("map_speed_error_max_abs_mps_ground.mu_{mu}.png"));
+        let img = image::load_from_memory(&read(&png)).unwrap();
+        assert_eq!((img.width(), img.height()), (900, 700), "{}", png.display());
+    }
+    // run 5 (the last range varies fastest) is mu 1, target 1 m/s, ramp 2 s: the first
+    // segment's quintic is half way at 1 s (0.5 m/s) and at its target at 2 s; the rest of
+    // paper_velocity's plan (to rest over 3 s) is kept after it
+    let trace = std::fs::read_to_string(dir.join("runs/5/trace.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = trace.lines().map(|l| l.split(',').collect()).collect();
+    let col = |name: &str| rows[0].iter().position(|h| *h == name).unwrap();
+    let (t, v) = (col("t_s"), col("v_ref_mps"));
+    let at = |t_s: f64| -> f64 {
+        let row = rows[1..]
+            .iter()
+            .find(|c| (c[t].parse::<f64>().unwrap() - t_s).abs() < 1e-9)
+            .unwrap();
+        row[v].parse().unwrap()
+    };
+    assert!((at(1.0) - 0.5).abs() < 1e-6, "half way up: {}", at(1.0));
+    assert!((at(2.0) - 1.0).abs() < 1e-6, "at the target: {}", at(2.0));
+    // 0.4 s into the kept segment to rest: 1 - (3 u^2 - 2 u^3) at u = 0.4 / 3
+    assert!(
+        (at(2.4) - 0.951407).abs() < 1e-5,
+        "the rest kept: {}",
+        at(2.4)
+    );
+}
+
 /// Exit status 2, the message, and no sweep.csv.
 fn assert_refused(name: &str, args: &[&str], must_contain: &str) {
     let dir = tmp(name).join("out");

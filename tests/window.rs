@@ -219,17 +219,23 @@ fn the_toolbar_switches_realistic_hardware_live() {
     assert_eq!(s.sensors, SensorParams::IDEAL);
 }
 
-/// "Go to target" changes the plan, and a gain changed afterwards keeps it (the UI sends
-/// the change, not a stale copy of the whole configuration).
+/// The target speed's row (a registry value: the plan's first segment) changes the running
+/// plan; "go to target" replaces the plan with that one segment, and a gain changed
+/// afterwards keeps it (the UI sends the change, not a stale copy of the whole
+/// configuration).
 #[test]
 fn a_gain_change_after_go_to_target_keeps_the_new_plan() {
     let mut h = tall_harness();
     h.run_steps(5);
+    set_slider(&mut h, "reference.target_mps", 2.0);
+    let plan = h.state().running_settings().controller.reference.segments;
+    assert_eq!((plan.len(), plan[0].to_mps), (2, 2.0), "{plan:?}");
     h.get_by_role_and_label(Role::Button, "go to target")
         .click();
     h.run_steps(2);
     let plan = h.state().running_settings().controller.reference.segments;
     assert_eq!(plan.len(), 1, "one quintic to the target: {plan:?}");
+    assert_eq!((plan[0].to_mps, plan[0].over_s), (2.0, 3.0));
     set_slider(&mut h, "gains.lambda", 90.0);
     h.run_steps(2);
     assert_eq!(

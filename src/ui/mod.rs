@@ -57,8 +57,6 @@ pub struct UiState {
     pub draft: Settings,
     /// The scenario's values, for the "default" buttons.
     pub defaults: Settings,
-    pub target_mps: f64,
-    pub ramp_s: f64,
     pub push_n: f64,
     pub push_s: f64,
     pub new_patch: FrictionPatch,
@@ -82,23 +80,9 @@ impl UiState {
     /// The panels for a scenario whose settings are `settings` (its file's values: `defaults`).
     pub fn new(settings: &Settings, defaults: &Settings, scenario_path: &str) -> Self {
         // the plan's fastest segment: what the target-speed slider starts at
-        let fastest = settings
-            .controller
-            .reference
-            .segments
-            .iter()
-            .copied()
-            .max_by(|a, b| a.to_mps.abs().total_cmp(&b.to_mps.abs()))
-            .unwrap_or(Segment {
-                to_mps: 1.0,
-                over_s: 3.0,
-                yaw_rate_radps: 0.0,
-            });
         UiState {
             draft: settings.clone(),
             defaults: defaults.clone(),
-            target_mps: fastest.to_mps,
-            ramp_s: fastest.over_s,
             push_n: 150.0,
             push_s: 0.2,
             new_patch: FrictionPatch {
@@ -323,34 +307,17 @@ fn number_row(
     .inner
 }
 
-/// The speed plan: one quintic to a target, sent when the target or ramp changes or on the
-/// button; the draft's plan follows.
+/// The speed plan's button: one quintic to the target (the registry's `reference.target_mps`
+/// and `reference.ramp_s`, whose rows are above it) in place of the whole plan.
 fn plan_rows(ui: &mut Ui, st: &mut UiState) -> Vec<Command> {
-    let mut plan = number_row(
-        ui,
-        "target speed",
-        "m/s",
-        "the next quintic segment's target",
-        &mut st.target_mps,
-        (-5.0, 8.0),
-    );
-    plan |= number_row(
-        ui,
-        "ramp time",
-        "s",
-        "duration of the quintic to the target",
-        &mut st.ramp_s,
-        (0.5, 10.0),
-    );
     if ui
         .button("go to target")
         .on_hover_text("replace the plan with one quintic from the current reference")
         .clicked()
-        || plan
     {
         let segments = vec![Segment {
-            to_mps: st.target_mps,
-            over_s: st.ramp_s,
+            to_mps: st.draft.get(ids::TARGET_MPS),
+            over_s: st.draft.get(ids::RAMP_S),
             yaw_rate_radps: 0.0,
         }];
         st.draft.controller.reference.segments = segments.clone();

@@ -1,7 +1,8 @@
 //! `wlr-studio sweep`: one to three registry parameters over a grid (or Latin-hypercube
 //! samples), every combination a headless run, on every core. Writes `sweep.csv` (one row
 //! per run: the values and every metric) and, for a grid of two parameters, a heat map per
-//! chosen metric (for one, the metric against it).
+//! chosen metric (for one, the metric against it; for three, a map of the last two per value
+//! of the first).
 //!
 //! The file is the state: a rerun into the same folder skips the rows already there (by run
 //! index and values), Ctrl-C leaves the finished rows, and the finished file is sorted by run
@@ -482,7 +483,7 @@ impl Sweep {
     /// metric against it (`plot_<metric>.png`); none for three or for random samples.
     fn draw_maps(&self) -> Result<Vec<PathBuf>, SweepError> {
         let plan = &self.plan;
-        if !plan.grid || plan.ranges.len() > 2 {
+        if !plan.grid {
             return Ok(Vec::new());
         }
         let axis = |r: &SweepRange| {
@@ -512,6 +513,45 @@ impl Sweep {
                 })
                 .collect();
             let title = format!("{} over {} runs", metric, values.len());
+            if let [first, x, y] = &plan.ranges[..] {
+                // three: a map of the last two per value of the first
+                let slices = axis_values(first, first.n.unwrap_or(1));
+                for v0 in slices {
+                    let cells: Vec<Cell> = values
+                        .iter()
+                        .filter(|&&(run, ..)| plan.points[run][0] == v0)
+                        .map(|&(run, value, marked)| Cell {
+                            x: plan.points[run][1],
+                            y: plan.points[run][2],
+                            value,
+                            marked,
+                        })
+                        .collect();
+                    let p = first.id.param();
+                    let title = format!(
+                        "{metric} at {} = {} over {} runs",
+                        p.id,
+                        p.format(v0),
+                        cells.len()
+                    );
+                    let png = plot::heat_map(
+                        &title,
+                        &axis(x),
+                        &axis(y),
+                        metric,
+                        &cells,
+                        None,
+                        (900, 700),
+                    )
+                    .map_err(|e| SweepError::Plan(e.to_string()))?;
+                    let path =
+                        self.dir
+                            .join(format!("map_{metric}_{}_{}.png", p.id, plot::tick(v0)));
+                    write_atomic(&path, &png)?;
+                    out.push(path);
+                }
+                continue;
+            }
             let (name, png) = if plan.ranges.len() == 2 {
                 let cells: Vec<Cell> = values
                     .iter()
