@@ -123,12 +123,14 @@ fn speed_estimate_ignores_spinning_wheels() {
 /// - every reading further from the truth than `SLIP_GATE_FAST_MPS` plus the speed estimate's
 ///   tolerance `tol` rejected on its own tick;
 /// - no reading further than the gate plus `tol` let in for more than [`ONSET_TICKS`] ticks in
-///   a row: the gate's 5 Hz filter (time constant 32 ms) meets a spin-up whose innovation grows
-///   by about 0.1 m/s per 5 ms and crosses the gate within about 10 ms (measured: 11-12 ticks);
+///   a row: the gate's 10 Hz filter (time constant 16 ms) meets a spin-up whose innovation
+///   grows by about 0.1 m/s per 5 ms and crosses the gate within a few ms (measured: 7 ticks
+///   with exact sensors, 4 with the realistic profiles);
 ///   a good wheel's noise (the realistic profile's) crosses it for a tick or three;
 /// - the speed estimate within `tol` plus what those onsets let in: at most `ONSET_TICKS`
 ///   readings with the blend's weight dt / `ODOMETRY_BLEND_S` = 0.01 and about 0.1 m/s
-///   more than `tol` each, 0.015 m/s (measured: 0.008 m/s).
+///   more than `tol` each, 0.015 m/s (measured: 0.015 m/s in all with exact sensors, within
+///   `tol` alone).
 fn spinning_wheels_are_rejected(t: &[TickRecord], tol: f64, min_wrong: usize) {
     use wlr_studio::control::estimator::SLIP_GATE_FAST_MPS;
     const ONSET_TICKS: usize = 15;
@@ -141,6 +143,7 @@ fn spinning_wheels_are_rejected(t: &[TickRecord], tol: f64, min_wrong: usize) {
         .count();
     assert!(wrong > min_wrong, "odometry wrong on only {wrong} ticks");
     let mut let_in = [0usize; 2];
+    let mut longest = 0;
     for r in t {
         for (i, leg) in r.control.estimate.legs.iter().enumerate() {
             let off_mps = odometry_err(r, i);
@@ -153,6 +156,7 @@ fn spinning_wheels_are_rejected(t: &[TickRecord], tol: f64, min_wrong: usize) {
             }
             if off_mps > SLIP_GATE_MPS + tol && !leg.odometry_slipping {
                 let_in[i] += 1;
+                longest = longest.max(let_in[i]);
                 assert!(
                     let_in[i] <= ONSET_TICKS,
                     "t = {} s: leg {i}'s odometry, {off_mps} m/s off, let in {} ticks running",
@@ -165,6 +169,7 @@ fn spinning_wheels_are_rejected(t: &[TickRecord], tol: f64, min_wrong: usize) {
         }
     }
     let e = max_abs(t, speed_err);
+    println!("spin-out: odometry let in for at most {longest} ticks running; speed estimate off by {e:.4} m/s");
     assert!(e <= tol + 0.015, "speed estimate off by {e} m/s");
 }
 

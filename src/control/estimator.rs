@@ -64,14 +64,17 @@ pub const ODOMETRY_BLEND_S: f64 = 0.1;
 /// [`SLIP_GATE_FILTER_HZ`], is a slipping wheel (m/s).
 pub const SLIP_GATE_MPS: f64 = 0.05;
 /// The gate compares the innovation (odometry less prediction) low-passed at this cut-off
-/// (Hz). With exact sensors it only delays the gate (by 9 ms for a wheel slipping at 0.2 m/s;
-/// [`SLIP_GATE_FAST_MPS`] catches a spin-out at once). With real encoders it is what makes the
-/// gate usable: one count of a 14-bit hip encoder per 2 ms sample is a 0.19 rad/s rate step,
-/// about 0.19 m/s at the hip over the axle, and a good wheel's raw odometry was 0.06 m/s rms
-/// (0.23 m/s at worst) from the truth: the 0.05 m/s gate rejected it on two ticks in three
-/// and the speed estimate ran on the IMU alone. At 5 Hz the good wheels' innovation peaked at
-/// 0.010-0.016 m/s on the paper scenarios, well inside the gate (README, "Sensors and motors").
-pub const SLIP_GATE_FILTER_HZ: f64 = 5.0;
+/// (Hz). With real encoders it is what makes the gate usable: one count of a 14-bit hip
+/// encoder per 2 ms sample is a 0.19 rad/s rate step, about 0.19 m/s at the hip over the
+/// axle, and a good wheel's raw odometry was 0.06 m/s rms (0.23 m/s at worst) from the truth:
+/// the 0.05 m/s gate rejected it on two ticks in three and the speed estimate ran on the IMU
+/// alone. With exact sensors it only delays the gate: a spin-out's first 7 ticks get in
+/// ([`SLIP_GATE_FAST_MPS`] catches a gross one at once). The cut-off is a trade between the
+/// two, measured: at 10 Hz the realistic profiles' good wheels' innovation peaks under
+/// 0.028 m/s on the paper scenarios (20 Hz: 0.035-0.05, too near the gate); at 5 Hz a
+/// stick-slip's first 10-odd ticks got into the estimate and 3 cells of the friction
+/// envelope's mismatched grid fell (README, "Friction envelope").
+pub const SLIP_GATE_FILTER_HZ: f64 = 10.0;
 /// Odometry further than this from the prediction on any one tick is slipping at once (m/s):
 /// above the raw noise of real encoders' odometry (0.23 m/s at worst), well below a wheel
 /// spinning out (metres per second within tens of ms).
