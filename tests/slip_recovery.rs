@@ -111,9 +111,9 @@ fn longest_slip_s(trace: &[TickRecord]) -> f64 {
 
 /// A patch of mu = 0.15 from 1 to 8 m met while still accelerating (3 m/s over 3 s: at 1 m
 /// the robot accelerates at 1.45 m/s^2, a demanded F/N of 0.156 on 0.15), the predictor
-/// assuming the ground's 1.0: the wheels slip as the patch begins (measured: up to 0.35 m/s)
-/// and grip again within 0.3 s; no fall, the target reached and held on the patch. With the paper's
-/// controller (`slip.traction=false`) this patch is crossed too (0.39 m/s for 0.22 s); met
+/// assuming the ground's 1.0: the wheels slip as the patch begins (measured: up to 0.82 m/s,
+/// for 0.19 s) and grip again within 0.3 s; no fall, the target reached and held on the patch.
+/// With the paper's controller (`slip.traction=false`) the robot falls on it; met
 /// at an acceleration well beyond the patch's friction (mu = 0.12 or 0.1 at 1.5 m/s^2) the
 /// robot falls with and without traction control (README, "Friction envelope").
 #[test]
