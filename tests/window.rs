@@ -307,10 +307,13 @@ fn the_real_window_runs_under_xvfb_and_exits_cleanly() {
     std::fs::create_dir_all(&dir).unwrap();
     let shot = dir.join("window.png");
     let _ = std::fs::remove_file(&shot);
-    let o = real_window(&dir, &shot, "2", &[]);
+    let o = real_window(&dir, &shot, "2", &["--report"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "exit {:?}: {err}", o.status.code());
     assert!(!err.contains("panicked"), "{err}");
+    // lavapipe is a CPU adapter: the window draws without feathered edges (fill-bound)
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("no feathering (CPU adapter)"), "{out}");
     let img = image::open(&shot)
         .expect("the window's screenshot")
         .to_rgba8();

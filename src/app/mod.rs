@@ -108,6 +108,8 @@ pub struct WlrApp {
     /// The robot's heading when the camera last turned with it (rad).
     camera_heading_rad: f32,
     adapter: String,
+    /// Whether egui feathers lines and shapes (off on a CPU adapter: [`WlrApp::new`]).
+    feathering: bool,
     frame_times: std::collections::VecDeque<Instant>,
     fps_samples: Vec<f64>,
     rtf_samples: Vec<f64>,
@@ -176,6 +178,7 @@ impl WlrApp {
         scenario_path: &str,
         options: GuiOptions,
     ) -> Result<Self, String> {
+        let mut feathering = true;
         let (view3d, adapter) = match &cc.wgpu_render_state {
             Some(rs) => {
                 let renderer = Renderer::new(&rs.device, rs.target_format, WINDOW_DEPTH, 1);
@@ -186,6 +189,14 @@ impl WlrApp {
                         renderer,
                         list: None,
                     });
+                if rs.adapter.get_info().device_type == wgpu::DeviceType::Cpu {
+                    // a software rasteriser is fill-bound: no feathered (blended) edge
+                    // around every line and shape (text keeps its anti-aliased glyphs);
+                    // 19 -> 24 frames/s at 1280x720 on lavapipe (README, "Benchmark")
+                    cc.egui_ctx
+                        .tessellation_options_mut(|o| o.feathering = false);
+                    feathering = false;
+                }
                 (View3d::Callback, summary(&rs.adapter))
             }
             None => (View3d::None, "no GPU state".into()),
@@ -193,13 +204,10 @@ impl WlrApp {
         let scenario = apply_last_used(scenario);
         let live = Live::start(scenario)
             .map_err(|e| format!("cannot start the simulation thread: {e}"))?;
-        Ok(Self::with_backend(
-            Backend::Live(live),
-            view3d,
-            adapter,
-            scenario_path,
-            options,
-        ))
+        let mut app =
+            Self::with_backend(Backend::Live(live), view3d, adapter, scenario_path, options);
+        app.feathering = feathering;
+        Ok(app)
     }
 
     /// The window's app for headless tests: stepped `ticks_per_frame` ticks per frame, the
@@ -252,6 +260,7 @@ impl WlrApp {
             camera: None,
             camera_heading_rad: 0.0,
             adapter,
+            feathering: true,
             frame_times: Default::default(),
             fps_samples: Vec::new(),
             rtf_samples: Vec::new(),
@@ -731,9 +740,14 @@ impl eframe::App for WlrApp {
         // the simulation thread finishes the Rerun stream when it ends
         if self.options.report {
             match self.report() {
-                Some((fps, rtf)) => {
-                    println!("window: {fps:.1} fps (median), real-time factor {rtf:.2} (median)")
-                }
+                Some((fps, rtf)) => println!(
+                    "window: {fps:.1} fps (median), real-time factor {rtf:.2} (median){}",
+                    if self.feathering {
+                        ""
+                    } else {
+                        ", no feathering (CPU adapter)"
+                    }
+                ),
                 None => println!("window: too short a run to report"),
             }
         }
