@@ -278,9 +278,10 @@ impl MetricsBuilder {
         self.slip_ticks = if slipping { self.slip_ticks + 1 } else { 0 };
         m.slip_longest_s = m.slip_longest_s.max(self.slip_ticks as f64 * self.dt_s);
         // back in the cone: both demanded ratios at most mu - eps (none, off the ground, is in)
-        let in_cone = [Sig::RatioEstL, Sig::RatioEstR]
-            .iter()
-            .all(|s| s.read(r).is_nan() || s.read(r) <= self.cone_limit);
+        let in_cone = [Sig::RatioEstL, Sig::RatioEstR].iter().all(|s| {
+            let ratio = s.read(r);
+            ratio.is_nan() || ratio <= self.cone_limit
+        });
         if let (Some(t0), true) = (self.out_of_cone_since_s, in_cone) {
             if let Some(back) = &mut m.back_in_cone_max_s {
                 *back = back.max(r.t_s - t0);

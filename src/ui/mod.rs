@@ -276,8 +276,8 @@ pub fn settings_panel(
     out
 }
 
-/// A free number with a slider (the plan's and the disturbances' fields, which are not
-/// registry parameters: they are what the next command will carry).
+/// A free number with a slider (the disturbances' fields, which are not registry
+/// parameters: they are what the next command will carry).
 fn number_row(
     ui: &mut Ui,
     label: &str,
