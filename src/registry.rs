@@ -605,8 +605,8 @@ pub static PARAMS: &[Param] = &[
     param!("sim.solver_iterations", Count, Sim, Reset,
         label "solver iterations", symbol "", unit "1",
         range Range::closed(1.0, 64.0), bound None, slider (1.0, 16.0), log false,
-        default value(3.0), eq "", preset false,
-        tip "rapier's substeps per step: 3 is the fewest that passes every physics check",
+        default value(2.0), eq "", preset false,
+        tip "rapier's substeps per step: 2 (with no stabilization pass) is the fewest that passes every physics check",
         sim.solver_iterations),
     param!("sim.pgs_iterations", Count, Sim, Reset,
         label "PGS iterations", symbol "", unit "1",
@@ -614,6 +614,12 @@ pub static PARAMS: &[Param] = &[
         default value(1.0), eq "", preset false,
         tip "rapier's PGS iterations inside each substep",
         sim.pgs_iterations),
+    param!("sim.stabilization_iterations", Count, Sim, Reset,
+        label "stabilization iterations", symbol "", unit "1",
+        range Range::closed(0.0, 16.0), bound None, slider (0.0, 4.0), log false,
+        default value(0.0), eq "", preset false,
+        tip "rapier's unbiased passes after each substep (its default 1); 0 solves friction with the position corrections, and at 2 substeps 1 let the resting robot creep 1.1 mm/s in 2 s",
+        sim.stabilization_iterations),
     param!("sim.warmstart_joints", Switch, Sim, Reset,
         label "warm-start joints", symbol "", unit "",
         range ON_OFF, bound None, slider (0.0, 1.0), log false,
@@ -729,7 +735,7 @@ pub static PARAMS: &[Param] = &[
 ];
 
 /// The number of entries in [`PARAMS`].
-pub const PARAM_COUNT: usize = 55;
+pub const PARAM_COUNT: usize = 56;
 
 /// The speed plan's first segment, which `reference.target_mps` and `reference.ramp_s` name (a
 /// plan has at least one: [`Settings::defaults`] starts with one, a scenario must give one).

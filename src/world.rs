@@ -34,11 +34,16 @@ impl Ground {
 pub struct SimParams {
     /// Physics step (s); the controller ticks once per step.
     pub dt_s: f64,
-    /// Rapier's solver iterations (substeps): 3 is the fewest that passes every physics check
-    /// (README, "Benchmark").
+    /// Rapier's solver iterations (substeps): 2 is the fewest that passes every physics check
+    /// and both envelope grids (README, "Benchmark").
     pub solver_iterations: usize,
     /// PGS iterations inside each substep.
     pub pgs_iterations: usize,
+    /// Rapier's stabilization (unbiased) passes after each substep, its default 1. 0: no
+    /// such pass, friction solved together with the joints' and contacts' position
+    /// corrections. At 2 substeps, 1 let the resting robot creep by 1.1 mm/s in 2 s (the
+    /// bound is 1) where 0 creeps 0.5 (README, "Benchmark").
+    pub stabilization_iterations: usize,
     /// Warm-start the joint impulses from the last step.
     pub warmstart_joints: bool,
 }
@@ -47,8 +52,9 @@ impl Default for SimParams {
     fn default() -> Self {
         SimParams {
             dt_s: 0.001,
-            solver_iterations: 3,
+            solver_iterations: 2,
             pgs_iterations: 1,
+            stabilization_iterations: 0,
             warmstart_joints: false,
         }
     }

@@ -302,7 +302,10 @@ fn commanded_torques_stay_within_the_motors_limits() {
         &[
             "slip.enabled=false",
             "slip.traction=false",
-            "duration_s=1.8",
+            // at 2 substeps the wheels spin out later than at 3 (slipping 2.2 m/s at 1.8 s,
+            // against 9.1): by 2.5 s they meet the torque-speed curve (22 % of the ticks
+            // clamped), before the spin-out tips the robot over at 2.68 s
+            "duration_s=2.5",
         ],
     );
     for r in &trace {

@@ -269,7 +269,13 @@ mod tests {
         let mut mem = HeadingMemory::default();
         let g = gains(0.0, 0.0, 0.0);
         let first = tick(&g, &mut mem, 0.2, 0.0, 0.5);
-        assert_eq!((first.yaw_ref_rad, first.error_rad()), (0.2, 0.0));
+        // 0.2 rad through a quaternion and back: equal to rounding (1e-12)
+        assert!(
+            (first.yaw_ref_rad - 0.2).abs() < 1e-12,
+            "{}",
+            first.yaw_ref_rad
+        );
+        assert_eq!(first.error_rad(), 0.0);
         let mut out = first;
         for k in 1..=2000 {
             // the robot turning with it, 0.05 rad behind

@@ -10,7 +10,11 @@
 //!   with the `Min` combine rule against a ground of friction 1e3, set every step from the
 //!   friction patch under the wheel;
 //! - joint torques: +tau on the child and -tau on the parent about the joint's world axis;
-//! - no damping, no sleeping; robot parts collide with the ground only.
+//! - no damping, no sleeping; only the wheels have colliders (against the ground), the other
+//!   links' reaching the ground is a geometric test that ends the run ([`Sim::fall_check`]);
+//! - rapier's solver at 2 substeps of 1 PGS iteration with no stabilization pass, and no
+//!   continuous collision detection: 1.7 times the steps per second of 3 substeps with one
+//!   stabilization pass each, every physics check within its bound (README, "Benchmark").
 //!
 //! Frames: world x forward, y left, z up; gravity -z.
 
@@ -251,8 +255,15 @@ impl Sim {
         world.integration_parameters.dt = params.dt_s as f32;
         world.integration_parameters.num_solver_iterations = params.solver_iterations;
         world.integration_parameters.num_internal_pgs_iterations = params.pgs_iterations;
+        world
+            .integration_parameters
+            .num_internal_stabilization_iterations = params.stabilization_iterations;
         world.integration_parameters.warmstart_joints = params.warmstart_joints;
         world.integration_parameters.friction_model = FrictionModel::Coulomb;
+        // No continuous collision detection (rapier 0.36 has it on by default, 1 CCD
+        // substep): the only pairs are the wheels on a half-space, which nothing tunnels
+        // through, and its per-body motion checks were 5 % of a step.
+        world.integration_parameters.max_ccd_substeps = 0;
 
         let ground_body = world.insert_body(RigidBodyBuilder::fixed());
         let ground_collider = world.insert_collider(
@@ -270,7 +281,6 @@ impl Sim {
         let torso_rot = DQuat::IDENTITY;
         let torso_pos = pose.torso_com_m - torso_rot * description.torso.com_in_link_m;
         let torso = world.insert_body(body_for(&description.torso, torso_pos, torso_rot));
-        world.insert_collider(link_collider(&description.torso), Some(torso));
 
         let mut make_leg = |i: usize, leg: &LegDescription| -> LegHandles {
             let q_hip = pose.joint_angles_rad[joint_index(i, HIP)];
@@ -285,8 +295,6 @@ impl Sim {
             let thigh = world.insert_body(body_for(&leg.thigh, hip_pos, thigh_rot));
             let crus = world.insert_body(body_for(&leg.crus, knee_pos, crus_rot));
             let wheel = world.insert_body(body_for(&leg.wheel, axle_pos, wheel_rot));
-            world.insert_collider(link_collider(&leg.thigh), Some(thigh));
-            world.insert_collider(link_collider(&leg.crus), Some(crus));
             let wheel_collider = world.insert_collider(
                 link_collider(&leg.wheel).friction(ground.mu_at(axle_pos.x) as f32),
                 Some(wheel),
@@ -456,7 +464,11 @@ impl Sim {
         for i in 0..2 {
             let x = self.body(self.legs[i].wheel).translation().x as f64;
             let mu = self.ground.mu_at(x) as f32;
-            self.world.colliders[self.legs[i].wheel_collider].set_friction(mu);
+            let c = &mut self.world.colliders[self.legs[i].wheel_collider];
+            // only on a change: a modified collider is re-examined by the narrow phase
+            if c.friction() != mu {
+                c.set_friction(mu);
+            }
         }
         let pairs = self.joint_pairs();
         for (parent, child) in pairs {
@@ -643,41 +655,58 @@ impl Sim {
                 reason: format!("torso CoM down to {:.3} m", t.torso_com_m.z),
             });
         }
-        for (h, c) in self.world.colliders.iter() {
-            if h == self.ground_collider || self.legs.iter().any(|l| l.wheel_collider == h) {
-                continue;
-            }
-            if let Some(pair) = self
-                .world
-                .narrow_phase
-                .contact_pair(self.ground_collider, h)
-            {
-                if pair.has_any_active_contact() {
-                    let name = c.parent().map(|b| self.link_name(b)).unwrap_or("a link");
-                    return Err(SimFault::Fell {
-                        t_s: self.time_s,
-                        reason: format!("{name} touched the ground"),
-                    });
-                }
+        for (link, h) in self.touching_links() {
+            let b = self.body(h);
+            if lowest_point_z_m(link, d3(b.translation()), dq(*b.rotation())) <= 0.0 {
+                return Err(SimFault::Fell {
+                    t_s: self.time_s,
+                    reason: format!("{} touched the ground", link.name),
+                });
             }
         }
         Ok(())
     }
 
-    fn link_name(&self, b: RigidBodyHandle) -> &str {
-        if b == self.torso {
-            return "torso";
+    /// The links other than the wheels, with their bodies: the torso, thighs and cruses.
+    fn touching_links(&self) -> [(&Link, RigidBodyHandle); 5] {
+        let (d, l) = (&self.description, &self.legs);
+        [
+            (&d.torso, self.torso),
+            (&d.legs[0].thigh, l[0].thigh),
+            (&d.legs[0].crus, l[0].crus),
+            (&d.legs[1].thigh, l[1].thigh),
+            (&d.legs[1].crus, l[1].crus),
+        ]
+    }
+}
+
+/// The height of the lowest point of `link`'s shape (m, world) with the link frame at `pos`,
+/// `rot`: a box's lowest corner; a cylinder along y (a wheel's shape) at its rim; any other
+/// cylinder as the capsule the engine used to give these links (its ends rounded).
+///
+/// Only the wheels have colliders. The other links' contact with the ground ends the run
+/// (`fall_check`), so they need no contact forces, only this test: as colliders against the
+/// half-space (whose bounding box overlaps everything) they took five of the seven narrow-phase
+/// pairs every step, about 8 % of it (README, "Benchmark").
+fn lowest_point_z_m(link: &Link, pos: DVec3, rot: DQuat) -> f64 {
+    let centre = pos + rot * link.shape_origin_m;
+    match link.shape {
+        Shape::Box { size_m } => {
+            // the lowest corner: the half sizes along each axis's downward component
+            let h = size_m / 2.0;
+            let down = (rot * DVec3::X).z.abs() * h.x
+                + (rot * DVec3::Y).z.abs() * h.y
+                + (rot * DVec3::Z).z.abs() * h.z;
+            centre.z - down
         }
-        for (i, l) in self.legs.iter().enumerate() {
-            let d = &self.description.legs[i];
-            if b == l.thigh {
-                return &d.thigh.name;
-            }
-            if b == l.crus {
-                return &d.crus.name;
-            }
+        Shape::Cylinder { radius_m, length_m } if link.shape_axis_y => {
+            let axis_z = (rot * DVec3::Y).z;
+            centre.z - length_m / 2.0 * axis_z.abs() - radius_m * (1.0 - axis_z * axis_z).sqrt()
         }
-        "a link"
+        Shape::Cylinder { radius_m, length_m } => {
+            let half = (length_m / 2.0 - radius_m).max(0.0);
+            centre.z - half * (rot * DVec3::Z).z.abs() - radius_m
+        }
     }
 }
 
@@ -706,5 +735,123 @@ trait IntoVelocityOf {
 impl IntoVelocityOf for DVec3 {
     fn into_velocity_of(self, body: &RigidBody) -> DVec3 {
         d3(body.velocity_at_point(v3(self)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn link(shape: Shape, shape_axis_y: bool) -> Link {
+        Link {
+            name: "l".into(),
+            mass_kg: 1.0,
+            com_in_link_m: DVec3::ZERO,
+            inertia_kgm2: DVec3::ONE,
+            shape,
+            shape_origin_m: DVec3::new(0.0, 0.0, -0.25),
+            shape_axis_y,
+        }
+    }
+
+    /// The lowest points of a box, a capsule and a wheel-like cylinder, upright and turned.
+    #[test]
+    fn lowest_points_of_the_shapes() {
+        let at = DVec3::new(0.3, 0.1, 1.0);
+        let b = link(
+            Shape::Box {
+                size_m: DVec3::new(0.2, 0.4, 0.1),
+            },
+            false,
+        );
+        // upright: the centre 0.25 below the frame, half the height below it
+        let z = lowest_point_z_m(&b, at, DQuat::IDENTITY);
+        assert!((z - (1.0 - 0.25 - 0.05)).abs() < 1e-12, "{z}");
+        // turned 90 degrees about y: the shape's offset now along x, its x side vertical
+        let q = DQuat::from_rotation_y(FRAC_PI_2);
+        let z = lowest_point_z_m(&b, at, q);
+        assert!((z - (1.0 - 0.1)).abs() < 1e-12, "{z}");
+        // 45 degrees about x: a corner down, y and z half sides each times cos 45
+        let q = DQuat::from_rotation_x(PI / 4.0);
+        let z = lowest_point_z_m(&b, at, q);
+        let expect = 1.0 - 0.25 * (PI / 4.0).cos() - (0.2 + 0.05) * (PI / 4.0).cos();
+        assert!((z - expect).abs() < 1e-12, "{z} against {expect}");
+
+        // a capsule of length 0.5, radius 0.03: its segment 0.44 long
+        let c = link(
+            Shape::Cylinder {
+                radius_m: 0.03,
+                length_m: 0.5,
+            },
+            false,
+        );
+        let z = lowest_point_z_m(&c, at, DQuat::IDENTITY);
+        assert!((z - (1.0 - 0.25 - 0.22 - 0.03)).abs() < 1e-12, "{z}");
+        let z = lowest_point_z_m(&c, at, DQuat::from_rotation_y(FRAC_PI_2));
+        assert!((z - (1.0 - 0.03)).abs() < 1e-12, "{z}");
+
+        // a wheel: radius 0.15, width 0.04, axis along y: its rim
+        let w = link(
+            Shape::Cylinder {
+                radius_m: 0.15,
+                length_m: 0.04,
+            },
+            true,
+        );
+        let z = lowest_point_z_m(&w, at, DQuat::IDENTITY);
+        assert!((z - (1.0 - 0.25 - 0.15)).abs() < 1e-12, "{z}");
+        // lying flat (axis vertical): half its width down
+        let q = DQuat::from_rotation_x(FRAC_PI_2);
+        let z = lowest_point_z_m(&w, at, q);
+        let centre_z = at.z + (q * w.shape_origin_m).z;
+        assert!((z - (centre_z - 0.02)).abs() < 1e-12, "{z}");
+    }
+
+    /// The robot with no joint torques, its torso held level, folds its legs until a link
+    /// other than a wheel reaches the ground: the fall check names it at the first tick any
+    /// such link is at or below the ground, and none was before.
+    #[test]
+    fn a_folding_robot_is_caught_when_a_link_reaches_the_ground() {
+        let d = RobotDescription::paper();
+        let ground = Ground {
+            mu: 1.0,
+            patches: vec![],
+        };
+        let mut sim = Sim::standing(&d, ground, 1.14, SimParams::default());
+        sim.hold_torso_upright(true);
+        assert_eq!(sim.fall_check(), Ok(()));
+        let lowest = |sim: &Sim| {
+            sim.touching_links()
+                .map(|(l, h)| {
+                    let b = sim.body(h);
+                    lowest_point_z_m(l, d3(b.translation()), dq(*b.rotation()))
+                })
+                .into_iter()
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mut before = lowest(&sim);
+        let mut fault = None;
+        for _ in 0..3000 {
+            assert!(
+                before > 0.0,
+                "a link below the ground unreported: {before} m"
+            );
+            sim.step().expect("finite");
+            if let Err(f) = sim.fall_check() {
+                fault = Some(f);
+                break;
+            }
+            before = lowest(&sim);
+        }
+        let Some(SimFault::Fell { t_s, reason }) = fault else {
+            panic!("no fall in 3 s: {fault:?}");
+        };
+        assert!(reason.ends_with("touched the ground"), "{reason} at {t_s}");
+        let now = lowest(&sim);
+        assert!(now <= 0.0, "{now} m at {t_s} s");
+        assert!(
+            t_s > 0.1,
+            "at {t_s} s: the standing robot is above the ground"
+        );
     }
 }
