@@ -606,7 +606,7 @@ pub static PARAMS: &[Param] = &[
         label "solver iterations", symbol "", unit "1",
         range Range::closed(1.0, 64.0), bound None, slider (1.0, 16.0), log false,
         default value(2.0), eq "", preset false,
-        tip "rapier's substeps per step: 2 (with no stabilization pass) is the fewest that passes every physics check",
+        tip "rapier's substeps per step: 2 is the fewest that passes every physics check (with friction in the bias pass and warm-started joints)",
         sim.solver_iterations),
     param!("sim.pgs_iterations", Count, Sim, Reset,
         label "PGS iterations", symbol "", unit "1",
@@ -617,13 +617,19 @@ pub static PARAMS: &[Param] = &[
     param!("sim.stabilization_iterations", Count, Sim, Reset,
         label "stabilization iterations", symbol "", unit "1",
         range Range::closed(0.0, 16.0), bound None, slider (0.0, 4.0), log false,
-        default value(0.0), eq "", preset false,
-        tip "rapier's unbiased passes after each substep (its default 1); 0 solves friction with the position corrections, and at 2 substeps 1 let the resting robot creep 1.1 mm/s in 2 s",
+        default value(1.0), eq "", preset false,
+        tip "rapier's unbiased passes after each substep; 0 is 1.2 times faster but leaves the corrections' velocities in the bodies (the wheels' numerical slip two to three times larger)",
         sim.stabilization_iterations),
+    param!("sim.friction_in_bias_pass", Switch, Sim, Reset,
+        label "friction in bias pass", symbol "", unit "",
+        range ON_OFF, bound None, slider (0.0, 1.0), log false,
+        default flag(true), eq "", preset false,
+        tip "solve friction in rapier's biased pass too (its default: the stabilization pass alone, which at 2 substeps let the resting robot creep 1.15 mm/s in 2 s)",
+        sim.friction_in_bias_pass),
     param!("sim.warmstart_joints", Switch, Sim, Reset,
         label "warm-start joints", symbol "", unit "",
         range ON_OFF, bound None, slider (0.0, 1.0), log false,
-        default flag(false), eq "", preset false,
+        default flag(true), eq "", preset false,
         tip "warm-start rapier's joint impulses from the last step",
         sim.warmstart_joints),
     // beyond the paper: the sensors' and motors' imperfections (`hardware`); each value
@@ -735,7 +741,7 @@ pub static PARAMS: &[Param] = &[
 ];
 
 /// The number of entries in [`PARAMS`].
-pub const PARAM_COUNT: usize = 56;
+pub const PARAM_COUNT: usize = 57;
 
 /// The speed plan's first segment, which `reference.target_mps` and `reference.ramp_s` name (a
 /// plan has at least one: [`Settings::defaults`] starts with one, a scenario must give one).

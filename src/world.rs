@@ -34,16 +34,20 @@ impl Ground {
 pub struct SimParams {
     /// Physics step (s); the controller ticks once per step.
     pub dt_s: f64,
-    /// Rapier's solver iterations (substeps): 2 is the fewest that passes every physics check
-    /// and both envelope grids (README, "Benchmark").
+    /// Rapier's solver iterations (substeps): 2 (with friction in the bias pass and the
+    /// joints warm-started) is the fewest that passes every physics check and both envelope
+    /// grids (README, "Benchmark").
     pub solver_iterations: usize,
     /// PGS iterations inside each substep.
     pub pgs_iterations: usize,
-    /// Rapier's stabilization (unbiased) passes after each substep, its default 1. 0: no
-    /// such pass, friction solved together with the joints' and contacts' position
-    /// corrections. At 2 substeps, 1 let the resting robot creep by 1.1 mm/s in 2 s (the
-    /// bound is 1) where 0 creeps 0.5 (README, "Benchmark").
+    /// Rapier's stabilization (unbiased) passes after each substep. 0 leaves the position
+    /// corrections' velocities in the bodies: 1.2 times faster, but the wheels' numerical slip
+    /// two to three times larger (README, "Benchmark").
     pub stabilization_iterations: usize,
+    /// Solve friction in the biased pass too, not in the stabilization pass alone (rapier's
+    /// default, false): at 2 substeps that left the resting robot creeping 1.15 mm/s in 2 s
+    /// (the bound is 1), with it 0.33.
+    pub friction_in_bias_pass: bool,
     /// Warm-start the joint impulses from the last step.
     pub warmstart_joints: bool,
 }
@@ -54,8 +58,9 @@ impl Default for SimParams {
             dt_s: 0.001,
             solver_iterations: 2,
             pgs_iterations: 1,
-            stabilization_iterations: 0,
-            warmstart_joints: false,
+            stabilization_iterations: 1,
+            friction_in_bias_pass: true,
+            warmstart_joints: true,
         }
     }
 }

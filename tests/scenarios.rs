@@ -302,10 +302,10 @@ fn commanded_torques_stay_within_the_motors_limits() {
         &[
             "slip.enabled=false",
             "slip.traction=false",
-            // at 2 substeps the wheels spin out later than at 3 (slipping 2.2 m/s at 1.8 s,
-            // against 9.1): by 2.5 s they meet the torque-speed curve (22 % of the ticks
-            // clamped), before the spin-out tips the robot over at 2.68 s
-            "duration_s=2.5",
+            // at 2 substeps the wheels spin out later than at 3 (slipping 3.6 m/s at 1.8 s,
+            // against 9.1): by 2.2 s they meet the torque-speed curve (15 % of the ticks
+            // clamped), before the spin-out tips the robot over at 2.41 s
+            "duration_s=2.2",
         ],
     );
     for r in &trace {

@@ -12,9 +12,10 @@
 //! - joint torques: +tau on the child and -tau on the parent about the joint's world axis;
 //! - no damping, no sleeping; only the wheels have colliders (against the ground), the other
 //!   links' reaching the ground is a geometric test that ends the run ([`Sim::fall_check`]);
-//! - rapier's solver at 2 substeps of 1 PGS iteration with no stabilization pass, and no
-//!   continuous collision detection: 1.7 times the steps per second of 3 substeps with one
-//!   stabilization pass each, every physics check within its bound (README, "Benchmark").
+//! - rapier's solver at 2 substeps, each 1 PGS iteration and 1 stabilization pass, friction
+//!   solved in both passes, the joints' impulses warm-started; no continuous collision
+//!   detection: 1.4 times the steps per second of rapier's 3-substep setting here, every
+//!   physics check within its bound and the wheels' slip unchanged (README, "Benchmark").
 //!
 //! Frames: world x forward, y left, z up; gravity -z.
 
@@ -259,6 +260,7 @@ impl Sim {
             .integration_parameters
             .num_internal_stabilization_iterations = params.stabilization_iterations;
         world.integration_parameters.warmstart_joints = params.warmstart_joints;
+        world.integration_parameters.friction_in_bias_pass = params.friction_in_bias_pass;
         world.integration_parameters.friction_model = FrictionModel::Coulomb;
         // No continuous collision detection (rapier 0.36 has it on by default, 1 CCD
         // substep): the only pairs are the wheels on a half-space, which nothing tunnels
