@@ -618,7 +618,7 @@ pub static PARAMS: &[Param] = &[
         label "stabilization iterations", symbol "", unit "1",
         range Range::closed(0.0, 16.0), bound None, slider (0.0, 4.0), log false,
         default value(1.0), eq "", preset false,
-        tip "rapier's unbiased passes after each substep; 0 is 1.2 times faster but leaves the corrections' velocities in the bodies (the wheels' numerical slip two to three times larger)",
+        tip "rapier's unbiased passes after each substep; 0 is 1.15 times faster but leaves the corrections' velocities in the bodies (the wheels' numerical slip two to three times larger)",
         sim.stabilization_iterations),
     param!("sim.friction_in_bias_pass", Switch, Sim, Reset,
         label "friction in bias pass", symbol "", unit "",

@@ -41,7 +41,7 @@ pub struct SimParams {
     /// PGS iterations inside each substep.
     pub pgs_iterations: usize,
     /// Rapier's stabilization (unbiased) passes after each substep. 0 leaves the position
-    /// corrections' velocities in the bodies: 1.2 times faster, but the wheels' numerical slip
+    /// corrections' velocities in the bodies: 1.15 times faster, but the wheels' numerical slip
     /// two to three times larger (README, "Benchmark").
     pub stabilization_iterations: usize,
     /// Solve friction in the biased pass too, not in the stabilization pass alone (rapier's
