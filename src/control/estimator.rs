@@ -56,6 +56,8 @@ pub struct LegEstimate {
 pub struct Estimate {
     pub torso: TorsoState,
     pub legs: [LegEstimate; 2],
+    /// The IMU's attitude, decomposed once for the tick (the heading loop reads it too).
+    pub attitude: super::heading::Attitude,
 }
 
 /// Time constant of the odometry correction in the speed filter (s).
@@ -130,9 +132,10 @@ impl Estimator {
         let (sb, cb) = beta.sin_cos();
         let torso_accel_world = s.imu.world_from_torso * s.imu.accel_mps2 + gravity;
         // forward is along the heading (beyond the planar paper: the robot may turn)
-        let yaw = super::heading::yaw_of(s.imu.world_from_torso);
+        let attitude = super::heading::Attitude::of(&s.imu);
+        let yaw = attitude.yaw_rad;
         let forward = DVec3::new(yaw.cos(), yaw.sin(), 0.0);
-        let yaw_rate = super::heading::yaw_rate_of(&s.imu);
+        let yaw_rate = attitude.yaw_rate_radps;
         let torso_accel_fwd = torso_accel_world.dot(forward);
 
         let mut legs = [LegEstimate::default(); 2];
@@ -234,10 +237,11 @@ impl Estimator {
                 height_rate_mps: height_rate / 2.0,
                 pitch_rad: beta,
                 pitch_rate_radps: beta_rate,
-                roll_rad: s.imu.world_from_torso.to_euler(glam::EulerRot::ZYX).2,
+                roll_rad: attitude.roll_rad,
                 roll_rate_radps: s.imu.gyro_radps.x,
             },
             legs,
+            attitude,
         }
     }
 }

@@ -48,9 +48,34 @@ pub fn yaw_of(world_from_torso: DQuat) -> f64 {
 /// The rate of [`yaw_of`] (rad/s) from the gyro in the torso frame: the z-y-x Euler rate
 /// (q sin(roll) + r cos(roll)) / cos(pitch).
 pub fn yaw_rate_of(imu: &Imu) -> f64 {
-    let (_, pitch, roll) = imu.world_from_torso.to_euler(EulerRot::ZYX);
-    let w = imu.gyro_radps;
-    (w.y * roll.sin() + w.z * roll.cos()) / pitch.cos().max(1e-3)
+    Attitude::of(imu).yaw_rate_radps
+}
+
+/// The IMU's attitude as z-y-x Euler angles and the yaw rate, decomposed once a tick (the
+/// estimator's yaw, forward direction and roll, and the heading loop, read the same one; the
+/// decomposition was done five times a tick before, 2 % of a simulation step).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Attitude {
+    /// [`yaw_of`] (rad).
+    pub yaw_rad: f64,
+    /// The z-y-x pitch (rad; the estimator's pitch is [`super::estimator::pitch_of`]).
+    pub pitch_rad: f64,
+    pub roll_rad: f64,
+    /// [`yaw_rate_of`] (rad/s).
+    pub yaw_rate_radps: f64,
+}
+
+impl Attitude {
+    pub fn of(imu: &Imu) -> Attitude {
+        let (yaw, pitch, roll) = imu.world_from_torso.to_euler(EulerRot::ZYX);
+        let w = imu.gyro_radps;
+        Attitude {
+            yaw_rad: yaw,
+            pitch_rad: pitch,
+            roll_rad: roll,
+            yaw_rate_radps: (w.y * roll.sin() + w.z * roll.cos()) / pitch.cos().max(1e-3),
+        }
+    }
 }
 
 /// The loop's memory: the yaw unwrapped across +-pi (so a turn of several revolutions is
@@ -169,7 +194,20 @@ pub fn heading(
     memory: &mut HeadingMemory,
     dt_s: f64,
 ) -> HeadingOutput {
-    let measured = yaw_of(imu.world_from_torso);
+    let attitude = Attitude::of(imu);
+    heading_of(gains, &attitude, yaw_rate_ref_radps, slipping, memory, dt_s)
+}
+
+/// [`heading`] on an attitude already decomposed (the controller's tick: the estimator's).
+pub fn heading_of(
+    gains: &Gains,
+    attitude: &Attitude,
+    yaw_rate_ref_radps: f64,
+    slipping: bool,
+    memory: &mut HeadingMemory,
+    dt_s: f64,
+) -> HeadingOutput {
+    let measured = attitude.yaw_rad;
     let yaw = match memory.yaw_rad {
         None => {
             memory.yaw_ref_rad = measured;
@@ -183,7 +221,7 @@ pub fn heading(
     memory.yaw_rad = Some(yaw);
     // the reference stays within MAX_ERROR_RAD of the yaw (dragged along beyond it)
     memory.yaw_ref_rad = yaw - (yaw - memory.yaw_ref_rad).clamp(-MAX_ERROR_RAD, MAX_ERROR_RAD);
-    let rate = yaw_rate_of(imu);
+    let rate = attitude.yaw_rate_radps;
     let error = yaw - memory.yaw_ref_rad;
     let integral = memory.integral_nm;
     if yaw_rate_ref_radps == 0.0 && !slipping {

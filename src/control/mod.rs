@@ -205,9 +205,9 @@ impl Controller {
         out.w_d.fx_n += lean_damping_n;
         // heading (beyond the paper): the plan's yaw rate plus the steering
         let yaw_rate_ref = self.trajectory.current().map_or(0.0, |g| g.yaw_rate_radps);
-        let heading_out = heading::heading(
+        let heading_out = heading::heading_of(
             &cfg.gains,
-            &sensors.imu,
+            &est.attitude,
             yaw_rate_ref + self.steer_radps,
             est.legs.iter().any(|l| l.odometry_slipping),
             &mut self.heading,

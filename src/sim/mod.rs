@@ -436,6 +436,14 @@ impl Sim {
         (d3(self.body(child).angvel()) - d3(self.body(parent).angvel())).dot(axis)
     }
 
+    /// The seven bodies: the torso, then each leg's thigh, crus and wheel.
+    fn bodies(&self) -> [RigidBodyHandle; 7] {
+        let l = &self.legs;
+        [
+            self.torso, l[0].thigh, l[0].crus, l[0].wheel, l[1].thigh, l[1].crus, l[1].wheel,
+        ]
+    }
+
     fn joint_pairs(&self) -> [(RigidBodyHandle, RigidBodyHandle); 6] {
         let l = &self.legs;
         [
@@ -472,19 +480,25 @@ impl Sim {
                 c.set_friction(mu);
             }
         }
-        let pairs = self.joint_pairs();
-        for (parent, child) in pairs {
-            self.world.bodies[parent].reset_torques(false);
-            self.world.bodies[child].reset_torques(false);
-        }
-        self.world.bodies[self.torso].reset_forces(false);
-        for (k, (parent, child)) in pairs.into_iter().enumerate() {
-            let axis = *self.world.bodies[parent].rotation() * Vec3::Y;
+        // each body's torque summed here, in the joints' order, then written once (the
+        // robot never sleeps, so no body needs waking)
+        let bodies = self.bodies();
+        let slot = |h: RigidBodyHandle| bodies.iter().position(|&b| b == h).unwrap_or(0);
+        let mut torque = [Vec3::ZERO; 7];
+        for (k, (parent, child)) in self.joint_pairs().into_iter().enumerate() {
+            let axis = *self.body(parent).rotation() * Vec3::Y;
             let tau = self.torques_nm[k] as f32;
-            self.world.bodies[child].add_torque(axis * tau, true);
-            self.world.bodies[parent].add_torque(axis * -tau, true);
+            torque[slot(child)] += axis * tau;
+            torque[slot(parent)] += axis * -tau;
         }
-        self.world.bodies[self.torso].add_force(v3(self.push_n), true);
+        for (h, t) in bodies.into_iter().zip(torque) {
+            let b = &mut self.world.bodies[h];
+            b.reset_torques(false);
+            b.add_torque(t, false);
+        }
+        let torso = &mut self.world.bodies[self.torso];
+        torso.reset_forces(false);
+        torso.add_force(v3(self.push_n), false);
 
         self.prev_torso_vel = d3(self.body(self.torso).linvel());
         self.prev_axle_vel = [self.axle_velocity(0), self.axle_velocity(1)];
