@@ -14,8 +14,9 @@
 //!   links' reaching the ground is a geometric test that ends the run ([`Sim::fall_check`]);
 //! - rapier's solver at 2 substeps, each 1 PGS iteration and 1 stabilization pass, friction
 //!   solved in both passes, the joints' impulses warm-started; no continuous collision
-//!   detection: 1.4 times the steps per second of rapier's 3-substep setting here, every
-//!   physics check within its bound and the wheels' slip unchanged (README, "Benchmark").
+//!   detection: with the wheel-only colliders, 1.4 times the steps per second of the
+//!   3-substep setting before, every physics check within its bound and the wheels' slip
+//!   unchanged (README, "Benchmark").
 //!
 //! Frames: world x forward, y left, z up; gravity -z.
 
