@@ -58,8 +58,7 @@ pub fn yaw_rate_of(imu: &Imu) -> f64 {
 pub struct Attitude {
     /// [`yaw_of`] (rad).
     pub yaw_rad: f64,
-    /// The z-y-x pitch (rad; the estimator's pitch is [`super::estimator::pitch_of`]).
-    pub pitch_rad: f64,
+    /// The z-y-x roll (rad).
     pub roll_rad: f64,
     /// [`yaw_rate_of`] (rad/s).
     pub yaw_rate_radps: f64,
@@ -71,7 +70,6 @@ impl Attitude {
         let w = imu.gyro_radps;
         Attitude {
             yaw_rad: yaw,
-            pitch_rad: pitch,
             roll_rad: roll,
             yaw_rate_radps: (w.y * roll.sin() + w.z * roll.cos()) / pitch.cos().max(1e-3),
         }
@@ -188,19 +186,6 @@ pub const MAX_ERROR_RAD: f64 = 0.1;
 /// none: a slipping wheel cannot steer, more torque only spins it faster.
 pub fn heading(
     gains: &Gains,
-    imu: &Imu,
-    yaw_rate_ref_radps: f64,
-    slipping: bool,
-    memory: &mut HeadingMemory,
-    dt_s: f64,
-) -> HeadingOutput {
-    let attitude = Attitude::of(imu);
-    heading_of(gains, &attitude, yaw_rate_ref_radps, slipping, memory, dt_s)
-}
-
-/// [`heading`] on an attitude already decomposed (the controller's tick: the estimator's).
-pub fn heading_of(
-    gains: &Gains,
     attitude: &Attitude,
     yaw_rate_ref_radps: f64,
     slipping: bool,
@@ -270,7 +255,8 @@ mod tests {
         ref_radps: f64,
     ) -> HeadingOutput {
         let gyro = DVec3::new(0.0, 0.0, rate_radps);
-        heading(g, &imu(yaw_rad, 0.0, gyro), ref_radps, false, mem, 0.001)
+        let attitude = Attitude::of(&imu(yaw_rad, 0.0, gyro));
+        heading(g, &attitude, ref_radps, false, mem, 0.001)
     }
 
     fn gains(kp: f64, kd: f64, ki: f64) -> Gains {
@@ -409,7 +395,8 @@ mod tests {
             }
         }
         // a slipping wheel: no moment
-        let o = heading(&g, &imu(0.05, 0.0, DVec3::ZERO), 0.0, true, &mut mem, 0.001);
+        let attitude = Attitude::of(&imu(0.05, 0.0, DVec3::ZERO));
+        let o = heading(&g, &attitude, 0.0, true, &mut mem, 0.001);
         assert_eq!(o.yaw_moment_nm, 0.0);
         assert_eq!(joint_torques(&model, &o, &legs), [0.0; 6]);
         // a spin of 1 rad: the reference is dragged to within MAX_ERROR_RAD

@@ -205,7 +205,7 @@ impl Controller {
         out.w_d.fx_n += lean_damping_n;
         // heading (beyond the paper): the plan's yaw rate plus the steering
         let yaw_rate_ref = self.trajectory.current().map_or(0.0, |g| g.yaw_rate_radps);
-        let heading_out = heading::heading_of(
+        let heading_out = heading::heading(
             &cfg.gains,
             &est.attitude,
             yaw_rate_ref + self.steer_radps,

@@ -483,14 +483,17 @@ impl Sim {
         }
         // each body's torque summed here, in the joints' order, then written once (the
         // robot never sleeps, so no body needs waking)
+        // joint k (JOINT_NAMES order) turns body k + 1 (`bodies`' order) against its parent:
+        // the torso for a hip, the body before it otherwise
         let bodies = self.bodies();
-        let slot = |h: RigidBodyHandle| bodies.iter().position(|&b| b == h).unwrap_or(0);
         let mut torque = [Vec3::ZERO; 7];
-        for (k, (parent, child)) in self.joint_pairs().into_iter().enumerate() {
-            let axis = *self.body(parent).rotation() * Vec3::Y;
+        for k in 0..6 {
+            let child = k + 1;
+            let parent = if k % 3 == HIP { 0 } else { k };
+            let axis = *self.body(bodies[parent]).rotation() * Vec3::Y;
             let tau = self.torques_nm[k] as f32;
-            torque[slot(child)] += axis * tau;
-            torque[slot(parent)] += axis * -tau;
+            torque[child] += axis * tau;
+            torque[parent] += axis * -tau;
         }
         for (h, t) in bodies.into_iter().zip(torque) {
             let b = &mut self.world.bodies[h];
