@@ -489,6 +489,8 @@ fn run_scenario(
             Vec::new(),
         ),
     };
+    // the recording is finished on its own thread while the files are written
+    stream.close();
     let m = &result.metrics;
     let csv = headless::trace_csv(&result.trace);
     let json = serde_json::to_string_pretty(m)?;
@@ -502,7 +504,7 @@ fn run_scenario(
     for (name, bytes) in files {
         headless::write_atomic(&out.join(&name), bytes)?;
     }
-    // the stream drains while the files above were written; now wait for it
+    // now wait for the recording
     if !stream.finish(std::time::Duration::from_secs(10)) {
         eprintln!("warning: the Rerun stream did not finish within 10 s (viewer gone?)");
     }

@@ -1,11 +1,20 @@
 //! The Rerun stream: every trace, the robot's links as 3D shapes, the gains and their changes,
 //! live to a viewer or to an `.rrd` file.
 //!
-//! Traces are sent in column batches (`send_columns`, one call per entity per batch of
-//! [`BATCH_TICKS`] ticks) on their own thread, fed through a bounded queue: the simulation never
-//! waits for the viewer. If the queue is full (a viewer that stopped reading) the batch is
-//! dropped and a warning is given once. A `connect` sink is probed first; with no viewer
-//! listening the run warns once and goes on without streaming.
+//! The simulation's thread only copies each kept tick's record into a batch; the stream's own
+//! thread, at a lower scheduling priority, turns each batch into columns (`send_columns`, one
+//! call per entity per batch of at most [`BATCH_TICKS`] ticks or [`BATCH_MAX_AGE`]) and hands
+//! them to Rerun, whose threads inherit that priority. Batches go through a bounded queue: the
+//! simulation never waits for a viewer (if the queue is full, a viewer that stopped reading,
+//! the batch is dropped and a warning is given once); a file's stream waits instead, so a
+//! recording keeps every tick. A `connect` sink is probed first; with no viewer listening the
+//! run warns once and goes on without streaming.
+//!
+//! Where the time of a saved run goes (issue 12, `scripts/bench-rerun.sh`): Rerun's file writer
+//! does most of the recording's work (per chunk: its schema, re-reading it for the footer's
+//! manifest; per row: LZ4 and the write). Opening the stream on its own thread, 2,000-tick
+//! batches, the priority, and finishing the file while the run writes its own files took the
+//! extra wall time of `paper_velocity` from about 20 % to about 5 %.
 //!
 //! Entity paths: every signal of the catalogue (`crate::signals`) at its path, plus `events`,
 //! `world/robot/<link>`, `world/robot/torso/eye` (the 3D view's camera), `world/com`,
@@ -26,14 +35,20 @@ use rerun::log::LogMsg;
 use rerun::{RecordingStream, TimeColumn};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
+use std::sync::mpsc::{Receiver, SendError, SyncSender, TrySendError};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
-/// Ticks per column batch (0.5 s at 1 kHz): fewer, larger batches cost less per sample.
-pub const BATCH_TICKS: usize = 500;
-/// Batches the queue to the Rerun thread holds before dropping.
-const QUEUE_BATCHES: usize = 64;
+/// Ticks per column batch at most (2 s at 1 kHz): each batch is one chunk per entity, and
+/// Rerun's file writer spends more on each chunk (its schema, the footer's manifest entry) than
+/// on its rows, so 2,000 ticks cost about half the writer's time of 500.
+pub const BATCH_TICKS: usize = 2000;
+/// A batch is sent once its first tick is this old (wall clock), full or not: a viewer watching
+/// a run in real time sees it this late at most. A headless run fills its batches first.
+pub const BATCH_MAX_AGE: Duration = Duration::from_millis(250);
+/// Batches the queue to the Rerun thread holds (at most 32 s of simulated trace, 42 MB) before
+/// a viewer's stream drops or a file's waits.
+const QUEUE_BATCHES: usize = 16;
 
 /// Where the stream goes.
 #[derive(Debug, Clone, PartialEq)]
@@ -100,14 +115,11 @@ pub fn viewer_reachable(url: &str) -> bool {
         .any(|a| std::net::TcpStream::connect_timeout(&a, Duration::from_millis(300)).is_ok())
 }
 
-/// A batch of ticks, as columns.
+/// A batch of ticks: the kept ticks' records as they came (the stream's thread turns them into
+/// columns, so the simulation's thread only copies each record once), and every event.
 struct Batch {
-    t_s: Vec<f64>,
-    step: Vec<i64>,
-    values: Vec<Vec<f64>>,
-    link_pos: [Vec<[f32; 3]>; 7],
-    link_rot: [Vec<[f32; 4]>; 7],
-    com: Vec<[f32; 3]>,
+    /// Each kept tick's control step (the `step` timeline) and record.
+    ticks: Vec<(i64, TickRecord)>,
     events: Vec<(f64, i64, String)>,
 }
 
@@ -122,23 +134,24 @@ pub struct Telemetry {
     tx: Option<SyncSender<Msg>>,
     thread: Option<std::thread::JoinHandle<()>>,
     batch: Batch,
+    /// When the batch's first tick was recorded.
+    batch_started: Option<Instant>,
+    /// Emptied tick buffers handed back by the stream's thread, reused for the next batches
+    /// (no fresh memory, so no page faults, on the simulation's thread).
+    recycled: Option<Receiver<Vec<(i64, TickRecord)>>>,
     every: u64,
     ticks: u64,
     dropped_warned: Arc<AtomicBool>,
+    /// A file waits for its writer when the queue is full (every tick is kept); a viewer's
+    /// stream drops instead (the simulation never waits for a viewer).
+    blocking: bool,
     /// Set when the stream runs (false after a missing viewer).
     pub active: bool,
 }
 
-fn empty_batch() -> Batch {
+fn empty_batch(ticks: Vec<(i64, TickRecord)>) -> Batch {
     Batch {
-        t_s: Vec::with_capacity(BATCH_TICKS),
-        step: Vec::with_capacity(BATCH_TICKS),
-        values: (0..SIGNALS.len())
-            .map(|_| Vec::with_capacity(BATCH_TICKS))
-            .collect(),
-        link_pos: Default::default(),
-        link_rot: Default::default(),
-        com: Vec::new(),
+        ticks,
         events: Vec::new(),
     }
 }
@@ -276,24 +289,25 @@ fn send_blueprint(rec: &RecordingStream, paths: &[&str]) -> Result<(), Telemetry
 /// The application id of every stream (the viewer keys blueprints by it).
 const APP_ID: &str = "wlr-studio";
 
-impl Telemetry {
-    /// Opens the sink. `connect` with no viewer returns an inactive stream and a warning; a
-    /// file that cannot be written or a viewer that cannot be spawned is an error.
-    pub fn open(
-        sink: &Sink,
-        name: &str,
-        description: &RobotDescription,
-        settings: &Settings,
-        every: u64,
-    ) -> Result<(Telemetry, Option<String>), TelemetryError> {
-        let builder = rerun::RecordingStreamBuilder::new(APP_ID).recording_name(name);
-        let rec = match sink {
+/// What the stream's thread needs to open the stream: the sink, and the statics it logs first.
+struct StreamSetup {
+    sink: Sink,
+    name: String,
+    description: RobotDescription,
+    settings: Settings,
+}
+
+impl StreamSetup {
+    /// The recording stream, with the blueprint and the statics (the robot's shapes, the
+    /// ground, the camera, the settings) sent.
+    fn open(&self) -> Result<RecordingStream, TelemetryError> {
+        let builder = rerun::RecordingStreamBuilder::new(APP_ID).recording_name(&self.name);
+        let rec = match &self.sink {
             Sink::Save(path) => {
-                // fail early and clearly: the folder must exist and the file be writable
-                std::fs::File::create(path).map_err(|e| TelemetryError::File {
-                    path: path.display().to_string(),
-                    message: e.to_string(),
-                })?;
+                // an earlier recording is removed rather than truncated: ext4 writes a file
+                // that was truncated and rewritten out at its close, and the run's own files
+                // (`trace.csv`, synced) would then wait for the whole recording to reach disk
+                let _ = std::fs::remove_file(path);
                 builder.save(path).map_err(|e| TelemetryError::File {
                     path: path.display().to_string(),
                     message: e.to_string(),
@@ -302,39 +316,149 @@ impl Telemetry {
             Sink::Spawn => builder
                 .spawn()
                 .map_err(|e| TelemetryError::Spawn(first_line(&e.to_string())))?,
-            Sink::Connect(url) => {
-                if !viewer_reachable(url) {
-                    return Ok((
-                        Telemetry::inactive(),
-                        Some(format!(
-                            "no Rerun viewer listening at {url}: the run goes on without streaming"
-                        )),
-                    ));
-                }
-                builder
-                    .connect_grpc_opts(url.clone())
-                    .map_err(|e| TelemetryError::Other(e.to_string()))?
-            }
+            Sink::Connect(url) => builder
+                .connect_grpc_opts(url.clone())
+                .map_err(|e| TelemetryError::Other(e.to_string()))?,
         };
         let paths: Vec<&str> = SIGNALS.iter().map(|s| s.path).collect();
         send_blueprint(&rec, &paths)?;
-        log_statics(&rec, description, settings);
+        log_statics(&rec, &self.description, &self.settings);
         // the statics wait in Rerun's batcher, behind every trace batch, unless flushed now: a
         // viewer would then show no robot until the end of the file or stream
         let _ = rec.flush_async();
+        Ok(rec)
+    }
+}
+
+/// Tick buffers the stream's thread prepares before the first batch, so that the simulation's
+/// first batches do not wait on fresh memory either.
+const SPARE_BUFFERS: usize = 2;
+
+/// A tick buffer of [`BATCH_TICKS`] whose memory is already touched: the page faults of a fresh
+/// 2.6 MB buffer (about 640 of them) are taken on the stream's thread, not the simulation's.
+fn touched_buffer() -> Vec<(i64, TickRecord)> {
+    // black_box: otherwise the allocation and the zeroing fuse into a `calloc`, which on fresh
+    // pages writes nothing and so touches nothing
+    let mut buffer = std::hint::black_box(Vec::with_capacity(BATCH_TICKS));
+    for slot in buffer.spare_capacity_mut() {
+        *slot = std::mem::MaybeUninit::zeroed();
+    }
+    buffer
+}
+
+/// The niceness the stream's thread (and Rerun's threads it spawns) runs at: 10 weighs it about
+/// a tenth of a normal thread when the cores are contended, and changes nothing when one is
+/// free. Its work (about 3 % of a core at 1 kHz in real time) keeps up even so.
+#[cfg(target_os = "linux")]
+const STREAM_NICENESS: libc::c_int = 10;
+
+/// Lowers the calling thread's scheduling priority to [`STREAM_NICENESS`]. On Linux the nice
+/// value is a per-thread attribute (`setpriority(PRIO_PROCESS, 0, ..)` changes the calling
+/// thread only, and threads it spawns inherit it); elsewhere this does nothing. A failure
+/// (a sandbox that forbids it) leaves the priority as it was.
+fn lower_thread_priority() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: setpriority takes plain integers and touches no memory of ours
+    unsafe {
+        libc::setpriority(libc::PRIO_PROCESS, 0, STREAM_NICENESS);
+    }
+}
+
+impl Telemetry {
+    /// Opens the sink. `connect` with no viewer returns an inactive stream and a warning; a
+    /// file that cannot be written or a viewer that cannot be spawned is an error.
+    ///
+    /// The stream is built on its own thread, which first lowers its scheduling priority
+    /// ([`lower_thread_priority`]): Rerun's threads (its batcher, its file writer) are spawned
+    /// from it and inherit the priority, so on a machine with fewer free cores than busy threads
+    /// the recording yields to the simulation instead of slowing it down. A file is checked
+    /// here (its folder exists, it can be written) and its stream finished on that thread
+    /// while the run starts; a viewer to spawn or connect to is waited for, so that its error
+    /// comes before the run.
+    pub fn open(
+        sink: &Sink,
+        name: &str,
+        description: &RobotDescription,
+        settings: &Settings,
+        every: u64,
+    ) -> Result<(Telemetry, Option<String>), TelemetryError> {
+        match sink {
+            // fail early and clearly: the folder must exist and the file be writable. Not
+            // truncated here: cutting an earlier recording of 15 MB takes ext4 about 9 ms, which
+            // the stream's thread pays instead when Rerun's file sink creates the file anew
+            Sink::Save(path) => {
+                let open = std::fs::OpenOptions::new()
+                    .write(true)
+                    .create(true)
+                    .truncate(false)
+                    .open(path);
+                open.map_err(|e| TelemetryError::File {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                })?;
+            }
+            Sink::Connect(url) if !viewer_reachable(url) => {
+                return Ok((
+                    Telemetry::inactive(),
+                    Some(format!(
+                        "no Rerun viewer listening at {url}: the run goes on without streaming"
+                    )),
+                ));
+            }
+            _ => {}
+        }
         let (tx, rx) = std::sync::mpsc::sync_channel(QUEUE_BATCHES);
+        let (recycle_tx, recycled) = std::sync::mpsc::sync_channel(QUEUE_BATCHES);
+        let (ready_tx, ready_rx) = std::sync::mpsc::sync_channel(1);
+        let setup = StreamSetup {
+            sink: sink.clone(),
+            name: name.to_string(),
+            description: description.clone(),
+            settings: settings.clone(),
+        };
         let thread = std::thread::Builder::new()
             .name("wlr-rerun".into())
-            .spawn(move || writer(rec, rx))
+            .spawn(move || {
+                lower_thread_priority();
+                for _ in 0..SPARE_BUFFERS {
+                    let _ = recycle_tx.try_send(touched_buffer());
+                }
+                match setup.open() {
+                    Ok(rec) => {
+                        let _ = ready_tx.send(Ok(()));
+                        writer(rec, rx, recycle_tx);
+                    }
+                    Err(e) => {
+                        if let Err(SendError(Err(e))) = ready_tx.send(Err(e)) {
+                            // nobody waits (a file): the run goes on, unrecorded
+                            eprintln!("warning: {e}: the run goes on without recording");
+                        }
+                    }
+                }
+            })
             .map_err(|e| TelemetryError::Other(e.to_string()))?;
+        let file = matches!(sink, Sink::Save(_));
+        if !file {
+            match ready_rx.recv() {
+                Ok(Ok(())) => {}
+                Ok(Err(e)) => {
+                    let _ = thread.join();
+                    return Err(e);
+                }
+                Err(_) => return Err(TelemetryError::Other("the stream's thread ended".into())),
+            }
+        }
         Ok((
             Telemetry {
                 tx: Some(tx),
                 thread: Some(thread),
-                batch: empty_batch(),
+                batch: empty_batch(Vec::new()),
+                batch_started: None,
+                recycled: Some(recycled),
                 every: every.max(1),
                 ticks: 0,
                 dropped_warned: Arc::new(AtomicBool::new(false)),
+                blocking: file,
                 active: true,
             },
             None,
@@ -346,10 +470,13 @@ impl Telemetry {
         Telemetry {
             tx: None,
             thread: None,
-            batch: empty_batch(),
+            batch: empty_batch(Vec::new()),
+            batch_started: None,
+            recycled: None,
             every: 1,
             ticks: 0,
             dropped_warned: Arc::new(AtomicBool::new(false)),
+            blocking: false,
             active: false,
         }
     }
@@ -378,18 +505,18 @@ impl Telemetry {
         if !k.is_multiple_of(self.every) {
             return;
         }
-        let b = &mut self.batch;
-        b.t_s.push(rec.t_s);
-        b.step.push(k as i64);
-        for (i, s) in SIGNALS.iter().enumerate() {
-            b.values[i].push((s.read)(rec));
+        if self.batch.ticks.is_empty() {
+            self.batch_started = Some(Instant::now());
+            if self.batch.ticks.capacity() == 0 {
+                self.batch.ticks = self
+                    .recycled
+                    .as_ref()
+                    .and_then(|r| r.try_recv().ok())
+                    .unwrap_or_else(|| Vec::with_capacity(BATCH_TICKS));
+            }
         }
-        for (l, (p, q)) in rec.truth.link_poses.iter().enumerate() {
-            b.link_pos[l].push(p.as_vec3().to_array());
-            b.link_rot[l].push(q.as_quat().to_array());
-        }
-        b.com.push(rec.truth.com_m.as_vec3().to_array());
-        if b.t_s.len() >= BATCH_TICKS {
+        self.batch.ticks.push((k as i64, *rec));
+        if self.batch.ticks.len() >= BATCH_TICKS || self.batch_is_old() {
             self.flush();
         }
     }
@@ -433,18 +560,34 @@ impl Telemetry {
         self.tx.is_some()
     }
 
+    /// Whether the batch has waited [`BATCH_MAX_AGE`] (a clock read, about 25 ns, per kept
+    /// tick).
+    fn batch_is_old(&self) -> bool {
+        self.batch_started
+            .is_some_and(|t| t.elapsed() >= BATCH_MAX_AGE)
+    }
+
     fn flush(&mut self) {
-        if self.tx.is_none() || self.batch.t_s.is_empty() && self.batch.events.is_empty() {
+        if self.tx.is_none() || self.batch.ticks.is_empty() && self.batch.events.is_empty() {
             return;
         }
-        let batch = std::mem::replace(&mut self.batch, empty_batch());
+        // the next batch's buffer is taken when its first tick comes: by then the stream's
+        // thread has likely handed one back
+        let batch = std::mem::replace(&mut self.batch, empty_batch(Vec::new()));
         self.send(Msg::Batch(Box::new(batch)));
     }
 
-    /// Queues `msg` for the stream's thread without waiting: a full queue (a viewer that
-    /// stopped reading) drops it with one warning for the whole run.
+    /// Queues `msg` for the stream's thread. A file's stream waits while the queue is full; a
+    /// viewer's never waits: a full queue (a viewer that stopped reading) drops `msg`, with
+    /// one warning for the whole run.
     fn send(&mut self, msg: Msg) {
         let Some(tx) = &self.tx else { return };
+        if self.blocking {
+            if tx.send(msg).is_err() {
+                self.tx = None;
+            }
+            return;
+        }
         match tx.try_send(msg) {
             Ok(()) => {}
             Err(TrySendError::Full(_)) => {
@@ -456,11 +599,19 @@ impl Telemetry {
         }
     }
 
-    /// Sends what is left and closes the stream, waiting at most `timeout` (a viewer that went
-    /// away must not hang the exit; a file is always finished: its writer never blocks).
-    pub fn finish(mut self, timeout: Duration) -> bool {
+    /// Sends what is left and closes the queue: the stream's thread then finishes the
+    /// recording (a file's footer) on its own while the caller goes on. Nothing is recorded
+    /// after this.
+    pub fn close(&mut self) {
         self.flush();
         self.tx = None; // the writer ends when the queue closes
+    }
+
+    /// Closes the stream ([`Telemetry::close`]) and waits for its thread at most `timeout` (a
+    /// viewer that went away must not hang the exit; a file is always finished: its writer
+    /// never blocks).
+    pub fn finish(mut self, timeout: Duration) -> bool {
+        self.close();
         let Some(thread) = self.thread.take() else {
             return true;
         };
@@ -614,10 +765,17 @@ fn log_eye(rec: &RecordingStream) {
     );
 }
 
-fn writer(rec: RecordingStream, rx: Receiver<Msg>) {
+/// The stream's thread: sends each batch (and hands its emptied tick buffer back to
+/// `recycle`) and each settings change, in order, until the queue closes.
+fn writer(rec: RecordingStream, rx: Receiver<Msg>, recycle: SyncSender<Vec<(i64, TickRecord)>>) {
     while let Ok(msg) = rx.recv() {
         match msg {
-            Msg::Batch(b) => send_batch(&rec, &b),
+            Msg::Batch(b) => {
+                send_batch(&rec, &b);
+                let mut ticks = b.ticks;
+                ticks.clear();
+                let _ = recycle.try_send(ticks);
+            }
             Msg::Config(t, step, cfg, what) => {
                 rec.set_duration_secs("sim_time", t.max(0.0));
                 rec.set_time_sequence("step", step);
@@ -636,34 +794,36 @@ fn writer(rec: RecordingStream, rx: Receiver<Msg>) {
 }
 
 fn send_batch(rec: &RecordingStream, b: &Batch) {
-    if !b.t_s.is_empty() {
-        let times = || {
-            [
-                TimeColumn::new_duration_secs("sim_time", b.t_s.iter().copied()),
-                TimeColumn::new_sequence("step", b.step.iter().copied()),
-            ]
-        };
-        for (i, s) in SIGNALS.iter().enumerate() {
-            if let Ok(cols) =
-                rerun::Scalars::new(b.values[i].iter().copied()).columns_of_unit_batches()
-            {
+    if !b.ticks.is_empty() {
+        // built once a batch: each entity's chunk shares their buffers
+        let time_columns = [
+            TimeColumn::new_duration_secs("sim_time", b.ticks.iter().map(|(_, r)| r.t_s)),
+            TimeColumn::new_sequence("step", b.ticks.iter().map(|(k, _)| *k)),
+        ];
+        let times = || time_columns.clone();
+        for s in SIGNALS {
+            let values = b.ticks.iter().map(|(_, r)| (s.read)(r));
+            if let Ok(cols) = rerun::Scalars::new(values).columns_of_unit_batches() {
                 let _ = rec.send_columns(s.path, times(), cols);
             }
         }
         for (l, link) in LINK_NAMES.iter().enumerate() {
+            let poses = || b.ticks.iter().map(|(_, r)| r.truth.link_poses[l]);
             let cols = rerun::Transform3D::update_fields()
-                .with_many_translation(b.link_pos[l].iter().copied())
+                .with_many_translation(poses().map(|(p, _)| p.as_vec3().to_array()))
                 .with_many_quaternion(
-                    b.link_rot[l]
-                        .iter()
-                        .map(|q| rerun::Quaternion::from_xyzw(*q)),
+                    poses().map(|(_, q)| rerun::Quaternion::from_xyzw(q.as_quat().to_array())),
                 )
                 .columns_of_unit_batches();
             if let Ok(cols) = cols {
                 let _ = rec.send_columns(format!("world/robot/{link}"), times(), cols);
             }
         }
-        if let Ok(cols) = rerun::Points3D::new(b.com.iter().copied()).columns_of_unit_batches() {
+        let com = b
+            .ticks
+            .iter()
+            .map(|(_, r)| r.truth.com_m.as_vec3().to_array());
+        if let Ok(cols) = rerun::Points3D::new(com).columns_of_unit_batches() {
             let _ = rec.send_columns("world/com", times(), cols);
         }
     }

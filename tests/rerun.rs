@@ -252,7 +252,7 @@ fn a_viewer_that_goes_away_mid_run_is_survived() {
 
 /// A viewer that stays connected but stops reading (hung, suspended, a dead link): once Rerun's
 /// pipeline applies backpressure (100 MB in flight, about 2 minutes of simulated trace) the
-/// queue to the stream's thread (64 batches of 0.5 s) fills, batches are dropped with exactly
+/// queue to the stream's thread (16 batches of 2 s) fills, batches are dropped with exactly
 /// one warning, the simulation does not wait, and the exit takes at most twice the run without
 /// streaming plus [`FINISH_BOUND`]. 300 s simulated leaves margin over the ~160 s needed.
 #[test]
