@@ -863,6 +863,82 @@ mod tests {
         );
     }
 
+    /// A stream whose queue (of `capacity` batches) the test reads itself.
+    fn stream_into(capacity: usize, blocking: bool) -> (Telemetry, Receiver<Msg>) {
+        let (tx, rx) = std::sync::mpsc::sync_channel(capacity);
+        let mut t = Telemetry::inactive();
+        t.tx = Some(tx);
+        t.blocking = blocking;
+        t.active = true;
+        (t, rx)
+    }
+
+    /// A tick of the paper's speed run.
+    fn a_tick() -> TickRecord {
+        let scenario = crate::scenario::Scenario::from_str(
+            crate::bench::BENCH_SCENARIO,
+            std::path::Path::new("assets/scenarios/paper_velocity.toml"),
+            &[],
+        )
+        .unwrap();
+        crate::session::Session::new(scenario).step().unwrap()
+    }
+
+    fn batch_sizes(rx: &Receiver<Msg>) -> Vec<usize> {
+        rx.try_iter()
+            .filter_map(|m| match m {
+                Msg::Batch(b) => Some(b.ticks.len()),
+                Msg::Config(..) => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_batch_goes_when_full_or_a_quarter_second_old() {
+        let tick = a_tick();
+        let (mut t, rx) = stream_into(4, false);
+        for _ in 0..BATCH_TICKS {
+            t.record(&tick);
+        }
+        assert_eq!(batch_sizes(&rx), [BATCH_TICKS], "a full batch goes at once");
+        t.record(&tick);
+        assert_eq!(batch_sizes(&rx), [0; 0], "one tick waits");
+        // a viewer watching in real time: the batch goes once it is BATCH_MAX_AGE old
+        std::thread::sleep(BATCH_MAX_AGE + Duration::from_millis(10));
+        t.record(&tick);
+        assert_eq!(batch_sizes(&rx), [2]);
+        t.record(&tick);
+        t.close();
+        assert_eq!(batch_sizes(&rx), [1], "closing sends what is left");
+    }
+
+    #[test]
+    fn a_file_keeps_every_batch_where_a_viewer_drops() {
+        let tick = a_tick();
+        // a viewer that reads nothing: a queue of one batch keeps the first, drops the rest
+        let (mut viewer, rx) = stream_into(1, false);
+        for _ in 0..3 * BATCH_TICKS {
+            viewer.record(&tick);
+        }
+        viewer.close();
+        assert_eq!(batch_sizes(&rx), [BATCH_TICKS]);
+        // a file whose writer is slow (50 ms a batch): the simulation waits, nothing is lost
+        let (mut file, rx) = stream_into(1, true);
+        let slow_writer = std::thread::spawn(move || {
+            let mut sizes = Vec::new();
+            while let Ok(Msg::Batch(b)) = rx.recv() {
+                std::thread::sleep(Duration::from_millis(50));
+                sizes.push(b.ticks.len());
+            }
+            sizes
+        });
+        for _ in 0..3 * BATCH_TICKS {
+            file.record(&tick);
+        }
+        file.close();
+        assert_eq!(slow_writer.join().unwrap(), [BATCH_TICKS; 3]);
+    }
+
     #[test]
     fn the_settings_table_names_every_parameter() {
         let s = Settings::defaults(&RobotDescription::paper());
