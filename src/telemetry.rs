@@ -31,7 +31,7 @@ use rerun::blueprint::{
     TimeSeriesView, Vertical,
 };
 use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
-use rerun::log::LogMsg;
+use rerun::log::{Chunk, ChunkId, LogMsg, RowId};
 use rerun::{RecordingStream, TimeColumn};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -793,6 +793,40 @@ fn writer(rec: RecordingStream, rx: Receiver<Msg>, recycle: SyncSender<Vec<(i64,
     // dropping `rec` flushes it; for a file this writes the footer
 }
 
+/// `rec.send_columns` for rows already in time order (a batch's ticks are): the same chunk,
+/// with row ids counted up from a fresh one. Rerun's `send_columns` sorts a permutation of the
+/// rows by time first (a comparison looks both timelines up in a map), which took a sixth of
+/// the stream thread's time on rows that never needed it.
+fn send_sorted_columns(
+    rec: &RecordingStream,
+    entity_path: impl Into<rerun::EntityPath>,
+    times: [TimeColumn; 2],
+    columns: impl IntoIterator<Item = rerun::SerializedComponentColumn>,
+) {
+    let components: rerun::log::ChunkComponents = columns
+        .into_iter()
+        .map(|column| (column.descriptor, column.list_array))
+        .collect();
+    let rows = times[0].num_rows();
+    let row_ids: Vec<RowId> = std::iter::successors(Some(RowId::new()), |id| Some(id.next()))
+        .take(rows)
+        .collect();
+    let timelines = times
+        .into_iter()
+        .map(|column| (*column.timeline().name(), column))
+        .collect();
+    if let Ok(chunk) = Chunk::from_native_row_ids(
+        ChunkId::new(),
+        entity_path.into(),
+        Some(true),
+        &row_ids,
+        timelines,
+        components,
+    ) {
+        rec.send_chunk(chunk);
+    }
+}
+
 fn send_batch(rec: &RecordingStream, b: &Batch) {
     if !b.ticks.is_empty() {
         // built once a batch: each entity's chunk shares their buffers
@@ -804,7 +838,7 @@ fn send_batch(rec: &RecordingStream, b: &Batch) {
         for s in SIGNALS {
             let values = b.ticks.iter().map(|(_, r)| (s.read)(r));
             if let Ok(cols) = rerun::Scalars::new(values).columns_of_unit_batches() {
-                let _ = rec.send_columns(s.path, times(), cols);
+                send_sorted_columns(rec, s.path, times(), cols);
             }
         }
         for (l, link) in LINK_NAMES.iter().enumerate() {
@@ -816,7 +850,7 @@ fn send_batch(rec: &RecordingStream, b: &Batch) {
                 )
                 .columns_of_unit_batches();
             if let Ok(cols) = cols {
-                let _ = rec.send_columns(format!("world/robot/{link}"), times(), cols);
+                send_sorted_columns(rec, format!("world/robot/{link}"), times(), cols);
             }
         }
         let com = b
@@ -824,7 +858,7 @@ fn send_batch(rec: &RecordingStream, b: &Batch) {
             .iter()
             .map(|(_, r)| r.truth.com_m.as_vec3().to_array());
         if let Ok(cols) = rerun::Points3D::new(com).columns_of_unit_batches() {
-            let _ = rec.send_columns("world/com", times(), cols);
+            send_sorted_columns(rec, "world/com", times(), cols);
         }
     }
     for (t, step, text) in &b.events {
