@@ -2,9 +2,9 @@
 //! live to a viewer or to an `.rrd` file.
 //!
 //! The simulation's thread only copies each kept tick's record into a batch; the stream's own
-//! thread, at a lower scheduling priority, turns each batch into columns (`send_columns`, one
-//! call per entity per batch of at most [`BATCH_TICKS`] ticks or [`BATCH_MAX_AGE`]) and hands
-//! them to Rerun, whose threads inherit that priority. Batches go through a bounded queue: the
+//! thread, at a lower scheduling priority, turns each batch into columns (one chunk per entity
+//! per batch of at most [`BATCH_TICKS`] ticks or [`BATCH_MAX_AGE`], [`send_sorted_columns`])
+//! and hands them to Rerun, whose threads inherit that priority. Batches go through a bounded queue: the
 //! simulation never waits for a viewer (if the queue is full, a viewer that stopped reading,
 //! the batch is dropped and a warning is given once); a file's stream waits instead, so a
 //! recording keeps every tick. A `connect` sink is probed first; with no viewer listening the
