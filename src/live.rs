@@ -200,11 +200,13 @@ impl Runner {
             Command::Pause => {
                 if self.state == RunState::Running {
                     self.state = RunState::Paused;
+                    self.send_pending_trace();
                 }
             }
             Command::Step => {
                 if self.state == RunState::Paused {
                     self.tick();
+                    self.send_pending_trace();
                 }
             }
             Command::Reset => {
@@ -303,9 +305,21 @@ impl Runner {
                 self.last = Some(rec);
                 if let Err(f) = self.session.sim.fall_check() {
                     self.state = RunState::Faulted(f.to_string());
+                    self.send_pending_trace();
                 }
             }
-            Err(f) => self.state = RunState::Faulted(f.to_string()),
+            Err(f) => {
+                self.state = RunState::Faulted(f.to_string());
+                self.send_pending_trace();
+            }
+        }
+    }
+
+    /// Sends the Rerun stream's pending ticks at once (a pause, a fault, a single step): its
+    /// batches otherwise wait up to `telemetry::BATCH_MAX_AGE` for the next tick.
+    fn send_pending_trace(&mut self) {
+        if let Some(t) = &mut self.telemetry {
+            t.send_pending();
         }
     }
 

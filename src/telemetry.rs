@@ -3,7 +3,7 @@
 //!
 //! The simulation's thread only copies each kept tick's record into a batch; the stream's own
 //! thread, at a lower scheduling priority, turns each batch into columns (one chunk per entity
-//! per batch of at most [`BATCH_TICKS`] ticks or [`BATCH_MAX_AGE`], [`send_sorted_columns`])
+//! per batch of at most [`BATCH_TICKS`] ticks or [`BATCH_MAX_AGE`], `send_sorted_columns`)
 //! and hands them to Rerun, whose threads inherit that priority. Batches go through a bounded queue: the
 //! simulation never waits for a viewer (if the queue is full, a viewer that stopped reading,
 //! the batch is dropped and a warning is given once); a file's stream waits instead, so a
@@ -221,7 +221,7 @@ const EYE_FOV_Y_RAD: f32 = 0.7;
 
 /// The default blueprint for the streamed series `paths`: the 3D view of `/world` beside the
 /// [`PANELS`], each listing its paths explicitly ([`panel_contents`]). Also returns the 3D
-/// view's blueprint path, which [`send_blueprint`] needs to set its eye.
+/// view's blueprint path, which `send_blueprint` needs to set its eye.
 pub fn blueprint(paths: &[&str]) -> (Blueprint, String) {
     let view_3d: ContainerLike = Spatial3DView::new("Robot").with_origin("/world").into();
     let view_3d_path = match &view_3d {
@@ -369,7 +369,7 @@ impl Telemetry {
     /// file that cannot be written or a viewer that cannot be spawned is an error.
     ///
     /// The stream is built on its own thread, which first lowers its scheduling priority
-    /// ([`lower_thread_priority`]): Rerun's threads (its batcher, its file writer) are spawned
+    /// (`lower_thread_priority`): Rerun's threads (its batcher, its file writer) are spawned
     /// from it and inherit the priority, so on a machine with fewer free cores than busy threads
     /// the recording yields to the simulation instead of slowing it down. A file is checked
     /// here (its folder exists, it can be written) and its stream finished on that thread
@@ -565,6 +565,12 @@ impl Telemetry {
     fn batch_is_old(&self) -> bool {
         self.batch_started
             .is_some_and(|t| t.elapsed() >= BATCH_MAX_AGE)
+    }
+
+    /// Sends the batch so far at once, full or not: the window calls it when its run pauses,
+    /// faults or steps a single tick, so that a viewer sees the run up to where it stopped.
+    pub fn send_pending(&mut self) {
+        self.flush();
     }
 
     fn flush(&mut self) {
@@ -941,6 +947,10 @@ mod tests {
         std::thread::sleep(BATCH_MAX_AGE + Duration::from_millis(10));
         t.record(&tick);
         assert_eq!(batch_sizes(&rx), [2]);
+        t.record(&tick);
+        t.record(&tick);
+        t.send_pending();
+        assert_eq!(batch_sizes(&rx), [2], "a pause sends what is pending");
         t.record(&tick);
         t.close();
         assert_eq!(batch_sizes(&rx), [1], "closing sends what is left");

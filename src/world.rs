@@ -67,7 +67,7 @@ impl Default for SimParams {
 
 /// How close to real hardware the simulated sensors and motors are: `Ideal` is the paper's
 /// setting (exact readings at every tick, ideal torque sources), `Realistic` selects the
-/// shipped datasheet values ([`SensorParams::realistic`], [`MotorParams::realistic`]).
+/// shipped datasheet values ([`SensorParams::REALISTIC`], [`MotorParams::REALISTIC`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Profile {
     #[default]
