@@ -258,7 +258,9 @@ fn error_extremes_start_from_the_first_sample() {
 /// Both paper scenarios with the realistic sensors and motors (`hardware`) and the default
 /// gains: no fall, the speed error within 1.5 times the ideal mode's, no wheel slip on ice
 /// (under the estimator's gate), and B's reference still reaching 3 m/s no later than with
-/// exact sensors (the predictor's filter, `slip.filter_hz`, keeps noise from firing it).
+/// exact sensors. The predictor does replan once more on B's ice than with exact sensors
+/// (a second event at 0.71-0.75 s in every setting measured); its filter, `slip.filter_hz`,
+/// keeps that from costing time, which is what the target's time checks.
 #[test]
 fn both_paper_scenarios_hold_with_realistic_sensors_and_motors() {
     let realistic = [
