@@ -259,8 +259,8 @@ fn error_extremes_start_from_the_first_sample() {
 /// gains: no fall, the speed error within 1.5 times the ideal mode's, no wheel slip on ice
 /// (under the estimator's gate), and B's reference still reaching 3 m/s no later than with
 /// exact sensors. The predictor does replan once more on B's ice than with exact sensors
-/// (a second event at 0.71-0.75 s in every setting measured); its filter, `slip.filter_hz`,
-/// keeps that from costing time, which is what the target's time checks.
+/// (a second event at 0.71-0.75 s in every setting measured); the extra replanning does not
+/// delay the target, which is what this checks.
 #[test]
 fn both_paper_scenarios_hold_with_realistic_sensors_and_motors() {
     let realistic = [
