@@ -517,7 +517,7 @@ impl Telemetry {
         }
         self.batch.ticks.push((k as i64, *rec));
         if self.batch.ticks.len() >= BATCH_TICKS || self.batch_is_old() {
-            self.flush();
+            self.send_pending();
         }
     }
 
@@ -533,7 +533,7 @@ impl Telemetry {
         if changed.is_empty() {
             return;
         }
-        self.flush();
+        self.send_pending();
         let what: Vec<String> = changed
             .iter()
             .map(|id| {
@@ -567,13 +567,10 @@ impl Telemetry {
             .is_some_and(|t| t.elapsed() >= BATCH_MAX_AGE)
     }
 
-    /// Sends the batch so far at once, full or not: the window calls it when its run pauses,
-    /// faults or steps a single tick, so that a viewer sees the run up to where it stopped.
+    /// Sends the batch so far at once, full or not: when it is full or old, before a settings
+    /// change, at the close, and from the window when its run pauses, faults or steps a single
+    /// tick, so that a viewer sees the run up to where it stopped.
     pub fn send_pending(&mut self) {
-        self.flush();
-    }
-
-    fn flush(&mut self) {
         if self.tx.is_none() || self.batch.ticks.is_empty() && self.batch.events.is_empty() {
             return;
         }
@@ -609,7 +606,7 @@ impl Telemetry {
     /// recording (a file's footer) on its own while the caller goes on. Nothing is recorded
     /// after this.
     pub fn close(&mut self) {
-        self.flush();
+        self.send_pending();
         self.tx = None; // the writer ends when the queue closes
     }
 

@@ -45,12 +45,6 @@ pub fn yaw_of(world_from_torso: DQuat) -> f64 {
     world_from_torso.to_euler(EulerRot::ZYX).0
 }
 
-/// The rate of [`yaw_of`] (rad/s) from the gyro in the torso frame: the z-y-x Euler rate
-/// (q sin(roll) + r cos(roll)) / cos(pitch).
-pub fn yaw_rate_of(imu: &Imu) -> f64 {
-    Attitude::of(imu).yaw_rate_radps
-}
-
 /// The IMU's attitude as z-y-x Euler angles and the yaw rate, decomposed once a tick (the
 /// estimator's yaw, forward direction and roll, and the heading loop, read the same one; the
 /// decomposition was done five times a tick before, 2 % of a simulation step).
@@ -60,7 +54,8 @@ pub struct Attitude {
     pub yaw_rad: f64,
     /// The z-y-x roll (rad).
     pub roll_rad: f64,
-    /// [`yaw_rate_of`] (rad/s).
+    /// The rate of [`yaw_of`] (rad/s) from the gyro in the torso frame: the z-y-x Euler rate
+    /// (q sin(roll) + r cos(roll)) / cos(pitch).
     pub yaw_rate_radps: f64,
 }
 
@@ -273,9 +268,10 @@ mod tests {
         assert!((yaw_of(imu_at(0.4, 0.03, DVec3::ZERO)) - 0.4).abs() < 1e-12);
         assert!((yaw_of(imu_at(-3.0, 0.0, DVec3::ZERO)) + 3.0).abs() < 1e-12);
         // pitched by 0.3 rad, a gyro about the torso's z turns the yaw by r / cos(pitch)
-        let r = yaw_rate_of(&imu(0.0, 0.3, DVec3::new(0.0, 0.0, 0.5)));
+        let rate = |i: Imu| Attitude::of(&i).yaw_rate_radps;
+        let r = rate(imu(0.0, 0.3, DVec3::new(0.0, 0.0, 0.5)));
         assert!((r - 0.5 / 0.3f64.cos()).abs() < 1e-12, "{r}");
-        assert!(yaw_rate_of(&imu(1.0, 0.0, DVec3::new(0.0, 0.7, 0.0))).abs() < 1e-12);
+        assert!(rate(imu(1.0, 0.0, DVec3::new(0.0, 0.7, 0.0))).abs() < 1e-12);
     }
 
     #[test]

@@ -244,6 +244,16 @@ pub fn balanced_posture(d: &RobotDescription, hip_height_m: f64) -> ([f64; 6], f
     ([q_hip, q_knee, 0.0, q_hip, q_knee, 0.0], dx)
 }
 
+/// The index in `Sim::bodies` of joint k's parent body (`JOINT_NAMES` order): the torso for a
+/// hip, the body before the child otherwise.
+fn joint_parent(k: usize) -> usize {
+    if k % 3 == HIP {
+        0
+    } else {
+        k
+    }
+}
+
 impl Sim {
     /// Builds the world with the robot standing in `pose` on `ground`.
     pub fn new(
@@ -437,7 +447,8 @@ impl Sim {
         (d3(self.body(child).angvel()) - d3(self.body(parent).angvel())).dot(axis)
     }
 
-    /// The seven bodies: the torso, then each leg's thigh, crus and wheel.
+    /// The seven bodies: the torso, then each leg's thigh, crus and wheel. Joint k
+    /// (`JOINT_NAMES` order) turns body k + 1 against body [`joint_parent`]`(k)`.
     fn bodies(&self) -> [RigidBodyHandle; 7] {
         let l = &self.legs;
         [
@@ -445,16 +456,10 @@ impl Sim {
         ]
     }
 
+    /// Each joint's (parent, child) bodies, in `JOINT_NAMES` order.
     fn joint_pairs(&self) -> [(RigidBodyHandle, RigidBodyHandle); 6] {
-        let l = &self.legs;
-        [
-            (self.torso, l[0].thigh),
-            (l[0].thigh, l[0].crus),
-            (l[0].crus, l[0].wheel),
-            (self.torso, l[1].thigh),
-            (l[1].thigh, l[1].crus),
-            (l[1].crus, l[1].wheel),
-        ]
+        let b = self.bodies();
+        std::array::from_fn(|k| (b[joint_parent(k)], b[k + 1]))
     }
 
     fn axle_velocity(&self, i: usize) -> DVec3 {
@@ -483,13 +488,10 @@ impl Sim {
         }
         // each body's torque summed here, in the joints' order, then written once (the
         // robot never sleeps, so no body needs waking)
-        // joint k (JOINT_NAMES order) turns body k + 1 (`bodies`' order) against its parent:
-        // the torso for a hip, the body before it otherwise
         let bodies = self.bodies();
         let mut torque = [Vec3::ZERO; 7];
         for k in 0..6 {
-            let child = k + 1;
-            let parent = if k % 3 == HIP { 0 } else { k };
+            let (parent, child) = (joint_parent(k), k + 1);
             let axis = *self.body(bodies[parent]).rotation() * Vec3::Y;
             let tau = self.torques_nm[k] as f32;
             torque[child] += axis * tau;
