@@ -30,4 +30,7 @@ fi
 
 cargo fmt --check
 cargo clippy --release --locked --all-targets -- -D warnings
+# The API docs with their links checked: about 20 s, since rustdoc reads the dependencies'
+# metadata that clippy's release check just wrote (--no-deps: our crate only).
+RUSTDOCFLAGS="-D warnings" cargo doc --release --locked --no-deps
 cargo test --release --locked

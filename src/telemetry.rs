@@ -145,8 +145,6 @@ pub struct Telemetry {
     /// A file waits for its writer when the queue is full (every tick is kept); a viewer's
     /// stream drops instead (the simulation never waits for a viewer).
     blocking: bool,
-    /// Set when the stream runs (false after a missing viewer).
-    pub active: bool,
 }
 
 fn empty_batch(ticks: Vec<(i64, TickRecord)>) -> Batch {
@@ -459,7 +457,6 @@ impl Telemetry {
                 ticks: 0,
                 dropped_warned: Arc::new(AtomicBool::new(false)),
                 blocking: file,
-                active: true,
             },
             None,
         ))
@@ -477,7 +474,6 @@ impl Telemetry {
             ticks: 0,
             dropped_warned: Arc::new(AtomicBool::new(false)),
             blocking: false,
-            active: false,
         }
     }
 
@@ -906,7 +902,6 @@ mod tests {
         let mut t = Telemetry::inactive();
         t.tx = Some(tx);
         t.blocking = blocking;
-        t.active = true;
         (t, rx)
     }
 

@@ -145,7 +145,8 @@ fn table(results: &[(Cell, Outcome)], ramps: &[f64], mismatch: bool) -> String {
 
 /// Cells the controller does not hold yet (mu, target, ramp, belief): listed in the README
 /// with what happens; the test keeps every other cell passing. None with the defaults (with
-/// `slip.traction=false`, the paper's controller, 32 cells of the mismatched grid fail).
+/// `slip.traction=false`, the paper's controller, 48 cells of the mismatched grid fall,
+/// measured 2026-12-17).
 const NOT_YET: &[(f64, f64, f64, f64)] = &[];
 
 fn known(c: &Cell) -> bool {

@@ -22,7 +22,7 @@ struct Member {
 
 /// The push lasts this long (s). Its force is 30-60 N, an impulse of 6-12 N s: a shove by
 /// hand. Larger pushes are where the controller's limit lies, with or without noise (README,
-/// "A held-out family, and pushes": from about 85 N over 0.2 s, sideways pushes unload a
+/// "A held-out family, and pushes": from about 90 N over 0.2 s, sideways pushes unload a
 /// wheel that then spins up, and on lower friction the lean mode a push starts outgrows the
 /// ground's friction; the robot can fall, in the ideal mode too).
 const PUSH_S: f64 = 0.2;

@@ -33,9 +33,10 @@
 use crate::model::leg::{self, LegJoints, LegParams};
 
 /// Lean damping (N s/m, on W_d's f_x per m/s of the hips' mean rate ahead of the axles).
-/// Measured on both envelope grids (432 cells), no cell falling at any value: 10 leaves 4
-/// cells of the mismatched grid slipping over 0.3 s, 15: 3, 20, 25 and 30: none, 40: 20 (the
-/// damping's own force pushes F/N out of the cone); 25 is the middle of the passing band.
+/// Measured on both full envelope grids (432 cells; README, "Friction envelope"), 2026-12-17
+/// at 2 substeps: at 10, 2 cells of the mismatched grid fall; from 15 to 30 every cell passes;
+/// at 40, 18 cells slip for over 0.3 s (the damping's own force pushes F/N out of the cone),
+/// none falling. 25 is the middle of the passing band.
 /// On mu = 0.1 the hips swing at up to about 0.8 m/s: 20 N against the 25-30 N of f_x that
 /// accelerates the robot there.
 pub const LEAN_DAMPING_NS_PER_M: f64 = 25.0;
