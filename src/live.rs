@@ -289,7 +289,7 @@ impl Runner {
         };
         self.session.sim.set_push(push + self.drag);
         self.session.controller.set_steer(self.steer_radps);
-        match self.session.step() {
+        let fault = match self.session.step() {
             Ok(rec) => {
                 if rec.control.replanned {
                     let _ = self.feed.send(Feed::Replan(rec.t_s));
@@ -303,15 +303,13 @@ impl Runner {
                     t.record(&rec);
                 }
                 self.last = Some(rec);
-                if let Err(f) = self.session.sim.fall_check() {
-                    self.state = RunState::Faulted(f.to_string());
-                    self.send_pending_trace();
-                }
+                self.session.sim.fall_check().err()
             }
-            Err(f) => {
-                self.state = RunState::Faulted(f.to_string());
-                self.send_pending_trace();
-            }
+            Err(f) => Some(f),
+        };
+        if let Some(f) = fault {
+            self.state = RunState::Faulted(f.to_string());
+            self.send_pending_trace();
         }
     }
 
