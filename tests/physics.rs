@@ -65,6 +65,12 @@ fn rolling_without_slip_matches_the_analytic_acceleration() {
     let expect = 2.0 * tau / (m * r + 2.0 * i_w / r);
     let (v, sim) = held_run(1.0, tau, 1.5);
     let a = accel(&v, 200, 1400);
+    // the margins, printed for the README's table (`-- --nocapture`)
+    eprintln!(
+        "rolling: a = {a:.4} m/s^2, analytic {expect:.4} ({:+.2} %), slip {:?} m/s",
+        100.0 * (a - expect) / expect,
+        sim.truth().slip_speed_mps
+    );
     // Tolerance 1 %: the bound. The held legs add nothing (rigid posture) and the
     // slip at mu = 1 is far from saturation (F/N = a / g ~ 0.14).
     assert!(
@@ -85,6 +91,10 @@ fn sliding_on_ice_gives_mu_g() {
     let (v, sim) = held_run(mu, 30.0, 1.5);
     let a = accel(&v, 300, 1400);
     let expect = mu * 9.81;
+    eprintln!(
+        "sliding: a = {a:.4} m/s^2, mu g {expect:.4} ({:+.2} %)",
+        100.0 * (a - expect) / expect
+    );
     // Tolerance 2 %: the bound for kinetic friction.
     assert!(
         (a - expect).abs() / expect < 0.02,
@@ -102,6 +112,7 @@ fn zero_torque_does_not_drift() {
     // the robot by up to 3 mm/s), then 2 s of zero wheel torque.
     let (v, _) = held_run(1.0, 0.0, 3.0);
     let drift = v[v.len() - 1] - v[1000];
+    eprintln!("drift: {:.3} mm/s in 2 s", drift * 1e3);
     // 1 mm/s: the bound; a cylinder on a cuboid reached 0.7 m/s in 10 s here. What
     // remains is a creep of about 0.4 mm/s^2 (0.02 N of contact friction), measured and
     // reported in the README.
@@ -142,6 +153,7 @@ fn measured_contact_forces_balance_the_robots_momentum() {
             .max((fx - m * ax).abs())
             .max((fz - m * (az + 9.81)).abs());
     }
+    eprintln!("momentum: worst Newton residual {worst:.3} N");
     // 1 % of the weight (4.7 N): the CoM is computed from body poses, which the joints'
     // compliance moves by fractions of a millimetre; seen here within about 1 N.
     assert!(worst < 0.01 * m * 9.81, "Newton residual {worst} N");

@@ -16,7 +16,10 @@
 //!   solved in both passes, the joints' impulses warm-started; no continuous collision
 //!   detection: with the wheel-only colliders, 1.4 times the steps per second of the
 //!   3-substep setting before, every physics check within its bound and the wheels' slip
-//!   unchanged (README, "Benchmark").
+//!   unchanged (README, "Benchmark");
+//! - rapier 0.36.1 vendored with two patches (vendor/rapier3d/WLR_PATCHES.md): the torques
+//!   set without invalidating the solver's cached joint assembly, and the six joints solved in
+//!   4-lane SIMD chunks instead of one by one.
 //!
 //! Frames: world x forward, y left, z up; gravity -z.
 
@@ -486,8 +489,12 @@ impl Sim {
                 c.set_friction(mu);
             }
         }
-        // each body's torque summed here, in the joints' order, then written once (the
-        // robot never sleeps, so no body needs waking)
+        // each body's torque summed here, in the joints' order, then written once with the
+        // push on the torso (bodies[0]). Through the vendored rapier's
+        // `set_user_force_and_torque`, which does not mark the bodies modified: through
+        // `bodies[h]` every step's new torques made rapier rebuild its joint assembly and
+        // contact graph each step (vendor/rapier3d/WLR_PATCHES.md). The robot never sleeps, so
+        // no body needs waking.
         let bodies = self.bodies();
         let mut torque = [Vec3::ZERO; 7];
         for k in 0..6 {
@@ -497,14 +504,11 @@ impl Sim {
             torque[child] += axis * tau;
             torque[parent] += axis * -tau;
         }
-        for (h, t) in bodies.into_iter().zip(torque) {
-            let b = &mut self.world.bodies[h];
-            b.reset_torques(false);
-            b.add_torque(t, false);
+        for (k, (h, t)) in bodies.into_iter().zip(torque).enumerate() {
+            let force = if k == 0 { v3(self.push_n) } else { Vec3::ZERO };
+            let dynamic = self.world.bodies.set_user_force_and_torque(h, force, t);
+            debug_assert!(dynamic, "the robot's links are dynamic bodies");
         }
-        let torso = &mut self.world.bodies[self.torso];
-        torso.reset_forces(false);
-        torso.add_force(v3(self.push_n), false);
 
         self.prev_torso_vel = d3(self.body(self.torso).linvel());
         self.prev_axle_vel = [self.axle_velocity(0), self.axle_velocity(1)];
@@ -875,5 +879,81 @@ mod tests {
             t_s > 0.1,
             "at {t_s} s: the standing robot is above the ground"
         );
+    }
+
+    /// The vendored rapier's `RigidBodySet::set_user_force_and_torque` (vendor/rapier3d,
+    /// WLR_PATCHES.md) gives bit for bit what resetting and adding through `bodies[h]` gives,
+    /// although only the latter marks the bodies modified and so rebuilds the solver's joint
+    /// assembly and contact graph every step: the cached ones the former keeps are right. A
+    /// three-link chain on two revolute joints, its last link a wheel on the ground, driven by
+    /// torques and a push that change every step.
+    #[test]
+    fn forces_set_without_marking_bodies_modified_give_the_same_motion() {
+        fn chain(untracked: bool) -> Vec<[f32; 7]> {
+            let mut world = PhysicsWorld::new();
+            world.gravity = Vec3::new(0.0, 0.0, -9.81);
+            world.integration_parameters.dt = 1e-3;
+            let ground = world.insert_body(RigidBodyBuilder::fixed());
+            world.insert_collider(
+                ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z)),
+                Some(ground),
+            );
+            let at = |z: f32| RigidBodyBuilder::dynamic().translation(Vec3::new(0.0, 0.0, z));
+            let links = [
+                world.insert_body(at(0.9).additional_mass(2.0)),
+                world.insert_body(at(0.5).additional_mass(1.0)),
+                world.insert_body(at(0.1).additional_mass(0.5)),
+            ];
+            world.insert_collider(
+                ColliderBuilder::cylinder(0.02, 0.1).rotation(Vec3::X * FRAC_PI_2 as f32),
+                Some(links[2]),
+            );
+            // the links 0.4 m apart, each joint half way between
+            let anchor = Vec3::new(0.0, 0.0, -0.2);
+            for pair in links.windows(2) {
+                world.insert_impulse_joint(
+                    pair[0],
+                    pair[1],
+                    RevoluteJointBuilder::new(Vector::Y)
+                        .local_anchor1(anchor)
+                        .local_anchor2(-anchor)
+                        .contacts_enabled(false),
+                );
+            }
+            let mut poses = Vec::new();
+            for step in 0..400 {
+                let t = step as f32 * 1e-3;
+                let tau = [0.0, 3.0 * (7.0 * t).sin(), -1.5 * (5.0 * t).cos()];
+                let push = Vec3::new(20.0 * (3.0 * t).sin(), 0.0, 0.0);
+                for (k, h) in links.into_iter().enumerate() {
+                    let torque = Vec3::Y * tau[k];
+                    let force = if k == 0 { push } else { Vec3::ZERO };
+                    if untracked {
+                        assert!(world.bodies.set_user_force_and_torque(h, force, torque));
+                    } else {
+                        let b = &mut world.bodies[h];
+                        b.reset_forces(false);
+                        b.reset_torques(false);
+                        b.add_force(force, false);
+                        b.add_torque(torque, false);
+                    }
+                }
+                world.step();
+                for h in links {
+                    let b = &world.bodies[h];
+                    let (p, q) = (b.translation(), b.rotation());
+                    poses.push([p.x, p.y, p.z, q.x, q.y, q.z, q.w]);
+                }
+            }
+            // a fixed body is refused, as a missing one is
+            assert!(!world
+                .bodies
+                .set_user_force_and_torque(ground, Vec3::X, Vec3::ZERO));
+            poses
+        }
+        let (tracked, untracked) = (chain(false), chain(true));
+        // the chain moved (the test drives something) and both ways agree to the bit
+        assert!((tracked[tracked.len() - 3][0] - tracked[0][0]).abs() > 1e-3);
+        assert_eq!(tracked, untracked);
     }
 }
