@@ -894,7 +894,7 @@ mod tests {
             world.gravity = Vec3::new(0.0, 0.0, -9.81);
             world.integration_parameters.dt = 1e-3;
             let ground = world.insert_body(RigidBodyBuilder::fixed());
-            world.insert_collider(
+            let ground_collider = world.insert_collider(
                 ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z)),
                 Some(ground),
             );
@@ -904,10 +904,8 @@ mod tests {
                 world.insert_body(at(0.5).additional_mass(1.0)),
                 world.insert_body(at(0.1).additional_mass(0.5)),
             ];
-            world.insert_collider(
-                ColliderBuilder::cylinder(0.02, 0.1).rotation(Vec3::X * FRAC_PI_2 as f32),
-                Some(links[2]),
-            );
+            // a wheel of radius 0.1 m about y (rapier's cylinder axis), as the robot's are
+            let wheel = world.insert_collider(ColliderBuilder::cylinder(0.02, 0.1), Some(links[2]));
             // the links 0.4 m apart, each joint half way between
             let anchor = Vec3::new(0.0, 0.0, -0.2);
             for pair in links.windows(2) {
@@ -921,6 +919,7 @@ mod tests {
                 );
             }
             let mut poses = Vec::new();
+            let mut contact_steps = 0;
             for step in 0..400 {
                 let t = step as f32 * 1e-3;
                 let tau = [0.0, 3.0 * (7.0 * t).sin(), -1.5 * (5.0 * t).cos()];
@@ -939,16 +938,20 @@ mod tests {
                     }
                 }
                 world.step();
+                let pair = world.narrow_phase.contact_pair(ground_collider, wheel);
+                contact_steps += pair.is_some_and(|p| !p.solver_manifolds().is_empty()) as usize;
                 for h in links {
                     let b = &world.bodies[h];
                     let (p, q) = (b.translation(), b.rotation());
                     poses.push([p.x, p.y, p.z, q.x, q.y, q.z, q.w]);
                 }
             }
-            // a fixed body is refused, as a missing one is
+            // a fixed body is refused
             assert!(!world
                 .bodies
                 .set_user_force_and_torque(ground, Vec3::X, Vec3::ZERO));
+            // the contact graph was in play: the wheel stood on the ground most of the run
+            assert!(contact_steps > 200, "{contact_steps} steps in contact");
             poses
         }
         let (tracked, untracked) = (chain(false), chain(true));
