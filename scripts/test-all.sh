@@ -29,8 +29,17 @@ fi
 "$WLR_RERUN_VENV/bin/rerun" analytics disable >/dev/null 2>&1 || true
 
 cargo fmt --check
-cargo clippy --release --locked --all-targets -- -D warnings
-# The API docs with their links checked: about 20 s, since rustdoc reads the dependencies'
-# metadata that clippy's release check just wrote (--no-deps: our crate only).
-RUSTDOCFLAGS="-D warnings" cargo doc --release --locked --no-deps
+
+# Lints, API docs and the release build in one pass over the dependencies: scripts/ci-rustc.sh
+# runs clippy-driver (`-D warnings`) and, for the library, rustdoc (`-D warnings`, broken links)
+# on each unit of ours before compiling it with rustc: the same checks as
+# `cargo clippy --release --all-targets -- -D warnings` and `RUSTDOCFLAGS="-D warnings" cargo doc
+# --no-deps`, without their second, check-only compilation of every dependency (about 5 of a
+# cold CI's minutes on 2 cores; issue 12).
+command -v clippy-driver >/dev/null 2>&1 || {
+  echo "test-all.sh: clippy-driver not found; install clippy (rustup component add clippy)" >&2
+  exit 1
+}
+export RUSTC_WORKSPACE_WRAPPER="$PWD/scripts/ci-rustc.sh"
+cargo test --release --locked --all-targets --no-run
 cargo test --release --locked
