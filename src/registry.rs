@@ -551,6 +551,12 @@ pub static PARAMS: &[Param] = &[
         default flag(true), eq "beyond the paper", preset true,
         tip "damps the lean mode that a slip kicks, so a ground more slippery than assumed does not spin a wheel out (README: Friction envelope); off is the paper's",
         controller.slip.traction),
+    param!("slip.lean_damping_ns_per_m", Real, Slip, Live,
+        label "lean damping", symbol "", unit "N s/m",
+        range Range::closed(0.0, 1000.0), bound None, slider (0.0, 60.0), log false,
+        default value(crate::control::traction::DEFAULT_LEAN_DAMPING_NS_PER_M), eq "beyond the paper", preset true,
+        tip "traction control's force on f_x per m/s of the hips' swing ahead of the axles; 15 to 30 hold both envelope grids (README: Friction envelope); used while traction control is on",
+        controller.slip.lean_damping_ns_per_m),
     // the world
     param!("ground.mu", Real, Ground, Live,
         label "ground mu", symbol "mu", unit "1",
@@ -741,7 +747,7 @@ pub static PARAMS: &[Param] = &[
 ];
 
 /// The number of entries in [`PARAMS`].
-pub const PARAM_COUNT: usize = 57;
+pub const PARAM_COUNT: usize = PARAMS.len();
 
 /// The speed plan's first segment, which `reference.target_mps` and `reference.ramp_s` name (a
 /// plan has at least one: [`Settings::defaults`] starts with one, a scenario must give one).

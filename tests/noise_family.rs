@@ -29,9 +29,15 @@ const PUSH_S: f64 = 0.2;
 const DURATION_S: f64 = 8.0;
 
 fn member(seed: u32) -> Member {
+    member_scaled(seed, 1.0)
+}
+
+/// The member of `seed` with its push's force scaled by `push_scale` (everything else drawn
+/// as in the family).
+fn member_scaled(seed: u32, push_scale: f64) -> Member {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1000 + seed as u64);
     let heading = rng.random_range(0.0..std::f64::consts::TAU);
-    let force = rng.random_range(30.0..60.0);
+    let force = push_scale * rng.random_range(30.0..60.0);
     Member {
         seed,
         target_mps: rng.random_range(0.5..3.0),
@@ -43,9 +49,18 @@ fn member(seed: u32) -> Member {
 }
 
 fn run(m: &Member) -> Metrics {
-    let sets = vec![
-        "sensors.profile=\"realistic\"".to_string(),
-        "motors.profile=\"realistic\"".to_string(),
+    run_with(m, true, &[])
+}
+
+/// One member's run: with both realistic profiles or in the ideal mode, and `extra` `--set`s.
+fn run_with(m: &Member, realistic: bool, extra: &[&str]) -> Metrics {
+    let mut sets = Vec::new();
+    if realistic {
+        sets.push("sensors.profile=\"realistic\"".to_string());
+        sets.push("motors.profile=\"realistic\"".to_string());
+    }
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    sets.extend([
         format!("sensors.seed={}", m.seed),
         format!("ground.mu={}", m.mu),
         format!(
@@ -53,7 +68,7 @@ fn run(m: &Member) -> Metrics {
             m.target_mps, m.ramp_s
         ),
         format!("duration_s={DURATION_S}"),
-    ];
+    ]);
 
     let scenario = Scenario::load(Path::new("assets/scenarios/paper_velocity.toml"), &sets)
         .expect("scenario loads");
@@ -115,4 +130,49 @@ fn twenty_seeds_of_noise_and_a_push_each_and_no_fall() {
     assert!(speed.0 < 0.25, "speed error {speed:?}");
     assert!(heading.0 < 0.05, "heading error {heading:?}");
     assert!(slip.0 < 0.05, "slip {slip:?}");
+}
+
+/// Twice the family's pushes (60-120 N for 0.2 s, 12-24 N s) find the controller's limit
+/// (README, "A held-out family, and pushes"). Printed (`-- --nocapture`): the falls of the 20,
+/// in the ideal mode and with both realistic profiles, with the lean damping of the traction
+/// control and without it (`slip.traction=false`), and the smallest push that felled one.
+/// Asserted: the lean damping keeps more of them standing in both modes, and with it no push
+/// under 80 N fells the robot (the first falls are at about 90 N; below 80 N is the family's
+/// range doubled for its lower half, which must stay survivable).
+#[test]
+fn twice_the_pushes_find_the_limit_and_the_lean_damping_raises_it() {
+    let members: Vec<Member> = (1..=20).map(|seed| member_scaled(seed, 2.0)).collect();
+    let falls = |realistic: bool, extra: &[&str]| -> Vec<f64> {
+        members
+            .iter()
+            .filter(|m| run_with(m, realistic, extra).fell)
+            .map(|m| m.push_n.length())
+            .collect()
+    };
+    let mut counts = Vec::new();
+    for (mode, realistic) in [("ideal", false), ("realistic", true)] {
+        let with = falls(realistic, &[]);
+        let without = falls(realistic, &["slip.traction=false"]);
+        let first = |f: &[f64]| f.iter().copied().fold(f64::INFINITY, f64::min);
+        eprintln!(
+            "{mode:>9}: {} of 20 fall with the lean damping (the smallest push {:.0} N), {} without it ({:.0} N)",
+            with.len(),
+            first(&with),
+            without.len(),
+            first(&without),
+        );
+        counts.push((mode, with, without));
+    }
+    for (mode, with, without) in &counts {
+        assert!(
+            with.len() < without.len(),
+            "{mode}: {} falls with the lean damping, {} without",
+            with.len(),
+            without.len()
+        );
+        assert!(
+            with.iter().all(|&f| f >= 80.0),
+            "{mode}: a push under 80 N felled the robot: {with:?}"
+        );
+    }
 }

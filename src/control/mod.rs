@@ -198,7 +198,7 @@ impl Controller {
         // beyond the paper: traction control damps the lean mode (`traction`)
         let lean_damping_n = if cfg.slip.traction {
             let joints = [&est.legs[0].joints, &est.legs[1].joints];
-            traction::lean_damping_n(&self.model.legs, joints)
+            traction::lean_damping_n(&self.model.legs, joints, cfg.slip.lean_damping_ns_per_m)
         } else {
             0.0
         };

@@ -234,6 +234,9 @@ pub struct SlipParams {
     /// Beyond the paper: traction control (`traction`): the lean mode damped through f_x.
     /// Off is the paper's.
     pub traction: bool,
+    /// Beyond the paper: traction control's lean damping (N s/m): W_d's f_x per m/s of the
+    /// hips' mean rate ahead of the axles (`traction`). Used while `traction` is on.
+    pub lean_damping_ns_per_m: f64,
     /// Beyond the paper: the share of the cone's (and the reach's) acceleration that x_bmax''
     /// may take (`trajectory::X_BMAX_SHARE`); 1 is the whole cone.
     pub x_bmax_share: f64,
@@ -265,6 +268,7 @@ impl SlipParams {
             t_para_s: DEFAULT_T_PARA_S,
             blend_s: super::trajectory::DEFAULT_BLEND_S,
             traction: true,
+            lean_damping_ns_per_m: super::traction::DEFAULT_LEAN_DAMPING_NS_PER_M,
             x_bmax_share: super::trajectory::X_BMAX_SHARE,
             proactive: true,
         }

@@ -9,7 +9,8 @@
 //! over the axles at 2-3 Hz, which the speed loop barely sees (f_x stays steady while the
 //! demanded F/N swings by +-0.05 on mu = 0.1). Its swing then reaches the friction limit
 //! every period; the stick-slip pumps it until a wheel spins out (about 120 m/s) or the
-//! robot falls. Here f_x gets -[`LEAN_DAMPING_NS_PER_M`] times the rate of the hips' offset
+//! robot falls. Here f_x gets -`slip.lean_damping_ns_per_m` (default
+//! [`DEFAULT_LEAN_DAMPING_NS_PER_M`]) times the rate of the hips' offset
 //! ahead of the axles. By Eq. 22 the wheel torque is x f_y - y f_x (+ n_z) for the hip at
 //! (x, y) over the axle, so a lower f_x raises the wheel's push while the hip swings ahead and
 //! lowers it while it swings back: the swing is damped and its F/N peaks stay inside the
@@ -32,23 +33,28 @@
 
 use crate::model::leg::{self, LegJoints, LegParams};
 
-/// Lean damping (N s/m, on W_d's f_x per m/s of the hips' mean rate ahead of the axles).
-/// Measured on both full envelope grids (432 cells; README, "Friction envelope"), 2026-12-17
-/// at 2 substeps: at 10, 2 cells of the mismatched grid fall; from 15 to 30 every cell passes;
-/// at 40, 18 cells slip for over 0.3 s (the damping's own force pushes F/N out of the cone),
-/// none falling. 25 is the middle of the passing band.
+/// The default lean damping, `slip.lean_damping_ns_per_m` (N s/m, on W_d's f_x per m/s of
+/// the hips' mean rate ahead of the axles). Measured on both full envelope grids (432 cells;
+/// README, "Friction envelope"), 2026-12-17 with the patched rapier: at 10, 1 cell of the
+/// mismatched grid falls; from 15 to 30 every cell passes; at 40, 18 cells slip for over 0.3 s
+/// (the damping's own force pushes F/N out of the cone), none falling. 25 is the middle of the
+/// passing band.
 /// On mu = 0.1 the hips swing at up to about 0.8 m/s: 20 N against the 25-30 N of f_x that
 /// accelerates the robot there.
-pub const LEAN_DAMPING_NS_PER_M: f64 = 25.0;
+pub const DEFAULT_LEAN_DAMPING_NS_PER_M: f64 = 25.0;
 
-/// The force added to W_d's f_x (N): -[`LEAN_DAMPING_NS_PER_M`] times the mean over the
-/// legs of the rate of the hip's forward offset from its axle.
-pub fn lean_damping_n(legs: &[LegParams; 2], joints: [&LegJoints; 2]) -> f64 {
+/// The force added to W_d's f_x (N): -`damping_ns_per_m` times the mean over the legs of the
+/// rate of the hip's forward offset from its axle.
+pub fn lean_damping_n(
+    legs: &[LegParams; 2],
+    joints: [&LegJoints; 2],
+    damping_ns_per_m: f64,
+) -> f64 {
     let rate: f64 = (0..2)
         .map(|i| leg::hip_rate_in_wheel_mps(&legs[i], joints[i])[0])
         .sum::<f64>()
         / 2.0;
-    -LEAN_DAMPING_NS_PER_M * rate
+    -damping_ns_per_m * rate
 }
 
 #[cfg(test)]
@@ -71,13 +77,16 @@ mod tests {
         };
         let ahead = leg::hip_rate_in_wheel_mps(&p, &q)[0];
         assert!(ahead > 0.0, "{ahead}");
-        let f = lean_damping_n(&[p, p], [&q, &q]);
-        assert!((f + LEAN_DAMPING_NS_PER_M * ahead).abs() < 1e-12 && f < 0.0);
+        let f = lean_damping_n(&[p, p], [&q, &q], DEFAULT_LEAN_DAMPING_NS_PER_M);
+        assert!((f + DEFAULT_LEAN_DAMPING_NS_PER_M * ahead).abs() < 1e-12 && f < 0.0);
         let still = LegJoints {
             dth1_radps: 5.0,
             ..q
         };
-        assert_eq!(lean_damping_n(&[p, p], [&still, &still]), 0.0);
+        assert_eq!(
+            lean_damping_n(&[p, p], [&still, &still], DEFAULT_LEAN_DAMPING_NS_PER_M),
+            0.0
+        );
         // the rate is the derivative of hip_in_wheel_m
         let h = 1e-7;
         let q2 = LegJoints {
