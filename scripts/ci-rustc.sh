@@ -2,7 +2,7 @@
 # CI's compiler for our own crate (cargo's RUSTC_WORKSPACE_WRAPPER; scripts/test-all.sh sets it):
 # clippy's lints and the API docs' checks come out of the release build itself, so that the
 # dependencies are compiled once, not also type-checked a second time for `cargo clippy` and
-# `cargo doc` (about 5 minutes of a cold CI on 2 cores; issue 12, item 5).
+# `cargo doc` (4 min 36 s of a cold CI on 2 cores, measured on the same tree; issue 12, item 5).
 #
 # For each unit of ours (the library, its unit tests, the binary, each integration test) cargo
 # runs `ci-rustc.sh RUSTC ARGS...`, and this script

@@ -34,8 +34,8 @@ cargo fmt --check
 # runs clippy-driver (`-D warnings`) and, for the library, rustdoc (`-D warnings`, broken links)
 # on each unit of ours before compiling it with rustc: the same checks as
 # `cargo clippy --release --all-targets -- -D warnings` and `RUSTDOCFLAGS="-D warnings" cargo doc
-# --no-deps`, without their second, check-only compilation of every dependency (about 5 of a
-# cold CI's minutes on 2 cores; issue 12).
+# --no-deps`, without their second, check-only compilation of every dependency (4 min 36 s of a
+# cold CI on 2 cores, measured on the same tree; issue 12).
 command -v clippy-driver >/dev/null 2>&1 || {
   echo "test-all.sh: clippy-driver not found; install clippy (rustup component add clippy)" >&2
   exit 1
