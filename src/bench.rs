@@ -209,7 +209,51 @@ pub struct ThroughputResult {
     pub runs_per_s_n_threads: f64,
     /// Simulation steps per second, all threads together, on `threads`.
     pub steps_per_s_n_threads: f64,
+    /// The ratio of the two medians, and the median of each pair's own ratio (which a machine
+    /// that changes speed between pairs moves less).
     pub ratio: f64,
+    pub ratio_pairs: f64,
+    /// The machine's own scaling in the same pairs ([`control_kernel`] on one thread and on
+    /// `threads` at once): the ratio of its medians and the median of its pairs' ratios.
+    pub control_ratio: f64,
+    pub control_ratio_pairs: f64,
+    /// `ratio_pairs / control_ratio_pairs`: how much of what the machine gave the sweep used.
+    pub efficiency: f64,
+    /// Each pair in order: runs/s on one thread and on `threads`, then the control's kernels/s
+    /// on one thread and on `threads`.
+    pub each_pair: Vec<[f64; 4]>,
+}
+
+/// The control of [`sweep_throughput`]: a compute kernel that touches no memory (four
+/// independent chains of f64 multiply-adds and an integer xorshift, all in registers), so
+/// that `threads` copies of it at once take as long as one only where the machine gives each
+/// a whole core. Its ratio bounds what any program's could be in the same minutes: on a host
+/// that shares the cores (this project's 2-core KVM machines, on some hours) it is below
+/// `threads`, and the sweep's ratio with it.
+pub fn control_kernel(iters: u64) -> f64 {
+    let (mut a, mut b, mut c, mut d) = (1.0f64, 1.1f64, 1.2f64, 1.3f64);
+    let mut h = 0x9E37_79B9_7F4A_7C15u64;
+    for _ in 0..std::hint::black_box(iters) {
+        a = a * 0.999_999 + 1e-6;
+        b = b * 0.999_998 + 2e-6;
+        c = c * 0.999_997 + 3e-6;
+        d = d * 0.999_996 + 4e-6;
+        h ^= h << 13;
+        h ^= h >> 7;
+        h ^= h << 17;
+    }
+    std::hint::black_box(a + b + c + d + (h >> 11) as f64)
+}
+
+/// Kernels per second: `n_threads` copies of `control_kernel(iters)` at once.
+fn time_control(n_threads: usize, iters: u64) -> f64 {
+    let start = Instant::now();
+    std::thread::scope(|s| {
+        for _ in 0..n_threads {
+            s.spawn(|| control_kernel(iters));
+        }
+    });
+    n_threads as f64 / start.elapsed().as_secs_f64()
 }
 
 /// Runs `repeats` alternated pairs of batches (one thread, then `threads`) of `batch` runs of
@@ -235,12 +279,31 @@ pub fn sweep_throughput(
         Ok(done as f64 / start.elapsed().as_secs_f64())
     };
     time_batch(threads)?; // warm-up: threads started, caches filled
-    let (mut one, mut many) = (Vec::new(), Vec::new());
+                          // the control's kernel, calibrated once on this thread
+    let batch_1_thread_s = batch as f64 / time_batch(1)?;
+    let probe = 2_000_000u64;
+    let t = Instant::now();
+    control_kernel(probe);
+    let per_iter_s = t.elapsed().as_secs_f64().max(1e-9) / probe as f64;
+    // as long as a batch on `threads` threads, so that the four parts of a pair take about
+    // as long each
+    let iters = (batch_1_thread_s / threads as f64 / per_iter_s).clamp(1e5, 1e10) as u64;
+    let (mut one, mut many, mut pairs) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut c_one, mut c_many, mut c_pairs) = (Vec::new(), Vec::new(), Vec::new());
+    let mut each_pair = Vec::new();
     for _ in 0..repeats.max(1) {
-        one.push(time_batch(1)?);
-        many.push(time_batch(threads)?);
+        let (r1, c1) = (time_batch(1)?, time_control(1, iters));
+        let (rn, cn) = (time_batch(threads)?, time_control(threads, iters));
+        one.push(r1);
+        many.push(rn);
+        pairs.push(rn / r1);
+        c_one.push(c1);
+        c_many.push(cn);
+        c_pairs.push(cn / c1);
+        each_pair.push([r1, rn, c1, cn]);
     }
     let (r1, rn) = (median(&mut one), median(&mut many));
+    let (ratio_pairs, control_ratio_pairs) = (median(&mut pairs), median(&mut c_pairs));
     Ok(ThroughputResult {
         threads,
         batch,
@@ -249,5 +312,59 @@ pub fn sweep_throughput(
         runs_per_s_n_threads: rn,
         steps_per_s_n_threads: rn * steps,
         ratio: rn / r1,
+        ratio_pairs,
+        control_ratio: median(&mut c_many) / median(&mut c_one),
+        control_ratio_pairs,
+        efficiency: ratio_pairs / control_ratio_pairs,
+        each_pair,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_control_kernel_is_not_folded_away() {
+        // its result depends on the iteration count, so the loop is run, not computed once
+        let (a, b) = (control_kernel(1_000), control_kernel(2_000));
+        assert!(a.is_finite() && b.is_finite());
+        assert_ne!(a, b);
+    }
+
+    #[test]
+    fn the_sweep_throughput_reports_its_ratios_and_the_control_beside_them() {
+        // one pair of 2-run batches on 2 threads (a few full paper_velocity runs, ~1 s)
+        let r = sweep_throughput(2, 2, 1).unwrap();
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        for x in [
+            r.runs_per_s_1_thread,
+            r.runs_per_s_n_threads,
+            r.control_ratio,
+            r.control_ratio_pairs,
+        ] {
+            assert!(positive(x), "{r:?}");
+        }
+        assert!((r.ratio - r.runs_per_s_n_threads / r.runs_per_s_1_thread).abs() < 1e-12);
+        // with one pair, the pairs' median is that pair's ratio: the same as the medians'
+        assert!((r.ratio_pairs - r.ratio).abs() < 1e-12, "{r:?}");
+        assert!(
+            (r.control_ratio_pairs - r.control_ratio).abs() < 1e-12,
+            "{r:?}"
+        );
+        assert!((r.efficiency - r.ratio_pairs / r.control_ratio_pairs).abs() < 1e-12);
+        assert_eq!(r.each_pair.len(), 1);
+        let [r1, rn, c1, cn] = r.each_pair[0];
+        assert_eq!((r1, rn), (r.runs_per_s_1_thread, r.runs_per_s_n_threads));
+        assert!((cn / c1 - r.control_ratio).abs() < 1e-12);
+        // every run of every batch was counted: steps/s is runs/s times paper_velocity's steps
+        let steps = Scenario::from_str(
+            BENCH_SCENARIO,
+            std::path::Path::new("assets/scenarios/paper_velocity.toml"),
+            &[],
+        )
+        .unwrap()
+        .steps() as f64;
+        assert!((r.steps_per_s_n_threads - r.runs_per_s_n_threads * steps).abs() < 1e-6);
+    }
 }

@@ -212,7 +212,8 @@ struct BenchArgs {
     #[arg(long)]
     render: bool,
     /// Instead: the sweep's throughput, runs per second on one thread and on --threads
-    /// (alternated batches of full paper_velocity runs, medians of --runs pairs), and the ratio.
+    /// (alternated batches of full paper_velocity runs, medians of --runs pairs), and the ratio,
+    /// beside the machine's own scaling (a pure-compute kernel timed in the same pairs).
     #[arg(long)]
     sweep: bool,
     /// The threads of --sweep, N in [1, 256] [default: every core].
@@ -545,24 +546,34 @@ fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
         let threads = a
             .threads
             .unwrap_or_else(wlr_studio::workbench::available_threads);
-        // a batch of 4 runs per thread keeps every thread busy to the batch's end but for
-        // the last run's length
-        let r = bench::sweep_throughput(threads, 4 * threads.max(2), a.runs)
+        // a batch of 8 runs per thread keeps every thread busy to the batch's end but for
+        // the last run's length, and lasts long enough (about 0.6 s on these machines) that
+        // a second's change of the machine's speed is a part of it, not all of it
+        let r = bench::sweep_throughput(threads, 8 * threads.max(2), a.runs)
             .map_err(anyhow::Error::msg)?;
         if a.json {
             println!("{}", serde_json::to_string(&r)?);
         } else {
             println!(
                 "sweep throughput: {:.2} runs/s on 1 thread, {:.2} runs/s on {} threads \
-                 ({:.0} steps/s): {:.2}x (medians of {} alternated pairs of {}-run batches of \
-                 paper_velocity)",
+                 ({:.0} steps/s): {:.2}x, the pairs' own ratios {:.2}x (medians of {} \
+                 alternated pairs of {}-run batches of paper_velocity)",
                 r.runs_per_s_1_thread,
                 r.runs_per_s_n_threads,
                 r.threads,
                 r.steps_per_s_n_threads,
                 r.ratio,
+                r.ratio_pairs,
                 r.repeats,
                 r.batch
+            );
+            println!(
+                "the machine's own scaling in the same pairs (a pure-compute kernel on 1 and \
+                 on {} threads): {:.2}x, the pairs' {:.2}x; the sweep used {:.0} % of it",
+                r.threads,
+                r.control_ratio,
+                r.control_ratio_pairs,
+                100.0 * r.efficiency
             );
         }
         return Ok(ExitCode::SUCCESS);

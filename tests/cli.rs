@@ -435,6 +435,40 @@ fn bench_prints_json_with_both_numbers() {
 }
 
 #[test]
+fn bench_sweep_prints_its_ratio_beside_the_machines_own() {
+    // one pair of 16-run batches (a few seconds): the sweep's ratio, the control's, and the
+    // share of the one in the other, each pair's four rates listed
+    let o = Command::new(BIN)
+        .args([
+            "bench",
+            "--sweep",
+            "--json",
+            "--runs",
+            "1",
+            "--threads",
+            "2",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&o.stdout).trim()).unwrap();
+    assert_eq!(v["threads"], 2);
+    assert_eq!(v["batch"], 16);
+    let num = |k: &str| v[k].as_f64().unwrap_or_else(|| panic!("{k} missing: {v}"));
+    for k in [
+        "ratio",
+        "ratio_pairs",
+        "control_ratio",
+        "control_ratio_pairs",
+    ] {
+        assert!(num(k) > 0.0, "{k}: {v}");
+    }
+    assert!((num("efficiency") - num("ratio_pairs") / num("control_ratio_pairs")).abs() < 1e-9);
+    assert_eq!(v["each_pair"].as_array().map(Vec::len), Some(1), "{v}");
+}
+
+#[test]
 fn screenshots_are_written_deterministically_with_the_adapter_named() {
     let mut pngs = Vec::new();
     for k in 0..2 {
