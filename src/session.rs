@@ -126,7 +126,7 @@ impl Session {
         let dt = self.sim.params().dt_s;
         let exact = self.sim.sensors();
         let sensors = self.hardware.measure(&exact);
-        let mut truth = self.sim.truth();
+        let mut truth = self.sim.truth_without_contacts();
         let control = self.controller.tick(t_s, dt, &sensors);
         let joint_rates_radps = std::array::from_fn(|k| exact.encoders[k].rate_radps);
         let applied = self.hardware.actuate(control.torques_nm, joint_rates_radps);

@@ -623,8 +623,17 @@ impl Sim {
         }
     }
 
-    /// The engine's true state now.
+    /// The engine's true state now, with the contact forces of the last step.
     pub fn truth(&self) -> Truth {
+        Truth {
+            contacts: [self.wheel_contact(0), self.wheel_contact(1)],
+            ..self.truth_without_contacts()
+        }
+    }
+
+    /// [`Sim::truth`] with its contact forces left at their default: for a record read before
+    /// a step, whose contacts are that step's impulses, read after it (`Session::step`).
+    pub fn truth_without_contacts(&self) -> Truth {
         let torso = self.body(self.torso);
         let world_from_torso = dq(*torso.rotation());
         let pose = |h: RigidBodyHandle| {
@@ -658,7 +667,7 @@ impl Sim {
             world_from_torso,
             pitch_rad: crate::control::estimator::pitch_of(world_from_torso),
             com_m: com / mass,
-            contacts: [self.wheel_contact(0), self.wheel_contact(1)],
+            contacts: Default::default(),
             slip_speed_mps: slip,
             link_poses,
         }
@@ -666,19 +675,23 @@ impl Sim {
 
     /// Whether the robot has fallen: torso tilted past 60 degrees, or its CoM below the
     /// wheel's top, or a link other than a wheel touching the ground.
+    /// Reads the torso's pose alone (not the whole [`Sim::truth`]: it runs after every tick of
+    /// every run, and the contacts' read-back was a few percent of a sweep's run).
     pub fn fall_check(&self) -> Result<(), SimFault> {
-        let t = self.truth();
+        let torso = self.body(self.torso);
+        let pitch_rad = crate::control::estimator::pitch_of(dq(*torso.rotation()));
+        let torso_com_z_m = torso.center_of_mass().z as f64;
         let r = self.description.legs[0].wheel_radius_m();
-        if t.pitch_rad.abs() > PI / 3.0 {
+        if pitch_rad.abs() > PI / 3.0 {
             return Err(SimFault::Fell {
                 t_s: self.time_s,
-                reason: format!("torso pitched {:.1} degrees", t.pitch_rad.to_degrees()),
+                reason: format!("torso pitched {:.1} degrees", pitch_rad.to_degrees()),
             });
         }
-        if t.torso_com_m.z < 2.0 * r {
+        if torso_com_z_m < 2.0 * r {
             return Err(SimFault::Fell {
                 t_s: self.time_s,
-                reason: format!("torso CoM down to {:.3} m", t.torso_com_m.z),
+                reason: format!("torso CoM down to {:.3} m", torso_com_z_m),
             });
         }
         for (link, h) in self.touching_links() {
