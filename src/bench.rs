@@ -224,25 +224,27 @@ pub struct ThroughputResult {
     pub each_pair: Vec<[f64; 4]>,
 }
 
-/// The control of [`sweep_throughput`]: a compute kernel that touches no memory (four
-/// independent chains of f64 multiply-adds and an integer xorshift, all in registers), so
-/// that `threads` copies of it at once take as long as one only where the machine gives each
-/// a whole core. Its ratio bounds what any program's could be in the same minutes: on a host
-/// that shares the cores (this project's 2-core KVM machines, on some hours) it is below
-/// `threads`, and the sweep's ratio with it.
+/// The control of [`sweep_throughput`]: a compute kernel that keeps the floating-point units
+/// busy, as the simulation's SIMD solver does (64 f32 multiply-adds an iteration, vectorised,
+/// through L1 and no further), so that `threads` copies of it at once take as long as one
+/// only where the machine gives each a whole core. Its ratio bounds what any such program's
+/// could be in the same minutes: where the host runs two of these machines' vCPUs on one
+/// physical core's two hardware threads (this project's 2-core KVM machines, on some hours),
+/// they share those units and it falls toward 1, and the sweep's with it. A kernel of
+/// dependent scalar chains, which leaves most of the units idle, scaled 2x in those minutes.
 pub fn control_kernel(iters: u64) -> f64 {
-    let (mut a, mut b, mut c, mut d) = (1.0f64, 1.1f64, 1.2f64, 1.3f64);
-    let mut h = 0x9E37_79B9_7F4A_7C15u64;
-    for _ in 0..std::hint::black_box(iters) {
-        a = a * 0.999_999 + 1e-6;
-        b = b * 0.999_998 + 2e-6;
-        c = c * 0.999_997 + 3e-6;
-        d = d * 0.999_996 + 4e-6;
-        h ^= h << 13;
-        h ^= h >> 7;
-        h ^= h << 17;
+    let mut x = [0.0f32; 64];
+    for (i, v) in x.iter_mut().enumerate() {
+        *v = 1.0 + i as f32 * 0.01;
     }
-    std::hint::black_box(a + b + c + d + (h >> 11) as f64)
+    for _ in 0..std::hint::black_box(iters) {
+        for v in x.iter_mut() {
+            *v = *v * 0.999_999 + 1e-6;
+        }
+        // through memory each iteration, as the solver's constraints are
+        std::hint::black_box(&mut x);
+    }
+    std::hint::black_box(x.iter().map(|&v| f64::from(v)).sum())
 }
 
 /// Kernels per second: `n_threads` copies of `control_kernel(iters)` at once.

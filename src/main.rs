@@ -10,6 +10,36 @@ use std::sync::Arc;
 use wlr_studio::scenario::{Scenario, ScenarioError};
 use wlr_studio::{app, bench, headless, render, telemetry};
 
+/// `println!` that ends the process quietly, with the status a shell gives a SIGPIPE (141),
+/// when standard output is closed (`wlr-studio bench | head -1`), instead of panicking. The
+/// signal itself stays ignored (Rust's default), so that a Rerun viewer going away in
+/// mid-stream is an error the stream reports and survives, not a kill.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        write_stdout(&format!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// Writes `text` to standard output as [`out!`] does.
+fn write_stdout(text: &str) {
+    use std::io::Write as _;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        stdout_failed(e);
+    }
+}
+
+fn stdout_failed(e: std::io::Error) -> ! {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        std::process::exit(141);
+    }
+    eprintln!("error: cannot write to standard output: {e}");
+    std::process::exit(1);
+}
+
 const DEFAULT_SCENARIO: &str = "assets/scenarios/paper_velocity.toml";
 
 const EXIT_STATUS: &str = "Exit status: 0 done (a fall is reported in the metrics), 2 bad input \
@@ -404,16 +434,16 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
     let started = std::time::Instant::now();
     let o = prepared.run(threads, a.traces, &stop)?;
     let wall_s = started.elapsed().as_secs_f64();
-    println!(
+    out!(
         "{} runs in {wall_s:.1} s ({:.2} runs/s), {} skipped (already done), {} fell",
         o.runs,
         o.runs as f64 / wall_s.max(1e-9),
         o.skipped,
         o.fell
     );
-    println!("wrote {}", o.csv.display());
+    out!("wrote {}", o.csv.display());
     for m in &o.maps {
-        println!("wrote {}", m.display());
+        out!("wrote {}", m.display());
     }
     if o.interrupted {
         eprintln!("interrupted: sweep.csv holds the finished rows; rerun to go on");
@@ -509,10 +539,10 @@ fn run_scenario(
     if !stream.finish(std::time::Duration::from_secs(10)) {
         eprintln!("warning: the Rerun stream did not finish within 10 s (viewer gone?)");
     }
-    print!("{}", headless::summary(m));
-    println!("wrote {}", out.display());
+    write_stdout(&headless::summary(m));
+    out!("wrote {}", out.display());
     if let Some(a) = &m.adapter {
-        println!("rendered {} frames with {a}", frames.len());
+        out!("rendered {} frames with {a}", frames.len());
     }
     if m.fell {
         eprintln!(
@@ -552,9 +582,9 @@ fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
         let r = bench::sweep_throughput(threads, 8 * threads.max(2), a.runs)
             .map_err(anyhow::Error::msg)?;
         if a.json {
-            println!("{}", serde_json::to_string(&r)?);
+            out!("{}", serde_json::to_string(&r)?);
         } else {
-            println!(
+            out!(
                 "sweep throughput: {:.2} runs/s on 1 thread, {:.2} runs/s on {} threads \
                  ({:.0} steps/s): {:.2}x, the pairs' own ratios {:.2}x (medians of {} \
                  alternated pairs of {}-run batches of paper_velocity)",
@@ -567,7 +597,7 @@ fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
                 r.repeats,
                 r.batch
             );
-            println!(
+            out!(
                 "the machine's own scaling in the same pairs (a pure-compute kernel on 1 and \
                  on {} threads): {:.2}x, the pairs' {:.2}x; the sweep used {:.0} % of it",
                 r.threads,
@@ -601,26 +631,31 @@ fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
             v["render_1280x720_ms"] = serde_json::json!(ms);
             v["adapter"] = serde_json::to_value(adapter)?;
         }
-        println!("{v}");
+        out!("{v}");
     } else {
-        println!(
+        out!(
             "simulation with controller: {:.0} steps/s (median of {} runs of {} steps; min {:.0}, max {:.0})",
             r.steps_per_s, r.runs, r.steps_per_run, r.steps_per_s_min, r.steps_per_s_max
         );
-        println!(
+        out!(
             "with realistic sensors and motors: {:.0} steps/s (median, runs alternated with the \
              ideal ones): {:.2}x the ideal",
-            r.steps_per_s_realistic, r.realistic_ratio
+            r.steps_per_s_realistic,
+            r.realistic_ratio
         );
-        println!(
+        out!(
             "controller alone: {:.0} ns per tick on exact readings, {:.0} ns on noisy ones \
              (medians); the sensor and motor models {:.0} ns per tick",
-            r.controller_tick_ns, r.controller_tick_ns_noisy, r.hardware_tick_ns
+            r.controller_tick_ns,
+            r.controller_tick_ns_noisy,
+            r.hardware_tick_ns
         );
         if let Some((ms, a)) = &rendered {
-            println!(
+            out!(
                 "render and read back 1280x720: {ms:.1} ms (median; {} via {}, {})",
-                a.name, a.backend, a.device_type
+                a.name,
+                a.backend,
+                a.device_type
             );
         }
     }
@@ -648,8 +683,8 @@ fn cmd_report(a: ReportArgs) -> anyhow::Result<ExitCode> {
     let page = report::html(&runs, &report::Machine::this(), now_s)?;
     let path = a.out.join("report.html");
     headless::write_atomic(&path, page.as_bytes())?;
-    print!("{}", report::summary(&runs));
-    println!("wrote {}", path.display());
+    write_stdout(&report::summary(&runs));
+    out!("wrote {}", path.display());
     Ok(ExitCode::SUCCESS)
 }
 
@@ -690,7 +725,7 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<ExitCode> {
         }
         Err(e) => return Err(e.into()),
     };
-    println!(
+    out!(
         "{} evaluations in {:.1} s; start cost {:.4}, best cost {:.4} (generation {}, candidate {})",
         o.evaluations,
         started.elapsed().as_secs_f64(),
@@ -699,9 +734,9 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<ExitCode> {
         o.best.generation,
         o.best.index
     );
-    println!("best values: {}", sweep::describe(&o.best_values));
+    out!("best values: {}", sweep::describe(&o.best_values));
     for f in &o.files {
-        println!("wrote {}", f.display());
+        out!("wrote {}", f.display());
     }
     if o.interrupted {
         eprintln!("interrupted: the files hold the finished evaluations");

@@ -435,6 +435,24 @@ fn bench_prints_json_with_both_numbers() {
 }
 
 #[test]
+fn a_closed_standard_output_ends_the_run_quietly() {
+    // `wlr-studio bench | head -0`: the reader is gone before the first line (bench measures
+    // for a second or so before it prints), so the write fails with a broken pipe; the
+    // process ends with the status a shell gives a SIGPIPE, and no panic message
+    let mut child = Command::new(BIN)
+        .args(["bench", "--runs", "1"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(141), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
 fn bench_sweep_prints_its_ratio_beside_the_machines_own() {
     // one pair of 16-run batches (a few seconds): the sweep's ratio, the control's, and the
     // share of the one in the other, each pair's four rates listed

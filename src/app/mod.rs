@@ -739,8 +739,8 @@ impl eframe::App for WlrApp {
         self.remember();
         // the simulation thread finishes the Rerun stream when it ends
         if self.options.report {
-            match self.report() {
-                Some((fps, rtf)) => println!(
+            let line = match self.report() {
+                Some((fps, rtf)) => format!(
                     "window: {fps:.1} fps (median), real-time factor {rtf:.2} (median){}",
                     if self.feathering {
                         ""
@@ -748,8 +748,12 @@ impl eframe::App for WlrApp {
                         ", no feathering (CPU adapter)"
                     }
                 ),
-                None => println!("window: too short a run to report"),
-            }
+                None => "window: too short a run to report".to_string(),
+            };
+            // a closed standard output (`gui --report | head -0`) loses the line, not the
+            // window's orderly exit: println! would panic here
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stdout(), "{line}");
         }
     }
 }
