@@ -259,7 +259,8 @@ fn time_control(n_threads: usize, iters: u64) -> f64 {
 }
 
 /// Runs `repeats` alternated pairs of batches (one thread, then `threads`) of `batch` runs of
-/// the full `paper_velocity` each, with no trace, as `wlr-studio sweep` runs them.
+/// the full `paper_velocity` each, with no trace, as `wlr-studio sweep` runs them, each batch
+/// followed by the [`control_kernel`] on as many threads.
 pub fn sweep_throughput(
     threads: usize,
     batch: usize,
@@ -280,8 +281,9 @@ pub fn sweep_throughput(
         crate::workbench::run_pool(jobs, n_threads, &stop, |_, _| done += 1)?;
         Ok(done as f64 / start.elapsed().as_secs_f64())
     };
-    time_batch(threads)?; // warm-up: threads started, caches filled
-                          // the control's kernel, calibrated once on this thread
+    // warm-up: threads started, caches filled
+    time_batch(threads)?;
+    // the control's kernel, calibrated once on this thread
     let batch_1_thread_s = batch as f64 / time_batch(1)?;
     let probe = 2_000_000u64;
     let t = Instant::now();
