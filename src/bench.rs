@@ -281,33 +281,26 @@ pub fn sweep_throughput(
         crate::workbench::run_pool(jobs, n_threads, &stop, |_, _| done += 1)?;
         Ok(done as f64 / start.elapsed().as_secs_f64())
     };
-    // warm-up: threads started, caches filled
-    time_batch(threads)?;
-    // the control's kernel, calibrated once on this thread
-    let batch_1_thread_s = batch as f64 / time_batch(1)?;
+    // warm-up: threads started, caches filled; its length sizes the control's kernel, so
+    // that the four parts of a pair take about as long each
+    let batch_n_threads_s = batch as f64 / time_batch(threads)?;
     let probe = 2_000_000u64;
     let t = Instant::now();
     control_kernel(probe);
     let per_iter_s = t.elapsed().as_secs_f64().max(1e-9) / probe as f64;
-    // as long as a batch on `threads` threads, so that the four parts of a pair take about
-    // as long each
-    let iters = (batch_1_thread_s / threads as f64 / per_iter_s).clamp(1e5, 1e10) as u64;
-    let (mut one, mut many, mut pairs) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut c_one, mut c_many, mut c_pairs) = (Vec::new(), Vec::new(), Vec::new());
+    let iters = (batch_n_threads_s / per_iter_s).clamp(1e5, 1e10) as u64;
+    // each pair: runs/s on 1 and on `threads`, then the control's kernels/s on 1 and on `threads`
     let mut each_pair = Vec::new();
     for _ in 0..repeats.max(1) {
         let (r1, c1) = (time_batch(1)?, time_control(1, iters));
         let (rn, cn) = (time_batch(threads)?, time_control(threads, iters));
-        one.push(r1);
-        many.push(rn);
-        pairs.push(rn / r1);
-        c_one.push(c1);
-        c_many.push(cn);
-        c_pairs.push(cn / c1);
         each_pair.push([r1, rn, c1, cn]);
     }
-    let (r1, rn) = (median(&mut one), median(&mut many));
-    let (ratio_pairs, control_ratio_pairs) = (median(&mut pairs), median(&mut c_pairs));
+    let median_of =
+        |f: fn(&[f64; 4]) -> f64| median(&mut each_pair.iter().map(f).collect::<Vec<_>>());
+    let (r1, rn) = (median_of(|p| p[0]), median_of(|p| p[1]));
+    let ratio_pairs = median_of(|p| p[1] / p[0]);
+    let control_ratio_pairs = median_of(|p| p[3] / p[2]);
     Ok(ThroughputResult {
         threads,
         batch,
@@ -317,7 +310,7 @@ pub fn sweep_throughput(
         steps_per_s_n_threads: rn * steps,
         ratio: rn / r1,
         ratio_pairs,
-        control_ratio: median(&mut c_many) / median(&mut c_one),
+        control_ratio: median_of(|p| p[3]) / median_of(|p| p[2]),
         control_ratio_pairs,
         efficiency: ratio_pairs / control_ratio_pairs,
         each_pair,

@@ -675,6 +675,7 @@ impl Sim {
 
     /// Whether the robot has fallen: torso tilted past 60 degrees, or its CoM below the
     /// wheel's top, or a link other than a wheel touching the ground.
+    ///
     /// Reads the torso's pose alone (not the whole [`Sim::truth`]: it runs after every tick of
     /// every run, and the contacts' read-back was a few percent of a sweep's run).
     pub fn fall_check(&self) -> Result<(), SimFault> {
