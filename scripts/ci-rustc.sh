@@ -31,6 +31,9 @@ for a in "$@"; do
   esac
 done
 $is_unit || exec "$rustc" "$@"
+# Only wlr-studio's own units: the vendored rapier3d is a workspace member (so that CI runs its
+# tests) but keeps upstream's code, lints and docs as they are.
+[ "${CARGO_PKG_NAME:-wlr-studio}" = wlr-studio ] || exec "$rustc" "$@"
 
 orig_args=("$@")
 

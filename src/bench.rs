@@ -1,12 +1,14 @@
 //! `wlr-studio bench`: the simulation's steps per second with the controller running and no
-//! logging or rendering (the free-running robot of `paper_velocity`), and the controller's
-//! time per tick, as medians of several runs.
+//! logging or rendering (the free-running robot of `paper_velocity`), a whole run's (the
+//! record and the metrics too), and the controller's time per tick, as medians of several
+//! runs. A timed run that falls or faults is an error, not a rate.
 
 use crate::control::Controller;
 use crate::model::RobotModel;
 use crate::scenario::Scenario;
 use crate::sensors::Sensors;
 use crate::session::Session;
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// The scenario the benchmark runs, compiled in so it needs no working directory.
@@ -31,7 +33,13 @@ pub struct BenchResult {
     /// The sensor and motor models alone per tick (ns, median): `Hardware::measure` and
     /// `Hardware::actuate` on the realistic run's readings.
     pub hardware_tick_ns: f64,
+    /// Steps per second of a whole run as `run` and `sweep` make it (`Session::step`, the
+    /// engine's truth and the tick record, the metrics), ideal profiles: median. The MuJoCo
+    /// comparison uses `steps_per_s` (the physics and the controller, as MuJoCo's bench
+    /// times the physics and its controller).
+    pub steps_per_s_whole_run: f64,
     pub runs: usize,
+    /// The steps each timed run ran: the whole scenario (a run that ends early is an error).
     pub steps_per_run: u64,
 }
 
@@ -86,42 +94,87 @@ pub fn render(
     Ok((median(&mut ms), r.adapter.clone()))
 }
 
-/// Runs the benchmark `runs` times.
-pub fn run(runs: usize) -> BenchResult {
-    let ideal = Scenario::from_str(
+/// `paper_velocity` as the benchmark runs it, with `sets` (`bench --set`) on top: an error
+/// names a bad key or value.
+pub fn scenario(sets: &[String]) -> Result<Scenario, crate::scenario::ScenarioError> {
+    bench_scenario(&[], sets)
+}
+
+fn bench_scenario(
+    extra: &[&str],
+    sets: &[String],
+) -> Result<Scenario, crate::scenario::ScenarioError> {
+    let mut all: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+    all.extend(sets.iter().cloned());
+    Scenario::from_str(
         BENCH_SCENARIO,
         std::path::Path::new("assets/scenarios/paper_velocity.toml"),
-        &[],
+        &all,
     )
-    .expect("the shipped paper_velocity scenario is valid (tested)");
-    let realistic = Scenario::from_str(
-        BENCH_SCENARIO,
-        std::path::Path::new("assets/scenarios/paper_velocity.toml"),
+}
+
+/// One timed run of `scenario` through [`Session::step_fast`] (the physics and the controller,
+/// no record), checked for a fall after every tick as `run` does: its steps per second, or
+/// the fault that ended it early. A run that falls is not a benchmark of the upright robot,
+/// so its rate is not reported.
+fn timed_fast_run(scenario: &Scenario, what: &str) -> Result<(f64, u64), String> {
+    let mut session = Session::new(scenario.clone());
+    let start = Instant::now();
+    let mut done = 0u64;
+    for _ in 0..scenario.steps() {
+        let r = session.step_fast().and_then(|()| session.sim.fall_check());
+        if let Err(f) = r {
+            return Err(format!(
+                "a timed {what} run ended early, after {done} steps: {f}"
+            ));
+        }
+        done += 1;
+    }
+    Ok((done as f64 / start.elapsed().as_secs_f64(), done))
+}
+
+/// One timed whole run of `scenario` as `wlr-studio run` and `sweep` make it (`Session::step`
+/// with the engine's truth read, the tick record, the metrics): its steps per second, or the
+/// fault that ended it early.
+fn timed_whole_run(scenario: &Scenario) -> Result<(f64, u64), String> {
+    let m = crate::headless::simulate_metrics(scenario.clone(), &AtomicBool::new(false));
+    if m.fell {
+        return Err(format!(
+            "a timed whole run ended early, after {} steps: {}",
+            m.steps,
+            m.fault.as_deref().unwrap_or("a fault")
+        ));
+    }
+    Ok((m.steps as f64 / m.wall_s, m.steps))
+}
+
+/// Runs the benchmark `runs` times, with `sets` on the scenario. An error if a timed run
+/// falls or faults (the fault named): its steps per second would not be the upright robot's.
+pub fn run(runs: usize, sets: &[String]) -> Result<BenchResult, String> {
+    let ideal = bench_scenario(&[], sets).map_err(|e| e.to_string())?;
+    let realistic = bench_scenario(
         &[
-            "sensors.profile=\"realistic\"".into(),
-            "motors.profile=\"realistic\"".into(),
+            "sensors.profile=\"realistic\"",
+            "motors.profile=\"realistic\"",
         ],
+        sets,
     )
-    .expect("the realistic profiles are valid (tested)");
+    .map_err(|e| e.to_string())?;
     let steps = ideal.steps();
     let runs = runs.max(1);
-    let rate = |scenario: &Scenario| {
-        let mut session = Session::new(scenario.clone());
-        let start = Instant::now();
-        let mut done = 0u64;
-        for _ in 0..steps {
-            if session.step_fast().is_err() {
-                break;
-            }
-            done += 1;
-        }
-        done as f64 / start.elapsed().as_secs_f64()
-    };
-    // alternated, so a change of the machine's load falls on both alike
-    let (mut rates, mut rates_realistic) = (Vec::with_capacity(runs), Vec::with_capacity(runs));
+    // alternated, so a change of the machine's load falls on all three alike
+    let (mut rates, mut rates_realistic, mut rates_whole) = (
+        Vec::with_capacity(runs),
+        Vec::with_capacity(runs),
+        Vec::with_capacity(runs),
+    );
+    let mut steps_run = 0;
     for _ in 0..runs {
-        rates.push(rate(&ideal));
-        rates_realistic.push(rate(&realistic));
+        let (rate, n) = timed_fast_run(&ideal, "ideal")?;
+        rates.push(rate);
+        steps_run = n;
+        rates_realistic.push(timed_fast_run(&realistic, "realistic")?.0);
+        rates_whole.push(timed_whole_run(&ideal)?.0);
     }
     // the readings each controller sees: exact, and through the realistic sensor models
     let log = |scenario: &Scenario| {
@@ -185,7 +238,7 @@ pub fn run(runs: usize) -> BenchResult {
         .fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
     let steps_per_s = median(&mut rates);
     let steps_per_s_realistic = median(&mut rates_realistic);
-    BenchResult {
+    Ok(BenchResult {
         steps_per_s,
         steps_per_s_min: min,
         steps_per_s_max: max,
@@ -194,9 +247,10 @@ pub fn run(runs: usize) -> BenchResult {
         controller_tick_ns: median(&mut tick_ns),
         controller_tick_ns_noisy: median(&mut tick_ns_noisy),
         hardware_tick_ns: median(&mut hardware_ns),
+        steps_per_s_whole_run: median(&mut rates_whole),
         runs,
-        steps_per_run: steps,
-    }
+        steps_per_run: steps_run,
+    })
 }
 
 #[derive(Debug, Clone, serde::Serialize)]

@@ -16,7 +16,7 @@
 use crate::control::trajectory::Segment;
 use crate::control::TickTrace;
 use crate::presets::Preset;
-use crate::registry::{self, ParamId, Settings};
+use crate::registry::{self, Apply, ParamId, Settings};
 use crate::scenario::{Scenario, MAX_YAW_RATE_RADPS};
 use crate::session::{Session, TickRecord};
 use crate::signals::Sample;
@@ -54,7 +54,8 @@ pub enum Command {
     /// Steering by hand (beyond the paper): a yaw-rate reference (rad/s, + turns left) added
     /// to the plan's while a key is held; 0 on release.
     Steer(f64),
-    /// A held force on the torso (mouse drag), zero to release.
+    /// The torso pulled by the mouse: the pointer's travel since the drag began (m, world),
+    /// turned into a held force by [`crate::sim::drag_force_n`]; zero to release.
     Drag(DVec3),
     /// Replace the scenario (a new file), keeping nothing.
     Load(Box<Scenario>),
@@ -156,28 +157,40 @@ impl Runner {
         &self.session.scenario.settings
     }
 
-    /// Copies the settings that apply live into the running controller and world.
+    /// Brings the running session up to the settings for each place the `changed` values take
+    /// effect (the registry's `Apply` column): the controller's settings, the plan (restarted
+    /// from the current reference with its new first segment), the ground, the sensor and
+    /// motor models; values that apply on reset wait for it (`Session::reset` reads the
+    /// settings).
     fn apply_live(&mut self, changed: &[ParamId]) {
-        let s = self.session.scenario.settings.clone();
-        let cfg = self.session.controller.config_mut();
-        cfg.gains = s.controller.gains;
-        cfg.slip = s.controller.slip;
-        cfg.reference.height_m = s.controller.reference.height_m;
-        cfg.reference.leg_reach_m = s.controller.reference.leg_reach_m;
-        if changed
-            .iter()
-            .any(|id| [registry::ids::TARGET_MPS, registry::ids::RAMP_S].contains(id))
-        {
-            // the plan restarts from the current reference with its new first segment
-            let t_s = self.session.sim.time_s();
-            let segments = s.controller.reference.segments.clone();
-            self.session.controller.set_segments(segments, t_s);
-        }
-        if changed.contains(&registry::ids::GROUND_MU) {
-            self.session.sim.set_ground(s.ground.clone());
-        }
-        if (s.sensors, s.motors) != self.session.hardware.params() {
-            self.session.hardware.set_params(s.sensors, s.motors);
+        let mut places: Vec<Apply> = changed.iter().map(|id| id.param().apply).collect();
+        places.dedup();
+        let s = &self.session.scenario.settings;
+        for place in [
+            Apply::Controller,
+            Apply::Plan,
+            Apply::Ground,
+            Apply::Hardware,
+        ] {
+            if !places.contains(&place) {
+                continue;
+            }
+            match place {
+                Apply::Controller => {
+                    let segments = self.session.controller.config().reference.segments.clone();
+                    let cfg = self.session.controller.config_mut();
+                    *cfg = s.controller.clone();
+                    cfg.reference.segments = segments;
+                }
+                Apply::Plan => {
+                    let t_s = self.session.sim.time_s();
+                    let segments = s.controller.reference.segments.clone();
+                    self.session.controller.set_segments(segments, t_s);
+                }
+                Apply::Ground => self.session.sim.set_ground(s.ground.clone()),
+                Apply::Hardware => self.session.hardware.set_params(s.sensors, s.motors),
+                Apply::Reset => {}
+            }
         }
     }
 
@@ -254,7 +267,7 @@ impl Runner {
             } => {
                 self.push = Some((force_n, self.session.sim.time_s() + duration_s));
             }
-            Command::Drag(f) => self.drag = f,
+            Command::Drag(travel_m) => self.drag = crate::sim::drag_force_n(travel_m),
             Command::Steer(r) => {
                 self.steer_radps = r.clamp(-MAX_YAW_RATE_RADPS, MAX_YAW_RATE_RADPS)
             }

@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use wlr_studio::scenario::{Scenario, ScenarioError};
-use wlr_studio::{app, bench, headless, render, telemetry};
+use wlr_studio::{app, bench, headless, output, render, telemetry};
 
 /// `println!` that ends the process quietly, with the status a shell gives a SIGPIPE (141),
 /// when standard output is closed (`wlr-studio bench | head -1`), instead of panicking. The
@@ -250,6 +250,10 @@ struct BenchArgs {
     #[arg(long, value_name = "N", requires = "sweep",
           value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=256))]
     threads: Option<usize>,
+    /// Override a key of the benchmark's scenario (repeatable), as `run --set`: a lever
+    /// timed, e.g. `--set sim.solver_iterations=3`. A timed run that falls is an error.
+    #[arg(long = "set", value_name = "KEY=VALUE", conflicts_with = "sweep")]
+    sets: Vec<String>,
 }
 
 #[derive(Args)]
@@ -283,6 +287,10 @@ struct WindowOptions {
     /// machine; `scripts/bench-window.sh` times the frame with each left out).
     #[arg(long, value_name = "PART,...", value_delimiter = ',')]
     hide: Vec<HidePart>,
+    /// Start from the scenario alone: the last used values (restored by default, the status
+    /// bar names their file) are not applied.
+    #[arg(long)]
+    fresh: bool,
 }
 
 /// A part of the window `gui --hide` leaves out.
@@ -348,8 +356,41 @@ fn without_flag(msg: String, flag: &str) -> String {
     }
 }
 
+/// Parses `--size WxH` (each in [16, 4096]).
+fn parse_size(arg: &str) -> Result<(u32, u32), String> {
+    let bad =
+        || format!("--size: `{arg}` is not WIDTHxHEIGHT with each in [16, 4096], e.g. 640x360");
+    let (w, h) = arg.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if !(16..=4096).contains(&w) || !(16..=4096).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+/// Parses `--screenshot-at T1,T2,...` against the run's duration: sorted, without repeats.
+fn parse_times(arg: &str, duration_s: f64) -> Result<Vec<f64>, String> {
+    let mut times = Vec::new();
+    for part in arg.split(',') {
+        let t: f64 = part
+            .trim()
+            .parse()
+            .map_err(|_| format!("--screenshot-at: `{part}` is not a time in seconds"))?;
+        if !(t.is_finite() && (0.0..=duration_s).contains(&t)) {
+            return Err(format!(
+                "--screenshot-at: {t} is out of range: allowed [0, duration_s] = [0, {duration_s}]"
+            ));
+        }
+        times.push(t);
+    }
+    times.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    times.dedup();
+    Ok(times)
+}
+
 fn size(arg: &str) -> Result<(u32, u32), String> {
-    headless::parse_size(arg).map_err(|e| without_flag(e, "--size"))
+    parse_size(arg).map_err(|e| without_flag(e, "--size"))
 }
 
 fn sink(arg: &str) -> Result<telemetry::Sink, String> {
@@ -366,7 +407,7 @@ fn quit_time_s(arg: &str) -> Result<f64, String> {
 /// Checks the times' syntax; their range needs the scenario's duration and is checked after
 /// it is loaded.
 fn screenshot_times(arg: &str) -> Result<String, String> {
-    headless::parse_times(arg, f64::INFINITY)
+    parse_times(arg, f64::INFINITY)
         .map(|_| arg.to_string())
         .map_err(|e| without_flag(e, "--screenshot-at"))
 }
@@ -418,9 +459,10 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
         None => sweep::SweepPlan::grid(ranges),
     }
     .map_err(BadInput::from)?;
-    let maps = a
-        .maps
-        .unwrap_or_else(|| sweep::DEFAULT_MAPS.map(String::from).to_vec());
+    let maps = match &a.maps {
+        Some(names) => sweep::parse_maps(names).map_err(BadInput::from)?,
+        None => sweep::DEFAULT_MAPS.to_vec(),
+    };
     let runs = plan.points.len();
     let prepared = sweep::Sweep::prepare(&base, plan, maps, &a.out).map_err(BadInput::from)?;
     let threads = a.threads.unwrap_or_else(workbench::available_threads);
@@ -456,8 +498,7 @@ fn cmd_run(a: RunArgs) -> anyhow::Result<ExitCode> {
     let scenario = load_scenario(&a.scenario, a.preset.as_deref(), &a.sets)?;
     let plan = match &a.screenshot_at {
         Some(times) => Some(headless::ScreenshotPlan {
-            times_s: headless::parse_times(times, scenario.settings.duration_s)
-                .map_err(BadInput::Value)?,
+            times_s: parse_times(times, scenario.settings.duration_s).map_err(BadInput::Value)?,
             width: a.size.0,
             height: a.size.1,
         }),
@@ -492,7 +533,7 @@ fn run_scenario(
         None => None,
     };
     let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    headless::prepare_out_dir(&out)?;
+    output::prepare_out_dir(&out)?;
     let mut stream = match rerun_sink {
         Some(sink) => {
             let (t, warning) = telemetry::Telemetry::open(
@@ -533,7 +574,7 @@ fn run_scenario(
         files.push((headless::frame_name(*t), png));
     }
     for (name, bytes) in files {
-        headless::write_atomic(&out.join(&name), bytes)?;
+        output::write_atomic(&out.join(&name), bytes)?;
     }
     // now wait for the recording
     if !stream.finish(std::time::Duration::from_secs(10)) {
@@ -565,6 +606,7 @@ fn cmd_gui(path: String, w: WindowOptions) -> anyhow::Result<ExitCode> {
         rerun: w.rerun,
         hide_3d: w.hide.contains(&HidePart::View3d),
         hide_plots: w.hide.contains(&HidePart::Plots),
+        fresh: w.fresh,
     };
     let size = (w.size.0 as f32, w.size.1 as f32);
     let code = app::run(scenario, &path, options, size).map_err(anyhow::Error::msg)?;
@@ -608,7 +650,9 @@ fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    let r = bench::run(a.runs);
+    // a bad --set is refused before anything is timed
+    bench::scenario(&a.sets).map_err(BadInput::from)?;
+    let r = bench::run(a.runs, &a.sets).map_err(anyhow::Error::msg)?;
     let rendered = if a.render {
         Some(bench::render(1280, 720, a.runs.max(5))?)
     } else {
@@ -620,6 +664,7 @@ fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
             "controller_tick_ns": r.controller_tick_ns,
             "controller_tick_ns_noisy": r.controller_tick_ns_noisy,
             "hardware_tick_ns": r.hardware_tick_ns,
+            "steps_per_s_whole_run": r.steps_per_s_whole_run,
             "steps_per_s_realistic": r.steps_per_s_realistic,
             "realistic_ratio": r.realistic_ratio,
             "steps_per_s_min": r.steps_per_s_min,
@@ -636,6 +681,11 @@ fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
         out!(
             "simulation with controller: {:.0} steps/s (median of {} runs of {} steps; min {:.0}, max {:.0})",
             r.steps_per_s, r.runs, r.steps_per_run, r.steps_per_s_min, r.steps_per_s_max
+        );
+        out!(
+            "a whole run as `run` and `sweep` make it (the record and the metrics too): {:.0} \
+             steps/s (median)",
+            r.steps_per_s_whole_run
         );
         out!(
             "with realistic sensors and motors: {:.0} steps/s (median, runs alternated with the \
@@ -675,14 +725,14 @@ fn cmd_report(a: ReportArgs) -> anyhow::Result<ExitCode> {
         })
     });
     let inputs = report::inputs(name.as_deref().zip(preset.as_ref())).map_err(BadInput::from)?;
-    headless::prepare_out_dir(&a.out).map_err(|e| BadInput::Value(format!("--out: {e}")))?;
+    output::prepare_out_dir(&a.out).map_err(|e| BadInput::Value(format!("--out: {e}")))?;
     let runs = report::run(inputs);
     let now_s = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
     let page = report::html(&runs, &report::Machine::this(), now_s)?;
     let path = a.out.join("report.html");
-    headless::write_atomic(&path, page.as_bytes())?;
+    output::write_atomic(&path, page.as_bytes())?;
     write_stdout(&report::summary(&runs));
     out!("wrote {}", path.display());
     Ok(ExitCode::SUCCESS)

@@ -42,18 +42,14 @@ impl Preset {
         }
     }
 
-    /// Applies the preset to `s` with the registry's rules; returns what changed.
+    /// Applies the preset to `s` with the registry's rules (`registry::set_all`); returns what
+    /// changed.
     pub fn apply(&self, s: &mut Settings) -> Result<Vec<ParamId>, registry::FieldError> {
-        let mut changed = Vec::new();
-        // M before c0, so a preset may raise both
-        let mut values = self.values.clone();
-        values.sort_by_key(|(id, _)| *id != registry::ids::C_MAX);
-        for (id, v) in values {
-            if s.get(id) != v {
-                changed.extend(registry::set(s, id, v)?);
-            }
-        }
-        Ok(changed)
+        Ok(registry::set_all(
+            s,
+            &self.values,
+            registry::OutOfRange::Refuse,
+        )?)
     }
 
     /// The preset as `--set` arguments (`gains.lambda=75.0`), for a scenario file.

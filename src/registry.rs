@@ -142,13 +142,32 @@ pub enum Kind {
     Choice(&'static [&'static str]),
 }
 
-/// When a change takes effect in a running simulation.
+/// Where a change takes effect in a running simulation (the live runner dispatches on it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Apply {
-    /// At the next control tick.
-    Live,
-    /// At the next reset (the world is rebuilt).
+    /// The controller's settings, at its next tick.
+    Controller,
+    /// The speed plan: it restarts from the current reference with the new first segment.
+    Plan,
+    /// The world's ground, at the next step.
+    Ground,
+    /// The sensor and motor models, at the next tick.
+    Hardware,
+    /// At the next reset (the world and the controller are rebuilt).
     Reset,
+}
+
+impl Apply {
+    /// In words, for the reference table.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Apply::Controller => "live: controller",
+            Apply::Plan => "live: plan restarts",
+            Apply::Ground => "live: ground",
+            Apply::Hardware => "live: sensors and motors",
+            Apply::Reset => "on reset",
+        }
+    }
 }
 
 /// The window's panel sections, in display order.
@@ -361,37 +380,37 @@ const G: Gains = Gains::DEFAULT;
 /// scenario keys; rules that default from other values come after those values.
 pub static PARAMS: &[Param] = &[
     // speed: the adaptive sliding mode
-    param!("gains.lambda", Real, Speed, Live,
+    param!("gains.lambda", Real, Speed, Controller,
         label "lambda", symbol "lambda", unit "1/s",
         range Range::open_min(0.0, 1000.0), bound None, slider (1.0, 300.0), log true,
         default value(G.lambda), eq "Eq. 16", preset true,
         tip "weight of the speed error in s = e' + lambda e",
         controller.gains.lambda),
-    param!("gains.boundary_layer", Real, Speed, Live,
+    param!("gains.boundary_layer", Real, Speed, Controller,
         label "boundary layer", symbol "Delta", unit "m/s^2",
         range Range::open_min(0.0, 1000.0), bound None, slider (0.5, 60.0), log true,
         default value(G.boundary_layer), eq "Eq. 18", preset true,
         tip "sat(s) is linear inside |s| < Delta: wider is smoother, narrower tracks tighter",
         controller.gains.boundary_layer),
-    param!("gains.adapt_rate", Real, Speed, Live,
+    param!("gains.adapt_rate", Real, Speed, Controller,
         label "adaptation rate", symbol "p", unit "N s/m", // c-hat' = p (|s| - delta)
         range Range::closed(0.0, 100000.0), bound None, slider (1.0, 20000.0), log true,
         default value(G.adapt_rate), eq "Eq. 19", preset true,
         tip "c-hat grows by p (|s| - delta) per second while |s| is above the dead zone",
         controller.gains.adapt_rate),
-    param!("gains.adapt_dead_zone", Real, Speed, Live,
+    param!("gains.adapt_dead_zone", Real, Speed, Controller,
         label "adaptation dead zone", symbol "delta", unit "m/s^2",
         range Range::closed(0.0, 1000.0), bound None, slider (0.0, 12.0), log false,
         default value(G.adapt_dead_zone), eq "Eq. 19, beyond the paper", preset true,
         tip "c-hat adapts only while |s| is above it: keeps sensor noise from pumping c-hat up; 0 is the paper's",
         controller.gains.adapt_dead_zone),
-    param!("gains.c_leak", Real, Speed, Live,
+    param!("gains.c_leak", Real, Speed, Controller,
         label "c-hat leakage", symbol "sigma", unit "1/s",
         range Range::closed(0.0, 1000.0), bound None, slider (0.0, 10.0), log false,
         default value(G.c_leak), eq "Eq. 19, beyond the paper", preset true,
         tip "c-hat decays by sigma c-hat per second, so it falls when the disturbance does; 0 is the paper's",
         controller.gains.c_leak),
-    param!("gains.c_max", Real, Speed, Live,
+    param!("gains.c_max", Real, Speed, Controller,
         label "c-hat bound", symbol "M", unit "N",
         range Range::closed(0.0, 10000.0), bound None, slider (0.0, 600.0), log false,
         default value(G.c_max), eq "Eq. 19", preset true,
@@ -405,108 +424,108 @@ pub static PARAMS: &[Param] = &[
         default value(G.c0), eq "Eq. 19", preset true,
         tip "c-hat at the start (applies on reset); 0 shows the adaptation",
         controller.gains.c0),
-    param!("gains.accel_feedforward", Switch, Speed, Live,
+    param!("gains.accel_feedforward", Switch, Speed, Controller,
         label "acceleration feedforward", symbol "m_b x_ref''", unit "",
         range ON_OFF, bound None, slider (0.0, 1.0), log false,
         default flag(G.accel_feedforward), eq "beyond the paper", preset true,
         tip "adds m_b x_ref'' to f_x: cuts the speed error tenfold",
         controller.gains.accel_feedforward),
     // height and pitch
-    param!("gains.kp_z", Real, HeightPitch, Live,
+    param!("gains.kp_z", Real, HeightPitch, Controller,
         label "height stiffness", symbol "k_pz", unit "N/m",
         range Range::closed(0.0, 100000.0), bound None, slider (0.0, 20000.0), log false,
         default value(G.kp_z), eq "Eq. 20", preset true,
         tip "height error to vertical force",
         controller.gains.kp_z),
-    param!("gains.kd_z", Real, HeightPitch, Live,
+    param!("gains.kd_z", Real, HeightPitch, Controller,
         label "height damping", symbol "k_dz", unit "N s/m",
         range Range::closed(0.0, 10000.0), bound None, slider (0.0, 2000.0), log false,
         default value(G.kd_z), eq "Eq. 20", preset true,
         tip "vertical speed to vertical force",
         controller.gains.kd_z),
-    param!("gains.kp_pitch", Real, HeightPitch, Live,
+    param!("gains.kp_pitch", Real, HeightPitch, Controller,
         label "pitch stiffness", symbol "k_py", unit "N m/rad",
         range Range::closed(0.0, 100000.0), bound None, slider (0.0, 3000.0), log false,
         default value(G.kp_pitch), eq "Eq. 21", preset true,
         tip "pitch to pitch moment",
         controller.gains.kp_pitch),
-    param!("gains.kd_pitch", Real, HeightPitch, Live,
+    param!("gains.kd_pitch", Real, HeightPitch, Controller,
         label "pitch damping", symbol "k_dy", unit "N m s/rad",
         range Range::closed(0.0, 10000.0), bound None, slider (0.0, 300.0), log false,
         default value(G.kd_pitch), eq "Eq. 21", preset true,
         tip "pitch rate to pitch moment",
         controller.gains.kd_pitch),
-    param!("gains.moment_feedforward", Switch, HeightPitch, Live,
+    param!("gains.moment_feedforward", Switch, HeightPitch, Controller,
         label "hip moment feedforward", symbol "", unit "",
         range ON_OFF, bound None, slider (0.0, 1.0), log false,
         default flag(G.moment_feedforward), eq "beyond the paper", preset true,
         tip "cancels the pitch moment z_1 f_x of the forward hip force in n_y",
         controller.gains.moment_feedforward),
     // roll
-    param!("gains.kp_roll", Real, Roll, Live,
+    param!("gains.kp_roll", Real, Roll, Controller,
         label "roll stiffness", symbol "k_roll", unit "N m/rad",
         range Range::closed(0.0, 100000.0), bound None, slider (0.0, 3000.0), log false,
         default value(G.kp_roll), eq "beyond the paper", preset true,
         tip "roll to a difference of the legs' vertical forces; 0 with k_droll 0 is the paper's planar split",
         controller.gains.kp_roll),
-    param!("gains.kd_roll", Real, Roll, Live,
+    param!("gains.kd_roll", Real, Roll, Controller,
         label "roll damping", symbol "k_droll", unit "N m s/rad",
         range Range::closed(0.0, 10000.0), bound None, slider (0.0, 300.0), log false,
         default value(G.kd_roll), eq "beyond the paper", preset true,
         tip "roll rate to a difference of the legs' vertical forces",
         controller.gains.kd_roll),
     // heading
-    param!("gains.kp_yaw", Real, Heading, Live,
+    param!("gains.kp_yaw", Real, Heading, Controller,
         label "heading stiffness", symbol "k_pyaw", unit "N m/rad",
         range Range::closed(0.0, 10000.0), bound None, slider (0.0, 500.0), log false,
         default value(G.kp_yaw), eq "beyond the paper", preset true,
         tip "heading error to a differential wheel torque; 0 with k_dyaw 0 is the paper's (no yaw control)",
         controller.gains.kp_yaw),
-    param!("gains.kd_yaw", Real, Heading, Live,
+    param!("gains.kd_yaw", Real, Heading, Controller,
         label "heading damping", symbol "k_dyaw", unit "N m s/rad",
         range Range::closed(0.0, 1000.0), bound None, slider (0.0, 100.0), log false,
         default value(G.kd_yaw), eq "beyond the paper", preset true,
         tip "yaw-rate error to a differential wheel torque",
         controller.gains.kd_yaw),
-    param!("gains.ki_yaw", Real, Heading, Live,
+    param!("gains.ki_yaw", Real, Heading, Controller,
         label "heading integral", symbol "k_iyaw", unit "N m/(rad s)",
         range Range::closed(0.0, 10000.0), bound None, slider (0.0, 1000.0), log false,
         default value(G.ki_yaw), eq "beyond the paper", preset true,
         tip "integral of the heading error to the yaw moment (within 10 N m): no steady drift",
         controller.gains.ki_yaw),
-    param!("gains.turn_feedforward", Switch, Heading, Live,
+    param!("gains.turn_feedforward", Switch, Heading, Controller,
         label "turn feedforward", symbol "m v psi' h", unit "",
         range ON_OFF, bound None, slider (0.0, 1.0), log false,
         default flag(G.turn_feedforward), eq "beyond the paper", preset true,
         tip "while turning, the outer leg pushes more, cancelling the centripetal friction's tipping moment",
         controller.gains.turn_feedforward),
     // torque solver
-    param!("gains.k_g", Real, Solver, Live,
+    param!("gains.k_g", Real, Solver, Controller,
         label "gravity weight", symbol "K_g", unit "1",
         range Range::closed(0.0, 2.0), bound None, slider (0.0, 2.0), log false,
         default value(G.k_g), eq "Eq. 22", preset true,
         tip "weight of G-hat's gravity part in the leg torques",
         controller.gains.k_g),
-    param!("gains.torque_limits", Switch, Solver, Live,
+    param!("gains.torque_limits", Switch, Solver, Controller,
         label "respect the motors' limits", symbol "", unit "",
         range ON_OFF, bound None, slider (0.0, 1.0), log false,
         default flag(G.torque_limits), eq "beyond the paper", preset true,
         tip "commanded torques are clamped to each motor's torque-speed curve (the URDF's <limit effort velocity>); off commands whatever Eq. 22 gives",
         controller.gains.torque_limits),
     // slippage predictor and trajectory generator
-    param!("slip.enabled", Switch, Slip, Live,
+    param!("slip.enabled", Switch, Slip, Controller,
         label "predictor replans", symbol "", unit "",
         range ON_OFF, bound None, slider (0.0, 1.0), log false,
         default flag(true), eq "Eq. 23-30", preset true,
         tip "the predictor's flag replans the speed reference",
         controller.slip.enabled),
-    param!("slip.mu", Real, Slip, Live,
+    param!("slip.mu", Real, Slip, Controller,
         label "assumed mu", symbol "mu", unit "1",
         range Range::open_min(0.0, 10.0), bound None, slider (0.02, 1.5), log false,
         default Default::Rule { doc: "ground.mu", of: |s, _| s.ground.mu }, eq "Eq. 25-26", preset false,
         tip "the friction the predictor assumes; follows the ground's mu while they are equal",
         controller.slip.mu),
-    param!("slip.eps", Real, Slip, Live,
+    param!("slip.eps", Real, Slip, Controller,
         label "margin eps", symbol "eps", unit "1",
         range Range::open_max(0.0, 10.0),
         bound Some(Bound { doc: "[0, slip.mu)", of: |s| Range::open_max(0.0, s.controller.slip.mu) }),
@@ -515,63 +534,63 @@ pub static PARAMS: &[Param] = &[
         eq "Eq. 26", preset false,
         tip "the cone's margin: the predictor fires at |F| > (mu - eps) N",
         controller.slip.eps),
-    param!("slip.filter_hz", Real, Slip, Live,
+    param!("slip.filter_hz", Real, Slip, Controller,
         label "predictor filter", symbol "", unit "Hz",
         range Range::closed(0.0, 500.0), bound None, slider (0.0, 100.0), log false,
         default value(crate::control::slip::DEFAULT_FILTER_HZ), eq "Eq. 23-26, beyond the paper", preset true,
         tip "the contact forces the predictor compares with the cone are low-passed at this cut-off, so sensor noise does not fire it; 0 is the paper's (unfiltered)",
         controller.slip.filter_hz),
-    param!("slip.t_para_s", Real, Slip, Live,
+    param!("slip.t_para_s", Real, Slip, Controller,
         label "T_para", symbol "T_para", unit "s",
         range Range::open_min(0.0, 60.0), bound None, slider (0.1, 5.0), log false,
         default value(crate::control::params::DEFAULT_T_PARA_S), eq "Eq. 28-29", preset true,
         tip "duration of the deceleration phase",
         controller.slip.t_para_s),
-    param!("slip.blend_s", Real, Slip, Live,
+    param!("slip.blend_s", Real, Slip, Controller,
         label "blend into x_bmax''", symbol "", unit "s",
         range Range::closed(0.0, 5.0), bound None, slider (0.0, 1.0), log false,
         default value(DEFAULT_BLEND_S), eq "beyond the paper", preset true,
         tip "time to blend the reference's acceleration into x_bmax''; 0 is the paper's switch",
         controller.slip.blend_s),
-    param!("slip.x_bmax_share", Real, Slip, Live,
+    param!("slip.x_bmax_share", Real, Slip, Controller,
         label "x_bmax'' share of the cone", symbol "", unit "1",
         range Range::open_min(0.0, 1.0), bound None, slider (0.3, 1.0), log false,
         default value(crate::control::trajectory::X_BMAX_SHARE), eq "beyond the paper", preset true,
         tip "x_bmax'' is at most this share of (mu - eps) g and of the leg's reach; 1 is the whole cone",
         controller.slip.x_bmax_share),
-    param!("slip.proactive", Switch, Slip, Live,
+    param!("slip.proactive", Switch, Slip, Controller,
         label "replan before the cone", symbol "", unit "",
         range ON_OFF, bound None, slider (0.0, 1.0), log false,
         default flag(true), eq "beyond the paper", preset true,
         tip "replans a nominal segment before it asks more than that share; off waits for the predictor, as the paper does",
         controller.slip.proactive),
-    param!("slip.traction", Switch, Slip, Live,
+    param!("slip.traction", Switch, Slip, Controller,
         label "traction control", symbol "", unit "",
         range ON_OFF, bound None, slider (0.0, 1.0), log false,
         default flag(true), eq "beyond the paper", preset true,
-        tip "damps the lean mode that a slip kicks, so a ground more slippery than assumed does not spin a wheel out (README: Friction envelope); off is the paper's",
+        tip "damps the lean mode that a slip kicks, so a ground more slippery than assumed does not spin a wheel out (docs/results.md, section Friction envelope); off is the paper's",
         controller.slip.traction),
-    param!("slip.lean_damping_ns_per_m", Real, Slip, Live,
+    param!("slip.lean_damping_ns_per_m", Real, Slip, Controller,
         label "lean damping", symbol "", unit "N s/m",
         range Range::closed(0.0, 1000.0), bound None, slider (0.0, 60.0), log false,
         default value(crate::control::traction::DEFAULT_LEAN_DAMPING_NS_PER_M), eq "beyond the paper", preset true,
-        tip "traction control's force on f_x per m/s of the hips' swing ahead of the axles; 15 to 30 hold both envelope grids (README: Friction envelope); used while traction control is on",
+        tip "traction control's force on f_x per m/s of the hips' swing ahead of the axles; 15 to 30 hold both envelope grids (docs/results.md, section Friction envelope); used while traction control is on",
         controller.slip.lean_damping_ns_per_m),
     // the world
-    param!("ground.mu", Real, Ground, Live,
+    param!("ground.mu", Real, Ground, Ground,
         label "ground mu", symbol "mu", unit "1",
         range Range::open_min(0.0, 10.0), bound None, slider (0.02, 1.5), log false,
         default Default::Required(1.0), eq "", preset false,
         tip "the ground's Coulomb friction outside the patches",
         ground.mu),
     // the reference
-    param!("reference.height_m", Real, Reference, Live,
+    param!("reference.height_m", Real, Reference, Controller,
         label "height", symbol "z_d", unit "m",
         range Range::open_min(0.0, 10.0), bound None, slider (0.7, 1.2), log false,
         default Default::Required(1.14), eq "Eq. 20", preset false,
         tip "nominal torso CoM height; must be reachable by the legs",
         controller.reference.height_m),
-    param!("reference.leg_reach_m", Real, Reference, Live,
+    param!("reference.leg_reach_m", Real, Reference, Controller,
         label "leg reach", symbol "L_max", unit "m",
         range Range::open_min(0.0, 10.0), bound None, slider (0.5, 1.0), log false,
         default Default::Rule { doc: "0.95 (L1 + L2)", of: |_, robot| {
@@ -581,14 +600,14 @@ pub static PARAMS: &[Param] = &[
         eq "Eq. 30", preset false,
         tip "the leg's reach, hip to axle, that bounds the height while accelerating",
         controller.reference.leg_reach_m),
-    param!("reference.target_mps", Real, Reference, Live,
+    param!("reference.target_mps", Real, Reference, Plan,
         label "target speed", symbol "", unit "m/s",
         range Range::closed(-20.0, 20.0), bound None, slider (-5.0, 8.0), log false,
         default Default::Rule { doc: "the plan's first segment", of: |s, _| first_segment(s).to_mps },
         eq "", preset false,
         tip "the first segment's target speed (the rest of the plan is kept); changed live, the plan restarts from the current reference",
         via |s| first_segment(s).to_mps, |s, v| first_segment_mut(s).to_mps = v),
-    param!("reference.ramp_s", Real, Reference, Live,
+    param!("reference.ramp_s", Real, Reference, Plan,
         label "ramp time", symbol "", unit "s",
         range Range::open_min(0.0, 3600.0), bound None, slider (0.5, 10.0), log false,
         default Default::Rule { doc: "the plan's first segment", of: |s, _| first_segment(s).over_s },
@@ -640,62 +659,62 @@ pub static PARAMS: &[Param] = &[
         sim.warmstart_joints),
     // beyond the paper: the sensors' and motors' imperfections (`hardware`); each value
     // defaults to its profile's
-    param!("sensors.profile", Choice(Profile::NAMES), Hardware, Live,
+    param!("sensors.profile", Choice(Profile::NAMES), Hardware, Hardware,
         label "sensors", symbol "", unit "",
         range Range::closed(0.0, 1.0), bound None, slider (0.0, 1.0), log false,
         default value(0.0), eq "beyond the paper", preset false,
         tip "ideal: exact readings every tick (the paper); realistic: a BMI088 IMU and 14-bit encoders",
         sensors.profile),
-    param!("sensors.gyro_noise", Real, Hardware, Live,
+    param!("sensors.gyro_noise", Real, Hardware, Hardware,
         label "gyro noise", symbol "", unit "rad/s/sqrt(Hz)",
         range Range::closed(0.0, 0.1), bound None, slider (0.0, 0.002), log false,
         default profile_rule!("the profile's: 0, or 2.44e-4 (0.014 deg/s/sqrt(Hz))", sensors, SensorParams, gyro_noise),
         eq "beyond the paper", preset false,
         tip "the gyro's white noise density",
         sensors.gyro_noise),
-    param!("sensors.gyro_bias_walk", Real, Hardware, Live,
+    param!("sensors.gyro_bias_walk", Real, Hardware, Hardware,
         label "gyro bias walk", symbol "", unit "rad/s/sqrt(s)",
         range Range::closed(0.0, 0.01), bound None, slider (0.0, 1e-5), log false,
         default profile_rule!("the profile's: 0, or 9.7e-7", sensors, SensorParams, gyro_bias_walk),
         eq "beyond the paper", preset false,
         tip "the gyro bias's random walk",
         sensors.gyro_bias_walk),
-    param!("sensors.accel_noise", Real, Hardware, Live,
+    param!("sensors.accel_noise", Real, Hardware, Hardware,
         label "accelerometer noise", symbol "", unit "m/s^2/sqrt(Hz)",
         range Range::closed(0.0, 1.0), bound None, slider (0.0, 0.01), log false,
         default profile_rule!("the profile's: 0, or 1.72e-3 (175 ug/sqrt(Hz))", sensors, SensorParams, accel_noise),
         eq "beyond the paper", preset false,
         tip "the accelerometers' white noise density (the IMU's and the calves')",
         sensors.accel_noise),
-    param!("sensors.accel_bias_walk", Real, Hardware, Live,
+    param!("sensors.accel_bias_walk", Real, Hardware, Hardware,
         label "accelerometer bias walk", symbol "", unit "m/s^2/sqrt(s)",
         range Range::closed(0.0, 0.1), bound None, slider (0.0, 1e-3), log false,
         default profile_rule!("the profile's: 0, or 3.9e-5", sensors, SensorParams, accel_bias_walk),
         eq "beyond the paper", preset false,
         tip "the accelerometers' bias random walk",
         sensors.accel_bias_walk),
-    param!("sensors.encoder_cpr", Count, Hardware, Live,
+    param!("sensors.encoder_cpr", Count, Hardware, Hardware,
         label "encoder counts", symbol "", unit "1",
         range Range::closed(0.0, 1e9), bound None, slider (0.0, 65536.0), log false,
         default profile_rule!("the profile's: 0 (exact), or 16384 (14 bits)", sensors, SensorParams, encoder_cpr),
         eq "beyond the paper", preset false,
         tip "the joint encoders' counts per revolution; 0: exact angles",
         sensors.encoder_cpr),
-    param!("sensors.imu_rate_hz", Real, Hardware, Live,
+    param!("sensors.imu_rate_hz", Real, Hardware, Hardware,
         label "IMU rate", symbol "", unit "Hz",
         range Range::closed(0.0, 1e5), bound None, slider (0.0, 1000.0), log false,
         default profile_rule!("the profile's: 0 (every tick), or 400", sensors, SensorParams, imu_rate_hz),
         eq "beyond the paper", preset false,
         tip "the IMU's output data rate, held between samples; 0: every control tick",
         sensors.imu_rate_hz),
-    param!("sensors.encoder_rate_hz", Real, Hardware, Live,
+    param!("sensors.encoder_rate_hz", Real, Hardware, Hardware,
         label "encoder rate", symbol "", unit "Hz",
         range Range::closed(0.0, 1e5), bound None, slider (0.0, 1000.0), log false,
         default profile_rule!("the profile's: 0 (every tick), or 500", sensors, SensorParams, encoder_rate_hz),
         eq "beyond the paper", preset false,
         tip "the encoders' sample rate, held between samples; 0: every control tick",
         sensors.encoder_rate_hz),
-    param!("sensors.delay_ticks", Count, Hardware, Live,
+    param!("sensors.delay_ticks", Count, Hardware, Hardware,
         label "sensor delay", symbol "", unit "1",
         range Range::closed(0.0, 1e4),
         bound Some(Bound { doc: "[0, 1 s / sim.dt_s]", of: |s| Range::closed(0.0, (1.0 / s.sim.dt_s).floor()) }),
@@ -704,40 +723,40 @@ pub static PARAMS: &[Param] = &[
         eq "beyond the paper", preset false,
         tip "control ticks from measurement to torque (at most a second)",
         sensors.delay_ticks),
-    param!("sensors.seed", Count, Hardware, Live,
+    param!("sensors.seed", Count, Hardware, Hardware,
         label "noise seed", symbol "", unit "1",
         range Range::closed(0.0, 4294967295.0), bound None, slider (0.0, 100.0), log false,
         default value(1.0), eq "beyond the paper", preset false,
         tip "the seed of the sensors' noise: same seed, same run",
         sensors.seed),
-    param!("motors.profile", Choice(Profile::NAMES), Hardware, Live,
+    param!("motors.profile", Choice(Profile::NAMES), Hardware, Hardware,
         label "motors", symbol "", unit "",
         range Range::closed(0.0, 1.0), bound None, slider (0.0, 1.0), log false,
         default value(0.0), eq "beyond the paper", preset false,
         tip "ideal: torque sources (the paper); realistic: limits, 100 Hz bandwidth, friction",
         motors.profile),
-    param!("motors.limits", Switch, Hardware, Live,
+    param!("motors.limits", Switch, Hardware, Hardware,
         label "torque-speed limits", symbol "", unit "",
         range ON_OFF, bound None, slider (0.0, 1.0), log false,
         default profile_rule!("the profile's: false, or true", motors, MotorParams, limits),
         eq "beyond the paper", preset false,
         tip "the URDF's effort and velocity limits: torque falling linearly to 0 at the no-load speed",
         motors.limits),
-    param!("motors.bandwidth_hz", Real, Hardware, Live,
+    param!("motors.bandwidth_hz", Real, Hardware, Hardware,
         label "torque bandwidth", symbol "", unit "Hz",
         range Range::closed(0.0, 1e5), bound None, slider (0.0, 500.0), log false,
         default profile_rule!("the profile's: 0 (instantaneous), or 100", motors, MotorParams, bandwidth_hz),
         eq "beyond the paper", preset false,
         tip "first-order lag from commanded to applied torque; 0: none",
         motors.bandwidth_hz),
-    param!("motors.viscous_nm_s_per_rad", Real, Hardware, Live,
+    param!("motors.viscous_nm_s_per_rad", Real, Hardware, Hardware,
         label "viscous friction", symbol "", unit "N m s/rad",
         range Range::closed(0.0, 100.0), bound None, slider (0.0, 1.0), log false,
         default profile_rule!("the profile's: 0, or 0.1", motors, MotorParams, viscous_nm_s_per_rad),
         eq "beyond the paper", preset false,
         tip "each joint's viscous friction",
         motors.viscous_nm_s_per_rad),
-    param!("motors.coulomb_nm", Real, Hardware, Live,
+    param!("motors.coulomb_nm", Real, Hardware, Hardware,
         label "Coulomb friction", symbol "", unit "N m",
         range Range::closed(0.0, 100.0), bound None, slider (0.0, 5.0), log false,
         default profile_rule!("the profile's: 0, or 0.5", motors, MotorParams, coulomb_nm),
@@ -988,23 +1007,19 @@ pub fn validate(s: &Settings) -> Result<(), RangeError> {
 }
 
 /// Sets `id` to `v` in `s` with the rules between values, and returns every parameter that
-/// changed (`id` first). The rules:
+/// changed (`id` first). `v` is checked against the parameter's own range and its bound given
+/// the other values (`gains.c0` at most `gains.c_max`, `slip.eps` below `slip.mu`,
+/// `sensors.delay_ticks` within a second). The rules:
 /// - the predictor's mu follows the ground's while the two are equal, eps keeping its share
 ///   of it (a user who sets `slip.mu` apart studies a mismatch, and it stays apart);
 /// - changing the predictor's mu keeps eps's share of it (so eps < mu holds);
-/// - lowering M below c0 lowers c0 with it.
+/// - lowering M below c0 lowers c0 with it;
+/// - a sensor's or motor's value follows its profile while it is the old profile's.
 pub fn set(s: &mut Settings, id: ParamId, v: f64) -> Result<Vec<ParamId>, RangeError> {
     use ids::{C0, C_MAX, GROUND_MU, SLIP_EPS, SLIP_MU};
     let p = id.param();
     let mut changed = vec![id];
-    if id == SLIP_EPS || id == C0 {
-        p.check(s, v)?;
-    } else {
-        p.range.check(p.id, v)?;
-        if matches!(p.kind, Kind::Count | Kind::Choice(_)) && v.fract() != 0.0 {
-            return p.check(s, v).map(|_| changed);
-        }
-    }
+    p.check(s, v)?;
     let before = s.clone();
     (p.set)(s, v);
     let mut follow = |s: &mut Settings, target: ParamId, value: f64| {
@@ -1055,6 +1070,45 @@ pub fn set(s: &mut Settings, id: ParamId, v: f64) -> Result<Vec<ParamId>, RangeE
             {
                 follow(s, pid, new.get(pid));
             }
+        }
+    }
+    Ok(changed)
+}
+
+/// What [`set_all`] does with a value outside its allowed range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutOfRange {
+    /// An error naming the parameter and its range.
+    Refuse,
+    /// Moved to the nearest allowed value (the tuner's search, whose candidates may step
+    /// outside): its range and its bound given the values set before it.
+    Clamp,
+}
+
+/// Sets every value of `values` in `s` with the rules of [`set`], in an order that lets each
+/// be checked against the values it depends on: the parameters without a bound first, then
+/// those whose range depends on others (`gains.c0` after `gains.c_max`, `slip.eps` after the
+/// mu it must stay under, `sensors.delay_ticks` after `sim.dt_s`), each group in the given
+/// order. A value equal to the one in `s` changes nothing. Returns every parameter that
+/// changed; on an error `s` holds the values set before it.
+pub fn set_all(
+    s: &mut Settings,
+    values: &[(ParamId, f64)],
+    out_of_range: OutOfRange,
+) -> Result<Vec<ParamId>, RangeError> {
+    let bounded = |id: &ParamId| id.param().bound.is_some();
+    let ordered = values
+        .iter()
+        .filter(|(id, _)| !bounded(id))
+        .chain(values.iter().filter(|(id, _)| bounded(id)));
+    let mut changed = Vec::new();
+    for &(id, v) in ordered {
+        let v = match out_of_range {
+            OutOfRange::Refuse => v,
+            OutOfRange::Clamp => id.param().allowed(s).clamp(v),
+        };
+        if s.get(id) != v {
+            changed.extend(set(s, id, v)?);
         }
     }
     Ok(changed)
@@ -1124,10 +1178,7 @@ pub fn markdown_table() -> String {
             p.unit,
             p.describe_default(),
             allowed,
-            match p.apply {
-                Apply::Live => "live",
-                Apply::Reset => "on reset",
-            },
+            p.apply.describe(),
             p.equation,
         ));
     }

@@ -7,8 +7,9 @@
 //! time. Errors are the engine's true state minus the reference; "est" is the controller's
 //! estimate from its sensors; l and r the left and right leg.
 
-use crate::control::heading::{wrap_angle, yaw_of};
+use crate::control::heading::yaw_of;
 use crate::model::leg::ContactForce;
+use crate::model::wrap_angle;
 use crate::sensors::{joint_index, HIP, KNEE, LEFT, RIGHT, WHEEL};
 use crate::session::TickRecord;
 

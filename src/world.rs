@@ -36,17 +36,17 @@ pub struct SimParams {
     pub dt_s: f64,
     /// Rapier's solver iterations (substeps): 2 (with friction in the bias pass and the
     /// joints warm-started) is the fewest that passes every physics check and both envelope
-    /// grids (README, "Benchmark").
+    /// grids (docs/benchmarks.md, "Levers").
     pub solver_iterations: usize,
     /// PGS iterations inside each substep.
     pub pgs_iterations: usize,
     /// Rapier's stabilization (unbiased) passes after each substep. 0 leaves the position
-    /// corrections' velocities in the bodies: 1.15 times faster, but the wheels' numerical slip
-    /// two to three times larger (README, "Benchmark").
+    /// corrections' velocities in the bodies: faster, but the wheels' numerical slip two to
+    /// three times larger (docs/benchmarks.md, "Levers").
     pub stabilization_iterations: usize,
     /// Solve friction in the biased pass too, not in the stabilization pass alone (rapier's
-    /// default, false): at 2 substeps that left the resting robot creeping 1.15 mm/s in 2 s
-    /// (the bound is 1), with it 0.33.
+    /// default, false): without it, at 2 substeps the resting robot creeps faster than the
+    /// physics tests' bound of 1 mm/s (docs/benchmarks.md, "Levers").
     pub friction_in_bias_pass: bool,
     /// Warm-start the joint impulses from the last step.
     pub warmstart_joints: bool,

@@ -4,7 +4,8 @@
 //! zone); with leakage it falls again once the need is gone.
 
 use std::path::Path;
-use wlr_studio::headless::{self, Metrics};
+use wlr_studio::headless;
+use wlr_studio::metrics::Metrics;
 use wlr_studio::scenario::Scenario;
 use wlr_studio::session::TickRecord;
 use wlr_studio::signals::Sig;

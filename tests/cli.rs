@@ -432,6 +432,45 @@ fn bench_prints_json_with_both_numbers() {
     assert!((v["realistic_ratio"].as_f64().unwrap() - realistic / ideal).abs() < 1e-9);
     assert!(v["controller_tick_ns_noisy"].as_f64().unwrap() > 0.0);
     assert!(v["hardware_tick_ns"].as_f64().unwrap() > 0.0);
+    // a whole run (the record and the metrics too) timed beside the bare loop, and every
+    // timed run ran the whole scenario (6.5 s at 1 kHz)
+    assert!(v["steps_per_s_whole_run"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["steps_per_run"].as_u64(), Some(6500));
+}
+
+/// A timed run that falls is not a benchmark of the upright robot: `bench` names the fault and
+/// exits non-zero, printing no rate. The fall is made with the benchmark's own scenario on
+/// ground of mu = 0.05 with the slippage predictor off: its 1.7 m/s^2 ramp asks three times
+/// what that ground gives, the wheels spin out and the robot falls (as `paper_ice` does
+/// without the predictor, docs/results.md).
+#[test]
+fn bench_fails_loudly_when_a_timed_run_falls() {
+    let o = Command::new(BIN)
+        .args([
+            "bench",
+            "--json",
+            "--runs",
+            "1",
+            "--set",
+            "ground.mu=0.05",
+            "--set",
+            "slip.enabled=false",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("ended early") && err.contains("fell"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(o.stdout.is_empty(), "a rate was printed: {:?}", o.stdout);
+    // and a bad --set is refused as bad input, naming the key, before anything is timed
+    let o = Command::new(BIN)
+        .args(["bench", "--runs", "1", "--set", "ground.mu=-1"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("ground.mu"), "{err}");
 }
 
 #[test]

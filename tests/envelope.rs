@@ -2,20 +2,22 @@
 //! predictor on, each cell checked for no fall, no slip beyond a short recovery, the reference
 //! reaching its target, and the demanded F/N back inside the cone after each replanning; and
 //! the same grid with the predictor assuming a mu 30 % above the truth, checked for no fall
-//! and recovery from slip. `cargo test` runs a coarse grid; `WLR_ENVELOPE=full cargo test
-//! --release --test envelope -- --nocapture` runs the README's full grid and prints its
-//! tables.
+//! and recovery from slip. Both grids run in full in CI (432 runs); `cargo test --release
+//! --test envelope -- --nocapture` prints the tables docs/results.md shows.
 
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use wlr_studio::headless;
 use wlr_studio::scenario::Scenario;
 
-/// The longest a slip may last before the wheel grips again (s): about one period of the
-/// lean mode (2-3 Hz), whose swing a slip rides on; traction control damps it within that.
+/// The longest a slip may last before the wheel grips again (s). Derived, not observed: the
+/// torso balances as an inverted pendulum of CoM height h = 1.14 m (the envelope's stance),
+/// whose unbalanced lean grows e-fold in sqrt(h / g) = sqrt(1.14 / 9.81) = 0.34 s; a slip that
+/// outlasts that leaves the balance to luck. The bound sits a margin under it.
 const RECOVERY_S: f64 = 0.3;
-/// How soon after a replanning the demanded F/N must be back under mu - eps (s): the blend
-/// into x_bmax'' takes 0.3 s, the lean mode settles in about one more period (0.4 s).
+/// How soon after a replanning the demanded F/N must be back under mu - eps (s): the
+/// generator's blend into x_bmax'' (`trajectory::DEFAULT_BLEND_S`, 0.3 s) plus the lean's
+/// e-fold time above (0.34 s) for the torso to follow, rounded up to the next 0.1 s.
 const BACK_IN_CONE_S: f64 = 0.7;
 
 #[derive(Debug, Clone, Copy)]
@@ -143,22 +145,19 @@ fn table(results: &[(Cell, Outcome)], ramps: &[f64], mismatch: bool) -> String {
     md
 }
 
-/// Cells the controller does not hold yet (mu, target, ramp, belief): listed in the README
-/// with what happens; the test keeps every other cell passing. None with the defaults (with
-/// `slip.traction=false`, the paper's controller, 48 cells of the mismatched grid fall,
-/// measured 2026-12-17).
-const NOT_YET: &[(f64, f64, f64, f64)] = &[];
-
-fn known(c: &Cell) -> bool {
-    NOT_YET
-        .iter()
-        .any(|&(mu, t, r, b)| (mu, t, r, b) == (c.mu, c.target_mps, c.ramp_s, c.belief))
-}
-
+/// Every cell must pass; the worst cell's figures are printed beside the bounds, so the margin
+/// is visible in the test's output.
 fn check(results: &[(Cell, Outcome)], mismatch: bool) {
+    let worst = |f: fn(&Outcome) -> f64| results.iter().map(|(_, o)| f(o)).fold(0.0_f64, f64::max);
+    println!(
+        "worst cell: slip {:.3} s (bound {RECOVERY_S} s), F/N back in the cone after {:.3} s (bound {BACK_IN_CONE_S} s{})",
+        worst(|o| o.slip_longest_s),
+        worst(|o| if o.back_in_cone_s.is_finite() { o.back_in_cone_s } else { 0.0 }),
+        if mismatch { ", not checked with a mismatched mu" } else { "" },
+    );
     let bad: Vec<String> = results
         .iter()
-        .filter(|(c, o)| !o.passes(mismatch) && (full() || !known(c)))
+        .filter(|(_, o)| !o.passes(mismatch))
         .map(|(c, o)| format!("{c:?}: {o:?}"))
         .collect();
     assert!(
@@ -169,42 +168,22 @@ fn check(results: &[(Cell, Outcome)], mismatch: bool) {
     );
 }
 
-fn full() -> bool {
-    std::env::var("WLR_ENVELOPE").is_ok_and(|v| v == "full")
-}
+/// The grid docs/results.md tabulates: the ice of the paper (0.1-0.15) to dry concrete (1.0),
+/// walking pace to the robot's top speed, a brisk to a gentle ramp.
+const MUS: [f64; 9] = [0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.7, 1.0];
+const TARGETS_MPS: [f64; 6] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+const RAMPS_S: [f64; 4] = [1.0, 2.0, 3.0, 4.0];
 
 #[test]
 fn the_envelope_holds_with_the_predictor_on() {
-    let (mus, targets, ramps): (Vec<f64>, Vec<f64>, Vec<f64>) = if full() {
-        (
-            vec![0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.7, 1.0],
-            vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
-            vec![1.0, 2.0, 3.0, 4.0],
-        )
-    } else {
-        (
-            vec![0.1, 0.25, 0.5, 1.0],
-            vec![1.0, 3.5, 6.0],
-            vec![1.0, 4.0],
-        )
-    };
-    let results = grid(&mus, &targets, &ramps, 1.0);
-    println!("{}", table(&results, &ramps, false));
+    let results = grid(&MUS, &TARGETS_MPS, &RAMPS_S, 1.0);
+    println!("{}", table(&results, &RAMPS_S, false));
     check(&results, false);
 }
 
 #[test]
 fn a_predictor_that_assumes_too_much_friction_recovers() {
-    let (mus, targets, ramps): (Vec<f64>, Vec<f64>, Vec<f64>) = if full() {
-        (
-            vec![0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.7, 1.0],
-            vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
-            vec![1.0, 2.0, 3.0, 4.0],
-        )
-    } else {
-        (vec![0.15, 0.5], vec![1.0, 4.0], vec![1.0, 3.0])
-    };
-    let results = grid(&mus, &targets, &ramps, 1.3);
-    println!("{}", table(&results, &ramps, true));
+    let results = grid(&MUS, &TARGETS_MPS, &RAMPS_S, 1.3);
+    println!("{}", table(&results, &RAMPS_S, true));
     check(&results, true);
 }

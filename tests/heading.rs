@@ -2,7 +2,8 @@
 //! for a minute hold their heading and their line, and a commanded turn is followed.
 
 use std::path::Path;
-use wlr_studio::headless::{self, Metrics};
+use wlr_studio::headless;
+use wlr_studio::metrics::Metrics;
 use wlr_studio::scenario::Scenario;
 use wlr_studio::session::TickRecord;
 use wlr_studio::signals::Sig;

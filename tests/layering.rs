@@ -35,11 +35,13 @@ fn rules(architecture: &str, modules: &[String]) -> BTreeMap<String, Rule> {
         let mut rule = Rule::default();
         for item in cells[3].split(',').map(str::trim) {
             let (name, but) = match item.split_once("(but ") {
-                Some((n, b)) => (n.trim(), Some(b.trim_end_matches(')').trim_matches('`'))),
+                Some((n, b)) => (n.trim(), Some(b.trim_end_matches(')'))),
                 None => (item, None),
             };
             if let Some(b) = but {
-                rule.except.push(b.to_string());
+                // `(but a; b)`: several exceptions
+                rule.except
+                    .extend(b.split(';').map(|e| e.trim().trim_matches('`').to_string()));
             }
             if name == "every other module" {
                 rule.modules
@@ -190,4 +192,48 @@ fn a_forbidden_import_is_reported() {
             && !b.ends_with("crate::sensors::Sensors` (`sensors` is forbidden)")),
         "{bad:?}"
     );
+}
+
+/// Every file of a module with more than one is listed, with its job, in ARCHITECTURE.md's
+/// table of files; and every file listed exists.
+#[test]
+fn every_file_has_its_line_in_architecture_md() {
+    let arch = std::fs::read_to_string("ARCHITECTURE.md").unwrap();
+    let files_section = arch
+        .split("## Files of the modules with more than one")
+        .nth(1)
+        .expect("ARCHITECTURE.md has its table of files");
+    let listed: Vec<String> = files_section
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split('`').next())
+        .map(String::from)
+        .collect();
+    let mut missing = Vec::new();
+    for module in modules() {
+        if Path::new(&format!("src/{module}.rs")).exists() {
+            continue;
+        }
+        for f in files_of(&module) {
+            let rel = f
+                .strip_prefix("src")
+                .unwrap()
+                .to_string_lossy()
+                .trim_start_matches('/')
+                .to_string();
+            if !listed.contains(&rel) {
+                missing.push(rel);
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "files without a line in ARCHITECTURE.md: {missing:?}"
+    );
+    for l in &listed {
+        assert!(
+            Path::new("src").join(l).exists(),
+            "ARCHITECTURE.md lists `{l}`, not in src/"
+        );
+    }
 }

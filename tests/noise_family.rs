@@ -6,7 +6,8 @@
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use std::path::Path;
-use wlr_studio::headless::{self, Metrics};
+use wlr_studio::headless;
+use wlr_studio::metrics::Metrics;
 use wlr_studio::scenario::Scenario;
 
 /// One member of the family, drawn from `seed`.
@@ -81,11 +82,15 @@ fn run_with(m: &Member, realistic: bool, extra: &[&str]) -> Metrics {
     })
 }
 
-/// Zero falls in the family; the worst metrics printed. The speed error includes the push's
-/// own effect (up to 12 N s on the robot's mass, about 0.2 m/s, before the loop answers), so
-/// it is bounded by that rather than by the paper's ramp error: 0.25 m/s. A sideways push
-/// turns the heading, which is then brought back: within 0.05 rad (measured: 0.013). No wheel
-/// slips beyond the estimator's gate (0.05 m/s; measured 0.021).
+/// Zero falls in the family; the worst metrics printed. The bounds, each with its own reason:
+/// - speed error under 0.25 m/s: the push's own effect, the largest impulse (60 N for 0.2 s,
+///   12 N s) over the robot's 48 kg, before the loop can answer; the paper's ramp error (a few
+///   cm/s) is small beside it;
+/// - heading error under 0.05 rad (3 degrees, what an operator would see as a turn): the push
+///   acts at the torso's CoM and has no yaw moment of its own, so the heading moves only by
+///   the wheels' unequal grip while it lasts;
+/// - slip under the estimator's gate (0.05 m/s, `control::estimator::SLIP_GATE_MPS`), below
+///   which the odometry is believed: the family is on ground of mu 0.5-1.
 #[test]
 fn twenty_seeds_of_noise_and_a_push_each_and_no_fall() {
     let members: Vec<Member> = (1..=20).map(member).collect();
@@ -129,16 +134,19 @@ fn twenty_seeds_of_noise_and_a_push_each_and_no_fall() {
     assert!(falls.is_empty(), "falls: {falls:#?}");
     assert!(speed.0 < 0.25, "speed error {speed:?}");
     assert!(heading.0 < 0.05, "heading error {heading:?}");
-    assert!(slip.0 < 0.05, "slip {slip:?}");
+    assert!(
+        slip.0 < wlr_studio::control::estimator::SLIP_GATE_MPS,
+        "slip {slip:?}"
+    );
 }
 
 /// Twice the family's pushes (60-120 N for 0.2 s, 12-24 N s) find the controller's limit
-/// (README, "A held-out family, and pushes"). Printed (`-- --nocapture`): the falls of the 20,
+/// (docs/results.md, "A held-out family, and pushes"). Printed (`-- --nocapture`): the falls of the 20,
 /// in the ideal mode and with both realistic profiles, with the lean damping of the traction
 /// control and without it (`slip.traction=false`), and the smallest push that felled one.
 /// Asserted: the lean damping keeps more of them standing in both modes, and with it no push
-/// under 80 N fells the robot (the first falls are at about 90 N; below 80 N is the family's
-/// range doubled for its lower half, which must stay survivable).
+/// under 80 N fells the robot: a third above the family's largest push (60 N), the margin by
+/// which a shove by hand may exceed its estimate, must stay survivable.
 #[test]
 fn twice_the_pushes_find_the_limit_and_the_lean_damping_raises_it() {
     let members: Vec<Member> = (1..=20).map(|seed| member_scaled(seed, 2.0)).collect();

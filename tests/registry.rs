@@ -1,5 +1,5 @@
 //! The parameter registry and the signal catalogue against their consumers: every registry
-//! entry is validated and reachable by `--set` with its own id and range, and the README's
+//! entry is validated and reachable by `--set` with its own id and range, and docs/reference.md's
 //! tables are the generated ones (`UPDATE_README=1 cargo test --test registry` rewrites
 //! them). The sliders are checked in `tests/window.rs`, presets and Rerun's table in the unit
 //! tests of `presets` and `telemetry`.
@@ -84,41 +84,49 @@ fn every_parameter_is_set_and_validated_by_its_id() {
     }
 }
 
-fn check_block(readme: &mut String, name: &str, table: &str) -> bool {
+/// The generated tables' file.
+const REFERENCE: &str = "docs/reference.md";
+
+fn check_block(doc: &mut String, name: &str, table: &str) -> bool {
     let begin =
         format!("<!-- {name}: generated, `UPDATE_README=1 cargo test --test registry` -->\n");
     let end = format!("<!-- {name} end -->");
-    let (Some(a), Some(b)) = (readme.find(&begin), readme.find(&end)) else {
-        panic!("README.md has no `{}` ... `{end}` block", begin.trim());
+    let (Some(a), Some(b)) = (doc.find(&begin), doc.find(&end)) else {
+        panic!("{REFERENCE} has no `{}` ... `{end}` block", begin.trim());
     };
-    let current = &readme[a + begin.len()..b];
+    let current = &doc[a + begin.len()..b];
     if current == table {
         return true;
     }
-    readme.replace_range(a + begin.len()..b, table);
+    doc.replace_range(a + begin.len()..b, table);
     false
 }
 
 #[test]
-fn the_readme_tables_are_the_registry_and_the_catalogue() {
-    let mut readme = std::fs::read_to_string("README.md").unwrap();
-    let params = check_block(&mut readme, "parameters", &registry::markdown_table());
-    let sigs = check_block(&mut readme, "signals", &signals::markdown_table());
+fn the_reference_tables_are_the_registry_and_the_catalogues() {
+    let mut doc = std::fs::read_to_string(REFERENCE).unwrap();
+    let params = check_block(&mut doc, "parameters", &registry::markdown_table());
+    let sigs = check_block(&mut doc, "signals", &signals::markdown_table());
+    let metrics = check_block(&mut doc, "metrics", &wlr_studio::metrics::markdown_table());
     if std::env::var("UPDATE_README").is_ok_and(|v| v == "1") {
-        std::fs::write("README.md", &readme).unwrap();
+        std::fs::write(REFERENCE, &doc).unwrap();
         return;
     }
     assert!(
         params,
-        "README's parameter table differs from registry::markdown_table()"
+        "{REFERENCE}'s parameter table differs from registry::markdown_table()"
     );
     assert!(
         sigs,
-        "README's signal table differs from signals::markdown_table()"
+        "{REFERENCE}'s signal table differs from signals::markdown_table()"
+    );
+    assert!(
+        metrics,
+        "{REFERENCE}'s metric table differs from metrics::markdown_table()"
     );
     // every id appears in it (the table is generated from PARAMS, but say so plainly)
     for p in PARAMS {
-        assert!(readme.contains(&format!("`{}`", p.id)), "{}", p.id);
+        assert!(doc.contains(&format!("`{}`", p.id)), "{}", p.id);
     }
 }
 

@@ -18,17 +18,18 @@ fn tmp(name: &str) -> PathBuf {
 /// A preset beyond the paper (both feedforwards), so the tuned column differs from the defaults.
 const PRESET: &str = "[gains]\naccel_feedforward = true\nmoment_feedforward = true\n";
 
-/// The README's departures, read here independently of `report`: one item per `- ` line
+/// docs/departures.md's departures, read here independently of `report`: one item per `- ` line
 /// between the markers, continuation lines joined, markdown's `**` and backticks dropped.
 fn readme_departures() -> Vec<String> {
     let readme =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/departures.md"))
+            .unwrap();
     let start = readme
         .find("<!-- departures:")
-        .expect("README: departures marker");
+        .expect("docs/departures.md: departures marker");
     let end = readme
         .find("<!-- departures end -->")
-        .expect("README: end marker");
+        .expect("docs/departures.md: end marker");
     let list = &readme[start..end];
     let mut items: Vec<String> = Vec::new();
     for line in list.lines().skip(1) {
@@ -136,7 +137,10 @@ fn the_report_is_self_contained_complete_and_renders_in_chromium() {
             .decode(b64)
             .expect("valid base64");
         let img = image::load_from_memory(&png).expect("a valid PNG");
-        assert_eq!((img.width(), img.height()), wlr_studio::report::PLOT_SIZE);
+        assert_eq!(
+            (img.width(), img.height()),
+            wlr_studio::report::figures::PLOT_SIZE
+        );
     }
 
     // both scenarios' tables, with the paper's figures and the tuned column
@@ -148,8 +152,10 @@ fn the_report_is_self_contained_complete_and_renders_in_chromium() {
         "2.656 %",
         "-0.1204 m/s",
         "+0.1328 m/s",
-        "-2.573 .. +4.84 mm",
-        "-0.0184 .. +0.0169 rad",
+        "-2.573 mm",
+        "+4.84 mm",
+        "-0.0184 rad",
+        "+0.0169 rad",
         "about 45 N m",
         "1.115 s",
         "1.719 s",
@@ -166,9 +172,23 @@ fn the_report_is_self_contained_complete_and_renders_in_chromium() {
     ] {
         assert!(text.contains(figure), "the page lacks `{figure}`");
     }
-    // a row per figure: 8 for A and 7 for B, each with a verdict per column
+    // a row per figure of the catalogue: 12 compared for A and 4 for B, each with a verdict
+    // per column, and B's 4 event times and engine |F|/N shown without one
     let verdicts = html.matches("class=\"pass\"").count() + html.matches("class=\"fail\"").count();
-    assert_eq!(verdicts, 2 * (8 + 7), "a verdict per row and column");
+    assert_eq!(
+        verdicts,
+        2 * (12 + 4),
+        "a verdict per compared row and column"
+    );
+    assert_eq!(
+        html.matches("class=\"info\"").count(),
+        2 * 4,
+        "B's rows without a verdict"
+    );
+    assert!(
+        text.contains("of 16 of the paper's figures met"),
+        "the tally counts comparisons"
+    );
 
     // every departure of the README, in full
     let departures = readme_departures();

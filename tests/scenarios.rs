@@ -3,7 +3,8 @@
 use std::path::Path;
 use wlr_studio::control::estimator::SLIP_GATE_MPS;
 use wlr_studio::control::trajectory::Phase;
-use wlr_studio::headless::{self, Metrics};
+use wlr_studio::headless;
+use wlr_studio::metrics::Metrics;
 use wlr_studio::scenario::Scenario;
 use wlr_studio::session::TickRecord;
 
@@ -52,13 +53,22 @@ fn paper_velocity_beats_the_papers_errors() {
 }
 
 /// Section IV-A with the paper's controller (the shipped gains): no fall, the paper's speed
-/// and height bounds and its pitch minimum. Its pitch maximum, +0.0181 rad, is above the
-/// paper's +0.0169 (README); the moment feedforward meets it (the test above).
+/// and height bounds and its pitch minimum. Its pitch maximum (+0.0181 rad, docs/results.md)
+/// is above the paper's +0.0169; the moment feedforward meets it (the test above). It is held
+/// within 10 % of the paper's figure: what "reproduces the paper's figure" can mean for a
+/// robot whose stance differs from the paper's (1.14 m against 1.2648 m, docs/departures.md),
+/// and tight enough that a regression of the pitch loop shows.
 #[test]
 fn paper_velocity_with_the_papers_controller() {
     let (m, _) = run("assets/scenarios/paper_velocity.toml", &[]);
     assert_speed_and_height_within_the_papers(&m);
     assert!(m.pitch_error_min_rad >= PAPER_PITCH_RAD.0, "pitch {m:?}");
+    assert!(
+        m.pitch_error_max_rad <= 1.1 * PAPER_PITCH_RAD.1,
+        "pitch maximum {} rad, more than 10 % above the paper's {}",
+        m.pitch_error_max_rad,
+        PAPER_PITCH_RAD.1
+    );
     // the paper's knee torque, about 45 N m standing (ours: the 1.14 m stance)
     assert!(
         (m.knee_torque_mean_first_0_2_s_nm.abs() - 45.0).abs() < 4.0,
@@ -69,15 +79,53 @@ fn paper_velocity_with_the_papers_controller() {
     assert!(m.speed_error_at_1_5_s_mps.unwrap() < 0.0 && m.speed_error_at_4_5_s_mps.unwrap() > 0.0);
 }
 
-/// Section IV-B: the predictor fires, the reference accelerates at x_bmax'' then decelerates
-/// over T_para, no wheel slips, and the robot reaches and holds 3 m/s.
+/// Section IV-B with the defaults: the generator replans proactively (the quintic would ask
+/// more than 0.8 (mu - eps) g; the predictor itself does not fire), the reference
+/// accelerates at x_bmax'' then decelerates over T_para, no wheel slips, and the robot
+/// reaches and holds 3 m/s. The times are pinned (docs/results.md, scenario B): the
+/// replanning is a property of the plan alone (the quintic against the cone), within two
+/// ticks; the deceleration and the end of the plan depend on the estimated speed at the
+/// replanning, within 50 ms, half the shift that turning traction control off causes
+/// (0.11 s later), so that a change of the loop shows.
+const ICE_REPLAN_S: f64 = 0.585;
+const ICE_DECEL_S: f64 = 2.556;
+const ICE_DONE_S: f64 = 4.357;
+
 #[test]
 fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
     let (m, trace) = run(ICE, &[]);
     assert!(!m.fell, "{:?}", m.fault);
-    let fired = *m.replan_times_s.first().expect("the predictor fired");
+    let fired = *m.replan_times_s.first().expect("the generator replanned");
     let decel = *m.decel_start_times_s.first().expect("a deceleration phase");
-    assert!(decel > fired);
+    let done = m.reference_done_s.expect("the plan ended");
+    let dt = Scenario::load(Path::new(ICE), &[])
+        .unwrap()
+        .settings
+        .sim
+        .dt_s;
+    assert!(
+        (fired - ICE_REPLAN_S).abs() <= 2.0 * dt,
+        "replanned at {fired} s"
+    );
+    assert!(
+        (decel - ICE_DECEL_S).abs() <= 0.05,
+        "deceleration at {decel} s"
+    );
+    assert!((done - ICE_DONE_S).abs() <= 0.05, "plan done at {done} s");
+    // the peak demanded F/N (Eq. 11, the paper's Fig. 19) inside the cone's margin, mu - eps,
+    // and at least the 0.8 of it the plan uses: lower, and the reference did not accelerate
+    // as planned
+    let slip = &Scenario::load(Path::new(ICE), &[])
+        .unwrap()
+        .settings
+        .controller
+        .slip;
+    let cone = slip.mu - slip.eps;
+    assert!(
+        m.friction_ratio_est_max <= cone && m.friction_ratio_est_max >= 0.8 * cone,
+        "peak demanded F/N {} against mu - eps = {cone}",
+        m.friction_ratio_est_max
+    );
     // phases in order: nominal (0) before the firing, max-acceleration (1), deceleration (2)
     let phase_at = |t: f64| trace.iter().find(|r| r.t_s >= t).unwrap().control.phase;
     assert_eq!(phase_at(fired - 0.01), Phase::Nominal);

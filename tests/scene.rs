@@ -14,7 +14,7 @@ fn at(times: &[f64]) -> Vec<(Scene, TickRecord)> {
     let mut next = 0;
     headless::simulate(scenario, |session, rec| {
         while next < times.len() && rec.t_s >= times[next] - 0.0005 {
-            out.push((headless::scene_of(session, rec), *rec));
+            out.push((session.scene(rec), *rec));
             next += 1;
         }
     });
@@ -73,8 +73,16 @@ fn arrows_point_up_and_along_the_push_and_the_com_leads_while_accelerating() {
     for (k, (scene, rec)) in frames.iter().enumerate() {
         let accelerating = k == 0;
         // normal-force arrows point up
+        // an arrow is a cylinder shaft (and its cone head), one per wheel in contact: both
+        // wheels bear load at these instants, so two shafts of each kind must be drawn
+        let shafts = |items: &[&wlr_studio::scene::Solid]| {
+            items
+                .iter()
+                .filter(|i| matches!(i.primitive, Primitive::Cylinder { .. }))
+                .count()
+        };
         let normals = with_color(scene, palette::NORMAL_FORCE);
-        assert!(!normals.is_empty());
+        assert_eq!(shafts(&normals), 2, "t {}: normal-force arrows", rec.t_s);
         for n in &normals {
             if let Primitive::Cylinder { .. } = n.primitive {
                 assert!(n.world_from_local.z_axis.truncate().normalize().z > 0.999);
@@ -82,6 +90,7 @@ fn arrows_point_up_and_along_the_push_and_the_com_leads_while_accelerating() {
         }
         // friction arrows point forward while accelerating, backward while braking
         let friction = with_color(scene, palette::FRICTION_FORCE);
+        assert_eq!(shafts(&friction), 2, "t {}: friction arrows", rec.t_s);
         for f in &friction {
             if let Primitive::Cylinder { .. } = f.primitive {
                 let dir = f.world_from_local.z_axis.truncate().normalize();

@@ -111,23 +111,41 @@ fn longest_slip_s(trace: &[TickRecord]) -> f64 {
 
 /// A patch of mu = 0.15 from 1 to 8 m met while still accelerating (3 m/s over 3 s: at 1 m
 /// the robot accelerates at 1.45 m/s^2, a demanded F/N of 0.156 on 0.15), the predictor
-/// assuming the ground's 1.0: the wheels slip as the patch begins (measured: up to 0.82 m/s,
-/// for 0.19 s) and grip again within 0.3 s; no fall, the target reached and held on the patch.
-/// With the paper's controller (`slip.traction=false`) the robot falls on it; met
-/// at an acceleration well beyond the patch's friction (mu = 0.12 or 0.1 at 1.5 m/s^2) the
-/// robot falls with and without traction control (README, "Friction envelope").
+/// assuming the ground's 1.0: the wheels slip as the patch begins (docs/results.md, "Ice
+/// patches the predictor does not know") and grip again within 0.3 s; no fall, the target
+/// reached and held on the patch. The peak slip is held under the robot's own speed as the
+/// patch begins (asserted above 1 m/s) and 1 m/s: a wheel whose rim runs at more than twice
+/// the ground speed is spinning out, not slipping. With the paper's controller
+/// (`slip.traction=false`) the robot falls on it (asserted). Met at an acceleration well
+/// beyond the patch's friction (mu = 0.12 or 0.1 at 1.5 m/s^2) the robot falls with and
+/// without traction control (docs/results.md, "Friction envelope").
+const PEAK_SLIP_CEILING_MPS: f64 = 1.0;
+
+fn accelerating_onto_ice(extra: &[&str]) -> headless::RunResult {
+    let mut sets: Vec<String> = vec![
+        "ground.patch=[{from_m=1.0,to_m=8.0,mu=0.15}]".into(),
+        "reference.segments=[{to_mps=3.0,over_s=3.0}]".into(),
+        "duration_s=6".into(),
+    ];
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    let scenario =
+        Scenario::load(Path::new("assets/scenarios/paper_velocity.toml"), &sets).unwrap();
+    headless::simulate(scenario, |_, _| {})
+}
+
+#[test]
+fn the_papers_controller_falls_on_an_ice_patch_met_while_accelerating() {
+    let r = accelerating_onto_ice(&["slip.traction=false"]);
+    assert!(
+        r.metrics.fell,
+        "the paper's controller stood: {:?}",
+        r.metrics
+    );
+}
+
 #[test]
 fn an_ice_patch_met_while_accelerating_is_recovered() {
-    let scenario = Scenario::load(
-        Path::new("assets/scenarios/paper_velocity.toml"),
-        &[
-            "ground.patch=[{from_m=1.0,to_m=8.0,mu=0.15}]".into(),
-            "reference.segments=[{to_mps=3.0,over_s=3.0}]".into(),
-            "duration_s=6".into(),
-        ],
-    )
-    .unwrap();
-    let r = headless::simulate(scenario, |_, _| {});
+    let r = accelerating_onto_ice(&[]);
     assert!(!r.metrics.fell, "{:?}", r.metrics.fault);
     // the patch is met while accelerating, and the wheels do slip on it
     let at_patch = r
@@ -142,6 +160,15 @@ fn an_ice_patch_met_while_accelerating_is_recovered() {
     );
     let worst = r.trace.iter().map(slip).fold(0.0, f64::max);
     assert!(worst > 0.1, "the case is exercised: slip {worst} m/s");
+    let v_at_patch = at_patch.truth.torso_vel_mps.x;
+    assert!(
+        v_at_patch > PEAK_SLIP_CEILING_MPS,
+        "at the patch at {v_at_patch} m/s"
+    );
+    assert!(
+        worst <= PEAK_SLIP_CEILING_MPS,
+        "peak slip {worst} m/s above {PEAK_SLIP_CEILING_MPS}"
+    );
     let longest = longest_slip_s(&r.trace);
     assert!(longest <= 0.3, "slip lasted {longest} s");
     // 3 m/s reached on the patch (the ramp ends at 3 s and 4.5 m), held there and after it

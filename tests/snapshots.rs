@@ -37,7 +37,7 @@ fn scenes_at(file: &str, sets: &[&str], times: &[f64]) -> Vec<Scene> {
     let mut next = 0;
     headless::simulate(scenario, |session, rec| {
         while next < times.len() && rec.t_s >= times[next] - 0.0005 {
-            out.push(headless::scene_of(session, rec));
+            out.push(session.scene(rec));
             next += 1;
         }
     });

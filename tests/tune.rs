@@ -187,9 +187,20 @@ fn a_short_tune_is_the_same_on_one_and_two_threads_and_its_preset_runs() {
     assert_eq!(rows[0][lambda], "225", "the start runs at the --set values");
     let costs: Vec<f64> = rows.iter().map(|r| r[cost].parse().unwrap()).collect();
     let best = costs.iter().copied().fold(f64::INFINITY, f64::min);
+    // The search itself must find better: the best of the 13 evaluations after the start
+    // beats the start (lambda and Delta 3 times off) by at least 10 %. A search that only
+    // returned the start, or wandered without improving, fails; 10 % is far inside what two
+    // generations find from a start that far off (printed below), so the seed does not
+    // decide it.
+    let best_after_start = costs[1..].iter().copied().fold(f64::INFINITY, f64::min);
+    println!(
+        "start cost {}, best after the start {best_after_start} ({:.1} % lower)",
+        costs[0],
+        100.0 * (1.0 - best_after_start / costs[0])
+    );
     assert!(
-        best <= costs[0],
-        "best {best} above the start's {}",
+        best_after_start <= 0.9 * costs[0],
+        "the best after the start, {best_after_start}, is not 10 % under the start's {}",
         costs[0]
     );
     // distinct candidates: the optimiser moved

@@ -16,7 +16,7 @@ use crate::telemetry::{Sink, Telemetry};
 use crate::ui::{self, AppRequest, UiState};
 use eframe::egui_wgpu;
 use glam::{DVec3, Vec3};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -95,6 +95,8 @@ pub struct GuiOptions {
     pub hide_3d: bool,
     /// Leave the plots out (`gui --hide plots`).
     pub hide_plots: bool,
+    /// Start from the scenario alone, without the last used values (`gui --fresh`).
+    pub fresh: bool,
 }
 
 pub struct WlrApp {
@@ -192,7 +194,7 @@ impl WlrApp {
                 if rs.adapter.get_info().device_type == wgpu::DeviceType::Cpu {
                     // a software rasteriser is fill-bound: no feathered (blended) edge
                     // around every line and shape (text keeps its anti-aliased glyphs);
-                    // 19 -> 24 frames/s at 1280x720 on lavapipe (README, "Benchmark")
+                    // 19 -> 24 frames/s at 1280x720 on lavapipe (docs/benchmarks.md)
                     cc.egui_ctx
                         .tessellation_options_mut(|o| o.feathering = false);
                     feathering = false;
@@ -201,12 +203,17 @@ impl WlrApp {
             }
             None => (View3d::None, "no GPU state".into()),
         };
-        let scenario = apply_last_used(scenario);
+        let (scenario, restored) = if options.fresh {
+            (scenario, None)
+        } else {
+            apply_last_used(scenario, last_used_path().as_deref())
+        };
         let live = Live::start(scenario)
             .map_err(|e| format!("cannot start the simulation thread: {e}"))?;
         let mut app =
             Self::with_backend(Backend::Live(live), view3d, adapter, scenario_path, options);
         app.feathering = feathering;
+        app.st.message = restored;
         Ok(app)
     }
 
@@ -446,7 +453,8 @@ impl WlrApp {
         )
     }
 
-    /// The central 3D view, with camera controls and dragging the torso.
+    /// The central 3D view: the camera's input, the torso's drag, the picture and the run's
+    /// state over it.
     fn view_3d(&mut self, ui: &mut egui::Ui, view: &Snapshot) {
         let rect = ui.available_rect_before_wrap();
         let resp = ui.allocate_rect(rect, egui::Sense::click_and_drag());
@@ -454,19 +462,50 @@ impl WlrApp {
         if let Some(hook) = self.scene_hook {
             hook(&mut scene);
         }
-        // camera: follow unless the user moved it
+        let Some(camera) = self.steer_camera(ui, &resp, rect, view, scene.camera) else {
+            return; // a double click went back to the default camera
+        };
+        scene.camera = camera;
+        self.drag_torso(ui, &resp, rect, camera);
+        self.paint_scene(ui, rect, scene);
+        if view.state != RunState::Running {
+            let text = match &view.state {
+                RunState::Paused => "paused".to_string(),
+                RunState::Faulted(why) => format!("{why}\npress R to reset"),
+                RunState::Running => String::new(),
+            };
+            ui.painter().text(
+                rect.center_top() + egui::vec2(0.0, 30.0),
+                egui::Align2::CENTER_CENTER,
+                text,
+                egui::FontId::proportional(20.0),
+                egui::Color32::from_rgb(200, 40, 40),
+            );
+        }
+    }
+
+    /// The camera this frame: it follows the robot (its target, and its yaw as the robot
+    /// turns) with the user's orbit (right drag), pan (middle or shift-left drag) and zoom
+    /// (scroll) on top. A double click goes back to the scene's default and returns `None`.
+    fn steer_camera(
+        &mut self,
+        ui: &egui::Ui,
+        resp: &egui::Response,
+        rect: egui::Rect,
+        view: &Snapshot,
+        default: Camera,
+    ) -> Option<Camera> {
         let heading = scene::follow_heading_rad(&view.truth);
         if self.camera.is_none() {
             self.camera_heading_rad = heading;
         }
-        let cam = self.camera.get_or_insert(scene.camera);
+        let cam = self.camera.get_or_insert(default);
         // the camera turns with the robot, so the side view (or the user's) stays beside it
         let turned = (heading - self.camera_heading_rad + std::f32::consts::PI)
             .rem_euclid(std::f32::consts::TAU)
             - std::f32::consts::PI;
         cam.yaw_rad += turned;
         self.camera_heading_rad = heading;
-        let follow_target = scene::follow_target(&view.truth);
         if resp.dragged_by(egui::PointerButton::Secondary) {
             let d = resp.drag_delta();
             cam.orbit(-d.x * 0.008, d.y * 0.008);
@@ -489,26 +528,27 @@ impl WlrApp {
         if resp.double_clicked() {
             self.camera = None;
             self.pan_offset = Vec3::ZERO;
-            return;
+            return None;
         }
         // follow the robot: the target moves with it, plus the user's pan
-        cam.target = follow_target + self.pan_offset;
-        let cam_now = *cam;
-        scene.camera = cam_now;
-        // left-drag (without shift) pulls the torso: a spring of 400 N per metre of pointer
-        // travel along the view's horizontal, released with the button
+        cam.target = scene::follow_target(&view.truth) + self.pan_offset;
+        Some(*cam)
+    }
+
+    /// Left drag (without shift) pulls the torso: the pointer's travel along the view's
+    /// horizontal, in metres at the target's distance, sent to the simulation, which turns it
+    /// into a force (`sim::drag_force_n`); released with the button.
+    fn drag_torso(&mut self, ui: &egui::Ui, resp: &egui::Response, rect: egui::Rect, cam: Camera) {
         if resp.dragged_by(egui::PointerButton::Primary) && !ui.input(|i| i.modifiers.shift) {
             let origin = *self
                 .drag_origin
                 .get_or_insert(resp.interact_pointer_pos().unwrap_or(rect.center()));
             if let Some(p) = resp.interact_pointer_pos() {
                 let metres_per_px =
-                    2.0 * cam_now.distance_m * (0.5 * cam_now.fov_y_rad).tan() / rect.height();
-                let dx = (p.x - origin.x) * metres_per_px;
-                let right = cam_now.view().inverse().x_axis.truncate();
-                let f = right * dx * 400.0;
-                self.backend
-                    .send(Command::Drag(DVec3::new(f.x as f64, f.y as f64, 0.0)));
+                    2.0 * cam.distance_m * (0.5 * cam.fov_y_rad).tan() / rect.height();
+                let right = cam.view().inverse().x_axis.truncate();
+                let travel = right * (p.x - origin.x) * metres_per_px;
+                self.backend.send(Command::Drag(travel.as_dvec3()));
                 ui.painter().line_segment(
                     [origin, p],
                     egui::Stroke::new(2.0, egui::Color32::from_rgb(240, 120, 20)),
@@ -517,6 +557,11 @@ impl WlrApp {
         } else if self.drag_origin.take().is_some() {
             self.backend.send(Command::Drag(DVec3::ZERO));
         }
+    }
+
+    /// Draws the scene into `rect`: through the paint callback, into an off-screen texture
+    /// (tests), or a notice when there is no GPU state.
+    fn paint_scene(&mut self, ui: &mut egui::Ui, rect: egui::Rect, scene: Scene) {
         let aspect = rect.width() / rect.height().max(1.0);
         match &mut self.view3d {
             View3d::Callback => {
@@ -571,20 +616,6 @@ impl WlrApp {
                 );
             }
         }
-        if view.state != RunState::Running {
-            let text = match &view.state {
-                RunState::Paused => "paused".to_string(),
-                RunState::Faulted(why) => format!("{why}\npress R to reset"),
-                RunState::Running => String::new(),
-            };
-            ui.painter().text(
-                rect.center_top() + egui::vec2(0.0, 30.0),
-                egui::Align2::CENTER_CENTER,
-                text,
-                egui::FontId::proportional(20.0),
-                egui::Color32::from_rgb(200, 40, 40),
-            );
-        }
     }
 
     /// Prints the frame-rate report (median fps and real-time factor).
@@ -621,18 +652,28 @@ fn file_name(p: &str) -> Option<String> {
         .map(|f| f.to_string_lossy().into_owned())
 }
 
-/// The last used gains over the scenario's, if a valid file is there (a preset: the
-/// predictor's mu stays the scenario's).
-fn apply_last_used(mut scenario: Scenario) -> Scenario {
-    if let Some(path) = last_used_path() {
-        if let Ok(p) = Preset::load(&path) {
+/// The last used values over the scenario's, if a valid file is there (a preset: the
+/// predictor's mu stays the scenario's), and the line the status bar shows about it: the file
+/// restored, or why it was not. `gui --fresh` skips this.
+fn apply_last_used(mut scenario: Scenario, path: Option<&Path>) -> (Scenario, Option<String>) {
+    let Some(path) = path.filter(|p| p.exists()) else {
+        return (scenario, None);
+    };
+    let shown = path.display();
+    let note = match Preset::load(path) {
+        Ok(p) => {
             let mut settings = scenario.settings.clone();
-            if p.apply(&mut settings).is_ok() {
-                scenario.settings = settings;
+            match p.apply(&mut settings) {
+                Ok(_) => {
+                    scenario.settings = settings;
+                    format!("last used values restored from {shown} (gui --fresh: the scenario's alone)")
+                }
+                Err(e) => format!("last used values in {shown} not applied: {e}"),
             }
         }
-    }
-    scenario
+        Err(e) => format!("last used values in {shown} not read: {e}"),
+    };
+    (scenario, Some(note))
 }
 
 impl eframe::App for WlrApp {
@@ -794,4 +835,44 @@ pub fn run(
     )
     .map_err(|e| format!("the window could not open: {e}"))?;
     Ok(code.load(std::sync::atomic::Ordering::Relaxed))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scenario() -> Scenario {
+        Scenario::load(Path::new("assets/scenarios/paper_velocity.toml"), &[]).unwrap()
+    }
+
+    /// The restored file is named, a bad one is named with its error and changes nothing, and
+    /// no file (or `--fresh`, which passes none) leaves the scenario as it is, silently.
+    #[test]
+    fn the_last_used_values_are_applied_and_named() {
+        let dir = std::env::temp_dir().join(format!("wlr-last-used-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("last.toml");
+        std::fs::write(&good, "[gains]\nlambda = 42.0\n").unwrap();
+        let (s, note) = apply_last_used(scenario(), Some(&good));
+        assert_eq!(s.settings.controller.gains.lambda, 42.0);
+        let note = note.unwrap();
+        assert!(
+            note.contains("restored") && note.contains("last.toml"),
+            "{note}"
+        );
+
+        let bad = dir.join("bad.toml");
+        std::fs::write(&bad, "[gains]\nlambda = -1.0\n").unwrap();
+        let (s, note) = apply_last_used(scenario(), Some(&bad));
+        assert_eq!(s.settings, scenario().settings);
+        let note = note.unwrap();
+        assert!(
+            note.contains("bad.toml") && note.contains("lambda"),
+            "{note}"
+        );
+
+        let (s, note) = apply_last_used(scenario(), Some(&dir.join("absent.toml")));
+        assert_eq!((s.settings, note), (scenario().settings, None));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -75,7 +75,7 @@ pub const SLIP_GATE_MPS: f64 = 0.05;
 /// two, measured: at 10 Hz the realistic profiles' good wheels' innovation peaks under
 /// 0.028 m/s on the paper scenarios (20 Hz: 0.035-0.05, too near the gate); at 5 Hz a
 /// stick-slip's first 10-odd ticks got into the estimate and 3 cells of the friction
-/// envelope's mismatched grid fell (README, "Friction envelope").
+/// envelope's mismatched grid fell (docs/results.md, "Friction envelope").
 pub const SLIP_GATE_FILTER_HZ: f64 = 10.0;
 /// Odometry further than this from the prediction on any one tick is slipping at once (m/s):
 /// above the raw noise of real encoders' odometry (0.23 m/s at worst), well below a wheel
@@ -86,7 +86,7 @@ pub const SLIP_GATE_FAST_MPS: f64 = 0.4;
 /// before Eq. 11 uses them. With exact rates it changes little (a 8 ms lag on signals of a
 /// few Hz); with real encoders it is what keeps Eq. 11 usable: one count of a 14-bit encoder
 /// differenced twice over 2 ms is a 190 rad/s^2 spike, which put the demanded F/N at 1.4 and
-/// fired the slippage predictor at once (README, "Sensors and motors").
+/// fired the slippage predictor at once (docs/results.md, "Sensors and motors").
 pub const JOINT_ACCEL_CUTOFF_HZ: f64 = 20.0;
 
 /// The estimator's memory: last tick's rates (for the joint accelerations), the filtered
@@ -105,14 +105,7 @@ pub struct Estimator {
 /// Pitch about +y of an attitude (the twist about +y), in (-pi, pi].
 pub fn pitch_of(world_from_torso: DQuat) -> f64 {
     let q = world_from_torso;
-    let a = 2.0 * q.y.atan2(q.w);
-    if a > std::f64::consts::PI {
-        a - 2.0 * std::f64::consts::PI
-    } else if a <= -std::f64::consts::PI {
-        a + 2.0 * std::f64::consts::PI
-    } else {
-        a
-    }
+    crate::model::wrap_angle(2.0 * q.y.atan2(q.w))
 }
 
 impl Estimator {
@@ -128,14 +121,11 @@ impl Estimator {
         let gravity = DVec3::new(0.0, 0.0, -g);
         let beta = pitch_of(s.imu.world_from_torso);
         let beta_rate = s.imu.gyro_radps.y;
-        let z1 = model.hip_z_in_torso_m();
-        let (sb, cb) = beta.sin_cos();
         let torso_accel_world = s.imu.world_from_torso * s.imu.accel_mps2 + gravity;
         // forward is along the heading (beyond the planar paper: the robot may turn)
         let attitude = super::heading::Attitude::of(&s.imu);
         let yaw = attitude.yaw_rad;
         let forward = DVec3::new(yaw.cos(), yaw.sin(), 0.0);
-        let yaw_rate = attitude.yaw_rate_radps;
         let torso_accel_fwd = torso_accel_world.dot(forward);
 
         let mut legs = [LegEstimate::default(); 2];
@@ -143,45 +133,94 @@ impl Estimator {
         let mut height_rate = 0.0;
         let mut rates = [[0.0; 2]; 2];
         for (i, leg_est) in legs.iter_mut().enumerate() {
-            let p = &model.legs[i];
-            let hip = s.encoders[joint_index(i, HIP)];
-            let knee = s.encoders[joint_index(i, KNEE)];
-            let wheel = s.encoders[joint_index(i, WHEEL)];
-            let dth01 = -beta_rate - hip.rate_radps - knee.rate_radps;
-            let joints = LegJoints {
-                th01_rad: FRAC_PI_2 - beta - hip.angle_rad - knee.angle_rad,
-                th2_rad: knee.angle_rad,
-                dth0_radps: dth01 - wheel.rate_radps,
-                dth1_radps: wheel.rate_radps,
-                dth2_radps: knee.rate_radps,
-            };
-            rates[i] = [dth01, knee.rate_radps];
-            let (dd01, dd2) = match self.prev {
-                Some(prev) => {
-                    let a = 1.0 - (-std::f64::consts::TAU * JOINT_ACCEL_CUTOFF_HZ * dt_s).exp();
-                    let raw = [
-                        (dth01 - prev[i][0]) / dt_s,
-                        (knee.rate_radps - prev[i][1]) / dt_s,
-                    ];
-                    for (f, r) in self.accel_lp[i].iter_mut().zip(raw) {
-                        *f += a * (r - *f);
-                    }
-                    (self.accel_lp[i][0], self.accel_lp[i][1])
+            let leg = self.leg(
+                model,
+                s,
+                i,
+                beta,
+                beta_rate,
+                attitude.yaw_rate_radps,
+                forward,
+                dt_s,
+            );
+            (*leg_est, rates[i]) = (leg.estimate, leg.rates);
+            height += leg.height_m;
+            height_rate += leg.height_rate_mps;
+        }
+        self.prev = Some(rates);
+        let speed = self.fuse_speed(&mut legs, torso_accel_world, forward, dt_s);
+        Estimate {
+            torso: TorsoState {
+                speed_mps: speed,
+                accel_mps2: torso_accel_fwd,
+                height_m: height / 2.0,
+                height_rate_mps: height_rate / 2.0,
+                pitch_rad: beta,
+                pitch_rate_radps: beta_rate,
+                roll_rad: attitude.roll_rad,
+                roll_rate_radps: s.imu.gyro_radps.x,
+            },
+            legs,
+            attitude,
+        }
+    }
+
+    /// Leg `i` from its encoders and the torso's pitch `beta` (rad) and its rate: the joints in
+    /// the paper's angles (Fig. 2), their accelerations low-passed at
+    /// [`JOINT_ACCEL_CUTOFF_HZ`], the axle's acceleration from the calf's accelerometer, the
+    /// odometry, and the torso's height over this wheel.
+    #[allow(clippy::too_many_arguments)]
+    fn leg(
+        &mut self,
+        model: &RobotModel,
+        s: &Sensors,
+        i: usize,
+        beta: f64,
+        beta_rate: f64,
+        yaw_rate: f64,
+        forward: DVec3,
+        dt_s: f64,
+    ) -> LegReading {
+        let p = &model.legs[i];
+        let z1 = model.hip_z_in_torso_m();
+        let (sb, cb) = beta.sin_cos();
+        let gravity = DVec3::new(0.0, 0.0, -model.torso.g_mps2);
+        let hip = s.encoders[joint_index(i, HIP)];
+        let knee = s.encoders[joint_index(i, KNEE)];
+        let wheel = s.encoders[joint_index(i, WHEEL)];
+        let dth01 = -beta_rate - hip.rate_radps - knee.rate_radps;
+        let joints = LegJoints {
+            th01_rad: FRAC_PI_2 - beta - hip.angle_rad - knee.angle_rad,
+            th2_rad: knee.angle_rad,
+            dth0_radps: dth01 - wheel.rate_radps,
+            dth1_radps: wheel.rate_radps,
+            dth2_radps: knee.rate_radps,
+        };
+        let (dd01, dd2) = match self.prev {
+            Some(prev) => {
+                let a = 1.0 - (-std::f64::consts::TAU * JOINT_ACCEL_CUTOFF_HZ * dt_s).exp();
+                let raw = [
+                    (dth01 - prev[i][0]) / dt_s,
+                    (knee.rate_radps - prev[i][1]) / dt_s,
+                ];
+                for (f, r) in self.accel_lp[i].iter_mut().zip(raw) {
+                    *f += a * (r - *f);
                 }
-                None => (0.0, 0.0),
-            };
-            let hip_rel = leg::hip_in_wheel_m(p, &joints);
-            let hip_rel_rate = leg::hip_rate_in_wheel_mps(p, &joints);
-            let axle_speed = -joints.dth0_radps * p.wheel_radius_m;
-            let world_from_crus =
-                s.imu.world_from_torso * DQuat::from_rotation_y(hip.angle_rad + knee.angle_rad);
-            let axle_accel = (world_from_crus * s.calf_accel_mps2[i] + gravity).dot(forward);
-            // turning, the hips move at the CoM's speed -+ yaw rate x their lateral offset
-            let odometry = axle_speed + hip_rel_rate[0] - z1 * cb * beta_rate
-                + yaw_rate * model.torso.hips_in_torso_m[i].y;
-            height += p.wheel_radius_m + hip_rel[1] - z1 * cb;
-            height_rate += hip_rel_rate[1] + z1 * sb * beta_rate;
-            *leg_est = LegEstimate {
+                (self.accel_lp[i][0], self.accel_lp[i][1])
+            }
+            None => (0.0, 0.0),
+        };
+        let hip_rel = leg::hip_in_wheel_m(p, &joints);
+        let hip_rel_rate = leg::hip_rate_in_wheel_mps(p, &joints);
+        let axle_speed = -joints.dth0_radps * p.wheel_radius_m;
+        let world_from_crus =
+            s.imu.world_from_torso * DQuat::from_rotation_y(hip.angle_rad + knee.angle_rad);
+        let axle_accel = (world_from_crus * s.calf_accel_mps2[i] + gravity).dot(forward);
+        // turning, the hips move at the CoM's speed -+ yaw rate x their lateral offset
+        let odometry = axle_speed + hip_rel_rate[0] - z1 * cb * beta_rate
+            + yaw_rate * model.torso.hips_in_torso_m[i].y;
+        LegReading {
+            estimate: LegEstimate {
                 joints,
                 ddth01_radps2: dd01,
                 ddth2_radps2: dd2,
@@ -189,9 +228,24 @@ impl Estimator {
                 axle_speed_mps: axle_speed,
                 odometry_speed_mps: odometry,
                 odometry_slipping: false,
-            };
+            },
+            rates: [dth01, knee.rate_radps],
+            height_m: p.wheel_radius_m + hip_rel[1] - z1 * cb,
+            height_rate_mps: hip_rel_rate[1] + z1 * sb * beta_rate,
         }
-        self.prev = Some(rates);
+    }
+
+    /// The torso's forward speed (m/s): the horizontal velocity integrated from the IMU in the
+    /// world, pulled toward the mean odometry of the wheels not flagged as slipping (each
+    /// leg's `odometry_slipping` set here), over [`ODOMETRY_BLEND_S`]. The first tick takes
+    /// the odometry's mean.
+    fn fuse_speed(
+        &mut self,
+        legs: &mut [LegEstimate; 2],
+        torso_accel_world: DVec3,
+        forward: DVec3,
+        dt_s: f64,
+    ) -> f64 {
         let left = DVec3::new(-forward.y, forward.x, 0.0);
         let (speed, lateral) = match self.velocity_mps {
             None => (
@@ -229,21 +283,17 @@ impl Estimator {
         };
         let v = forward * speed + left * lateral;
         self.velocity_mps = Some(DVec3::new(v.x, v.y, 0.0));
-        Estimate {
-            torso: TorsoState {
-                speed_mps: speed,
-                accel_mps2: torso_accel_fwd,
-                height_m: height / 2.0,
-                height_rate_mps: height_rate / 2.0,
-                pitch_rad: beta,
-                pitch_rate_radps: beta_rate,
-                roll_rad: attitude.roll_rad,
-                roll_rate_radps: s.imu.gyro_radps.x,
-            },
-            legs,
-            attitude,
-        }
+        speed
     }
+}
+
+/// One leg's share of an estimate: its [`LegEstimate`], the rates the next tick
+/// differentiates, and the torso's height over this wheel and its rate.
+struct LegReading {
+    estimate: LegEstimate,
+    rates: [f64; 2],
+    height_m: f64,
+    height_rate_mps: f64,
 }
 
 #[cfg(test)]

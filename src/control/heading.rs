@@ -24,20 +24,9 @@
 use super::estimator::LegEstimate;
 use super::params::Gains;
 use crate::model::leg;
-use crate::model::RobotModel;
+use crate::model::{wrap_angle, RobotModel};
 use crate::sensors::{joint_index, Imu, HIP, KNEE, LEFT, RIGHT, WHEEL};
 use glam::{DQuat, EulerRot};
-use std::f64::consts::{PI, TAU};
-
-/// The angle `a` wrapped into (-pi, pi].
-pub fn wrap_angle(a: f64) -> f64 {
-    let w = a.rem_euclid(TAU);
-    if w > PI {
-        w - TAU
-    } else {
-        w
-    }
-}
 
 /// Yaw of an attitude (rad, about +z, in (-pi, pi]): the first angle of its z-y-x Euler
 /// decomposition (the estimator's roll is the last).
@@ -46,8 +35,7 @@ pub fn yaw_of(world_from_torso: DQuat) -> f64 {
 }
 
 /// The IMU's attitude as z-y-x Euler angles and the yaw rate, decomposed once a tick (the
-/// estimator's yaw, forward direction and roll, and the heading loop, read the same one; the
-/// decomposition was done five times a tick before, 2 % of a simulation step).
+/// estimator's yaw, forward direction and roll, and the heading loop, read the same one).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Attitude {
     /// [`yaw_of`] (rad).
@@ -227,6 +215,7 @@ mod tests {
     use super::*;
     use crate::model::{RobotDescription, RobotModel};
     use glam::DVec3;
+    use std::f64::consts::TAU;
 
     fn imu(yaw: f64, pitch: f64, gyro: DVec3) -> Imu {
         Imu {
@@ -272,14 +261,6 @@ mod tests {
         let r = rate(imu(0.0, 0.3, DVec3::new(0.0, 0.0, 0.5)));
         assert!((r - 0.5 / 0.3f64.cos()).abs() < 1e-12, "{r}");
         assert!(rate(imu(1.0, 0.0, DVec3::new(0.0, 0.7, 0.0))).abs() < 1e-12);
-    }
-
-    #[test]
-    fn wrap_keeps_angles_in_minus_pi_to_pi() {
-        assert!((wrap_angle(3.5) - (3.5 - TAU)).abs() < 1e-12);
-        assert!((wrap_angle(-3.5) - (TAU - 3.5)).abs() < 1e-12);
-        assert_eq!(wrap_angle(PI), PI);
-        assert!((wrap_angle(7.0 * TAU + 0.25) - 0.25).abs() < 1e-9);
     }
 
     /// The reference starts at the first tick's yaw and integrates the rate reference; the

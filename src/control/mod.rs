@@ -8,8 +8,11 @@
 //! (N m about +y, on the child link; the parent gets the opposite) and a [`TickTrace`] of
 //! everything it computed. No simulator, renderer or UI here.
 //!
-//! Order within a tick: estimate -> reference (using last tick's predictor flag) -> torso
-//! wrench -> torque solvers -> predictor (on the wrench just commanded) -> flag for the next
+//! A tick runs its stages in order, each a function of its inputs and its own memory (the
+//! estimator's, the generator's, the SMC's, the heading's, the predictor's filter): estimate
+//! -> reference (the generator, on last tick's predictor flag; Eq. 30's height) -> torso
+//! wrench (and traction's lean damping) -> heading -> leg torques (the two solvers and Eq. 11)
+//! -> motor limits -> slip prediction (on the wrench just commanded) -> the flag for the next
 //! tick.
 
 pub mod estimator;
@@ -29,7 +32,7 @@ use heading::{HeadingMemory, HeadingOutput};
 pub use params::{Gains, Range, RangeError, SlipParams};
 
 use torso::{SmcMemory, TorsoOutput, TorsoReference};
-use trajectory::{Phase, Segment, SpeedReference, TrajectoryGenerator};
+use trajectory::{GeneratorSettings, Phase, Segment, SpeedReference, TrajectoryGenerator};
 
 /// The reference's settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -152,60 +155,17 @@ impl Controller {
         self.steer_radps = yaw_rate_radps;
     }
 
-    /// One control tick at time `t_s`.
+    /// One control tick at time `t_s`: the stages in the order of the module's header, each a
+    /// function of its inputs and its own memory.
     pub fn tick(&mut self, t_s: f64, dt_s: f64, sensors: &Sensors) -> TickTrace {
-        self.trajectory.set_blend_s(self.config.slip.blend_s);
-        let cfg = &self.config;
-        let est = self.estimator.update(&self.model, sensors, dt_s);
-        // Eq. 30 on the hip's height over the axle (the paper's y_b: see the README).
-        let z1 = self.model.hip_z_in_torso_m();
-        let r = 0.5 * (self.model.legs[0].wheel_radius_m + self.model.legs[1].wheel_radius_m);
-        let hip_nominal = cfg.reference.height_m - r + z1;
-        let g = self.model.torso.g_mps2;
-        let a_bound = trajectory::accel_bound(
-            cfg.slip.mu,
-            cfg.slip.eps,
-            g,
-            hip_nominal,
-            cfg.reference.leg_reach_m,
-        );
-        self.trajectory.set_accel_bound(a_bound);
-        self.trajectory
-            .set_bound_policy(cfg.slip.x_bmax_share, cfg.slip.proactive);
-        let speed: SpeedReference = self.trajectory.update(
-            t_s,
-            dt_s,
-            self.flag,
-            est.torso.accel_mps2,
-            cfg.slip.t_para_s,
-            cfg.slip.enabled,
-        );
-        let (hip_height, height_replanned) =
-            trajectory::replan_height(hip_nominal, speed.accel_mps2, g, cfg.reference.leg_reach_m);
-        let reference = TorsoReference {
-            speed_mps: speed.speed_mps,
-            accel_mps2: speed.accel_mps2,
-            height_m: hip_height + r - z1,
-        };
-        let mut out = torso::torso_wrench(
-            &self.model.torso,
-            &cfg.gains,
-            &est.torso,
-            &reference,
-            &mut self.smc,
-            dt_s,
-        );
-        // beyond the paper: traction control damps the lean mode (`traction`)
-        let lean_damping_n = if cfg.slip.traction {
-            let joints = [&est.legs[0].joints, &est.legs[1].joints];
-            traction::lean_damping_n(&self.model.legs, joints, cfg.slip.lean_damping_ns_per_m)
-        } else {
-            0.0
-        };
-        out.w_d.fx_n += lean_damping_n;
+        let (model, cfg) = (&self.model, &self.config);
+        let est = self.estimator.update(model, sensors, dt_s);
+        let plan = reference_stage(model, cfg, &mut self.trajectory, self.flag, &est, t_s, dt_s);
+        let (torso, lean_damping_n) =
+            torso_stage(model, cfg, &est, &plan.reference, &mut self.smc, dt_s);
         // heading (beyond the paper): the plan's yaw rate plus the steering
         let yaw_rate_ref = self.trajectory.current().map_or(0.0, |g| g.yaw_rate_radps);
-        let heading_out = heading::heading(
+        let heading = heading::heading(
             &cfg.gains,
             &est.attitude,
             yaw_rate_ref + self.steer_radps,
@@ -213,73 +173,171 @@ impl Controller {
             &mut self.heading,
             dt_s,
         );
-        let turn_n = heading::turn_lift_n(
-            &self.model,
-            &cfg.gains,
-            est.torso.speed_mps,
-            heading_out.yaw_rate_ref_radps,
-            est.torso.height_m,
-        ); // heading
-        let roll_force_n = roll_correction(&self.model, &cfg.gains, &est.torso);
-        let mut torques = [0.0; 6];
-        let mut contact_est = [ContactForce::default(); 2];
-        for (i, leg_est) in est.legs.iter().enumerate() {
-            let p = &self.model.legs[i];
-            let mut w_leg = solver::leg_wrench(&out.w_d, 0.5);
-            w_leg[1] += roll_force_n[i] + turn_n[i]; // heading: + turn_n
-            let tau = solver::leg_torques(p, &leg_est.joints, w_leg, cfg.gains.k_g, None);
-            torques[joint_index(i, WHEEL)] = tau[0];
-            torques[joint_index(i, KNEE)] = tau[1];
-            torques[joint_index(i, HIP)] = tau[2];
-            contact_est[i] = leg::contact_force(
-                p,
-                &leg_est.joints,
-                leg_est.axle_accel_mps2,
-                leg_est.ddth01_radps2,
-                leg_est.ddth2_radps2,
-                [w_leg[0], w_leg[1]],
-            );
-        }
-        let heading_nm = heading::joint_torques(&self.model, &heading_out, &est.legs); // heading
-        torques = std::array::from_fn(|k| torques[k] + heading_nm[k]); // heading
-
-        // beyond the paper: the controller knows its motors' limits
-        let mut torque_limited = false;
-        if cfg.gains.torque_limits {
-            for (k, tau) in torques.iter_mut().enumerate() {
-                if let Some(limit) = self.model.limits[k / 3][k % 3] {
-                    let clamped = limit.clamp(*tau, sensors.encoders[k].rate_radps);
-                    torque_limited |= clamped != *tau;
-                    *tau = clamped;
-                }
-            }
-        }
+        let (torques, contact_raw) = leg_stage(model, &cfg.gains, &est, &torso, &heading);
+        let (torques_nm, torque_limited) = limit_stage(model, &cfg.gains, torques, sensors);
         // beyond the paper: the predictor reads the estimate low-passed (`slip::DEFAULT_FILTER_HZ`)
-        let contact_raw = contact_est;
         let contact_est = self
             .contact_filter
-            .update(contact_est, cfg.slip.filter_hz, dt_s);
+            .update(contact_raw, cfg.slip.filter_hz, dt_s);
         self.flag = slip::predict_slip(&contact_est, cfg.slip.mu, cfg.slip.eps);
         TickTrace {
-            reference,
-            phase: speed.phase,
-            a_max_mps2: speed.a_max_mps2,
-            replanned: speed.replanned,
-            decel_started: speed.decel_started,
-            height_replanned,
+            reference: plan.reference,
+            phase: plan.speed.phase,
+            a_max_mps2: plan.speed.a_max_mps2,
+            replanned: plan.speed.replanned,
+            decel_started: plan.speed.decel_started,
+            height_replanned: plan.height_replanned,
             estimate: est,
-            torso: out,
+            torso,
             contact_est,
             contact_raw,
             slip_flag: self.flag,
-            torques_nm: torques,
+            torques_nm,
             torque_limited,
-            a_bound_mps2: a_bound,
+            a_bound_mps2: plan.a_bound_mps2,
             lean_damping_n,
             mu_assumed: cfg.slip.mu,
             eps: cfg.slip.eps,
             boundary_layer_mps2: cfg.gains.boundary_layer,
-            heading: heading_out,
+            heading,
         }
     }
+}
+
+/// The reference stage's output: the torso's reference and what the generator did.
+struct Plan {
+    reference: TorsoReference,
+    speed: SpeedReference,
+    height_replanned: bool,
+    a_bound_mps2: f64,
+}
+
+/// The reference: the trajectory generator (Eq. 27-29) on last tick's predictor flag, and the
+/// height lowered where the leg cannot reach (Eq. 30, on the hip's height over the axle: the
+/// paper's y_b, docs/departures.md).
+fn reference_stage(
+    model: &RobotModel,
+    cfg: &ControllerConfig,
+    generator: &mut TrajectoryGenerator,
+    flag: bool,
+    est: &Estimate,
+    t_s: f64,
+    dt_s: f64,
+) -> Plan {
+    let z1 = model.hip_z_in_torso_m();
+    let r = 0.5 * (model.legs[0].wheel_radius_m + model.legs[1].wheel_radius_m);
+    let hip_nominal = cfg.reference.height_m - r + z1;
+    let g = model.torso.g_mps2;
+    let a_bound_mps2 = trajectory::accel_bound(
+        cfg.slip.mu,
+        cfg.slip.eps,
+        g,
+        hip_nominal,
+        cfg.reference.leg_reach_m,
+    );
+    let settings = GeneratorSettings {
+        a_bound_mps2,
+        x_bmax_share: cfg.slip.x_bmax_share,
+        proactive: cfg.slip.proactive,
+        blend_s: cfg.slip.blend_s,
+        t_para_s: cfg.slip.t_para_s,
+        replanning: cfg.slip.enabled,
+    };
+    let speed = generator.update(t_s, dt_s, flag, est.torso.accel_mps2, &settings);
+    let (hip_height, height_replanned) =
+        trajectory::replan_height(hip_nominal, speed.accel_mps2, g, cfg.reference.leg_reach_m);
+    let reference = TorsoReference {
+        speed_mps: speed.speed_mps,
+        accel_mps2: speed.accel_mps2,
+        height_m: hip_height + r - z1,
+    };
+    Plan {
+        reference,
+        speed,
+        height_replanned,
+        a_bound_mps2,
+    }
+}
+
+/// The torso's wrench (Eq. 12-21) and, beyond the paper, traction control's damping of the
+/// lean mode added to f_x (`traction`; N, 0 when off).
+fn torso_stage(
+    model: &RobotModel,
+    cfg: &ControllerConfig,
+    est: &Estimate,
+    reference: &TorsoReference,
+    smc: &mut SmcMemory,
+    dt_s: f64,
+) -> (TorsoOutput, f64) {
+    let mut out = torso::torso_wrench(&model.torso, &cfg.gains, &est.torso, reference, smc, dt_s);
+    let lean_damping_n = if cfg.slip.traction {
+        let joints = [&est.legs[0].joints, &est.legs[1].joints];
+        traction::lean_damping_n(&model.legs, joints, cfg.slip.lean_damping_ns_per_m)
+    } else {
+        0.0
+    };
+    out.w_d.fx_n += lean_damping_n;
+    (out, lean_damping_n)
+}
+
+/// The two torque solvers (Eq. 22) on half the wrench each, with the roll correction and the
+/// heading's turn lift and yaw torques added; and Eq. 11's contact force per wheel from the
+/// wrench commanded. Torques in [`crate::sensors::JOINT_NAMES`] order.
+fn leg_stage(
+    model: &RobotModel,
+    gains: &Gains,
+    est: &Estimate,
+    torso: &TorsoOutput,
+    heading_out: &HeadingOutput,
+) -> ([f64; 6], [ContactForce; 2]) {
+    let turn_n = heading::turn_lift_n(
+        model,
+        gains,
+        est.torso.speed_mps,
+        heading_out.yaw_rate_ref_radps,
+        est.torso.height_m,
+    );
+    let roll_force_n = roll_correction(model, gains, &est.torso);
+    let mut torques = [0.0; 6];
+    let mut contact = [ContactForce::default(); 2];
+    for (i, leg_est) in est.legs.iter().enumerate() {
+        let p = &model.legs[i];
+        let mut w_leg = solver::leg_wrench(&torso.w_d, 0.5);
+        w_leg[1] += roll_force_n[i] + turn_n[i];
+        let tau = solver::leg_torques(p, &leg_est.joints, w_leg, gains.k_g, None);
+        torques[joint_index(i, WHEEL)] = tau[0];
+        torques[joint_index(i, KNEE)] = tau[1];
+        torques[joint_index(i, HIP)] = tau[2];
+        contact[i] = leg::contact_force(
+            p,
+            &leg_est.joints,
+            leg_est.axle_accel_mps2,
+            leg_est.ddth01_radps2,
+            leg_est.ddth2_radps2,
+            [w_leg[0], w_leg[1]],
+        );
+    }
+    let heading_nm = heading::joint_torques(model, heading_out, &est.legs);
+    (std::array::from_fn(|k| torques[k] + heading_nm[k]), contact)
+}
+
+/// Beyond the paper: each torque clamped to its motor's limit at the joint's speed
+/// (`gains.torque_limits`), and whether any was.
+fn limit_stage(
+    model: &RobotModel,
+    gains: &Gains,
+    mut torques: [f64; 6],
+    sensors: &Sensors,
+) -> ([f64; 6], bool) {
+    let mut limited = false;
+    if gains.torque_limits {
+        for (k, tau) in torques.iter_mut().enumerate() {
+            if let Some(limit) = model.limits[k / 3][k % 3] {
+                let clamped = limit.clamp(*tau, sensors.encoders[k].rate_radps);
+                limited |= clamped != *tau;
+                *tau = clamped;
+            }
+        }
+    }
+    (torques, limited)
 }

@@ -17,7 +17,7 @@ use crate::model::leg::ContactForce;
 /// x_bmax'' to a noisy measured acceleration, and the reference never reached 3 m/s; at 10 Hz
 /// (a 16 ms lag) it fires when the paper's does and reaches 3 m/s at 4.357 s, as with exact
 /// sensors. On exact readings the demanded F/N changes slowly and the ideal paper runs do not
-/// change (README, "Sensors and motors").
+/// change (docs/results.md, "Sensors and motors").
 pub const DEFAULT_FILTER_HZ: f64 = 10.0;
 
 /// The predictor's low-pass on both wheels' contact forces: first order, started at the

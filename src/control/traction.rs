@@ -16,7 +16,7 @@
 //! lowers it while it swings back: the swing is damped and its F/N peaks stay inside the
 //! cone. It is zero in a steady lean, so speed tracking is unchanged.
 //!
-//! Measured and dropped (README, "Friction envelope"), on the envelope grid with the
+//! Measured and dropped (docs/results.md, "Friction envelope"), on the envelope grid with the
 //! predictor's mu 30 % above the ground's (216 cells; 1 falls and 31 fail with the paper's
 //! controller):
 //! - capping a slipping wheel's torque, as cars' traction control does: the wheel torque is
@@ -35,8 +35,7 @@ use crate::model::leg::{self, LegJoints, LegParams};
 
 /// The default lean damping, `slip.lean_damping_ns_per_m` (N s/m, on W_d's f_x per m/s of
 /// the hips' mean rate ahead of the axles). Measured on both full envelope grids (432 cells;
-/// README, "Friction envelope"), 2026-12-17 with the patched rapier: at 10, 1 cell of the
-/// mismatched grid falls; from 15 to 30 every cell passes; at 40, 18 cells slip for over 0.3 s
+/// docs/results.md, "Friction envelope"): at 10, 1 cell of the mismatched grid falls; from 15 to 30 every cell passes; at 40, 18 cells slip for over 0.3 s
 /// (the damping's own force pushes F/N out of the cone), none falling. 25 is the middle of the
 /// passing band.
 /// On mu = 0.1 the hips swing at up to about 0.8 m/s: 20 N against the 25-30 N of f_x that

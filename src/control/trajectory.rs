@@ -137,6 +137,64 @@ pub struct SpeedReference {
     pub a_max_mps2: f64,
 }
 
+/// What the generator reads from the controller's settings, passed to every
+/// [`TrajectoryGenerator::update`], so that its memory holds only its state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GeneratorSettings {
+    /// The bound on the reference's acceleration (m/s^2): [`accel_bound`] for the current mu,
+    /// eps and height; x_bmax'' takes at most `x_bmax_share` of it. Floored at
+    /// [`A_FLOOR_MPS2`].
+    pub a_bound_mps2: f64,
+    /// The share of the bound that x_bmax'' may take, clamped into [1e-3, 1] (the paper: 1).
+    pub x_bmax_share: f64,
+    /// Whether a nominal segment is replanned before it asks more than that (the paper: no).
+    pub proactive: bool,
+    /// The blend into x_bmax'' (s); 0 switches at once, as the paper does.
+    pub blend_s: f64,
+    /// T_para (s): Eq. 28's switching condition and Eq. 29's ramp.
+    pub t_para_s: f64,
+    /// Off: the predictor's flag is ignored and nothing is replanned (the nominal plan alone).
+    pub replanning: bool,
+}
+
+impl Default for GeneratorSettings {
+    /// No bound, the defaults' share, proactive replanning, [`DEFAULT_BLEND_S`], T_para 1.8 s.
+    fn default() -> Self {
+        GeneratorSettings {
+            a_bound_mps2: f64::INFINITY,
+            x_bmax_share: X_BMAX_SHARE,
+            proactive: true,
+            blend_s: DEFAULT_BLEND_S,
+            t_para_s: 1.8,
+            replanning: true,
+        }
+    }
+}
+
+impl GeneratorSettings {
+    /// The settings with each value in its range (idempotent).
+    fn normalised(&self) -> Self {
+        GeneratorSettings {
+            a_bound_mps2: self.a_bound_mps2.max(A_FLOOR_MPS2),
+            x_bmax_share: self.x_bmax_share.clamp(1e-3, 1.0),
+            blend_s: self.blend_s.max(0.0),
+            ..*self
+        }
+    }
+
+    /// The most x_bmax'' may be (m/s^2).
+    fn x_bmax_cap(&self) -> f64 {
+        (self.x_bmax_share * self.a_bound_mps2).max(A_FLOOR_MPS2)
+    }
+}
+
+/// What a tick's phase step did: ran, or moved into a new nominal segment, whose first tick
+/// is then run at the same time.
+enum Advance {
+    Ran { decel_started: bool },
+    NextSegment,
+}
+
 /// The generator's state (explicit memory).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrajectoryGenerator {
@@ -160,12 +218,6 @@ pub struct TrajectoryGenerator {
     blend_start_s: f64,
     blend_a0_mps2: f64,
     blend_j0_mps3: f64,
-    blend_s: f64,
-    /// The bound on the acceleration ([`accel_bound`]), set each tick; the share of it that
-    /// x_bmax'' may take; whether a nominal segment is replanned before it exceeds that.
-    a_bound_mps2: f64,
-    x_bmax_share: f64,
-    proactive: bool,
 }
 
 /// The quintic speed profile from `v0` to `v1` over `t_total_s`, at `t_s` from its start:
@@ -222,7 +274,7 @@ pub fn accel_bound(mu: f64, eps: f64, g_mps2: f64, hip_height_m: f64, l_max_m: f
 
 /// Eq. 30: the torso height reference, lowered when the leg cannot reach.
 /// `hip_height_nominal_m` is the hip's nominal height above the wheel axle (the paper's y_b;
-/// see the README), `l_max_m` the leg's reach. Returns the hip height to use and whether it
+/// see docs/departures.md), `l_max_m` the leg's reach. Returns the hip height to use and whether it
 /// was lowered.
 pub fn replan_height(
     hip_height_nominal_m: f64,
@@ -263,35 +315,8 @@ impl TrajectoryGenerator {
             blend_start_s: 0.0,
             blend_a0_mps2: 0.0,
             blend_j0_mps3: 0.0,
-            blend_s: DEFAULT_BLEND_S,
-            a_bound_mps2: f64::INFINITY,
-            x_bmax_share: X_BMAX_SHARE,
-            proactive: true,
             segments,
         }
-    }
-
-    /// Sets the bound on the reference's acceleration (m/s^2): [`accel_bound`] for the current
-    /// mu, eps and height. x_bmax'' takes at most [`X_BMAX_SHARE`] of it.
-    pub fn set_accel_bound(&mut self, a_bound_mps2: f64) {
-        self.a_bound_mps2 = a_bound_mps2.max(A_FLOOR_MPS2);
-    }
-
-    /// Sets the share of the bound that x_bmax'' may take (in (0, 1]) and whether a nominal
-    /// segment is replanned before it asks more (the paper: 1 and false).
-    pub fn set_bound_policy(&mut self, x_bmax_share: f64, proactive: bool) {
-        self.x_bmax_share = x_bmax_share.clamp(1e-3, 1.0);
-        self.proactive = proactive;
-    }
-
-    /// The most x_bmax'' may be (m/s^2).
-    fn x_bmax_cap(&self) -> f64 {
-        (self.x_bmax_share * self.a_bound_mps2).max(A_FLOOR_MPS2)
-    }
-
-    /// Sets the blend time into x_bmax'' (s); 0 switches at once, as the paper does.
-    pub fn set_blend_s(&mut self, blend_s: f64) {
-        self.blend_s = blend_s.max(0.0);
     }
 
     /// The segments still to come (for the UI and the trace).
@@ -311,10 +336,6 @@ impl TrajectoryGenerator {
     pub fn set_segments(&mut self, segments: Vec<Segment>, t_s: f64) {
         *self = TrajectoryGenerator {
             segment_start_s: t_s,
-            blend_s: self.blend_s,
-            a_bound_mps2: self.a_bound_mps2,
-            x_bmax_share: self.x_bmax_share,
-            proactive: self.proactive,
             ..TrajectoryGenerator::new(segments, self.v_ref_mps)
         };
     }
@@ -355,103 +376,150 @@ impl TrajectoryGenerator {
     }
 
     /// The reference at time `t_s` (ticks of `dt_s`), given the predictor's flag from the last
-    /// tick and the torso's measured acceleration. `replanning` off ignores the flag.
+    /// tick, the torso's measured acceleration and the settings.
     pub fn update(
         &mut self,
         t_s: f64,
         dt_s: f64,
         flag: bool,
         measured_accel_mps2: f64,
-        t_para_s: f64,
-        replanning: bool,
+        settings: &GeneratorSettings,
     ) -> SpeedReference {
-        // A firing is a new event only after the flag was off for FLAG_REARM_S: the
-        // predictor's flag flickers for a few ticks at the cone's edge.
+        let s = settings.normalised();
+        let rising = self.rising_edge(t_s, flag);
+        if self.phase == Phase::Nominal && !self.segment_timed {
+            let seg = self.segments[self.index];
+            self.segment_t_s = stretched_duration_s(self.segment_v0_mps, &seg, s.a_bound_mps2);
+            self.segment_timed = true;
+        }
+        let replanned = self.replan(t_s, dt_s, flag, rising, measured_accel_mps2, &s);
+        // a bound that fell below x_bmax'' (the assumed mu lowered) takes it down with it
+        if self.phase == Phase::MaxAccel && self.a_max_mps2.abs() > s.x_bmax_cap() {
+            self.restart_blend(t_s, dt_s, 0.0);
+            self.a_max_mps2 = self.a_max_mps2.signum() * s.x_bmax_cap();
+        }
+        let decel_started = match self.advance(t_s, dt_s, &s) {
+            Advance::Ran { decel_started } => decel_started,
+            // the new segment's first tick, with no flag: it is not replanned in this tick
+            Advance::NextSegment => {
+                let quiet = GeneratorSettings {
+                    replanning: false,
+                    ..s
+                };
+                return self.update(t_s, dt_s, false, measured_accel_mps2, &quiet);
+            }
+        };
+        SpeedReference {
+            speed_mps: self.v_ref_mps,
+            accel_mps2: self.a_ref_mps2,
+            phase: self.phase,
+            replanned,
+            decel_started,
+            a_max_mps2: if matches!(self.phase, Phase::MaxAccel | Phase::Decel) {
+                self.a_max_mps2
+            } else {
+                0.0
+            },
+        }
+    }
+
+    /// Whether the flag rose this tick. A firing is a new event only after the flag was off
+    /// for [`FLAG_REARM_S`]: the predictor's flag flickers for a few ticks at the cone's edge.
+    fn rising_edge(&mut self, t_s: f64, flag: bool) -> bool {
         let rising = flag && !self.prev_flag && t_s - self.flag_off_since_s >= FLAG_REARM_S;
         if !flag && self.prev_flag {
             self.flag_off_since_s = t_s;
         }
         self.prev_flag = flag;
-        let mut replanned = false;
-        let mut decel_started = false;
+        rising
+    }
+
+    /// The blend into x_bmax'' restarts from last tick's acceleration (`a_ref_mps2` still
+    /// holds it), with slope `j0_mps3`.
+    fn restart_blend(&mut self, t_s: f64, dt_s: f64, j0_mps3: f64) {
+        self.blend_start_s = t_s - dt_s;
+        self.blend_a0_mps2 = self.a_ref_mps2;
+        self.blend_j0_mps3 = j0_mps3;
+    }
+
+    /// Eq. 28's replanning: the flag (or, beyond the paper, a nominal quintic asking more than
+    /// the bound) moves a nominal segment into the max-acceleration phase; a later rising
+    /// edge may lower x_bmax''. Whether it replanned.
+    fn replan(
+        &mut self,
+        t_s: f64,
+        dt_s: f64,
+        flag: bool,
+        rising: bool,
+        measured_accel_mps2: f64,
+        s: &GeneratorSettings,
+    ) -> bool {
         let target = self.target();
         let dir = (target - self.v_ref_mps).signum();
         let remaining = (target - self.v_ref_mps).abs();
-
-        if self.phase == Phase::Nominal && !self.segment_timed {
-            let seg = self.segments[self.index];
-            self.segment_t_s = stretched_duration_s(self.segment_v0_mps, &seg, self.a_bound_mps2);
-            self.segment_timed = true;
-        }
         // Beyond the paper: a nominal quintic that would ask more than the bound is replanned
         // before the predictor has to fire, at the bound, from where it is (no jerk carried
         // over: the acceleration levels off). A user's steep ramp on ice, or one beyond the
         // leg's reach, otherwise leaves the cone first and recovers after.
-        let over_bound = replanning
-            && self.proactive
+        let over_bound = s.replanning
+            && s.proactive
             && self.phase == Phase::Nominal
             && remaining > 1e-6
-            && self.nominal_accel(t_s).abs() > self.x_bmax_cap();
-        if replanning && (flag || over_bound) && remaining > 1e-6 {
-            let measured_along = (measured_accel_mps2 * dir).max(0.0);
-            match self.phase {
-                Phase::Nominal => {
-                    let cap = (self.a_ref_mps2 * dir)
-                        .min(self.x_bmax_cap())
-                        .max(A_FLOOR_MPS2);
-                    self.a_max_mps2 = if flag {
-                        dir * measured_along.clamp(A_FLOOR_MPS2, cap)
-                    } else {
-                        dir * self.x_bmax_cap()
-                    };
-                    self.phase = Phase::MaxAccel;
-                    let seg = self.segments[self.index];
-                    // a_ref_mps2 is last tick's value: the blend starts there
-                    self.blend_start_s = t_s - dt_s;
-                    self.blend_a0_mps2 = self.a_ref_mps2;
-                    self.blend_j0_mps3 = if flag {
-                        quintic_jerk(
-                            self.segment_v0_mps,
-                            seg.to_mps,
-                            self.segment_t_s,
-                            t_s - dt_s - self.segment_start_s,
-                        )
-                    } else {
-                        0.0
-                    };
-                    replanned = true;
-                }
-                Phase::MaxAccel if rising => {
-                    let cap = self.a_max_mps2.abs().min(self.x_bmax_cap());
-                    let lowered = measured_along.clamp(A_FLOOR_MPS2, cap);
-                    if lowered < self.a_max_mps2.abs() {
-                        self.blend_start_s = t_s - dt_s;
-                        self.blend_a0_mps2 = self.a_ref_mps2;
-                        self.blend_j0_mps3 = 0.0;
-                        self.a_max_mps2 = dir * lowered;
-                    }
-                    replanned = true;
-                }
-                Phase::MaxAccel => {}
-                Phase::Decel | Phase::Done => {}
+            && self.nominal_accel(t_s).abs() > s.x_bmax_cap();
+        if !(s.replanning && (flag || over_bound) && remaining > 1e-6) {
+            return false;
+        }
+        let measured_along = (measured_accel_mps2 * dir).max(0.0);
+        match self.phase {
+            Phase::Nominal => {
+                let cap = (self.a_ref_mps2 * dir)
+                    .min(s.x_bmax_cap())
+                    .max(A_FLOOR_MPS2);
+                self.a_max_mps2 = if flag {
+                    dir * measured_along.clamp(A_FLOOR_MPS2, cap)
+                } else {
+                    dir * s.x_bmax_cap()
+                };
+                self.phase = Phase::MaxAccel;
+                let seg = self.segments[self.index];
+                let j0 = if flag {
+                    quintic_jerk(
+                        self.segment_v0_mps,
+                        seg.to_mps,
+                        self.segment_t_s,
+                        t_s - dt_s - self.segment_start_s,
+                    )
+                } else {
+                    0.0
+                };
+                self.restart_blend(t_s, dt_s, j0);
+                true
             }
+            Phase::MaxAccel if rising => {
+                let cap = self.a_max_mps2.abs().min(s.x_bmax_cap());
+                let lowered = measured_along.clamp(A_FLOOR_MPS2, cap);
+                if lowered < self.a_max_mps2.abs() {
+                    self.restart_blend(t_s, dt_s, 0.0);
+                    self.a_max_mps2 = dir * lowered;
+                }
+                true
+            }
+            Phase::MaxAccel | Phase::Decel | Phase::Done => false,
         }
+    }
 
-        // a bound that fell below x_bmax'' (the assumed mu lowered) takes it down with it
-        if self.phase == Phase::MaxAccel && self.a_max_mps2.abs() > self.x_bmax_cap() {
-            self.blend_start_s = t_s - dt_s;
-            self.blend_a0_mps2 = self.a_ref_mps2;
-            self.blend_j0_mps3 = 0.0;
-            self.a_max_mps2 = self.a_max_mps2.signum() * self.x_bmax_cap();
-        }
-
+    /// One tick of the current phase: the quintic, x_bmax'' (blended in) until Eq. 28 holds,
+    /// Eq. 29's ramp, or holding the last target.
+    fn advance(&mut self, t_s: f64, dt_s: f64, s: &GeneratorSettings) -> Advance {
+        let target = self.target();
+        let t_para_s = s.t_para_s;
         match self.phase {
             Phase::Nominal => {
                 let seg = self.segments[self.index];
                 let local = t_s - self.segment_start_s;
                 if local >= self.segment_t_s {
                     self.next_segment(self.segment_start_s + self.segment_t_s);
-                    return self.update(t_s, dt_s, false, measured_accel_mps2, t_para_s, false);
+                    return Advance::NextSegment;
                 }
                 let (v, a) =
                     quintic_speed(self.segment_v0_mps, seg.to_mps, self.segment_t_s, local);
@@ -463,7 +531,7 @@ impl TrajectoryGenerator {
                     self.blend_a0_mps2,
                     self.blend_j0_mps3,
                     self.a_max_mps2,
-                    self.blend_s,
+                    s.blend_s,
                     t_s - self.blend_start_s,
                 );
                 if deceleration_due(target, self.v_ref_mps, t_para_s, a_now) {
@@ -471,12 +539,13 @@ impl TrajectoryGenerator {
                     self.decel_start_s = t_s;
                     self.decel_v0_mps = self.v_ref_mps;
                     self.decel_a0_mps2 = 2.0 * (target - self.v_ref_mps) / t_para_s;
-                    decel_started = true;
                     self.a_ref_mps2 = self.decel_a0_mps2;
-                } else {
-                    self.a_ref_mps2 = a_now;
-                    self.v_ref_mps += a_now * dt_s;
+                    return Advance::Ran {
+                        decel_started: true,
+                    };
                 }
+                self.a_ref_mps2 = a_now;
+                self.v_ref_mps += a_now * dt_s;
             }
             Phase::Decel => {
                 let td = t_s - self.decel_start_s;
@@ -484,7 +553,7 @@ impl TrajectoryGenerator {
                     self.next_segment(t_s);
                     self.a_ref_mps2 = 0.0;
                     if self.phase == Phase::Nominal {
-                        return self.update(t_s, dt_s, false, measured_accel_mps2, t_para_s, false);
+                        return Advance::NextSegment;
                     }
                 } else {
                     // Eq. 29, integrated exactly: v = v0 + a0 (t - t^2 / (2 T_para))
@@ -497,17 +566,8 @@ impl TrajectoryGenerator {
                 self.a_ref_mps2 = 0.0;
             }
         }
-        SpeedReference {
-            speed_mps: self.v_ref_mps,
-            accel_mps2: self.a_ref_mps2,
-            phase: self.phase,
-            replanned,
-            decel_started,
-            a_max_mps2: if matches!(self.phase, Phase::MaxAccel | Phase::Decel) {
-                self.a_max_mps2
-            } else {
-                0.0
-            },
+        Advance::Ran {
+            decel_started: false,
         }
     }
 }
@@ -543,7 +603,8 @@ mod tests {
             0.0,
         );
         let dt = 0.001;
-        let mut at = |t: f64| g.update(t, dt, false, 0.0, 1.8, true);
+        let s = GeneratorSettings::default();
+        let mut at = |t: f64| g.update(t, dt, false, 0.0, &s);
         let r = at(1.5);
         assert!((r.accel_mps2 - 2.5).abs() < 1e-9);
         let r = at(4.5);
@@ -588,7 +649,11 @@ mod tests {
             }],
             0.0,
         );
-        g.set_blend_s(0.0); // the paper's instant switch
+        let s = GeneratorSettings {
+            blend_s: 0.0, // the paper's instant switch
+            t_para_s: t_para,
+            ..GeneratorSettings::default()
+        };
         let mut fired_at = None;
         let mut decel_at = None;
         let mut last = None;
@@ -596,7 +661,7 @@ mod tests {
             let t = k as f64 * dt;
             // the predictor fires once, at 0.5 s, with the robot accelerating at 1.0 m/s^2
             let flag = (500..503).contains(&k);
-            let r = g.update(t, dt, flag, 1.0, t_para, true);
+            let r = g.update(t, dt, flag, 1.0, &s);
             if r.replanned {
                 assert!(fired_at.is_none(), "one rising edge, one event");
                 fired_at = Some(t);
@@ -648,16 +713,19 @@ mod tests {
                 }],
                 0.0,
             );
-            g.set_blend_s(0.0);
-            g.set_accel_bound(bound);
+            let mut s = GeneratorSettings {
+                blend_s: 0.0,
+                a_bound_mps2: bound,
+                ..GeneratorSettings::default()
+            };
             (0..12000)
                 .map(|k| {
                     if k == lower_at {
-                        g.set_accel_bound(1.0); // the assumed mu dragged down
+                        s.a_bound_mps2 = 1.0; // the assumed mu dragged down
                     }
                     let flag = flag_at.is_some_and(|f| (f..f + 3).contains(&k));
                     // the robot measured at 2.2 m/s^2, above the cone
-                    g.update(k as f64 * dt, dt, flag, 2.2, 1.8, true)
+                    g.update(k as f64 * dt, dt, flag, 2.2, &s)
                 })
                 .collect::<Vec<_>>()
         };
@@ -715,13 +783,16 @@ mod tests {
             }],
             0.0,
         );
-        g.set_blend_s(0.3);
+        let s = GeneratorSettings {
+            blend_s: 0.3,
+            ..GeneratorSettings::default()
+        };
         let mut prev: Option<(f64, f64)> = None; // (accel, jerk)
         let mut max_jerk_step: f64 = 0.0;
         for k in 0..1200 {
             let t = k as f64 * dt;
             let flag = k == 500;
-            let r = g.update(t, dt, flag, 0.8, 1.8, true);
+            let r = g.update(t, dt, flag, 0.8, &s);
             if let Some((a_prev, j_prev)) = prev {
                 let j = (r.accel_mps2 - a_prev) / dt;
                 if k > 1 {
@@ -753,8 +824,12 @@ mod tests {
             }],
             0.0,
         );
+        let s = GeneratorSettings {
+            replanning: false,
+            ..GeneratorSettings::default()
+        };
         for k in 0..1000 {
-            let r = g.update(k as f64 * 0.001, 0.001, true, 1.0, 1.8, false);
+            let r = g.update(k as f64 * 0.001, 0.001, true, 1.0, &s);
             assert_eq!(r.phase, Phase::Nominal);
         }
     }

@@ -4,6 +4,7 @@
 
 pub mod description;
 pub mod leg;
+pub mod posture;
 pub mod torso;
 
 pub use description::{JointLimit, RobotDescription, RobotOverrides};
@@ -12,6 +13,21 @@ pub use torso::TorsoParams;
 
 /// Standard gravity used everywhere (m/s^2).
 pub const GRAVITY_MPS2: f64 = 9.81;
+
+/// The angle `a_rad` wrapped into (-pi, pi] (rad): the one wrap of the estimator, the heading
+/// controller, the simulator's wheel angles and the traces. `%` is exact in floating point, so
+/// an angle already in the range comes back unchanged, and each wrapped one with one rounding.
+pub fn wrap_angle(a_rad: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let a = a_rad % TAU;
+    if a > PI {
+        a - TAU
+    } else if a <= -PI {
+        a + TAU
+    } else {
+        a
+    }
+}
 
 /// The controller's view of the robot: constants derived once from the description.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,5 +84,24 @@ impl RobotModel {
                 .iter()
                 .map(|l| l.m0_kg + l.m1_kg + l.m2_kg)
                 .sum::<f64>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wrap_angle;
+    use std::f64::consts::{PI, TAU};
+
+    #[test]
+    fn wrap_keeps_angles_in_minus_pi_to_pi() {
+        assert!((wrap_angle(3.5) - (3.5 - TAU)).abs() < 1e-12);
+        assert!((wrap_angle(-3.5) - (TAU - 3.5)).abs() < 1e-12);
+        assert_eq!(wrap_angle(PI), PI);
+        assert_eq!(wrap_angle(-PI), PI);
+        assert!((wrap_angle(7.0 * TAU + 0.25) - 0.25).abs() < 1e-9);
+        // an angle in range comes back bit for bit, negative ones included
+        for a in [-3.0, -0.1, -1e-300, 0.0, 1e-9, 3.1] {
+            assert_eq!(wrap_angle(a).to_bits(), a.to_bits(), "{a}");
+        }
     }
 }

@@ -14,9 +14,8 @@
 //!   links' reaching the ground is a geometric test that ends the run ([`Sim::fall_check`]);
 //! - rapier's solver at 2 substeps, each 1 PGS iteration and 1 stabilization pass, friction
 //!   solved in both passes, the joints' impulses warm-started; no continuous collision
-//!   detection: with the wheel-only colliders, 1.4 times the steps per second of the
-//!   3-substep setting before, every physics check within its bound and the wheels' slip
-//!   unchanged (README, "Benchmark");
+//!   detection (wheel-only colliders): the fewest iterations with every physics check within
+//!   its bound and the wheels' slip unchanged ([`configure_solver`]; docs/benchmarks.md);
 //! - rapier 0.36.1 vendored with two patches (vendor/rapier3d/WLR_PATCHES.md): the torques
 //!   set without invalidating the solver's cached joint assembly, and the six joints solved in
 //!   4-lane SIMD chunks instead of one by one.
@@ -24,13 +23,14 @@
 //! Frames: world x forward, y left, z up; gravity -z.
 
 use crate::model::description::{LegDescription, Link, RobotDescription, Shape};
-use crate::model::GRAVITY_MPS2;
+use crate::model::posture::balanced_posture;
+use crate::model::{wrap_angle, GRAVITY_MPS2};
 use crate::sensors::{joint_index, Encoder, Imu, Sensors, HIP, KNEE, WHEEL};
 use glam::{DQuat, DVec3, Quat, Vec3};
 use rapier3d::prelude::*;
 
 pub use crate::world::{FrictionPatch, Ground, SimParams};
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::PI;
 
 /// Where the robot starts: a posture and the torso's CoM height. The wheels touch the ground.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -203,48 +203,28 @@ fn body_for(link: &Link, pos: DVec3, rot: DQuat) -> RigidBodyBuilder {
         .angular_damping(0.0)
 }
 
-/// The posture that puts the hips `hip_height_m` above the axles with the whole robot's CoM
-/// over the contact points, knees forward, torso level: the robot stands still without
-/// friction. Returns joint angles in [`crate::sensors::JOINT_NAMES`] order and the torso
-/// CoM's offset ahead of the axle.
-pub fn balanced_posture(d: &RobotDescription, hip_height_m: f64) -> ([f64; 6], f64) {
-    let leg = &d.legs[0];
-    let (l1, l2) = (leg.crus_length_m(), leg.thigh_length_m());
-    let (m1, m2) = (leg.crus.mass_kg, leg.thigh.mass_kg);
-    let m_b_half = d.torso.mass_kg / 2.0;
-    let h = hip_height_m.min(0.999 * (l1 + l2));
-    // For a hip offset `dx` ahead of the axle: absolute crus and thigh angles (knee forward).
-    let ik = |dx: f64| {
-        let dist = (dx * dx + h * h).sqrt().min(0.999 * (l1 + l2));
-        let to_hip = h.atan2(dx);
-        // angle at the axle between the axle-hip line and the crus
-        let cos_a = ((l1 * l1 + dist * dist - l2 * l2) / (2.0 * l1 * dist)).clamp(-1.0, 1.0);
-        let phi1 = to_hip - cos_a.acos();
-        let knee = DVec3::new(l1 * phi1.cos(), 0.0, l1 * phi1.sin());
-        let phi2 = (h - knee.z).atan2(dx - knee.x);
-        (phi1, phi2)
-    };
-    let moment = |dx: f64| {
-        let (phi1, phi2) = ik(dx);
-        let x1 = l1 / 2.0 * phi1.cos();
-        let x2 = l1 * phi1.cos() + l2 / 2.0 * phi2.cos();
-        m_b_half * dx + m1 * x1 + m2 * x2
-    };
-    let (mut lo, mut hi) = (-0.3, 0.3);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if moment(mid) > 0.0 {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    let dx = 0.5 * (lo + hi);
-    let (phi1, phi2) = ik(dx);
-    // phi2 = pi/2 - beta - q_hip, phi1 = phi2 - q_knee (see control::estimator), beta = 0
-    let q_hip = FRAC_PI_2 - phi2;
-    let q_knee = phi2 - phi1;
-    ([q_hip, q_knee, 0.0, q_hip, q_knee, 0.0], dx)
+/// Rapier's joint-colour size from which a colour's joints are solved in 4-lane SIMD
+/// chunks: 1 with the vendored patch (the robot's six joints come in colours of two to four),
+/// upstream's 64 with the `unpatched-rapier` feature (every joint solved one by one).
+pub const MIN_PARALLEL_COLOR_JOINTS: usize = if cfg!(feature = "unpatched-rapier") {
+    64
+} else {
+    1
+};
+
+/// The solver settings of [`SimParams`] in rapier's parameters, with the ones the robot always
+/// uses: Coulomb friction, no continuous collision detection (the only pairs are the wheels on
+/// a half-space, which nothing tunnels through) and the SIMD joint threshold.
+pub fn configure_solver(ip: &mut IntegrationParameters, params: &SimParams) {
+    ip.dt = params.dt_s as f32;
+    ip.num_solver_iterations = params.solver_iterations;
+    ip.num_internal_pgs_iterations = params.pgs_iterations;
+    ip.num_internal_stabilization_iterations = params.stabilization_iterations;
+    ip.warmstart_joints = params.warmstart_joints;
+    ip.friction_in_bias_pass = params.friction_in_bias_pass;
+    ip.friction_model = FrictionModel::Coulomb;
+    ip.max_ccd_substeps = 0;
+    ip.min_parallel_color_joints = MIN_PARALLEL_COLOR_JOINTS;
 }
 
 /// The index in `Sim::bodies` of joint k's parent body (`JOINT_NAMES` order): the torso for a
@@ -267,19 +247,7 @@ impl Sim {
     ) -> Self {
         let mut world = PhysicsWorld::new();
         world.gravity = Vec3::new(0.0, 0.0, -GRAVITY_MPS2 as f32);
-        world.integration_parameters.dt = params.dt_s as f32;
-        world.integration_parameters.num_solver_iterations = params.solver_iterations;
-        world.integration_parameters.num_internal_pgs_iterations = params.pgs_iterations;
-        world
-            .integration_parameters
-            .num_internal_stabilization_iterations = params.stabilization_iterations;
-        world.integration_parameters.warmstart_joints = params.warmstart_joints;
-        world.integration_parameters.friction_in_bias_pass = params.friction_in_bias_pass;
-        world.integration_parameters.friction_model = FrictionModel::Coulomb;
-        // No continuous collision detection (rapier 0.36 has it on by default, 1 CCD
-        // substep): the only pairs are the wheels on a half-space, which nothing tunnels
-        // through, and its per-body motion checks were 5 % of a step.
-        world.integration_parameters.max_ccd_substeps = 0;
+        configure_solver(&mut world.integration_parameters, &params);
 
         let ground_body = world.insert_body(RigidBodyBuilder::fixed());
         let ground_collider = world.insert_collider(
@@ -357,6 +325,14 @@ impl Sim {
         for i in 0..2 {
             sim.wheel_raw_rad[i] = sim.relative_angle(sim.legs[i].crus, sim.legs[i].wheel);
             sim.wheel_angle_rad[i] = sim.wheel_raw_rad[i];
+        }
+        // The vendored force setter never wakes a body: that is right only while none sleeps.
+        for h in sim.bodies() {
+            let b = &sim.world.bodies[h];
+            assert!(
+                b.activation().normalized_linear_threshold < 0.0 && !b.is_sleeping(),
+                "the robot's bodies must not be able to sleep"
+            );
         }
         sim
     }
@@ -442,7 +418,7 @@ impl Sim {
     fn relative_angle(&self, parent: RigidBodyHandle, child: RigidBodyHandle) -> f64 {
         let rel = dq(*self.body(parent).rotation()).inverse() * dq(*self.body(child).rotation());
         let a = 2.0 * rel.y.atan2(rel.w);
-        wrap(a)
+        wrap_angle(a)
     }
 
     fn relative_rate(&self, parent: RigidBodyHandle, child: RigidBodyHandle) -> f64 {
@@ -483,10 +459,15 @@ impl Sim {
         for i in 0..2 {
             let x = self.body(self.legs[i].wheel).translation().x as f64;
             let mu = self.ground.mu_at(x) as f32;
-            let c = &mut self.world.colliders[self.legs[i].wheel_collider];
-            // only on a change: a modified collider is re-examined by the narrow phase
-            if c.friction() != mu {
-                c.set_friction(mu);
+            let h = self.legs[i].wheel_collider;
+            // read without `&mut`: rapier's `colliders[h]` and `get_mut` both push the collider
+            // onto its modified list, which the broad and narrow phases then re-examine; so
+            // the mutable borrow is taken only when the patch's mu differs.
+            let current = self.world.colliders.get(h).map(|c| c.friction());
+            if current != Some(mu) {
+                if let Some(c) = self.world.colliders.get_mut(h) {
+                    c.set_friction(mu);
+                }
             }
         }
         // each body's torque summed here, in the joints' order, then written once with the
@@ -506,7 +487,10 @@ impl Sim {
         }
         for (k, (h, t)) in bodies.into_iter().zip(torque).enumerate() {
             let force = if k == 0 { v3(self.push_n) } else { Vec3::ZERO };
-            let dynamic = self.world.bodies.set_user_force_and_torque(h, force, t);
+            let dynamic = self
+                .world
+                .bodies
+                .set_user_force_and_torque(h, force, t, false);
             debug_assert!(dynamic, "the robot's links are dynamic bodies");
         }
 
@@ -521,7 +505,7 @@ impl Sim {
         for i in 0..2 {
             self.axle_accel_world[i] = (self.axle_velocity(i) - self.prev_axle_vel[i]) / dt;
             let raw = self.relative_angle(self.legs[i].crus, self.legs[i].wheel);
-            self.wheel_angle_rad[i] += wrap(raw - self.wheel_raw_rad[i]);
+            self.wheel_angle_rad[i] += wrap_angle(raw - self.wheel_raw_rad[i]);
             self.wheel_raw_rad[i] = raw;
         }
         let torso = self.body(self.torso);
@@ -727,7 +711,7 @@ impl Sim {
 /// Only the wheels have colliders. The other links' contact with the ground ends the run
 /// (`fall_check`), so they need no contact forces, only this test: as colliders against the
 /// half-space (whose bounding box overlaps everything) they took five of the seven narrow-phase
-/// pairs every step, about 8 % of it (README, "Benchmark").
+/// pairs every step, about 8 % of it (docs/benchmarks.md).
 fn lowest_point_z_m(link: &Link, pos: DVec3, rot: DQuat) -> f64 {
     let centre = pos + rot * link.shape_origin_m;
     match link.shape {
@@ -750,15 +734,15 @@ fn lowest_point_z_m(link: &Link, pos: DVec3, rot: DQuat) -> f64 {
     }
 }
 
-/// Wraps an angle to (-pi, pi].
-fn wrap(a: f64) -> f64 {
-    let mut a = a % (2.0 * PI);
-    if a > PI {
-        a -= 2.0 * PI;
-    } else if a <= -PI {
-        a += 2.0 * PI;
-    }
-    a
+/// The window's torso drag: a horizontal spring on the torso's CoM, 400 N per metre of the
+/// pointer's travel, so that a drag across a fifth of a 2 m wide view (0.4 m) pulls with
+/// 160 N, a third of the robot's weight: enough to tip it, not to throw it.
+pub const DRAG_STIFFNESS_N_PER_M: f64 = 400.0;
+
+/// The drag spring's force (N, world) for the pointer's travel `travel_m` (m, world) since the
+/// drag began; only its horizontal part pulls.
+pub fn drag_force_n(travel_m: DVec3) -> DVec3 {
+    DVec3::new(travel_m.x, travel_m.y, 0.0) * DRAG_STIFFNESS_N_PER_M
 }
 
 /// rapier's `OrthonormalBasis::orthonormal_vector` (Pixar's branchless basis), in f64.
@@ -781,6 +765,7 @@ impl IntoVelocityOf for DVec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::FRAC_PI_2;
 
     fn link(shape: Shape, shape_axis_y: bool) -> Link {
         Link {
@@ -895,6 +880,59 @@ mod tests {
         );
     }
 
+    /// The six joints solved in SIMD chunks (the vendored patch sets `min_parallel_color_joints`
+    /// to 1) move the robot as the scalar path (upstream's 64) does, to float rounding: the
+    /// robot held upright, its legs held by a PD on the encoders, driven forward and back by
+    /// the wheels for 1.5 s, a rolling run with both wheel contacts in play.
+    #[test]
+    fn simd_solved_joints_match_the_scalar_path() {
+        fn run(min_parallel_color_joints: usize) -> Vec<[f64; 3]> {
+            let d = RobotDescription::paper();
+            let ground = Ground {
+                mu: 1.0,
+                patches: vec![],
+            };
+            let mut sim = Sim::standing(&d, ground, 1.14, SimParams::default());
+            sim.world.integration_parameters.min_parallel_color_joints = min_parallel_color_joints;
+            sim.hold_torso_upright(true);
+            let hold: [f64; 6] = std::array::from_fn(|k| sim.sensors().encoders[k].angle_rad);
+            let mut trace = Vec::new();
+            for step in 0..1500 {
+                let t = step as f64 * 1e-3;
+                let e = sim.sensors().encoders;
+                let torques = std::array::from_fn(|k| {
+                    if k % 3 == WHEEL {
+                        4.0 * (4.0 * t).sin()
+                    } else {
+                        300.0 * (hold[k] - e[k].angle_rad) - 10.0 * e[k].rate_radps
+                    }
+                });
+                sim.set_torques(torques);
+                sim.step().expect("finite");
+                for h in sim.bodies() {
+                    trace.push(d3(sim.body(h).translation()).to_array());
+                }
+            }
+            trace
+        }
+        let (simd, scalar) = (run(1), run(64));
+        let travel = simd.iter().map(|p| p[0].abs()).fold(0.0, f64::max);
+        assert!(
+            travel > 0.05,
+            "the robot rolled {travel} m: the test drives nothing"
+        );
+        let worst = simd
+            .iter()
+            .zip(&scalar)
+            .flat_map(|(a, b)| (0..3).map(move |i| (a[i] - b[i]).abs()))
+            .fold(0.0, f64::max);
+        // f32 positions of ~1 m carry 1.2e-7 m rounding; the two paths sum the joints'
+        // impulses in different orders, so they part by a few ulps a step, which the stable
+        // held rig does not amplify. 1e-5 m is ~100 ulps: a wrong lane or a joint solved
+        // twice moves a body by millimetres.
+        assert!(worst < 1e-5, "SIMD and scalar joints part by {worst} m");
+    }
+
     /// The vendored rapier's `RigidBodySet::set_user_force_and_torque` (vendor/rapier3d,
     /// WLR_PATCHES.md) gives bit for bit what resetting and adding through `bodies[h]` gives,
     /// although only the latter marks the bodies modified and so rebuilds the solver's joint
@@ -906,7 +944,8 @@ mod tests {
         fn chain(untracked: bool) -> Vec<[f32; 7]> {
             let mut world = PhysicsWorld::new();
             world.gravity = Vec3::new(0.0, 0.0, -9.81);
-            world.integration_parameters.dt = 1e-3;
+            // the robot's solver settings, so the branch it takes every step is compared
+            configure_solver(&mut world.integration_parameters, &SimParams::default());
             let ground = world.insert_body(RigidBodyBuilder::fixed());
             let ground_collider = world.insert_collider(
                 ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z)),
@@ -942,7 +981,9 @@ mod tests {
                     let torque = Vec3::Y * tau[k];
                     let force = if k == 0 { push } else { Vec3::ZERO };
                     if untracked {
-                        assert!(world.bodies.set_user_force_and_torque(h, force, torque));
+                        assert!(world
+                            .bodies
+                            .set_user_force_and_torque(h, force, torque, false));
                     } else {
                         let b = &mut world.bodies[h];
                         b.reset_forces(false);
@@ -963,7 +1004,7 @@ mod tests {
             // a fixed body is refused
             assert!(!world
                 .bodies
-                .set_user_force_and_torque(ground, Vec3::X, Vec3::ZERO));
+                .set_user_force_and_torque(ground, Vec3::X, Vec3::ZERO, false));
             // the contact graph was in play: the wheel stood on the ground most of the run
             assert!(contact_steps > 200, "{contact_steps} steps in contact");
             poses

@@ -6,8 +6,9 @@
 
 use crate::control::trajectory::Segment;
 use crate::live::{Command, Feed, RunState, Snapshot, HISTORY_S};
+use crate::panels::{Draw, Panel, PANELS, REPLAN_COLOUR};
 use crate::registry::{self, ids, Apply, Group, Kind, Param, ParamId, Settings, PARAMS};
-use crate::signals::{Sample, Sig};
+use crate::signals::Sample;
 use crate::world::{FrictionPatch, Profile};
 use egui::{Color32, RichText, Ui};
 use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, VLine};
@@ -640,53 +641,6 @@ pub fn status_bar(
     out
 }
 
-/// One plotted line: a signal, a scale, and the legend (the signal's label and the unit
-/// after scaling).
-struct Curve {
-    sig: Sig,
-    scale: f64,
-    unit: &'static str,
-}
-
-const fn curve(sig: Sig, scale: f64, unit: &'static str) -> Curve {
-    Curve { sig, scale, unit }
-}
-
-/// The live plots, top to bottom.
-const PLOTS: &[(&str, &[Curve])] = &[
-    (
-        "speed",
-        &[curve(Sig::VRef, 1.0, "m/s"), curve(Sig::VTrue, 1.0, "m/s")],
-    ),
-    (
-        "errors",
-        &[
-            curve(Sig::EHeight, 1000.0, "mm"),
-            curve(Sig::EPitch, 1000.0, "mrad"),
-            curve(Sig::EHeading, 1000.0, "mrad"),
-        ],
-    ),
-    (
-        "smc",
-        &[curve(Sig::S, 1.0, "m/s^2"), curve(Sig::CHat, 0.1, "10 N")],
-    ),
-    (
-        "friction",
-        &[
-            curve(Sig::RatioEstL, 1.0, ""),
-            curve(Sig::RatioEstR, 1.0, ""),
-        ],
-    ),
-    (
-        "torques",
-        &[
-            curve(Sig::TauHipL, 1.0, "N m"),
-            curve(Sig::TauKneeL, 1.0, "N m"),
-            curve(Sig::TauWheelL, 1.0, "N m"),
-        ],
-    ),
-];
-
 /// `points` (in increasing x) cut to at most two per column of `columns` equal columns
 /// over their x span: each column's minimum and maximum, in their order, so a spike or a
 /// chattering band looks as it would drawn in full. Fewer points than two per column are
@@ -740,15 +694,16 @@ pub fn plots(ui: &mut Ui, st: &mut UiState) {
     });
     let frozen = st.frozen.is_some();
     let history = st.frozen.as_ref().unwrap_or(&st.history);
-    let h = ((ui.available_height() - 30.0) / PLOTS.len() as f32).max(60.0);
+    let panels: Vec<&Panel> = PANELS.iter().filter(|p| p.window).collect();
+    let h = ((ui.available_height() - 30.0) / panels.len() as f32).max(60.0);
     // rolling, each line is cut to two points (its min and max) per pixel column before it is
     // tessellated: what a column can show, with fewer triangles (frozen, the user zooms, so
     // every sample is kept)
     let columns = (ui.available_width() * ui.ctx().pixels_per_point()).round() as usize;
     let link = egui::Id::unique("wlr-time-axis");
     let last = history.samples.back();
-    for (id, curves) in PLOTS {
-        Plot::new(*id)
+    for panel in panels {
+        Plot::new(panel.key)
             .height(h)
             .legend(Legend::default())
             .link_axis(link, [true, false])
@@ -757,7 +712,8 @@ pub fn plots(ui: &mut Ui, st: &mut UiState) {
             .allow_scroll(frozen)
             .x_axis_label("t (s)")
             .show(ui, |p| {
-                for c in *curves {
+                let curves = |draw: Draw| panel.curves.iter().filter(move |c| c.draw == draw);
+                for c in curves(Draw::Line) {
                     let all: Vec<[f64; 2]> = history
                         .samples
                         .iter()
@@ -769,31 +725,21 @@ pub fn plots(ui: &mut Ui, st: &mut UiState) {
                     } else {
                         decimate_min_max(&all, columns).into()
                     };
-                    let label = c.sig.signal().label;
-                    let name = if c.unit.is_empty() {
-                        label.to_string()
-                    } else {
-                        format!("{label} ({})", c.unit)
-                    };
-                    p.line(Line::new(name, pts));
+                    p.line(Line::new(c.name(), pts));
                 }
                 let Some(last) = last else { return };
-                match *id {
-                    "smc" => {
-                        let delta = last.get(Sig::DeltaUpper);
-                        p.hline(HLine::new("+Delta", delta).color(Color32::GRAY));
-                        p.hline(HLine::new("-Delta", -delta).color(Color32::GRAY));
+                let colour = |c: [u8; 3]| Color32::from_rgb(c[0], c[1], c[2]);
+                for c in curves(Draw::Level) {
+                    let line = HLine::new(c.name(), last.get(c.sig) * c.scale);
+                    p.hline(match c.colour {
+                        Some(rgb) => line.color(colour(rgb)),
+                        None => line,
+                    });
+                }
+                if panel.replans {
+                    for &t in &history.replans {
+                        p.vline(VLine::new("replanned", t).color(colour(REPLAN_COLOUR)));
                     }
-                    "friction" => {
-                        let orange = Color32::from_rgb(230, 150, 0);
-                        let red = Color32::from_rgb(210, 40, 40);
-                        p.hline(HLine::new("mu - eps", last.get(Sig::MuMinusEps)).color(orange));
-                        p.hline(HLine::new("mu", last.get(Sig::MuAssumed)).color(red));
-                        for &t in &history.replans {
-                            p.vline(VLine::new("replanned", t).color(red));
-                        }
-                    }
-                    _ => {}
                 }
             });
     }

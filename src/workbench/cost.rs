@@ -1,14 +1,13 @@
 //! The tuner's cost: an expression over a run's metrics, parsed once and evaluated per run.
 //!
-//! Grammar: numbers (`1000`, `0.05`, `1e-3`), metric names (every name of
-//! [`super::metric_names`], nested ones dotted: `peak_power_w.wheel_w`), `+ - * /`,
+//! Grammar: numbers (`1000`, `0.05`, `1e-3`), metric names (every result of a run in the metric
+//! catalogue, `crate::metrics::run_metrics`, as `sweep.csv` names them: `peak_power_w.wheel_w`), `+ - * /`,
 //! parentheses, unary minus, and `max(a, b, ...)`, `min(a, b, ...)`, `abs(a)`. A flag is 0 or
 //! 1 (`fell`), a list its length (`replan_times_s`); a metric with no value
 //! (`target_reached_s` when the target was never reached, text) is NaN, and a run whose cost
 //! is not a finite number costs [`NOT_FINITE_COST`].
 
-use super::{metric_columns, MetricValue};
-use crate::headless::Metrics;
+use crate::metrics::{self, Metric, Metrics};
 
 /// The cost of one run when its expression is not a finite number (NaN metrics).
 pub const NOT_FINITE_COST: f64 = 1e4;
@@ -22,7 +21,7 @@ pub const FALL_PENALTY: f64 = 1000.0;
 /// of 5 m/s = 0.1328 m/s, the height error's 4.84 mm, the pitch error's 0.0184 rad; the
 /// chattering's is the default gains' value on `paper_velocity` (383 N m/s, rounded; the
 /// paper gives none); the slip speed's 0.05 m/s is the friction envelope's threshold for
-/// slip (README). A candidate's cost is the sum over every given scenario.
+/// slip (docs/results.md). A candidate's cost is the sum over every given scenario.
 pub const DEFAULT_COST: &str = "speed_error_max_abs_mps / 0.1328 \
 + max(abs(height_error_min_m), abs(height_error_max_m)) / 0.00484 \
 + max(abs(pitch_error_min_rad), abs(pitch_error_max_rad)) / 0.0184 \
@@ -35,8 +34,8 @@ pub const DEFAULT_COST: &str = "speed_error_max_abs_mps / 0.1328 \
 pub struct CostExpr {
     text: String,
     root: Node,
-    /// The metric names it reads, indexed by [`Node::Metric`].
-    metrics: Vec<String>,
+    /// The metrics it reads, indexed by [`Node::Metric`].
+    metrics: Vec<Metric>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -119,15 +118,14 @@ fn tokens(text: &str) -> Result<Vec<(usize, Token)>, String> {
 }
 
 /// A recursive-descent parser over the tokens.
-struct Parser<'a> {
+struct Parser {
     toks: Vec<(usize, Token)>,
     at: usize,
-    known: &'a [String],
-    metrics: Vec<String>,
+    metrics: Vec<Metric>,
     end: usize,
 }
 
-impl Parser<'_> {
+impl Parser {
     fn peek(&self) -> Option<&Token> {
         self.toks.get(self.at).map(|(_, t)| t)
     }
@@ -230,17 +228,19 @@ impl Parser<'_> {
                     }
                     return Ok(Node::Call(f, args));
                 }
-                if !self.known.contains(&name) {
+                let known = metrics::run_metrics();
+                let Some(metric) = metrics::lookup(&name).filter(|k| known.contains(k)) else {
+                    let names: Vec<&str> = known.iter().map(|k| k.name()).collect();
                     return Err(format!(
                         "unknown metric `{name}` at {pos}; the metrics are: {}; the \
                          functions: max, min, abs",
-                        self.known.join(", ")
+                        names.join(", ")
                     ));
-                }
-                let i = match self.metrics.iter().position(|m| *m == name) {
+                };
+                let i = match self.metrics.iter().position(|m| *m == metric) {
                     Some(i) => i,
                     None => {
-                        self.metrics.push(name);
+                        self.metrics.push(metric);
                         self.metrics.len() - 1
                     }
                 };
@@ -253,8 +253,9 @@ impl Parser<'_> {
 }
 
 impl CostExpr {
-    /// Parses `text`; every name must be a function or one of `known` (the metric names).
-    pub fn parse(text: &str, known: &[String]) -> Result<Self, CostError> {
+    /// Parses `text`; every name must be a function or a result of a run in the metric
+    /// catalogue.
+    pub fn parse(text: &str) -> Result<Self, CostError> {
         let err = |message: String| CostError {
             text: text.to_string(),
             message,
@@ -263,7 +264,6 @@ impl CostExpr {
         let mut p = Parser {
             toks,
             at: 0,
-            known,
             metrics: Vec::new(),
             end: text.chars().count(),
         };
@@ -284,17 +284,10 @@ impl CostExpr {
 
     /// The expression's value for a run's metrics (NaN where a metric has no number).
     pub fn value(&self, m: &Metrics) -> f64 {
-        let columns = metric_columns(m);
         let values: Vec<f64> = self
             .metrics
             .iter()
-            .map(|name| {
-                columns
-                    .iter()
-                    .find(|(k, _)| k == name)
-                    .and_then(|(_, v)| MetricValue::number(v))
-                    .unwrap_or(f64::NAN)
-            })
+            .map(|k| k.of(m).number().unwrap_or(f64::NAN))
             .collect();
         eval(&self.root, &values)
     }
@@ -365,18 +358,17 @@ mod tests {
     }
 
     fn metrics() -> Metrics {
-        let mut m = crate::headless::MetricsBuilder::new(&scenario()).finish(0.0);
+        let mut m = crate::metrics::MetricsBuilder::new(&scenario()).finish(0.0);
         m.speed_error_max_abs_mps = 0.5;
         m.height_error_min_m = -0.003;
         m.height_error_max_m = 0.002;
-        m.peak_power_w.wheel_w = 200.0;
+        m.peak_power_wheel_w = 200.0;
         m.replan_times_s = vec![0.5, 1.0];
         m
     }
 
     fn value(text: &str) -> f64 {
-        let names = super::super::metric_names(&scenario());
-        CostExpr::parse(text, &names).unwrap().value(&metrics())
+        CostExpr::parse(text).unwrap().value(&metrics())
     }
 
     #[test]
@@ -398,8 +390,7 @@ mod tests {
 
     #[test]
     fn a_metric_with_no_value_costs_the_not_finite_cost() {
-        let names = super::super::metric_names(&scenario());
-        let e = CostExpr::parse("target_reached_s + 1", &names).unwrap();
+        let e = CostExpr::parse("target_reached_s + 1").unwrap();
         assert!(e.value(&metrics()).is_nan());
         assert_eq!(e.cost(&metrics()), NOT_FINITE_COST);
         assert!(value("max(target_reached_s, 1)").is_nan());
@@ -407,8 +398,7 @@ mod tests {
 
     #[test]
     fn the_default_cost_parses_and_a_fall_adds_its_penalty() {
-        let names = super::super::metric_names(&scenario());
-        let e = CostExpr::parse(DEFAULT_COST, &names).unwrap();
+        let e = CostExpr::parse(DEFAULT_COST).unwrap();
         let standing = e.cost(&metrics());
         let mut fell = metrics();
         fell.fell = true;
@@ -417,8 +407,7 @@ mod tests {
 
     #[test]
     fn bad_expressions_are_refused_with_the_reason() {
-        let names = super::super::metric_names(&scenario());
-        let msg = |t: &str| CostExpr::parse(t, &names).unwrap_err().to_string();
+        let msg = |t: &str| CostExpr::parse(t).unwrap_err().to_string();
         let m = msg("speed_eror + 1");
         assert!(m.contains("unknown metric `speed_eror`"), "{m}");
         assert!(
@@ -432,5 +421,7 @@ mod tests {
         assert!(msg("max(1)").contains("2 or more"));
         assert!(msg("1 $ 2").contains("unexpected `$`"));
         assert!(msg("1.2.3").contains("not a number"));
+        // a fact of the machine is no result of the run
+        assert!(msg("wall_s").contains("unknown metric `wall_s`"));
     }
 }

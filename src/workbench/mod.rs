@@ -1,15 +1,17 @@
 //! The workbench: many headless runs of a scenario with different registry values, on every
 //! core. The sweep (`sweep`) and the tuner build on the pieces here: a run's values applied
 //! by the registry's rules, a pool of runs whose results do not depend on the number of
-//! threads, the metrics as CSV columns, and a progress display.
+//! threads, and a progress display. The metrics' columns are the catalogue's
+//! (`crate::metrics::columns`).
 
 pub mod cost;
 pub mod optimiser;
 pub mod sweep;
 pub mod tune;
 
-use crate::headless::{self, Metrics};
-use crate::registry::{self, ParamId, RangeError};
+use crate::headless;
+use crate::metrics::Metrics;
+use crate::registry::{self, OutOfRange, ParamId, RangeError};
 use crate::scenario::Scenario;
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -18,13 +20,11 @@ use std::time::Instant;
 /// Registry values of one run, applied over its base scenario in this order.
 pub type Values = Vec<(ParamId, f64)>;
 
-/// `base` with `values` applied by the registry's rules (`registry::set`: the predictor's mu
-/// follows the ground's while they are equal, and so on), each checked against its range.
+/// `base` with `values` applied by the registry's rules (`registry::set_all`: the predictor's
+/// mu follows the ground's while they are equal, and so on), each checked against its range.
 pub fn with_values(base: &Scenario, values: &[(ParamId, f64)]) -> Result<Scenario, RangeError> {
     let mut s = base.clone();
-    for &(id, v) in values {
-        registry::set(&mut s.settings, id, v)?;
-    }
+    registry::set_all(&mut s.settings, values, OutOfRange::Refuse)?;
     registry::validate(&s.settings)?;
     Ok(s)
 }
@@ -96,82 +96,6 @@ pub fn run_pool_with<R: Send>(
     Ok(())
 }
 
-/// A metric's value as a CSV cell, or as a number for maps and costs.
-#[derive(Debug, Clone, PartialEq)]
-pub enum MetricValue {
-    Number(f64),
-    Flag(bool),
-    Text(String),
-    /// A list of times (replanning events): `;`-separated in one cell.
-    List(Vec<f64>),
-    Missing,
-}
-
-impl MetricValue {
-    /// The value as a number: a number, a flag as 0/1, a list's length; None otherwise.
-    pub fn number(&self) -> Option<f64> {
-        match self {
-            MetricValue::Number(v) => Some(*v),
-            MetricValue::Flag(b) => Some(f64::from(u8::from(*b))),
-            MetricValue::List(l) => Some(l.len() as f64),
-            _ => None,
-        }
-    }
-
-    pub fn csv(&self) -> String {
-        match self {
-            MetricValue::Number(v) => format!("{v}"),
-            MetricValue::Flag(b) => format!("{b}"),
-            MetricValue::Text(t) => format!("\"{}\"", t.replace('"', "\"\"")),
-            MetricValue::List(l) => l
-                .iter()
-                .map(|v| v.to_string())
-                .collect::<Vec<_>>()
-                .join(";"),
-            MetricValue::Missing => String::new(),
-        }
-    }
-}
-
-/// The metrics of `metrics.json` that are the same whatever machine and thread ran them, by
-/// name (nested ones as `peak_power_w.hip_w`), in alphabetical order: everything but the
-/// scenario's name, the wall-clock time, the step rate and the adapter.
-pub fn metric_columns(m: &Metrics) -> Vec<(String, MetricValue)> {
-    const LEFT_OUT: [&str; 4] = ["scenario", "wall_s", "steps_per_s", "adapter"];
-    let mut out = Vec::new();
-    fn walk(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, MetricValue)>) {
-        use serde_json::Value as J;
-        let cell = match v {
-            J::Object(map) => {
-                for (k, v) in map {
-                    walk(&format!("{prefix}.{k}"), v, out);
-                }
-                return;
-            }
-            J::Number(n) => MetricValue::Number(n.as_f64().unwrap_or(f64::NAN)),
-            J::Bool(b) => MetricValue::Flag(*b),
-            J::String(s) => MetricValue::Text(s.clone()),
-            J::Array(a) => MetricValue::List(a.iter().filter_map(|x| x.as_f64()).collect()),
-            J::Null => MetricValue::Missing,
-        };
-        out.push((prefix.to_string(), cell));
-    }
-    if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(m) {
-        for (k, v) in &map {
-            if !LEFT_OUT.contains(&k.as_str()) {
-                walk(k, v, &mut out);
-            }
-        }
-    }
-    out
-}
-
-/// The metric names [`metric_columns`] gives (for checking a name before any run).
-pub fn metric_names(any: &Scenario) -> Vec<String> {
-    let m = headless::MetricsBuilder::new(any).finish(0.0);
-    metric_columns(&m).into_iter().map(|(k, _)| k).collect()
-}
-
 /// Progress of a batch of runs on stderr: a bar with the ETA on a terminal, plain lines
 /// (about twenty per batch, and at least one every 10 s) otherwise.
 pub struct Progress {
@@ -236,42 +160,5 @@ impl Progress {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn metric_columns_leave_out_what_depends_on_the_machine() {
-        let s = Scenario::load(
-            std::path::Path::new(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/assets/scenarios/paper_velocity.toml"
-            )),
-            &[],
-        )
-        .unwrap();
-        let names = metric_names(&s);
-        for k in ["wall_s", "steps_per_s", "adapter", "scenario"] {
-            assert!(!names.iter().any(|n| n == k), "{k}");
-        }
-        for k in [
-            "fell",
-            "speed_error_max_abs_mps",
-            "chatter_torque_tv_nm_per_s",
-            "peak_power_w.wheel_w",
-            "replan_times_s",
-        ] {
-            assert!(names.iter().any(|n| n == k), "{k} missing from {names:?}");
-        }
-    }
-
-    #[test]
-    fn a_text_cell_is_quoted_for_csv() {
-        let t = MetricValue::Text("fell at t = 1.0 s, \"x\"".into());
-        assert_eq!(t.csv(), "\"fell at t = 1.0 s, \"\"x\"\"\"");
-        assert_eq!(MetricValue::List(vec![0.5, 1.25]).csv(), "0.5;1.25");
     }
 }

@@ -8,8 +8,9 @@
 //! index and values), Ctrl-C leaves the finished rows, and the finished file is sorted by run
 //! index, so its bytes do not depend on the number of threads.
 
-use super::{metric_columns, metric_names, run_pool_with, with_values, Progress, Values};
-use crate::headless::{write_atomic, Metrics, OutputError};
+use super::{run_pool_with, with_values, Progress, Values};
+use crate::metrics::{self, Metric, Metrics};
+use crate::output::{write_atomic, OutputError};
 use crate::plot::{self, Axis, Cell};
 use crate::registry::{self, Kind, ParamId};
 use crate::scenario::Scenario;
@@ -21,11 +22,30 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 /// The metrics mapped when `--maps` is not given.
-pub const DEFAULT_MAPS: [&str; 3] = [
-    "speed_error_max_abs_mps",
-    "chatter_torque_tv_nm_per_s",
-    "s_outside_boundary_frac",
+pub const DEFAULT_MAPS: [Metric; 3] = [
+    Metric::SpeedErrorMaxAbs,
+    Metric::ChatterTv,
+    Metric::SOutsideBoundary,
 ];
+
+/// The metrics named by `--maps`, checked against the catalogue's results of a run.
+pub fn parse_maps(names: &[String]) -> Result<Vec<Metric>, SweepError> {
+    let known = metrics::run_metrics();
+    names
+        .iter()
+        .map(|m| {
+            metrics::lookup(m)
+                .filter(|k| known.contains(k))
+                .ok_or_else(|| {
+                    let names: Vec<&str> = known.iter().map(|k| k.name()).collect();
+                    SweepError::Plan(format!(
+                        "--maps: unknown metric `{m}`, expected one of: {}",
+                        names.join(", ")
+                    ))
+                })
+        })
+        .collect()
+}
 
 /// One swept parameter: `ID=LO..HI:N` (`:N` left out with `--random`).
 #[derive(Debug, Clone, PartialEq)]
@@ -276,7 +296,7 @@ pub struct Sweep {
     header: String,
     /// Finished rows by run index (read back from a previous run into the same folder).
     rows: BTreeMap<usize, String>,
-    maps: Vec<String>,
+    maps: Vec<Metric>,
     /// The base scenario's values of the two swept parameters, marked on the maps when they
     /// lie inside the swept ranges.
     base_point: Option<(f64, f64)>,
@@ -305,18 +325,9 @@ impl Sweep {
     pub fn prepare(
         base: &Scenario,
         plan: SweepPlan,
-        maps: Vec<String>,
+        maps: Vec<Metric>,
         dir: &Path,
     ) -> Result<Sweep, SweepError> {
-        let names = metric_names(base);
-        for m in &maps {
-            if !names.contains(m) {
-                return Err(SweepError::Plan(format!(
-                    "--maps: unknown metric `{m}`, expected one of: {}",
-                    names.join(", ")
-                )));
-            }
-        }
         let mut scenarios = Vec::with_capacity(plan.points.len());
         for run in 0..plan.points.len() {
             let s = with_values(base, &plan.values(run)).map_err(|source| SweepError::Point {
@@ -328,9 +339,9 @@ impl Sweep {
         }
         let mut header = vec!["run".to_string()];
         header.extend(plan.ranges.iter().map(|r| r.id.param().id.to_string()));
-        header.extend(names);
+        header.extend(metrics::run_metrics().iter().map(|k| k.name().to_string()));
         let header = header.join(",");
-        crate::headless::prepare_out_dir(dir)?;
+        crate::output::prepare_out_dir(dir)?;
         let csv = dir.join("sweep.csv");
         let mut rows = BTreeMap::new();
         if let Ok(text) = std::fs::read_to_string(&csv) {
@@ -500,12 +511,13 @@ impl Sweep {
         };
         let mut out = Vec::new();
         let mut lines = Vec::new();
-        for metric in &self.maps {
+        for metric in self.maps.iter().map(|k| k.name()) {
             let values: Vec<(usize, Option<f64>, bool)> = self
                 .rows
                 .iter()
                 .map(|(&run, line)| {
-                    let fell = cell(&self.header, line, "fell").as_deref() == Some("true");
+                    let fell =
+                        cell(&self.header, line, Metric::Fell.name()).as_deref() == Some("true");
                     let v = cell(&self.header, line, metric)
                         .and_then(|c| c.parse::<f64>().ok())
                         .filter(|v| v.is_finite() && !fell);
@@ -580,7 +592,7 @@ impl Sweep {
                     .collect();
                 let png = plot::line(&title, &axis(&plan.ranges[0]), metric, &pts, (900, 600))
                     .map_err(|e| SweepError::Plan(e.to_string()))?;
-                lines.push((metric.clone(), pts));
+                lines.push((metric.to_string(), pts));
                 (format!("plot_{metric}.png"), png)
             };
             let path = self.dir.join(name);
@@ -602,7 +614,7 @@ impl Sweep {
 
 /// A run's `trace.csv` and `metrics.json` in `dir`.
 fn write_run(dir: &Path, r: &crate::headless::RunResult) -> Result<(), OutputError> {
-    crate::headless::prepare_out_dir(dir)?;
+    crate::output::prepare_out_dir(dir)?;
     let json = serde_json::to_string_pretty(&r.metrics).unwrap_or_default();
     write_atomic(
         &dir.join("trace.csv"),
@@ -615,7 +627,7 @@ fn write_run(dir: &Path, r: &crate::headless::RunResult) -> Result<(), OutputErr
 fn row(plan: &SweepPlan, run: usize, m: &Metrics) -> String {
     let mut cells = vec![run.to_string()];
     cells.extend(fmt_values(plan, run));
-    cells.extend(metric_columns(m).into_iter().map(|(_, v)| v.csv()));
+    cells.extend(metrics::columns(m).into_iter().map(|(_, v)| v.csv()));
     cells.join(",")
 }
 

@@ -13,11 +13,12 @@
 
 use super::cost::CostExpr;
 use super::optimiser::{Cmaes, Optimiser};
-use super::{metric_names, run_pool, Progress, Values};
-use crate::headless::{write_atomic, Metrics, OutputError};
+use super::{run_pool, Progress, Values};
+use crate::metrics::{Metric, Metrics};
+use crate::output::{write_atomic, OutputError};
 use crate::plot::{self, Canvas, PlotError};
 use crate::presets::Preset;
-use crate::registry::{self, ids, Kind, ParamId, RangeError};
+use crate::registry::{self, Kind, ParamId, RangeError};
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -33,12 +34,12 @@ pub const BOUND_PENALTY: f64 = 100.0;
 pub const LOG_FLOOR: f64 = 1e-6;
 
 /// The metrics `history.csv` keeps per scenario (besides its cost).
-pub const HISTORY_METRICS: [&str; 5] = [
-    "fell",
-    "speed_error_max_abs_mps",
-    "chatter_torque_tv_nm_per_s",
-    "slip_speed_max_mps",
-    "target_reached_s",
+pub const HISTORY_METRICS: [Metric; 5] = [
+    Metric::Fell,
+    Metric::SpeedErrorMaxAbs,
+    Metric::ChatterTv,
+    Metric::SlipSpeedMax,
+    Metric::TargetReached,
 ];
 
 /// Why a tune cannot start or finish.
@@ -135,16 +136,11 @@ impl Dim {
     }
 }
 
-/// `values` over `base` with the registry's rules; a value whose allowed range depends on
-/// another's (c0 <= M) is clamped to it, M applied first.
+/// `values` over `base` with the registry's rules; a value outside its allowed range (a
+/// candidate's c0 above its M) is clamped into it (`registry::OutOfRange::Clamp`).
 fn apply(base: &Scenario, values: &[(ParamId, f64)]) -> Result<Scenario, RangeError> {
     let mut s = base.clone();
-    let mut values = values.to_vec();
-    values.sort_by_key(|(id, _)| *id != ids::C_MAX);
-    for (id, v) in values {
-        let v = id.param().allowed(&s.settings).clamp(v);
-        registry::set(&mut s.settings, id, v)?;
-    }
+    registry::set_all(&mut s.settings, values, registry::OutOfRange::Clamp)?;
     registry::validate(&s.settings)?;
     Ok(s)
 }
@@ -198,9 +194,9 @@ impl Tune {
         seed: u64,
         dir: &Path,
     ) -> Result<Tune, TuneError> {
-        let first = scenarios
-            .first()
-            .ok_or_else(|| TuneError::Input("tune needs at least one scenario".into()))?;
+        if scenarios.is_empty() {
+            return Err(TuneError::Input("tune needs at least one scenario".into()));
+        }
         if params.is_empty() {
             return Err(TuneError::Input("--params: give at least one id".into()));
         }
@@ -209,8 +205,7 @@ impl Tune {
                 "--budget {budget}: N must be >= 1"
             )));
         }
-        let cost = CostExpr::parse(cost, &metric_names(first))
-            .map_err(|e| TuneError::Input(e.to_string()))?;
+        let cost = CostExpr::parse(cost).map_err(|e| TuneError::Input(e.to_string()))?;
         let dims: Vec<Dim> = params.iter().map(|&id| Dim::new(id)).collect();
         let labels = scenarios
             .iter()
@@ -237,7 +232,7 @@ impl Tune {
         for s in &tune.scenarios {
             apply(s, &start).map_err(|e| TuneError::Input(format!("start point: {e}")))?;
         }
-        crate::headless::prepare_out_dir(dir).map_err(TuneError::Dir)?;
+        crate::output::prepare_out_dir(dir).map_err(TuneError::Dir)?;
         Ok(tune)
     }
 
@@ -280,7 +275,7 @@ impl Tune {
         h.push("cost".into());
         for l in &self.labels {
             h.push(format!("{l}.cost"));
-            h.extend(HISTORY_METRICS.iter().map(|m| format!("{l}.{m}")));
+            h.extend(HISTORY_METRICS.iter().map(|m| format!("{l}.{}", m.name())));
         }
         h.join(",")
     }
@@ -335,15 +330,7 @@ impl Tune {
                 .map(|m| {
                     let cost = self.cost.cost(m);
                     total += cost;
-                    let cols = super::metric_columns(m);
-                    let cells = HISTORY_METRICS
-                        .iter()
-                        .map(|name| {
-                            cols.iter()
-                                .find(|(k, _)| k == name)
-                                .map_or(String::new(), |(_, v)| v.csv())
-                        })
-                        .collect();
+                    let cells = HISTORY_METRICS.iter().map(|k| k.of(m).csv()).collect();
                     (cost, cells)
                 })
                 .collect();
@@ -575,6 +562,7 @@ pub fn convergence_png(history: &[Candidate]) -> Result<Vec<u8>, PlotError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::registry::ids;
 
     #[test]
     fn params_must_be_known_real_preset_values() {

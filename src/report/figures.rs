@@ -1,0 +1,472 @@
+//! The report's plots in the paper's style: for A the speed reference against the actual speed
+//! and the speed, height and pitch errors with the paper's figures drawn in red; for B the speed
+//! with the generator's events (ours solid, the paper's dashed) and the estimated |F|/N against
+//! mu - eps. The paper's numbers come from the metric catalogue.
+
+use super::Run;
+use crate::metrics::{paper, Metric, PaperRun};
+use crate::plot::{Canvas, PlotError, FONT};
+use crate::session::TickRecord;
+use crate::signals::Sig;
+use base64::Engine as _;
+use plotters::prelude::*;
+
+/// Line colours: the defaults' run, the tuned one, the reference, the paper's figures.
+const OURS: RGBColor = RGBColor(31, 119, 180);
+const OURS_2: RGBColor = RGBColor(120, 175, 220);
+const TUNED: RGBColor = RGBColor(230, 120, 20);
+const REFERENCE: RGBColor = RGBColor(40, 40, 40);
+const PAPER: RGBColor = RGBColor(200, 30, 45);
+const REPLAN: RGBColor = RGBColor(30, 150, 70);
+const DECEL: RGBColor = RGBColor(140, 60, 170);
+
+#[derive(Clone, Copy, PartialEq)]
+enum Stroke {
+    Solid,
+    Dashed,
+    Markers,
+}
+
+/// A line (or markers) of a chart.
+struct Series {
+    label: String,
+    colour: RGBColor,
+    stroke: Stroke,
+    points: Vec<(f64, f64)>,
+}
+
+/// A vertical line at an event's time; its label goes into the legend once.
+struct Event {
+    t_s: f64,
+    label: String,
+    colour: RGBColor,
+    dashed: bool,
+}
+
+/// A line chart over the run's time.
+pub(super) struct Figure {
+    title: String,
+    y_label: String,
+    series: Vec<Series>,
+    events: Vec<Event>,
+    legend: SeriesLabelPosition,
+    /// The y range when fixed, else from the data.
+    y_range: Option<(f64, f64)>,
+}
+
+/// The plots' size in pixels: two side by side on a 1280 px wide page.
+pub const PLOT_SIZE: (u32, u32) = (580, 340);
+
+/// `sig` over the trace as (t, value), scaled, finite values only.
+fn signal(trace: &[TickRecord], sig: Sig, scale: f64) -> Vec<(f64, f64)> {
+    trace
+        .iter()
+        .map(|r| (r.t_s, scale * sig.read(r)))
+        .filter(|p| p.1.is_finite())
+        .collect()
+}
+
+/// The times a flag signal is set (the replanning or deceleration events).
+fn events_of(trace: &[TickRecord], sig: Sig) -> Vec<f64> {
+    trace
+        .iter()
+        .filter(|r| sig.read(r) > 0.5)
+        .map(|r| r.t_s)
+        .collect()
+}
+
+fn line(label: &str, colour: RGBColor, stroke: Stroke, points: Vec<(f64, f64)>) -> Series {
+    Series {
+        label: label.into(),
+        colour,
+        stroke,
+        points,
+    }
+}
+
+/// A horizontal line at `y` across `[0, t_end_s]`.
+fn level(label: &str, colour: RGBColor, y: f64, t_end_s: f64) -> Series {
+    line(label, colour, Stroke::Dashed, vec![(0.0, y), (t_end_s, y)])
+}
+
+fn draw(fig: &Figure, t_end_s: f64) -> Result<Vec<u8>, PlotError> {
+    let err = |e: &dyn std::fmt::Display| PlotError(e.to_string());
+    let (lo, hi) = fig.y_range.unwrap_or_else(|| {
+        let ys = fig.series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
+        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+            (a.min(y), b.max(y))
+        });
+        let span = if hi > lo { hi - lo } else { 1.0 };
+        // room for the legend above or below the data
+        let (below, above) = match fig.legend {
+            SeriesLabelPosition::LowerLeft | SeriesLabelPosition::LowerRight => (0.5, 0.08),
+            _ => (0.08, 0.45),
+        };
+        (lo - below * span, hi + above * span)
+    });
+    let mut canvas = Canvas::new(PLOT_SIZE.0, PLOT_SIZE.1);
+    canvas.draw(|root| {
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(&fig.title, (FONT, 19))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0..t_end_s, lo..hi)
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc(fig.y_label.as_str())
+            .y_label_formatter(&|v| tick_label(*v, hi - lo))
+            .light_line_style(RGBColor(238, 238, 238))
+            .bold_line_style(RGBColor(215, 215, 215))
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 15))
+            .draw()
+            .map_err(|e| err(&e))?;
+        let mut labelled = std::collections::BTreeSet::new();
+        for ev in &fig.events {
+            let style = ev.colour.stroke_width(1);
+            let pts = vec![(ev.t_s, lo), (ev.t_s, hi)];
+            let drawn = if ev.dashed {
+                chart.draw_series(DashedLineSeries::new(pts, 5, 4, style))
+            } else {
+                chart.draw_series(LineSeries::new(pts, style))
+            }
+            .map_err(|e| err(&e))?;
+            if labelled.insert(ev.label.clone()) {
+                let (c, dashed) = (ev.colour, ev.dashed);
+                drawn
+                    .label(ev.label.as_str())
+                    .legend(move |(x, y)| legend_line(x, y, c, dashed, 1));
+            }
+        }
+        for s in &fig.series {
+            let c = s.colour;
+            let drawn = match s.stroke {
+                Stroke::Solid => {
+                    chart.draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
+                }
+                Stroke::Dashed => chart.draw_series(DashedLineSeries::new(
+                    s.points.iter().copied(),
+                    7,
+                    5,
+                    c.stroke_width(2),
+                )),
+                Stroke::Markers => chart.draw_series(
+                    s.points
+                        .iter()
+                        .map(|&p| Cross::new(p, 6, c.stroke_width(3)).into_dyn()),
+                ),
+            }
+            .map_err(|e| err(&e))?;
+            let stroke = s.stroke;
+            if s.label.is_empty() {
+                continue;
+            }
+            drawn
+                .label(s.label.as_str())
+                .legend(move |(x, y)| match stroke {
+                    Stroke::Markers => Cross::new((x + 10, y), 5, c.stroke_width(3)).into_dyn(),
+                    _ => legend_line(x, y, c, stroke == Stroke::Dashed, 2),
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(fig.legend.clone())
+            .background_style(WHITE.mix(0.9))
+            .border_style(RGBColor(200, 200, 200))
+            .label_font((FONT, 13))
+            .draw()
+            .map_err(|e| err(&e))?;
+        Ok(())
+    })?;
+    canvas.png()
+}
+
+/// A tick's label with the decimals a twentieth of `span` needs, and no "-0".
+fn tick_label(v: f64, span: f64) -> String {
+    let decimals = (-(span / 20.0).log10()).ceil().clamp(0.0, 6.0) as usize;
+    let s = format!("{v:.decimals$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
+}
+
+/// A legend's sample line, 20 pixels long.
+fn legend_line<DB: DrawingBackend>(
+    x: i32,
+    y: i32,
+    c: RGBColor,
+    dashed: bool,
+    width: u32,
+) -> DynElement<'static, DB, (i32, i32)> {
+    let pts = vec![(x, y), (x + 20, y)];
+    if dashed {
+        plotters::element::DashedPathElement::new(pts, 4, 3, c.stroke_width(width)).into_dyn()
+    } else {
+        PathElement::new(pts, c.stroke_width(width)).into_dyn()
+    }
+}
+
+/// The tuned run beside the defaults', when there is one.
+fn tuned_series(
+    tuned: Option<&Run>,
+    sig: Sig,
+    scale: f64,
+    label: &str,
+) -> impl Iterator<Item = Series> {
+    tuned
+        .map(|r| {
+            line(
+                label,
+                TUNED,
+                Stroke::Solid,
+                signal(&r.result.trace, sig, scale),
+            )
+        })
+        .into_iter()
+}
+
+/// The speed reference (dashed) and the engine's speed, the first lines of both speed plots.
+fn speed_lines(tr: &[TickRecord]) -> Vec<Series> {
+    vec![
+        line(
+            "reference",
+            REFERENCE,
+            Stroke::Dashed,
+            signal(tr, Sig::VRef, 1.0),
+        ),
+        line(
+            "wlr-studio",
+            OURS,
+            Stroke::Solid,
+            signal(tr, Sig::VTrue, 1.0),
+        ),
+    ]
+}
+
+/// The paper's figure for `metric` in scenario A (the catalogue gives every one the plots use).
+fn paper_a(metric: Metric) -> f64 {
+    paper::value(metric, PaperRun::A).unwrap_or(f64::NAN)
+}
+
+/// Scenario A's figures: speed reference vs actual, the speed, height and pitch errors.
+pub(super) fn figures_velocity(a: &Run, tuned: Option<&Run>) -> Vec<Figure> {
+    let t_end = a.scenario.settings.duration_s;
+    let tr = &a.result.trace;
+    let peak = a.scenario.peak_reference_speed_mps();
+    let bound_pct = paper_a(Metric::SpeedErrorMaxPct);
+    let bound_mps = bound_pct / 100.0 * peak;
+    let mut speed = speed_lines(tr);
+    speed.extend(tuned_series(tuned, Sig::VTrue, 1.0, "tuned"));
+    let mut e_speed = vec![
+        level(
+            &format!("paper's bound +-{bound_pct} %"),
+            PAPER,
+            bound_mps,
+            t_end,
+        ),
+        level("", PAPER, -bound_mps, t_end),
+        line(
+            "paper at 1.5 / 4.5 s",
+            PAPER,
+            Stroke::Markers,
+            vec![
+                (1.5, paper_a(Metric::SpeedErrorAt1_5)),
+                (4.5, paper_a(Metric::SpeedErrorAt4_5)),
+            ],
+        ),
+        line(
+            "wlr-studio",
+            OURS,
+            Stroke::Solid,
+            signal(tr, Sig::ESpeed, 1.0),
+        ),
+    ];
+    e_speed.extend(tuned_series(tuned, Sig::ESpeed, 1.0, "tuned"));
+    let range = |label: &str, sig: Sig, scale: f64, (lo, hi): (f64, f64)| {
+        let mut v = vec![
+            level("paper's range", PAPER, lo * scale, t_end),
+            level("", PAPER, hi * scale, t_end),
+            line(label, OURS, Stroke::Solid, signal(tr, sig, scale)),
+        ];
+        v.extend(tuned_series(tuned, sig, scale, "tuned"));
+        v
+    };
+    let fig = |title: &str, y_label: &str, series, legend| Figure {
+        title: title.into(),
+        y_label: y_label.into(),
+        series,
+        events: vec![],
+        legend,
+        y_range: None,
+    };
+    vec![
+        fig(
+            "A: speed, reference and actual",
+            "speed (m/s)",
+            speed,
+            SeriesLabelPosition::UpperRight,
+        ),
+        fig(
+            "A: speed error",
+            "speed error (m/s)",
+            e_speed,
+            SeriesLabelPosition::LowerRight,
+        ),
+        fig(
+            "A: height error",
+            "height error (mm)",
+            range(
+                "wlr-studio",
+                Sig::EHeight,
+                1e3,
+                (
+                    paper_a(Metric::HeightErrorMin),
+                    paper_a(Metric::HeightErrorMax),
+                ),
+            ),
+            SeriesLabelPosition::UpperRight,
+        ),
+        fig(
+            "A: pitch error",
+            "pitch error (rad)",
+            range(
+                "wlr-studio",
+                Sig::EPitch,
+                1.0,
+                (
+                    paper_a(Metric::PitchErrorMin),
+                    paper_a(Metric::PitchErrorMax),
+                ),
+            ),
+            SeriesLabelPosition::UpperRight,
+        ),
+    ]
+}
+
+/// The replanning and deceleration events of a run, and the paper's as dashed lines.
+fn events(b: &Run, with_paper: bool) -> Vec<Event> {
+    let tr = &b.result.trace;
+    let ev = |t_s, label: &str, colour, dashed| Event {
+        t_s,
+        label: label.into(),
+        colour,
+        dashed,
+    };
+    let mut v: Vec<Event> = events_of(tr, Sig::ReplanEvent)
+        .into_iter()
+        .map(|t| ev(t, "replanning", REPLAN, false))
+        .collect();
+    v.extend(
+        events_of(tr, Sig::DecelEvent)
+            .into_iter()
+            .map(|t| ev(t, "deceleration starts", DECEL, false)),
+    );
+    if with_paper {
+        let b = |m| paper::value(m, PaperRun::B).unwrap_or(f64::NAN);
+        v.push(ev(
+            b(Metric::ReplanTimes),
+            "paper: replanning",
+            REPLAN,
+            true,
+        ));
+        v.push(ev(
+            b(Metric::DecelStartTimes),
+            "paper: deceleration",
+            DECEL,
+            true,
+        ));
+    }
+    v
+}
+
+/// Scenario B's figures: the speed with the generator's events, |F|/N against mu - eps.
+pub(super) fn figures_ice(b: &Run, tuned: Option<&Run>) -> Vec<Figure> {
+    let tr = &b.result.trace;
+    let t_end = b.scenario.settings.duration_s;
+    let mut speed = speed_lines(tr);
+    if let Some(t) = tuned {
+        speed.push(line(
+            "tuned reference",
+            TUNED,
+            Stroke::Dashed,
+            signal(&t.result.trace, Sig::VRef, 1.0),
+        ));
+    }
+    speed.extend(tuned_series(tuned, Sig::VTrue, 1.0, "tuned"));
+    let slip = &b.scenario.settings.controller.slip;
+    let mut ratio = vec![
+        level("mu", REFERENCE, slip.mu, t_end),
+        level("mu - eps", PAPER, slip.mu - slip.eps, t_end),
+        line(
+            "|F|/N left (Eq. 11)",
+            OURS,
+            Stroke::Solid,
+            signal(tr, Sig::RatioEstL, 1.0),
+        ),
+        line(
+            "|F|/N right (Eq. 11)",
+            OURS_2,
+            Stroke::Solid,
+            signal(tr, Sig::RatioEstR, 1.0),
+        ),
+    ];
+    ratio.extend(tuned_series(tuned, Sig::RatioEstL, 1.0, "tuned, left"));
+    vec![
+        Figure {
+            title: "B: speed on ice, with the generator's events".into(),
+            y_label: "speed (m/s)".into(),
+            series: speed,
+            events: events(b, true),
+            legend: SeriesLabelPosition::LowerRight,
+            // the legend sits below the cruise at 3 m/s
+            y_range: Some((-0.1, 1.3 * b.scenario.peak_reference_speed_mps())),
+        },
+        Figure {
+            title: "B: estimated |F|/N against mu - eps".into(),
+            y_label: "|F|/N".into(),
+            series: ratio,
+            events: events(b, false),
+            legend: SeriesLabelPosition::UpperRight,
+            y_range: Some((0.0, 1.75 * slip.mu)),
+        },
+    ]
+}
+
+/// A PNG as an `<img>` with a `data:` URI.
+pub(super) fn img(png: &[u8], alt: &str) -> String {
+    format!(
+        "<img alt=\"{}\" width=\"{}\" height=\"{}\" src=\"data:image/png;base64,{}\">",
+        super::html::escape(alt),
+        PLOT_SIZE.0,
+        PLOT_SIZE.1,
+        base64::engine::general_purpose::STANDARD.encode(png)
+    )
+}
+
+pub(super) fn plots(figs: &[Figure], t_end_s: f64) -> Result<String, PlotError> {
+    let mut h = String::from("<div class=\"plots\">");
+    for f in figs {
+        h.push_str(&img(&draw(f, t_end_s)?, &f.title));
+    }
+    h.push_str("</div>");
+    Ok(h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tick_labels_have_the_decimals_of_the_range() {
+        assert_eq!(tick_label(-0.00001, 0.4), "0.00");
+        assert_eq!(tick_label(0.05, 0.4), "0.05");
+        assert_eq!(tick_label(0.5, 4.0), "0.5");
+        assert_eq!(tick_label(6.0, 12.0), "6.0");
+        assert_eq!(tick_label(20.0, 40.0), "20");
+    }
+}

@@ -1,0 +1,436 @@
+//! The Rerun stream: every trace, the robot's links as 3D shapes, the gains and their changes,
+//! live to a viewer or to an `.rrd` file.
+//!
+//! The simulation's thread only copies each kept tick's record into a batch; the stream's own
+//! thread, at a lower scheduling priority, turns each batch into columns (one chunk per entity
+//! per batch of at most [`BATCH_TICKS`] ticks or [`BATCH_MAX_AGE`], `send_sorted_columns`)
+//! and hands them to Rerun, whose threads inherit that priority. Batches go through a bounded queue: the
+//! simulation never waits for a viewer (if the queue is full, a viewer that stopped reading,
+//! the batch is dropped and a warning is given once); a file's stream waits instead, so a
+//! recording keeps every tick. A `connect` sink is probed first; with no viewer listening the
+//! run warns once and goes on without streaming.
+//!
+//! Rerun's file writer does most of a recording's work (per chunk: its schema, re-reading it
+//! for the footer's manifest; per row: LZ4 and the write): hence the stream's own thread, its
+//! large batches and its lower priority (docs/benchmarks.md measures what the stream costs).
+//!
+//! Entity paths: every signal of the catalogue (`crate::signals`) at its path, plus `events`,
+//! `world/robot/<link>`, `world/robot/torso/eye` (the 3D view's camera), `world/com`,
+//! `world/ground`, `config/gains`, `config/gain_values`, `config/changes`; timelines
+//! `sim_time` (seconds) and `step` (control ticks).
+
+//!
+//! - [`sink`]: where the stream goes;
+//! - [`blueprint`]: the default layout of the viewer, from the panel catalogue;
+//! - `statics`: the robot's shapes, the ground and the settings, logged once;
+//! - `writer`: the stream's thread.
+
+pub mod blueprint;
+pub mod sink;
+mod statics;
+mod writer;
+
+pub use sink::{url_address, viewer_reachable, Sink};
+
+use crate::model::description::RobotDescription;
+use crate::registry::{ParamId, Settings};
+use crate::session::TickRecord;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, SendError, SyncSender, TrySendError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use writer::{
+    empty_batch, lower_thread_priority, touched_buffer, writer, Batch, Msg, StreamSetup,
+    SPARE_BUFFERS,
+};
+
+/// Ticks per column batch at most (2 s at 1 kHz): each batch is one chunk per entity, and
+/// Rerun's file writer spends more on each chunk (its schema, the footer's manifest entry) than
+/// on its rows, so 2,000 ticks cost about half the writer's time of 500.
+pub const BATCH_TICKS: usize = 2000;
+/// A batch is sent once its first tick is this old (wall clock), full or not: a viewer watching
+/// a run in real time sees it this late at most. A headless run fills its batches first.
+pub const BATCH_MAX_AGE: Duration = Duration::from_millis(250);
+/// Batches the queue to the Rerun thread holds (at most 32 s of simulated trace, 42 MB) before
+/// a viewer's stream drops or a file's waits.
+const QUEUE_BATCHES: usize = 16;
+
+/// Why the stream could not start. A missing viewer for `connect` is not one of these: it is a
+/// warning, and the run goes on.
+#[derive(Debug, thiserror::Error)]
+pub enum TelemetryError {
+    #[error("cannot write the Rerun recording {path}: {message}")]
+    File { path: String, message: String },
+    #[error(
+        "cannot start the Rerun viewer: {0} (install it with `pip install rerun-sdk==0.36.3`)"
+    )]
+    Spawn(String),
+    #[error("Rerun: {0}")]
+    Other(String),
+}
+
+/// The application id of every stream (the viewer keys blueprints by it).
+const APP_ID: &str = "wlr-studio";
+
+/// The streaming handle the run holds.
+pub struct Telemetry {
+    tx: Option<SyncSender<Msg>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+    batch: Batch,
+    /// When the batch's first tick was recorded.
+    batch_started: Option<Instant>,
+    /// Emptied tick buffers handed back by the stream's thread, reused for the next batches
+    /// (no fresh memory, so no page faults, on the simulation's thread).
+    recycled: Option<Receiver<Vec<(i64, TickRecord)>>>,
+    every: u64,
+    ticks: u64,
+    dropped_warned: Arc<AtomicBool>,
+    /// A file waits for its writer when the queue is full (every tick is kept); a viewer's
+    /// stream drops instead (the simulation never waits for a viewer).
+    blocking: bool,
+}
+
+impl Telemetry {
+    /// Opens the sink. `connect` with no viewer returns an inactive stream and a warning; a
+    /// file that cannot be written or a viewer that cannot be spawned is an error.
+    ///
+    /// The stream is built on its own thread, which first lowers its scheduling priority
+    /// (`lower_thread_priority`): Rerun's threads (its batcher, its file writer) are spawned
+    /// from it and inherit the priority, so on a machine with fewer free cores than busy threads
+    /// the recording yields to the simulation instead of slowing it down. A file is checked
+    /// here (its folder exists, it can be written) and its stream finished on that thread
+    /// while the run starts; a viewer to spawn or connect to is waited for, so that its error
+    /// comes before the run.
+    pub fn open(
+        sink: &Sink,
+        name: &str,
+        description: &RobotDescription,
+        settings: &Settings,
+        every: u64,
+    ) -> Result<(Telemetry, Option<String>), TelemetryError> {
+        match sink {
+            // fail early and clearly: the folder must exist and the file be writable. Not
+            // truncated here: cutting an earlier recording of 15 MB takes ext4 about 9 ms, which
+            // the stream's thread pays instead when Rerun's file sink creates the file anew
+            Sink::Save(path) => {
+                let open = std::fs::OpenOptions::new()
+                    .write(true)
+                    .create(true)
+                    .truncate(false)
+                    .open(path);
+                open.map_err(|e| TelemetryError::File {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                })?;
+            }
+            Sink::Connect(url) if !viewer_reachable(url) => {
+                return Ok((
+                    Telemetry::inactive(),
+                    Some(format!(
+                        "no Rerun viewer listening at {url}: the run goes on without streaming"
+                    )),
+                ));
+            }
+            _ => {}
+        }
+        let (tx, rx) = std::sync::mpsc::sync_channel(QUEUE_BATCHES);
+        let (recycle_tx, recycled) = std::sync::mpsc::sync_channel(QUEUE_BATCHES);
+        let (ready_tx, ready_rx) = std::sync::mpsc::sync_channel(1);
+        let setup = StreamSetup {
+            sink: sink.clone(),
+            name: name.to_string(),
+            description: description.clone(),
+            settings: settings.clone(),
+        };
+        let thread = std::thread::Builder::new()
+            .name("wlr-rerun".into())
+            .spawn(move || {
+                lower_thread_priority();
+                for _ in 0..SPARE_BUFFERS {
+                    let _ = recycle_tx.try_send(touched_buffer());
+                }
+                match setup.open() {
+                    Ok(rec) => {
+                        let _ = ready_tx.send(Ok(()));
+                        writer(rec, rx, recycle_tx);
+                    }
+                    Err(e) => {
+                        if let Err(SendError(Err(e))) = ready_tx.send(Err(e)) {
+                            // nobody waits (a file): the run goes on, unrecorded
+                            eprintln!("warning: {e}: the run goes on without recording");
+                        }
+                    }
+                }
+            })
+            .map_err(|e| TelemetryError::Other(e.to_string()))?;
+        let file = matches!(sink, Sink::Save(_));
+        if !file {
+            match ready_rx.recv() {
+                Ok(Ok(())) => {}
+                Ok(Err(e)) => {
+                    let _ = thread.join();
+                    return Err(e);
+                }
+                Err(_) => return Err(TelemetryError::Other("the stream's thread ended".into())),
+            }
+        }
+        Ok((
+            Telemetry {
+                tx: Some(tx),
+                thread: Some(thread),
+                batch: empty_batch(Vec::new()),
+                batch_started: None,
+                recycled: Some(recycled),
+                every: every.max(1),
+                ticks: 0,
+                dropped_warned: Arc::new(AtomicBool::new(false)),
+                blocking: file,
+            },
+            None,
+        ))
+    }
+
+    /// A stream that records nothing.
+    pub fn inactive() -> Telemetry {
+        Telemetry {
+            tx: None,
+            thread: None,
+            batch: empty_batch(Vec::new()),
+            batch_started: None,
+            recycled: None,
+            every: 1,
+            ticks: 0,
+            dropped_warned: Arc::new(AtomicBool::new(false)),
+            blocking: false,
+        }
+    }
+
+    /// Records one tick (every `every`-th is kept; every event is).
+    pub fn record(&mut self, rec: &TickRecord) {
+        if self.tx.is_none() {
+            return;
+        }
+        let k = self.ticks;
+        self.ticks += 1;
+        if rec.control.replanned {
+            self.batch.events.push((
+                rec.t_s,
+                k as i64,
+                format!("replanned: x_bmax'' = {:.3} m/s^2", rec.control.a_max_mps2),
+            ));
+        }
+        if rec.control.decel_started {
+            self.batch.events.push((
+                rec.t_s,
+                k as i64,
+                "deceleration phase starts (Eq. 28)".into(),
+            ));
+        }
+        if !k.is_multiple_of(self.every) {
+            return;
+        }
+        if self.batch.ticks.is_empty() {
+            self.batch_started = Some(Instant::now());
+            if self.batch.ticks.capacity() == 0 {
+                self.batch.ticks = self
+                    .recycled
+                    .as_ref()
+                    .and_then(|r| r.try_recv().ok())
+                    .unwrap_or_else(|| Vec::with_capacity(BATCH_TICKS));
+            }
+        }
+        self.batch.ticks.push((k as i64, *rec));
+        if self.batch.ticks.len() >= BATCH_TICKS || self.batch_is_old() {
+            self.send_pending();
+        }
+    }
+
+    /// Logs a change of settings at time `t_s` (the window's sliders): an event naming each
+    /// changed parameter with its old and new value, and the table replaced.
+    pub fn settings_changed(
+        &mut self,
+        t_s: f64,
+        before: &Settings,
+        after: &Settings,
+        changed: &[ParamId],
+    ) {
+        if changed.is_empty() {
+            return;
+        }
+        self.send_pending();
+        let what: Vec<String> = changed
+            .iter()
+            .map(|id| {
+                let p = id.param();
+                format!(
+                    "{} = {} (was {})",
+                    p.id,
+                    p.format(after.get(*id)),
+                    p.format(before.get(*id))
+                )
+            })
+            .collect();
+        let msg = Msg::Config(
+            t_s,
+            self.ticks as i64,
+            Box::new(after.clone()),
+            what.join("; "),
+        );
+        self.send(msg);
+    }
+
+    /// Whether ticks are being recorded.
+    pub fn is_active(&self) -> bool {
+        self.tx.is_some()
+    }
+
+    /// Whether the batch has waited [`BATCH_MAX_AGE`] (a clock read, about 25 ns, per kept
+    /// tick).
+    fn batch_is_old(&self) -> bool {
+        self.batch_started
+            .is_some_and(|t| t.elapsed() >= BATCH_MAX_AGE)
+    }
+
+    /// Sends the batch so far at once, full or not: when it is full or old, before a settings
+    /// change, at the close, and from the window when its run pauses, faults or steps a single
+    /// tick, so that a viewer sees the run up to where it stopped.
+    pub fn send_pending(&mut self) {
+        if self.tx.is_none() || self.batch.ticks.is_empty() && self.batch.events.is_empty() {
+            return;
+        }
+        // the next batch's buffer is taken when its first tick comes: by then the stream's
+        // thread has likely handed one back
+        let batch = std::mem::replace(&mut self.batch, empty_batch(Vec::new()));
+        self.send(Msg::Batch(Box::new(batch)));
+    }
+
+    /// Queues `msg` for the stream's thread. A file's stream waits while the queue is full; a
+    /// viewer's never waits: a full queue (a viewer that stopped reading) drops `msg`, with
+    /// one warning for the whole run.
+    fn send(&mut self, msg: Msg) {
+        let Some(tx) = &self.tx else { return };
+        if self.blocking {
+            if tx.send(msg).is_err() {
+                self.tx = None;
+            }
+            return;
+        }
+        match tx.try_send(msg) {
+            Ok(()) => {}
+            Err(TrySendError::Full(_)) => {
+                if !self.dropped_warned.swap(true, Ordering::Relaxed) {
+                    eprintln!("warning: the Rerun stream is not keeping up (viewer gone?): dropping trace batches");
+                }
+            }
+            Err(TrySendError::Disconnected(_)) => self.tx = None,
+        }
+    }
+
+    /// Sends what is left and closes the queue: the stream's thread then finishes the
+    /// recording (a file's footer) on its own while the caller goes on. Nothing is recorded
+    /// after this.
+    pub fn close(&mut self) {
+        self.send_pending();
+        self.tx = None; // the writer ends when the queue closes
+    }
+
+    /// Closes the stream ([`Telemetry::close`]) and waits for its thread at most `timeout` (a
+    /// viewer that went away must not hang the exit; a file is always finished: its writer
+    /// never blocks).
+    pub fn finish(mut self, timeout: Duration) -> bool {
+        self.close();
+        let Some(thread) = self.thread.take() else {
+            return true;
+        };
+        let (done_tx, done_rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = thread.join();
+            let _ = done_tx.send(());
+        });
+        done_rx.recv_timeout(timeout).is_ok()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stream whose queue (of `capacity` batches) the test reads itself.
+    fn stream_into(capacity: usize, blocking: bool) -> (Telemetry, Receiver<Msg>) {
+        let (tx, rx) = std::sync::mpsc::sync_channel(capacity);
+        let mut t = Telemetry::inactive();
+        t.tx = Some(tx);
+        t.blocking = blocking;
+        (t, rx)
+    }
+
+    /// A tick of the paper's speed run.
+    fn a_tick() -> TickRecord {
+        let scenario = crate::scenario::Scenario::from_str(
+            crate::bench::BENCH_SCENARIO,
+            std::path::Path::new("assets/scenarios/paper_velocity.toml"),
+            &[],
+        )
+        .unwrap();
+        crate::session::Session::new(scenario).step().unwrap()
+    }
+
+    fn batch_sizes(rx: &Receiver<Msg>) -> Vec<usize> {
+        rx.try_iter()
+            .filter_map(|m| match m {
+                Msg::Batch(b) => Some(b.ticks.len()),
+                Msg::Config(..) => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_batch_goes_when_full_or_a_quarter_second_old() {
+        let tick = a_tick();
+        let (mut t, rx) = stream_into(4, false);
+        for _ in 0..BATCH_TICKS {
+            t.record(&tick);
+        }
+        assert_eq!(batch_sizes(&rx), [BATCH_TICKS], "a full batch goes at once");
+        t.record(&tick);
+        assert_eq!(batch_sizes(&rx), [0; 0], "one tick waits");
+        // a viewer watching in real time: the batch goes once it is BATCH_MAX_AGE old
+        std::thread::sleep(BATCH_MAX_AGE + Duration::from_millis(10));
+        t.record(&tick);
+        assert_eq!(batch_sizes(&rx), [2]);
+        t.record(&tick);
+        t.record(&tick);
+        t.send_pending();
+        assert_eq!(batch_sizes(&rx), [2], "a pause sends what is pending");
+        t.record(&tick);
+        t.close();
+        assert_eq!(batch_sizes(&rx), [1], "closing sends what is left");
+    }
+
+    #[test]
+    fn a_file_keeps_every_batch_where_a_viewer_drops() {
+        let tick = a_tick();
+        // a viewer that reads nothing: a queue of one batch keeps the first, drops the rest
+        let (mut viewer, rx) = stream_into(1, false);
+        for _ in 0..3 * BATCH_TICKS {
+            viewer.record(&tick);
+        }
+        viewer.close();
+        assert_eq!(batch_sizes(&rx), [BATCH_TICKS]);
+        // a file whose writer is slow (50 ms a batch): the simulation waits, nothing is lost
+        let (mut file, rx) = stream_into(1, true);
+        let slow_writer = std::thread::spawn(move || {
+            let mut sizes = Vec::new();
+            while let Ok(Msg::Batch(b)) = rx.recv() {
+                std::thread::sleep(Duration::from_millis(50));
+                sizes.push(b.ticks.len());
+            }
+            sizes
+        });
+        for _ in 0..3 * BATCH_TICKS {
+            file.record(&tick);
+        }
+        file.close();
+        assert_eq!(slow_writer.join().unwrap(), [BATCH_TICKS; 3]);
+    }
+}
