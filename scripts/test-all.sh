@@ -43,3 +43,7 @@ command -v clippy-driver >/dev/null 2>&1 || {
 export RUSTC_WORKSPACE_WRAPPER="$PWD/scripts/ci-rustc.sh"
 cargo test --release --locked --all-targets --no-run
 cargo test --release --locked
+# The vendored rapier3d's own unit tests, the patched solver and force setter included
+# (vendor/rapier3d/WLR_PATCHES.md); its doc examples are upstream's and unchanged, so not
+# compiled again here.
+cargo test --release --locked -p rapier3d --lib
