@@ -86,10 +86,12 @@ fn paper_velocity_with_the_papers_controller() {
 /// replanning is a property of the plan alone (the quintic against the cone), within two
 /// ticks; the deceleration and the end of the plan depend on the estimated speed at the
 /// replanning, within 50 ms, half the shift that turning traction control off causes
-/// (0.11 s later), so that a change of the loop shows.
+/// (0.11 s later), so that a change of the loop shows. The plan ends T_para after the
+/// deceleration starts (Eq. 29, to the tick), and the target is reached (the true speed within
+/// 2 % of 3 m/s, and held) as it ends: a robot that lags its reference reaches it later.
 const ICE_REPLAN_S: f64 = 0.585;
 const ICE_DECEL_S: f64 = 2.556;
-const ICE_DONE_S: f64 = 4.357;
+const ICE_REACHED_S: f64 = 4.357;
 
 #[test]
 fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
@@ -111,7 +113,22 @@ fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
         (decel - ICE_DECEL_S).abs() <= 0.05,
         "deceleration at {decel} s"
     );
-    assert!((done - ICE_DONE_S).abs() <= 0.05, "plan done at {done} s");
+    let t_para = Scenario::load(Path::new(ICE), &[])
+        .unwrap()
+        .settings
+        .controller
+        .slip
+        .t_para_s;
+    assert!(
+        (done - decel - t_para).abs() <= 2.0 * dt,
+        "plan done at {done} s, {} s after the deceleration started",
+        done - decel
+    );
+    let reached = m.target_reached_s.expect("reaches and holds 3 m/s");
+    assert!(
+        (reached - ICE_REACHED_S).abs() <= 0.05,
+        "target reached at {reached} s"
+    );
     // the peak demanded F/N (Eq. 11, the paper's Fig. 19) inside the cone's margin, mu - eps,
     // and at least the 0.8 of it the plan uses: lower, and the reference did not accelerate
     // as planned
@@ -183,8 +200,6 @@ fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
             }
         }
     }
-    let reached = m.target_reached_s.expect("reaches and holds 3 m/s");
-    assert!(reached < 6.0, "reached at {reached}");
     let last = trace.last().unwrap();
     assert!((last.truth.torso_vel_mps.x - 3.0).abs() < 0.06);
 }
