@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# The README's boundary-layer trade-off under the realistic sensors and motors: Delta from 1
+# docs/results.md's boundary-layer trade-off under the realistic sensors and motors: Delta from 1
 # to 100 m/s^2 (20 runs, log scale) on paper_velocity, speed error against chattering on one
 # plot. Writes out/sweep-delta-realistic/ (sweep.csv, plot_*.png); with --docs, copies the
-# trade-off plot the README shows to docs/sweep/.
+# trade-off plot docs/results.md shows to docs/sweep/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --locked

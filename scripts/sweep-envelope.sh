@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The README's friction envelope through `wlr-studio sweep`: ground mu 0.1 to 1 (9 values, log
+# docs/results.md's friction envelope through `wlr-studio sweep`: ground mu 0.1 to 1 (9 values, log
 # scale) by target speed 1 to 6 m/s (6) by ramp time 1 to 4 s (4), 216 runs of
 # assets/scenarios/envelope.toml with the predictor on, assuming the ground's mu. Writes
 # out/sweep-envelope/ (sweep.csv, and per ramp time a map of mu by target for each metric),

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The README's lambda x Delta map of paper_velocity: 12 x 12 runs, both axes in log scale,
+# docs/results.md's lambda x Delta map of paper_velocity: 12 x 12 runs, both axes in log scale,
 # on every core. Writes out/sweep-lambda-delta/ (sweep.csv, map_<metric>.png); with --docs,
-# copies the two maps the README shows to docs/sweep/.
+# copies the two maps docs/results.md shows to docs/sweep/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --locked

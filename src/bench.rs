@@ -148,6 +148,70 @@ fn timed_whole_run(scenario: &Scenario) -> Result<(f64, u64), String> {
     Ok((m.steps as f64 / m.wall_s, m.steps))
 }
 
+/// A run of `scenario` for `steps` ticks (or until it faults): what the sensors read exactly,
+/// what the hardware models made of it, and the torques the controller commanded.
+fn log_readings(scenario: &Scenario, steps: u64) -> (Vec<Sensors>, Vec<Sensors>, Vec<[f64; 6]>) {
+    let mut s = Session::new(scenario.clone());
+    let mut exact: Vec<Sensors> = Vec::with_capacity(steps as usize);
+    let mut measured: Vec<Sensors> = Vec::with_capacity(steps as usize);
+    let mut torques = Vec::with_capacity(steps as usize);
+    for _ in 0..steps {
+        let e = s.sim.sensors();
+        let m = s.hardware.measure(&e);
+        let t = s.controller.tick(s.sim.time_s(), s.sim.params().dt_s, &m);
+        exact.push(e);
+        measured.push(m);
+        torques.push(t.torques_nm);
+        let rates = std::array::from_fn(|k| e.encoders[k].rate_radps);
+        let applied = s.hardware.actuate(t.torques_nm, rates);
+        s.sim.set_torques(applied);
+        if s.sim.step().is_err() {
+            break;
+        }
+    }
+    (exact, measured, torques)
+}
+
+/// The controller alone on logged `readings`: nanoseconds per tick. What it commands goes
+/// into `sink`, so the work is not optimised away.
+fn time_controller(
+    model: RobotModel,
+    scenario: &Scenario,
+    readings: &[Sensors],
+    sink: &mut f64,
+) -> f64 {
+    let dt = scenario.settings.sim.dt_s;
+    let mut controller = Controller::new(model, scenario.settings.controller.clone());
+    let start = Instant::now();
+    for (k, s) in readings.iter().enumerate() {
+        let t = controller.tick(k as f64 * dt, dt, s);
+        *sink +=
+            t.torques_nm[crate::sensors::joint_index(crate::sensors::LEFT, crate::sensors::KNEE)];
+    }
+    start.elapsed().as_nanos() as f64 / readings.len().max(1) as f64
+}
+
+/// The sensor and motor models of `scenario` alone on logged exact readings and torques:
+/// nanoseconds per tick.
+fn time_hardware(
+    scenario: &Scenario,
+    exact: &[Sensors],
+    torques: &[[f64; 6]],
+    sink: &mut f64,
+) -> f64 {
+    let s = &scenario.settings;
+    let mut hw =
+        crate::hardware::Hardware::new(&scenario.description, s.sensors, s.motors, s.sim.dt_s);
+    let start = Instant::now();
+    for (e, t) in exact.iter().zip(torques) {
+        let m = hw.measure(e);
+        let rates = std::array::from_fn(|k| e.encoders[k].rate_radps);
+        let applied = hw.actuate(*t, rates);
+        *sink += m.imu.gyro_radps.y + applied[0];
+    }
+    start.elapsed().as_nanos() as f64 / exact.len().max(1) as f64
+}
+
 /// Runs the benchmark `runs` times, with `sets` on the scenario. An error if a timed run
 /// falls or faults (the fault named): its steps per second would not be the upright robot's.
 pub fn run(runs: usize, sets: &[String]) -> Result<BenchResult, String> {
@@ -177,61 +241,18 @@ pub fn run(runs: usize, sets: &[String]) -> Result<BenchResult, String> {
         rates_whole.push(timed_whole_run(&ideal)?.0);
     }
     // the readings each controller sees: exact, and through the realistic sensor models
-    let log = |scenario: &Scenario| {
-        let mut s = Session::new(scenario.clone());
-        let mut exact: Vec<Sensors> = Vec::with_capacity(steps as usize);
-        let mut measured: Vec<Sensors> = Vec::with_capacity(steps as usize);
-        let mut torques = Vec::with_capacity(steps as usize);
-        for _ in 0..steps {
-            let e = s.sim.sensors();
-            let m = s.hardware.measure(&e);
-            let t = s.controller.tick(s.sim.time_s(), s.sim.params().dt_s, &m);
-            exact.push(e);
-            measured.push(m);
-            torques.push(t.torques_nm);
-            let rates = std::array::from_fn(|k| e.encoders[k].rate_radps);
-            let applied = s.hardware.actuate(t.torques_nm, rates);
-            s.sim.set_torques(applied);
-            if s.sim.step().is_err() {
-                break;
-            }
-        }
-        (exact, measured, torques)
-    };
-    let (ideal_log, _, _) = log(&ideal);
-    let (exact_log, noisy_log, torque_log) = log(&realistic);
+    let (ideal_log, _, _) = log_readings(&ideal, steps);
+    let (exact_log, noisy_log, torque_log) = log_readings(&realistic, steps);
     let model = RobotModel::from_description(&ideal.description);
-    let dt = ideal.settings.sim.dt_s;
     let mut sink = 0.0;
-    let mut time_controller = |scenario: &Scenario, readings: &[Sensors]| {
-        let mut controller = Controller::new(model, scenario.settings.controller.clone());
-        let start = Instant::now();
-        for (k, s) in readings.iter().enumerate() {
-            let t = controller.tick(k as f64 * dt, dt, s);
-            sink += t.torques_nm
-                [crate::sensors::joint_index(crate::sensors::LEFT, crate::sensors::KNEE)];
-        }
-        start.elapsed().as_nanos() as f64 / readings.len().max(1) as f64
-    };
     let (mut tick_ns, mut tick_ns_noisy) = (Vec::with_capacity(runs), Vec::with_capacity(runs));
     for _ in 0..runs {
-        tick_ns.push(time_controller(&ideal, &ideal_log));
-        tick_ns_noisy.push(time_controller(&realistic, &noisy_log));
+        tick_ns.push(time_controller(model, &ideal, &ideal_log, &mut sink));
+        tick_ns_noisy.push(time_controller(model, &realistic, &noisy_log, &mut sink));
     }
-    let mut hardware_ns = Vec::with_capacity(runs);
-    for _ in 0..runs {
-        let s = &realistic.settings;
-        let mut hw =
-            crate::hardware::Hardware::new(&realistic.description, s.sensors, s.motors, dt);
-        let start = Instant::now();
-        for (e, t) in exact_log.iter().zip(&torque_log) {
-            let m = hw.measure(e);
-            let rates = std::array::from_fn(|k| e.encoders[k].rate_radps);
-            let applied = hw.actuate(*t, rates);
-            sink += m.imu.gyro_radps.y + applied[0];
-        }
-        hardware_ns.push(start.elapsed().as_nanos() as f64 / exact_log.len().max(1) as f64);
-    }
+    let mut hardware_ns: Vec<f64> = (0..runs)
+        .map(|_| time_hardware(&realistic, &exact_log, &torque_log, &mut sink))
+        .collect();
     std::hint::black_box(sink);
     let (min, max) = rates
         .iter()

@@ -209,7 +209,7 @@ struct TuneArgs {
     ///
     /// Numbers, metric names (metrics.json's, nested ones dotted), + - * / ( ), unary
     /// minus, max(a, b, ...), min(a, b, ...), abs(a); a flag is 0 or 1, a metric with no
-    /// value NaN (the run then costs 10000). The default is explained in the README.
+    /// value NaN (the run then costs 10000). The default is explained in docs/reference.md.
     #[arg(long, value_name = "EXPR", verbatim_doc_comment,
           default_value = wlr_studio::workbench::cost::DEFAULT_COST)]
     cost: String,
@@ -613,42 +613,48 @@ fn cmd_gui(path: String, w: WindowOptions) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::from(u8::try_from(code).unwrap_or(1)))
 }
 
+/// `bench --sweep`: the sweep's pool on one thread and on `--threads`, beside the machine's own
+/// scaling.
+fn cmd_bench_sweep(a: &BenchArgs) -> anyhow::Result<ExitCode> {
+    let threads = a
+        .threads
+        .unwrap_or_else(wlr_studio::workbench::available_threads);
+    // a batch of 8 runs per thread keeps every thread busy to the batch's end but for
+    // the last run's length, and lasts long enough (about 0.6 s on these machines) that
+    // a second's change of the machine's speed is a part of it, not all of it
+    let r =
+        bench::sweep_throughput(threads, 8 * threads.max(2), a.runs).map_err(anyhow::Error::msg)?;
+    if a.json {
+        out!("{}", serde_json::to_string(&r)?);
+    } else {
+        out!(
+            "sweep throughput: {:.2} runs/s on 1 thread, {:.2} runs/s on {} threads \
+             ({:.0} steps/s): {:.2}x, the pairs' own ratios {:.2}x (medians of {} \
+             alternated pairs of {}-run batches of paper_velocity)",
+            r.runs_per_s_1_thread,
+            r.runs_per_s_n_threads,
+            r.threads,
+            r.steps_per_s_n_threads,
+            r.ratio,
+            r.ratio_pairs,
+            r.repeats,
+            r.batch
+        );
+        out!(
+            "the machine's own scaling in the same pairs (a pure-compute kernel on 1 and \
+             on {} threads): {:.2}x, the pairs' {:.2}x; the sweep used {:.0} % of it",
+            r.threads,
+            r.control_ratio,
+            r.control_ratio_pairs,
+            100.0 * r.efficiency
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn cmd_bench(a: BenchArgs) -> anyhow::Result<ExitCode> {
     if a.sweep {
-        let threads = a
-            .threads
-            .unwrap_or_else(wlr_studio::workbench::available_threads);
-        // a batch of 8 runs per thread keeps every thread busy to the batch's end but for
-        // the last run's length, and lasts long enough (about 0.6 s on these machines) that
-        // a second's change of the machine's speed is a part of it, not all of it
-        let r = bench::sweep_throughput(threads, 8 * threads.max(2), a.runs)
-            .map_err(anyhow::Error::msg)?;
-        if a.json {
-            out!("{}", serde_json::to_string(&r)?);
-        } else {
-            out!(
-                "sweep throughput: {:.2} runs/s on 1 thread, {:.2} runs/s on {} threads \
-                 ({:.0} steps/s): {:.2}x, the pairs' own ratios {:.2}x (medians of {} \
-                 alternated pairs of {}-run batches of paper_velocity)",
-                r.runs_per_s_1_thread,
-                r.runs_per_s_n_threads,
-                r.threads,
-                r.steps_per_s_n_threads,
-                r.ratio,
-                r.ratio_pairs,
-                r.repeats,
-                r.batch
-            );
-            out!(
-                "the machine's own scaling in the same pairs (a pure-compute kernel on 1 and \
-                 on {} threads): {:.2}x, the pairs' {:.2}x; the sweep used {:.0} % of it",
-                r.threads,
-                r.control_ratio,
-                r.control_ratio_pairs,
-                100.0 * r.efficiency
-            );
-        }
-        return Ok(ExitCode::SUCCESS);
+        return cmd_bench_sweep(&a);
     }
     // a bad --set is refused before anything is timed
     bench::scenario(&a.sets).map_err(BadInput::from)?;

@@ -6,7 +6,7 @@
 //! applies (live or on reset), the paper's equation, a tooltip and a group. Everything that
 //! names a parameter reads this table: scenario files and `--set` ([`Settings::from_table`]),
 //! validation ([`validate`]), the window's sliders (`ui`), presets (`presets`), Rerun's gain
-//! table and change events (`telemetry`) and the README's scenario table
+//! table and change events (`telemetry`) and docs/reference.md's scenario table
 //! ([`markdown_table`], checked by a test). A new gain is one entry in [`PARAMS`] and one field
 //! in the struct it lives in.
 //!
@@ -221,7 +221,7 @@ pub enum Default {
     /// A scenario must give it; the value stands in where there is no scenario.
     Required(f64),
     Rule {
-        /// The rule in words, for the README and tooltips: "ground.mu".
+        /// The rule in words, for docs/reference.md and tooltips: "ground.mu".
         doc: &'static str,
         of: fn(&Settings, &RobotDescription) -> f64,
     },
@@ -965,7 +965,7 @@ impl Param {
         }
     }
 
-    /// The default in words, for the README: `75`, `ground.mu`.
+    /// The default in words, for docs/reference.md: `75`, `ground.mu`.
     pub fn describe_default(&self) -> String {
         match self.default {
             Default::Required(_) => "required".to_string(),
@@ -1152,7 +1152,7 @@ fn check_unknown_keys(table: &toml::Table) -> Result<(), FieldError> {
     Ok(())
 }
 
-/// The README's table of every parameter (generated; `tests/registry.rs` checks the README
+/// docs/reference.md's table of every parameter (generated; `tests/registry.rs` checks the file
 /// holds it).
 pub fn markdown_table() -> String {
     let mut md = String::from(

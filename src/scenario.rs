@@ -1,7 +1,7 @@
 //! Scenario files (TOML): the robot, the ground, the reference, the gains and the slippage
-//! settings of one run, with `--set key=value` overrides. Every key is documented in the
-//! README; anything unknown, mistyped or out of range is an error naming the field and the
-//! allowed range, found before anything runs or is written.
+//! settings of one run, with `--set key=value` overrides. Every key is documented in
+//! docs/reference.md; anything unknown, mistyped or out of range is an error naming the field
+//! and the allowed range, found before anything runs or is written.
 
 use crate::control::params::{Range, RangeError};
 use crate::control::trajectory::Segment;

@@ -21,7 +21,7 @@ pub struct Signal {
     /// The Rerun entity path.
     pub path: &'static str,
     pub unit: &'static str,
-    /// For people: plots' legends, the README.
+    /// For people: plots' legends, docs/reference.md.
     pub label: &'static str,
     pub read: fn(&TickRecord) -> f64,
 }
@@ -191,7 +191,7 @@ impl Sample {
     }
 }
 
-/// The README's table of the signals (generated; a test checks the README holds it).
+/// docs/reference.md's table of the signals (generated; a test checks the file holds it).
 pub fn markdown_table() -> String {
     let mut md =
         String::from("| `trace.csv` column | Rerun entity | unit | what |\n|---|---|---|---|\n");

@@ -1,7 +1,7 @@
 //! A held-out family (issue 11): 20 runs with the realistic sensors and motors, each with its
 //! own noise seed, target speed, ground friction and a push from a random direction at a
 //! random time, all on the default gains. None may fall; the worst of each metric is printed
-//! (`cargo test --release --test noise_family -- --nocapture`) and quoted in the README.
+//! (`cargo test --release --test noise_family -- --nocapture`) and quoted in docs/results.md.
 
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
@@ -22,7 +22,7 @@ struct Member {
 }
 
 /// The push lasts this long (s). Its force is 30-60 N, an impulse of 6-12 N s: a shove by
-/// hand. Larger pushes are where the controller's limit lies, with or without noise (README,
+/// hand. Larger pushes are where the controller's limit lies, with or without noise (docs/results.md,
 /// "A held-out family, and pushes": from about 90 N over 0.2 s, sideways pushes unload a
 /// wheel that then spins up, and on lower friction the lean mode a push starts outgrows the
 /// ground's friction; the robot can fall, in the ideal mode too).

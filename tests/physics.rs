@@ -65,7 +65,7 @@ fn rolling_without_slip_matches_the_analytic_acceleration() {
     let expect = 2.0 * tau / (m * r + 2.0 * i_w / r);
     let (v, sim) = held_run(1.0, tau, 1.5);
     let a = accel(&v, 200, 1400);
-    // the margins, printed for the README's table (`-- --nocapture`)
+    // the margins, printed for docs/testing.md's table (`-- --nocapture`)
     eprintln!(
         "rolling: a = {a:.4} m/s^2, analytic {expect:.4} ({:+.2} %), slip {:?} m/s",
         100.0 * (a - expect) / expect,
@@ -115,7 +115,7 @@ fn zero_torque_does_not_drift() {
     eprintln!("drift: {:.3} mm/s in 2 s", drift * 1e3);
     // 1 mm/s: the bound; a cylinder on a cuboid reached 0.7 m/s in 10 s here. What
     // remains is a creep of about 0.4 mm/s^2 (0.02 N of contact friction), measured and
-    // reported in the README.
+    // reported in docs/testing.md.
     assert!(drift.abs() < 0.001, "drifted by {drift} m/s in 2 s");
 }
 

@@ -190,7 +190,7 @@ fn the_report_is_self_contained_complete_and_renders_in_chromium() {
         "the tally counts comparisons"
     );
 
-    // every departure of the README, in full
+    // every departure of docs/departures.md, in full
     let departures = readme_departures();
     assert!(departures.len() >= 10, "{departures:?}");
     assert_eq!(

@@ -65,7 +65,7 @@ fn velocity_accelerating_and_braking() {
 
 /// The moment the predictor first fires on ice: the cones at the edge of mu - eps, red. With
 /// the paper's controller: with traction control (the default) it does not fire on
-/// `paper_ice` (README, "Results beside the paper").
+/// `paper_ice` (docs/results.md).
 #[test]
 fn ice_when_the_predictor_fires() {
     let sets = ["slip.traction=false"];

@@ -20,54 +20,70 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// The simulation behind the window: real time on a thread, or stepped by the frame (tests).
-pub enum Backend {
-    Live(Live),
-    Stepped {
-        sim: Box<Stepped>,
-        ticks_per_frame: usize,
-    },
+/// What the window drives: the simulation on its own thread ([`Live`]), or a hand-stepped twin
+/// for tests ([`SteppedBackend`]). The window sends commands and reads snapshots, the plots'
+/// feed, the scenario and the settings through this alone, so either runs the same window.
+pub trait Backend {
+    fn send(&mut self, c: Command);
+    fn snapshot(&self) -> Snapshot;
+    /// The plots' samples since the last call.
+    fn drain(&self) -> Vec<Feed>;
+    fn scenario(&self) -> Arc<Scenario>;
+    fn settings(&self) -> Settings;
+    /// Once a frame, before the snapshot: a stepped backend advances here.
+    fn frame(&mut self) {}
+    /// Whether the simulation advances with the frames rather than the wall clock (then the
+    /// window has no frame rate to show).
+    fn stepped(&self) -> bool {
+        false
+    }
 }
 
-impl Backend {
+impl Backend for Live {
     fn send(&mut self, c: Command) {
-        match self {
-            Backend::Live(l) => l.send(c),
-            Backend::Stepped { sim, .. } => sim.send(c),
-        }
+        Live::send(self, c)
     }
     fn snapshot(&self) -> Snapshot {
-        match self {
-            Backend::Live(l) => l.snapshot(),
-            Backend::Stepped { sim, .. } => sim.snapshot(),
-        }
+        Live::snapshot(self)
     }
     fn drain(&self) -> Vec<Feed> {
-        match self {
-            Backend::Live(l) => l.drain(),
-            Backend::Stepped { sim, .. } => sim.drain(),
-        }
+        Live::drain(self)
     }
     fn scenario(&self) -> Arc<Scenario> {
-        match self {
-            Backend::Live(l) => l.scenario(),
-            Backend::Stepped { sim, .. } => sim.scenario(),
-        }
+        Live::scenario(self)
     }
     fn settings(&self) -> Settings {
-        match self {
-            Backend::Live(l) => l.settings(),
-            Backend::Stepped { sim, .. } => sim.settings(),
-        }
+        Live::settings(self)
+    }
+}
+
+/// The hand-stepped twin, advanced `ticks_per_frame` control ticks each frame.
+pub struct SteppedBackend {
+    pub sim: Box<Stepped>,
+    pub ticks_per_frame: usize,
+}
+
+impl Backend for SteppedBackend {
+    fn send(&mut self, c: Command) {
+        self.sim.send(c)
+    }
+    fn snapshot(&self) -> Snapshot {
+        self.sim.snapshot()
+    }
+    fn drain(&self) -> Vec<Feed> {
+        self.sim.drain()
+    }
+    fn scenario(&self) -> Arc<Scenario> {
+        self.sim.scenario()
+    }
+    fn settings(&self) -> Settings {
+        self.sim.settings()
     }
     fn frame(&mut self) {
-        if let Backend::Stepped {
-            sim,
-            ticks_per_frame,
-        } = self
-        {
-            sim.advance(*ticks_per_frame);
-        }
+        self.sim.advance(self.ticks_per_frame);
+    }
+    fn stepped(&self) -> bool {
+        true
     }
 }
 
@@ -100,7 +116,7 @@ pub struct GuiOptions {
 }
 
 pub struct WlrApp {
-    backend: Backend,
+    backend: Box<dyn Backend>,
     st: UiState,
     /// The scenario as loaded (its robot, for drawing), and its load count.
     scenario: Arc<Scenario>,
@@ -210,8 +226,7 @@ impl WlrApp {
         };
         let live = Live::start(scenario)
             .map_err(|e| format!("cannot start the simulation thread: {e}"))?;
-        let mut app =
-            Self::with_backend(Backend::Live(live), view3d, adapter, scenario_path, options);
+        let mut app = Self::with_backend(Box::new(live), view3d, adapter, scenario_path, options);
         app.feathering = feathering;
         app.st.message = restored;
         Ok(app)
@@ -236,10 +251,10 @@ impl WlrApp {
             }
             Err(e) => (View3d::None, e.to_string()),
         };
-        let backend = Backend::Stepped {
+        let backend = Box::new(SteppedBackend {
             sim: Box::new(Stepped::new(scenario)),
             ticks_per_frame,
-        };
+        });
         Self::with_backend(
             backend,
             view3d,
@@ -250,7 +265,7 @@ impl WlrApp {
     }
 
     fn with_backend(
-        backend: Backend,
+        backend: Box<dyn Backend>,
         view3d: View3d,
         adapter: String,
         scenario_path: &str,
@@ -411,7 +426,7 @@ impl WlrApp {
 
     /// The frame rate over the last second (None when stepped by a test: no wall clock).
     fn record_frame(&mut self, view: &Snapshot) -> Option<f64> {
-        if let Backend::Stepped { .. } = self.backend {
+        if self.backend.stepped() {
             return None;
         }
         let now = Instant::now();

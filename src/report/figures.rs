@@ -5,7 +5,8 @@
 
 use super::Run;
 use crate::metrics::{paper, Metric, PaperRun};
-use crate::plot::{Canvas, PlotError, FONT};
+use crate::plot::chart::{Chart, ChartAxis, ChartStyle, Mark, Series, Ticks, Vertical};
+use crate::plot::PlotError;
 use crate::session::TickRecord;
 use crate::signals::Sig;
 use base64::Engine as _;
@@ -20,35 +21,18 @@ const PAPER: RGBColor = RGBColor(200, 30, 45);
 const REPLAN: RGBColor = RGBColor(30, 150, 70);
 const DECEL: RGBColor = RGBColor(140, 60, 170);
 
-#[derive(Clone, Copy, PartialEq)]
-enum Stroke {
-    Solid,
-    Dashed,
-    Markers,
-}
-
-/// A line (or markers) of a chart.
-struct Series {
-    label: String,
-    colour: RGBColor,
-    stroke: Stroke,
-    points: Vec<(f64, f64)>,
-}
-
-/// A vertical line at an event's time; its label goes into the legend once.
-struct Event {
-    t_s: f64,
-    label: String,
-    colour: RGBColor,
-    dashed: bool,
-}
+/// The report's three marks: its lines, its dashed lines (the paper's figures, the bounds),
+/// its markers (the paper's points).
+const SOLID: Mark = Mark::Line(2);
+const DASHED: Mark = Mark::Dashed(2);
+const MARKERS: Mark = Mark::Crosses(6, 3);
 
 /// A line chart over the run's time.
 pub(super) struct Figure {
     title: String,
     y_label: String,
     series: Vec<Series>,
-    events: Vec<Event>,
+    events: Vec<Vertical>,
     legend: SeriesLabelPosition,
     /// The y range when fixed, else from the data.
     y_range: Option<(f64, f64)>,
@@ -75,140 +59,56 @@ fn events_of(trace: &[TickRecord], sig: Sig) -> Vec<f64> {
         .collect()
 }
 
-fn line(label: &str, colour: RGBColor, stroke: Stroke, points: Vec<(f64, f64)>) -> Series {
+fn line(label: &str, colour: RGBColor, mark: Mark, points: Vec<(f64, f64)>) -> Series {
     Series {
         label: label.into(),
         colour,
-        stroke,
+        mark,
         points,
     }
 }
 
 /// A horizontal line at `y` across `[0, t_end_s]`.
 fn level(label: &str, colour: RGBColor, y: f64, t_end_s: f64) -> Series {
-    line(label, colour, Stroke::Dashed, vec![(0.0, y), (t_end_s, y)])
+    line(label, colour, DASHED, vec![(0.0, y), (t_end_s, y)])
 }
 
+/// The figure as a chart over `[0, t_end_s]`: its y range fixed, or the data's with room for
+/// the legend above or below it.
 fn draw(fig: &Figure, t_end_s: f64) -> Result<Vec<u8>, PlotError> {
-    let err = |e: &dyn std::fmt::Display| PlotError(e.to_string());
     let (lo, hi) = fig.y_range.unwrap_or_else(|| {
         let ys = fig.series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
         let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
             (a.min(y), b.max(y))
         });
         let span = if hi > lo { hi - lo } else { 1.0 };
-        // room for the legend above or below the data
         let (below, above) = match fig.legend {
             SeriesLabelPosition::LowerLeft | SeriesLabelPosition::LowerRight => (0.5, 0.08),
             _ => (0.08, 0.45),
         };
         (lo - below * span, hi + above * span)
     });
-    let mut canvas = Canvas::new(PLOT_SIZE.0, PLOT_SIZE.1);
-    canvas.draw(|root| {
-        root.fill(&WHITE).map_err(|e| err(&e))?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(&fig.title, (FONT, 19))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(64)
-            .build_cartesian_2d(0.0..t_end_s, lo..hi)
-            .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s)")
-            .y_desc(fig.y_label.as_str())
-            .y_label_formatter(&|v| tick_label(*v, hi - lo))
-            .light_line_style(RGBColor(238, 238, 238))
-            .bold_line_style(RGBColor(215, 215, 215))
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 15))
-            .draw()
-            .map_err(|e| err(&e))?;
-        let mut labelled = std::collections::BTreeSet::new();
-        for ev in &fig.events {
-            let style = ev.colour.stroke_width(1);
-            let pts = vec![(ev.t_s, lo), (ev.t_s, hi)];
-            let drawn = if ev.dashed {
-                chart.draw_series(DashedLineSeries::new(pts, 5, 4, style))
-            } else {
-                chart.draw_series(LineSeries::new(pts, style))
-            }
-            .map_err(|e| err(&e))?;
-            if labelled.insert(ev.label.clone()) {
-                let (c, dashed) = (ev.colour, ev.dashed);
-                drawn
-                    .label(ev.label.as_str())
-                    .legend(move |(x, y)| legend_line(x, y, c, dashed, 1));
-            }
-        }
-        for s in &fig.series {
-            let c = s.colour;
-            let drawn = match s.stroke {
-                Stroke::Solid => {
-                    chart.draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
-                }
-                Stroke::Dashed => chart.draw_series(DashedLineSeries::new(
-                    s.points.iter().copied(),
-                    7,
-                    5,
-                    c.stroke_width(2),
-                )),
-                Stroke::Markers => chart.draw_series(
-                    s.points
-                        .iter()
-                        .map(|&p| Cross::new(p, 6, c.stroke_width(3)).into_dyn()),
-                ),
-            }
-            .map_err(|e| err(&e))?;
-            let stroke = s.stroke;
-            if s.label.is_empty() {
-                continue;
-            }
-            drawn
-                .label(s.label.as_str())
-                .legend(move |(x, y)| match stroke {
-                    Stroke::Markers => Cross::new((x + 10, y), 5, c.stroke_width(3)).into_dyn(),
-                    _ => legend_line(x, y, c, stroke == Stroke::Dashed, 2),
-                });
-        }
-        chart
-            .configure_series_labels()
-            .position(fig.legend.clone())
-            .background_style(WHITE.mix(0.9))
-            .border_style(RGBColor(200, 200, 200))
-            .label_font((FONT, 13))
-            .draw()
-            .map_err(|e| err(&e))?;
-        Ok(())
-    })?;
-    canvas.png()
-}
-
-/// A tick's label with the decimals a twentieth of `span` needs, and no "-0".
-fn tick_label(v: f64, span: f64) -> String {
-    let decimals = (-(span / 20.0).log10()).ceil().clamp(0.0, 6.0) as usize;
-    let s = format!("{v:.decimals$}");
-    match s.strip_prefix('-') {
-        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
-        _ => s,
+    Chart {
+        title: fig.title.clone(),
+        size: PLOT_SIZE,
+        style: ChartStyle::REPORT,
+        x: ChartAxis {
+            label: "time (s)".into(),
+            range: (0.0, t_end_s),
+            log: false,
+            ticks: Ticks::Default,
+        },
+        y: ChartAxis {
+            label: fig.y_label.clone(),
+            range: (lo, hi),
+            log: false,
+            ticks: Ticks::Span,
+        },
+        verticals: fig.events.clone(),
+        series: fig.series.clone(),
+        legend: Some(fig.legend.clone()),
     }
-}
-
-/// A legend's sample line, 20 pixels long.
-fn legend_line<DB: DrawingBackend>(
-    x: i32,
-    y: i32,
-    c: RGBColor,
-    dashed: bool,
-    width: u32,
-) -> DynElement<'static, DB, (i32, i32)> {
-    let pts = vec![(x, y), (x + 20, y)];
-    if dashed {
-        plotters::element::DashedPathElement::new(pts, 4, 3, c.stroke_width(width)).into_dyn()
-    } else {
-        PathElement::new(pts, c.stroke_width(width)).into_dyn()
-    }
+    .png()
 }
 
 /// The tuned run beside the defaults', when there is one.
@@ -219,32 +119,15 @@ fn tuned_series(
     label: &str,
 ) -> impl Iterator<Item = Series> {
     tuned
-        .map(|r| {
-            line(
-                label,
-                TUNED,
-                Stroke::Solid,
-                signal(&r.result.trace, sig, scale),
-            )
-        })
+        .map(|r| line(label, TUNED, SOLID, signal(&r.result.trace, sig, scale)))
         .into_iter()
 }
 
 /// The speed reference (dashed) and the engine's speed, the first lines of both speed plots.
 fn speed_lines(tr: &[TickRecord]) -> Vec<Series> {
     vec![
-        line(
-            "reference",
-            REFERENCE,
-            Stroke::Dashed,
-            signal(tr, Sig::VRef, 1.0),
-        ),
-        line(
-            "wlr-studio",
-            OURS,
-            Stroke::Solid,
-            signal(tr, Sig::VTrue, 1.0),
-        ),
+        line("reference", REFERENCE, DASHED, signal(tr, Sig::VRef, 1.0)),
+        line("wlr-studio", OURS, SOLID, signal(tr, Sig::VTrue, 1.0)),
     ]
 }
 
@@ -273,25 +156,20 @@ pub(super) fn figures_velocity(a: &Run, tuned: Option<&Run>) -> Vec<Figure> {
         line(
             "paper at 1.5 / 4.5 s",
             PAPER,
-            Stroke::Markers,
+            MARKERS,
             vec![
                 (1.5, paper_a(Metric::SpeedErrorAt1_5)),
                 (4.5, paper_a(Metric::SpeedErrorAt4_5)),
             ],
         ),
-        line(
-            "wlr-studio",
-            OURS,
-            Stroke::Solid,
-            signal(tr, Sig::ESpeed, 1.0),
-        ),
+        line("wlr-studio", OURS, SOLID, signal(tr, Sig::ESpeed, 1.0)),
     ];
     e_speed.extend(tuned_series(tuned, Sig::ESpeed, 1.0, "tuned"));
     let range = |label: &str, sig: Sig, scale: f64, (lo, hi): (f64, f64)| {
         let mut v = vec![
             level("paper's range", PAPER, lo * scale, t_end),
             level("", PAPER, hi * scale, t_end),
-            line(label, OURS, Stroke::Solid, signal(tr, sig, scale)),
+            line(label, OURS, SOLID, signal(tr, sig, scale)),
         ];
         v.extend(tuned_series(tuned, sig, scale, "tuned"));
         v
@@ -349,15 +227,15 @@ pub(super) fn figures_velocity(a: &Run, tuned: Option<&Run>) -> Vec<Figure> {
 }
 
 /// The replanning and deceleration events of a run, and the paper's as dashed lines.
-fn events(b: &Run, with_paper: bool) -> Vec<Event> {
+fn events(b: &Run, with_paper: bool) -> Vec<Vertical> {
     let tr = &b.result.trace;
-    let ev = |t_s, label: &str, colour, dashed| Event {
-        t_s,
+    let ev = |x, label: &str, colour, dashed| Vertical {
+        x,
         label: label.into(),
         colour,
         dashed,
     };
-    let mut v: Vec<Event> = events_of(tr, Sig::ReplanEvent)
+    let mut v: Vec<Vertical> = events_of(tr, Sig::ReplanEvent)
         .into_iter()
         .map(|t| ev(t, "replanning", REPLAN, false))
         .collect();
@@ -393,7 +271,7 @@ pub(super) fn figures_ice(b: &Run, tuned: Option<&Run>) -> Vec<Figure> {
         speed.push(line(
             "tuned reference",
             TUNED,
-            Stroke::Dashed,
+            DASHED,
             signal(&t.result.trace, Sig::VRef, 1.0),
         ));
     }
@@ -405,13 +283,13 @@ pub(super) fn figures_ice(b: &Run, tuned: Option<&Run>) -> Vec<Figure> {
         line(
             "|F|/N left (Eq. 11)",
             OURS,
-            Stroke::Solid,
+            SOLID,
             signal(tr, Sig::RatioEstL, 1.0),
         ),
         line(
             "|F|/N right (Eq. 11)",
             OURS_2,
-            Stroke::Solid,
+            SOLID,
             signal(tr, Sig::RatioEstR, 1.0),
         ),
     ];
@@ -455,18 +333,4 @@ pub(super) fn plots(figs: &[Figure], t_end_s: f64) -> Result<String, PlotError> 
     }
     h.push_str("</div>");
     Ok(h)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn tick_labels_have_the_decimals_of_the_range() {
-        assert_eq!(tick_label(-0.00001, 0.4), "0.00");
-        assert_eq!(tick_label(0.05, 0.4), "0.05");
-        assert_eq!(tick_label(0.5, 4.0), "0.5");
-        assert_eq!(tick_label(6.0, 12.0), "6.0");
-        assert_eq!(tick_label(20.0, 40.0), "20");
-    }
 }

@@ -43,12 +43,12 @@ pub fn inline_markdown(md: &str) -> String {
     out
 }
 
-/// The items of the list between `<!-- departures` and `<!-- departures end -->` in `readme`,
-/// each as one line of markdown.
-pub fn departures_from(readme: &str) -> Vec<String> {
+/// The items of the list between `<!-- departures` and `<!-- departures end -->` in `text`
+/// (docs/departures.md), each as one line of markdown.
+pub fn departures_from(text: &str) -> Vec<String> {
     let mut items: Vec<String> = Vec::new();
     let mut inside = false;
-    for line in readme.lines() {
+    for line in text.lines() {
         if line.starts_with("<!-- departures end") {
             break;
         }
@@ -258,9 +258,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_readme_lists_the_departures_between_its_markers() {
+    fn docs_departures_lists_them_between_its_markers() {
         let d = departures();
-        // the README lists twenty-odd departures; each starts with its bold name
+        // docs/departures.md lists twenty-odd departures; each starts with its bold name
         assert!(d.len() >= 10, "{d:?}");
         assert!(d.iter().all(|i| i.starts_with("**")), "{d:?}");
         assert!(d[0].contains("Eq. 11") && d.last().unwrap().contains("Start"));

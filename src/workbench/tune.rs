@@ -16,7 +16,7 @@ use super::optimiser::{Cmaes, Optimiser};
 use super::{run_pool, Progress, Values};
 use crate::metrics::{Metric, Metrics};
 use crate::output::{write_atomic, OutputError};
-use crate::plot::{self, Canvas, PlotError};
+use crate::plot::{self, PlotError};
 use crate::presets::Preset;
 use crate::registry::{self, Kind, ParamId, RangeError};
 use crate::scenario::Scenario;
@@ -477,8 +477,9 @@ impl Tune {
 /// The best cost so far against the evaluations, every candidate a point (log cost axis
 /// when every cost is positive).
 pub fn convergence_png(history: &[Candidate]) -> Result<Vec<u8>, PlotError> {
-    use plotters::prelude::*;
-    let err = |e: &dyn std::fmt::Display| PlotError(e.to_string());
+    use plot::chart::{Chart, ChartAxis, ChartStyle, Mark, Series, Ticks};
+    use plotters::prelude::SeriesLabelPosition;
+    use plotters::style::{RGBColor, RED};
     let points: Vec<(f64, f64)> = history
         .iter()
         .enumerate()
@@ -492,71 +493,52 @@ pub fn convergence_png(history: &[Candidate]) -> Result<Vec<u8>, PlotError> {
     }
     let lo = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
     let hi = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
-    let x1 = (points.len().max(2) - 1) as f64;
-    let mut canvas = Canvas::new(900, 600);
-    canvas.draw(|root| {
-        root.fill(&WHITE).map_err(|e| err(&e))?;
-        let mut chart = ChartBuilder::on(root);
-        chart
-            .caption(
-                format!(
-                    "tune: best cost {:.4} after {} evaluations",
-                    so_far,
-                    points.len()
-                ),
-                (plot::FONT, 20),
-            )
-            .margin(12)
-            .x_label_area_size(46)
-            .y_label_area_size(80);
-        macro_rules! body {
-            ($chart:expr) => {{
-                let mut chart = $chart.map_err(|e| err(&e))?;
-                chart
-                    .configure_mesh()
-                    .x_desc("evaluation")
-                    .y_desc("cost")
-                    .x_label_formatter(&|x| format!("{x:.0}"))
-                    .y_label_formatter(&|y| format!("{y}"))
-                    .label_style((plot::FONT, 14))
-                    .axis_desc_style((plot::FONT, 16))
-                    .draw()
-                    .map_err(|e| err(&e))?;
-                chart
-                    .draw_series(
-                        points
-                            .iter()
-                            .map(|&p| Circle::new(p, 3, RGBColor(120, 150, 200).filled())),
-                    )
-                    .map_err(|e| err(&e))?
-                    .label("candidate")
-                    .legend(|(x, y)| Circle::new((x + 10, y), 3, RGBColor(120, 150, 200).filled()));
-                chart
-                    .draw_series(LineSeries::new(best.clone(), RED.stroke_width(2)))
-                    .map_err(|e| err(&e))?
-                    .label("best so far")
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2))
-                    });
-                chart
-                    .configure_series_labels()
-                    .background_style(WHITE.mix(0.8))
-                    .border_style(BLACK)
-                    .label_font((plot::FONT, 14))
-                    .draw()
-                    .map_err(|e| err(&e))?;
-            }};
-        }
-        if lo > 0.0 && hi.is_finite() {
-            let (lo, hi) = (lo / 1.2, hi * 1.2);
-            body!(chart.build_cartesian_2d(0.0..x1, (lo..hi).log_scale()))
-        } else {
-            let pad = 0.05 * (hi - lo).abs().max(1e-9);
-            body!(chart.build_cartesian_2d(0.0..x1, (lo - pad)..(hi + pad)))
-        }
-        Ok(())
-    })?;
-    canvas.png()
+    let log = lo > 0.0 && hi.is_finite();
+    let y_range = if log {
+        (lo / 1.2, hi * 1.2)
+    } else {
+        let pad = 0.05 * (hi - lo).abs().max(1e-9);
+        (lo - pad, hi + pad)
+    };
+    Chart {
+        title: format!(
+            "tune: best cost {:.4} after {} evaluations",
+            so_far,
+            points.len()
+        ),
+        size: (900, 600),
+        style: ChartStyle::WORKBENCH,
+        x: ChartAxis {
+            label: "evaluation".into(),
+            range: (0.0, (points.len().max(2) - 1) as f64),
+            log: false,
+            ticks: Ticks::Whole,
+        },
+        y: ChartAxis {
+            label: "cost".into(),
+            range: y_range,
+            log,
+            ticks: Ticks::Plain,
+        },
+        verticals: vec![],
+        series: vec![
+            Series {
+                label: "candidate".into(),
+                colour: RGBColor(120, 150, 200),
+                mark: Mark::Dots(3),
+                points,
+            },
+            Series {
+                label: "best so far".into(),
+                colour: RED,
+                mark: Mark::Line(2),
+                points: best,
+            },
+        ],
+        // plotters' default place for a legend
+        legend: Some(SeriesLabelPosition::MiddleRight),
+    }
+    .png()
 }
 
 #[cfg(test)]

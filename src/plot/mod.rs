@@ -2,9 +2,12 @@
 //! plotters drawing into an RGB buffer with an embedded font (egui's Ubuntu Light, so no
 //! system font or FreeType is needed), encoded by the `image` crate.
 //!
-//! Charts are drawn by the caller on a [`Canvas`]; this module owns the font, the buffer, the
-//! colour map and the two charts the workbench draws: a heat map of a metric over two
-//! parameters and a metric against one.
+//! This module owns the font, the buffer ([`Canvas`]), the colour map, the tick labels and the
+//! heat map of a metric over two parameters, and the trade-off of two metrics against one on
+//! two axes; [`chart`] is the one line chart every other plot is (the report's, a metric
+//! against one parameter, the tuner's convergence).
+
+pub mod chart;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -402,8 +405,8 @@ pub fn line(
     points: &[Point],
     size: (u32, u32),
 ) -> Result<Vec<u8>, PlotError> {
+    use chart::{Chart, ChartAxis, ChartStyle, Mark, Series, Ticks};
     let pts = sorted(points);
-    let (x0, x1) = x_extent(pts.iter().map(|p| p.0));
     // padded when the values differ (one value, or none, is already widened)
     let values = || pts.iter().filter_map(|p| p.1);
     let differ = values().any(|v| Some(v) != values().next());
@@ -412,52 +415,43 @@ pub fn line(
     } else {
         value_extent(&pts)
     };
-    let mut canvas = Canvas::new(size.0, size.1);
-    canvas.draw(|root| {
-        root.fill(&WHITE).map_err(err)?;
-        let mut chart = ChartBuilder::on(root);
-        chart
-            .caption(title, (FONT, 20))
-            .margin(12)
-            .x_label_area_size(46)
-            .y_label_area_size(80);
-        macro_rules! body {
-            ($chart:expr) => {{
-                let mut chart = $chart.map_err(err)?;
-                let fx = |v: &f64| if x.log { log_tick(*v) } else { tick(*v) };
-                chart
-                    .configure_mesh()
-                    .x_desc(x.label.as_str())
-                    .y_desc(metric_label)
-                    .x_label_formatter(&fx)
-                    .y_label_formatter(&|v: &f64| tick(*v))
-                    .label_style((FONT, 14))
-                    .axis_desc_style((FONT, 16))
-                    .draw()
-                    .map_err(err)?;
-                let line: Vec<(f64, f64)> =
-                    pts.iter().filter_map(|p| p.1.map(|v| (p.0, v))).collect();
-                chart
-                    .draw_series(LineSeries::new(line.clone(), BLUE.stroke_width(2)))
-                    .map_err(err)?;
-                chart
-                    .draw_series(line.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
-                    .map_err(err)?;
-                let fell = pts
-                    .iter()
-                    .filter(|p| p.2)
-                    .map(|p| Cross::new((p.0, p.1.unwrap_or(lo)), 6, RED.stroke_width(2)));
-                chart.draw_series(fell).map_err(err)?;
-            }};
-        }
-        if x.log {
-            body!(chart.build_cartesian_2d((x0..x1).log_scale(), lo..hi))
-        } else {
-            body!(chart.build_cartesian_2d(x0..x1, lo..hi))
-        }
-        Ok(())
-    })?;
-    canvas.png()
+    let line: Vec<(f64, f64)> = pts.iter().filter_map(|p| p.1.map(|v| (p.0, v))).collect();
+    let fell = pts
+        .iter()
+        .filter(|p| p.2)
+        .map(|p| (p.0, p.1.unwrap_or(lo)))
+        .collect();
+    let series = |mark, colour, points| Series {
+        label: String::new(),
+        colour,
+        mark,
+        points,
+    };
+    Chart {
+        title: title.into(),
+        size,
+        style: ChartStyle::WORKBENCH,
+        x: ChartAxis {
+            label: x.label.clone(),
+            range: x_extent(pts.iter().map(|p| p.0)),
+            log: x.log,
+            ticks: Ticks::Short,
+        },
+        y: ChartAxis {
+            label: metric_label.into(),
+            range: (lo, hi),
+            log: false,
+            ticks: Ticks::Short,
+        },
+        verticals: vec![],
+        series: vec![
+            series(Mark::Line(2), BLUE, line.clone()),
+            series(Mark::Dots(3), BLUE, line),
+            series(Mark::Crosses(6, 2), RED, fell),
+        ],
+        legend: None,
+    }
+    .png()
 }
 
 /// Two metrics against one parameter, on a left and a right axis (a trade-off: what one
