@@ -128,21 +128,21 @@ impl Estimator {
         let forward = DVec3::new(yaw.cos(), yaw.sin(), 0.0);
         let torso_accel_fwd = torso_accel_world.dot(forward);
 
+        let torso = TorsoReading {
+            beta,
+            beta_rate,
+            sin_cos_beta: beta.sin_cos(),
+            yaw_rate: attitude.yaw_rate_radps,
+            forward,
+            gravity,
+            z1: model.hip_z_in_torso_m(),
+        };
         let mut legs = [LegEstimate::default(); 2];
         let mut height = 0.0;
         let mut height_rate = 0.0;
         let mut rates = [[0.0; 2]; 2];
         for (i, leg_est) in legs.iter_mut().enumerate() {
-            let leg = self.leg(
-                model,
-                s,
-                i,
-                beta,
-                beta_rate,
-                attitude.yaw_rate_radps,
-                forward,
-                dt_s,
-            );
+            let leg = self.leg(model, s, i, &torso, dt_s);
             (*leg_est, rates[i]) = (leg.estimate, leg.rates);
             height += leg.height_m;
             height_rate += leg.height_rate_mps;
@@ -169,22 +169,24 @@ impl Estimator {
     /// the paper's angles (Fig. 2), their accelerations low-passed at
     /// [`JOINT_ACCEL_CUTOFF_HZ`], the axle's acceleration from the calf's accelerometer, the
     /// odometry, and the torso's height over this wheel.
-    #[allow(clippy::too_many_arguments)]
     fn leg(
         &mut self,
         model: &RobotModel,
         s: &Sensors,
         i: usize,
-        beta: f64,
-        beta_rate: f64,
-        yaw_rate: f64,
-        forward: DVec3,
+        torso: &TorsoReading,
         dt_s: f64,
     ) -> LegReading {
         let p = &model.legs[i];
-        let z1 = model.hip_z_in_torso_m();
-        let (sb, cb) = beta.sin_cos();
-        let gravity = DVec3::new(0.0, 0.0, -model.torso.g_mps2);
+        let TorsoReading {
+            beta,
+            beta_rate,
+            sin_cos_beta: (sb, cb),
+            yaw_rate,
+            forward,
+            gravity,
+            z1,
+        } = *torso;
         let hip = s.encoders[joint_index(i, HIP)];
         let knee = s.encoders[joint_index(i, KNEE)];
         let wheel = s.encoders[joint_index(i, WHEEL)];
@@ -285,6 +287,20 @@ impl Estimator {
         self.velocity_mps = Some(DVec3::new(v.x, v.y, 0.0));
         speed
     }
+}
+
+/// What every leg's estimate reads of the torso, computed once a tick: the pitch `beta` (rad),
+/// its rate and its sine and cosine, the yaw rate, the heading's forward axis, gravity in the
+/// world and the hips' height in the torso's frame, z1 (m).
+#[derive(Clone, Copy)]
+struct TorsoReading {
+    beta: f64,
+    beta_rate: f64,
+    sin_cos_beta: (f64, f64),
+    yaw_rate: f64,
+    forward: DVec3,
+    gravity: DVec3,
+    z1: f64,
 }
 
 /// One leg's share of an estimate: its [`LegEstimate`], the rates the next tick
