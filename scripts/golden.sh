@@ -39,10 +39,24 @@ run preset assets/scenarios/paper_ice.toml --preset assets/presets/tuned.toml
 "$bin" sweep assets/scenarios/paper_velocity.toml --param gains.lambda=30..120:3 \
   --param gains.boundary_layer=4..20:3 --set duration_s=3 --out "$tmp/sweep" > /dev/null 2>&1
 cp "$tmp/sweep/sweep.csv" "$dir/sweep.csv"
+mkdir -p "$dir/sweep_png" && cp "$tmp"/sweep/*.png "$dir/sweep_png/"
+"$bin" sweep assets/scenarios/paper_velocity.toml --param gains.lambda=30..120:4 \
+  --set duration_s=3 --out "$tmp/sweep_1d" > /dev/null 2>&1
+cp "$tmp/sweep_1d/sweep.csv" "$dir/sweep_1d.csv"
+mkdir -p "$dir/sweep_1d_png" && cp "$tmp"/sweep_1d/*.png "$dir/sweep_1d_png/"
 "$bin" sweep assets/scenarios/paper_ice.toml --param ground.mu=0.1..0.5:3 --set duration_s=3 \
   --out "$tmp/sweep_mu" > /dev/null 2>&1
 cp "$tmp/sweep_mu/sweep.csv" "$dir/sweep_mu.csv"
 "$bin" tune assets/scenarios/paper_velocity.toml --params gains.lambda,gains.boundary_layer \
   --set duration_s=3 --budget 12 --seed 3 --out "$tmp/tune" > /dev/null 2>&1
 cp "$tmp/tune/history.csv" "$tmp/tune/best.toml" "$dir/"
+mkdir -p "$dir/tune_png" && cp "$tmp"/tune/*.png "$dir/tune_png/"
+# the report's figures: the PNGs embedded in report.html (the HTML itself names the machine)
+"$bin" report --out "$tmp/report" > /dev/null 2>&1 || true
+python3 - "$tmp/report/report.html" "$dir/report_png" <<'PY'
+import base64, os, re, sys
+os.makedirs(sys.argv[2], exist_ok=True)
+for i, b in enumerate(re.findall(r'data:image/png;base64,([A-Za-z0-9+/=]+)', open(sys.argv[1]).read())):
+    open(os.path.join(sys.argv[2], f"figure_{i:02}.png"), "wb").write(base64.b64decode(b))
+PY
 echo "wrote $dir"

@@ -282,33 +282,59 @@ pub fn build(
     camera: Option<Camera>,
 ) -> Scene {
     let mut solids = Vec::with_capacity(48);
+    push_robot(&mut solids, description, truth);
+    push_contact_overlays(&mut solids, truth, friction, overlays);
+    if overlays.com {
+        push_com(&mut solids, truth);
+    }
+    let target = follow_target(truth);
+    Scene {
+        camera: camera.unwrap_or_else(|| Camera::side_view_of(target, follow_heading_rad(truth))),
+        light_dir: Vec3::new(0.35, 0.45, -1.0).normalize(),
+        light_color: Vec3::splat(0.85),
+        ambient: Vec3::splat(0.32),
+        solids,
+        ground_color: if ground.mu < 0.3 {
+            palette::ICE
+        } else {
+            palette::GROUND
+        },
+        patches: ground_patches(ground),
+        sky_color: palette::SKY,
+    }
+}
+
+/// A link's shape as a primitive and its pose in the link's frame.
+fn link_local(link: &crate::model::description::Link) -> (Primitive, Mat4) {
+    let (prim, rot) = match link.shape {
+        Shape::Box { size_m } => (
+            Primitive::Box {
+                half_extents: (size_m * 0.5).as_vec3(),
+            },
+            Quat::IDENTITY,
+        ),
+        Shape::Cylinder { radius_m, length_m } => (
+            Primitive::Cylinder {
+                radius: radius_m as f32,
+                half_length: (length_m * 0.5) as f32,
+            },
+            if link.shape_axis_y {
+                Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)
+            } else {
+                Quat::IDENTITY
+            },
+        ),
+    };
+    (
+        prim,
+        Mat4::from_rotation_translation(rot, link.shape_origin_m.as_vec3()),
+    )
+}
+
+/// The torso and both legs' links at their poses in `truth`, each wheel with its spokes.
+fn push_robot(solids: &mut Vec<Solid>, description: &RobotDescription, truth: &Truth) {
     let (torso_pos, torso_rot) = truth.link_poses[TORSO_LINK];
     let torso_m = pose_matrix(torso_pos.as_vec3(), torso_rot.as_quat());
-    let link_local = |link: &crate::model::description::Link| -> (Primitive, Mat4) {
-        let (prim, rot) = match link.shape {
-            Shape::Box { size_m } => (
-                Primitive::Box {
-                    half_extents: (size_m * 0.5).as_vec3(),
-                },
-                Quat::IDENTITY,
-            ),
-            Shape::Cylinder { radius_m, length_m } => (
-                Primitive::Cylinder {
-                    radius: radius_m as f32,
-                    half_length: (length_m * 0.5) as f32,
-                },
-                if link.shape_axis_y {
-                    Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)
-                } else {
-                    Quat::IDENTITY
-                },
-            ),
-        };
-        (
-            prim,
-            Mat4::from_rotation_translation(rot, link.shape_origin_m.as_vec3()),
-        )
-    };
     let (p, local) = link_local(&description.torso);
     solids.push(solid(p, torso_m * local, palette::TORSO));
     for (i, leg) in description.legs.iter().enumerate() {
@@ -322,42 +348,59 @@ pub fn build(
             let (p, local) = link_local(link);
             solids.push(solid(p, world * local, color));
             if part == LegLink::Wheel {
-                // spokes: two crossed bars just outside each face, turning with the wheel
-                let r = leg.wheel_radius_m() as f32;
-                let half_w = match link.shape {
-                    Shape::Cylinder { length_m, .. } => (length_m * 0.5) as f32,
-                    Shape::Box { size_m } => (size_m.y * 0.5) as f32,
-                };
-                for side in [-1.0f32, 1.0] {
-                    for k in 0..2 {
-                        let a = k as f32 * std::f32::consts::FRAC_PI_2;
-                        let bar = Mat4::from_rotation_y(a)
-                            * Mat4::from_translation(Vec3::new(0.0, side * (half_w + 0.004), 0.0));
-                        solids.push(solid(
-                            Primitive::Box {
-                                half_extents: Vec3::new(0.92 * r, 0.004, 0.018),
-                            },
-                            world * bar,
-                            palette::SPOKE,
-                        ));
-                    }
-                    solids.push(solid(
-                        Primitive::Cylinder {
-                            radius: 0.035,
-                            half_length: 0.006,
-                        },
-                        world
-                            * Mat4::from_rotation_translation(
-                                Quat::from_rotation_x(std::f32::consts::FRAC_PI_2),
-                                Vec3::new(0.0, side * (half_w + 0.008), 0.0),
-                            ),
-                        palette::HUB,
-                    ));
-                }
+                push_spokes(solids, world, leg.wheel_radius_m() as f32, link);
             }
         }
     }
+}
 
+/// Two crossed bars and a hub just outside each face of a wheel at `world`, turning with it.
+fn push_spokes(
+    solids: &mut Vec<Solid>,
+    world: Mat4,
+    r: f32,
+    link: &crate::model::description::Link,
+) {
+    let half_w = match link.shape {
+        Shape::Cylinder { length_m, .. } => (length_m * 0.5) as f32,
+        Shape::Box { size_m } => (size_m.y * 0.5) as f32,
+    };
+    for side in [-1.0f32, 1.0] {
+        for k in 0..2 {
+            let a = k as f32 * std::f32::consts::FRAC_PI_2;
+            let bar = Mat4::from_rotation_y(a)
+                * Mat4::from_translation(Vec3::new(0.0, side * (half_w + 0.004), 0.0));
+            solids.push(solid(
+                Primitive::Box {
+                    half_extents: Vec3::new(0.92 * r, 0.004, 0.018),
+                },
+                world * bar,
+                palette::SPOKE,
+            ));
+        }
+        solids.push(solid(
+            Primitive::Cylinder {
+                radius: 0.035,
+                half_length: 0.006,
+            },
+            world
+                * Mat4::from_rotation_translation(
+                    Quat::from_rotation_x(std::f32::consts::FRAC_PI_2),
+                    Vec3::new(0.0, side * (half_w + 0.008), 0.0),
+                ),
+            palette::HUB,
+        ));
+    }
+}
+
+/// At each wheel in contact: its friction cone coloured by the margin, and the contact force's
+/// normal and friction arrows, as `overlays` asks.
+fn push_contact_overlays(
+    solids: &mut Vec<Solid>,
+    truth: &Truth,
+    friction: Option<&FrictionView>,
+    overlays: &Overlays,
+) {
     for (w, c) in truth.contacts.iter().enumerate() {
         if !c.in_contact || c.normal_n <= 0.0 {
             continue;
@@ -374,44 +417,21 @@ pub fn build(
         );
         // overlays sit just outside the wheel's face, so the wheel does not hide them
         let outward = Vec3::new(0.0, axle.y.signum() as f32 * 0.05, 0.0);
-        if overlays.friction_cones {
-            if let Some(f) = friction {
-                let d = &f.demanded[w];
-                let ratio = if d.normal_n > 0.0 {
-                    d.friction_n.abs() / d.normal_n
-                } else {
-                    f64::INFINITY
-                };
-                // tall enough to read on ice, no wider than the wheel on dry ground
-                let h = (0.25 / f.mu as f32).min(0.5);
-                solids.push(Solid {
-                    primitive: Primitive::Cone {
-                        radius: h * f.mu as f32,
-                        height: h,
-                    },
-                    // apex at the contact, opening upwards: local +z points down
-                    world_from_local: pose_matrix(
-                        at + outward + Vec3::Z * h,
-                        Quat::from_rotation_x(std::f32::consts::PI),
-                    ),
-                    color: margin_color(ratio, f.mu - f.eps),
-                    translucent: true,
-                    casts_shadow: false,
-                });
-            }
+        if let (true, Some(f)) = (overlays.friction_cones, friction) {
+            solids.push(friction_cone(f, w, at + outward));
         }
         if overlays.contact_forces {
             let s = 1.0 / overlays.force_scale_n_per_m;
             let base = at + outward * 1.3;
             arrow(
-                &mut solids,
+                solids,
                 base,
                 Vec3::new(0.0, 0.0, c.normal_n as f32 * s),
                 0.012,
                 palette::NORMAL_FORCE,
             );
             arrow(
-                &mut solids,
+                solids,
                 base + Vec3::Z * 0.01,
                 Vec3::new(c.friction_n as f32 * s, 0.0, 0.0),
                 0.012,
@@ -419,54 +439,83 @@ pub fn build(
             );
         }
     }
+}
 
-    if overlays.com {
-        let com = truth.com_m.as_vec3();
-        // drawn 0.16 m to the robot's right, towards the side view's camera
-        let heading = follow_heading_rad(truth);
-        let aside = 0.16 * Vec3::new(heading.sin(), -heading.cos(), 0.0);
-        solids.push(solid(
-            Primitive::Sphere { radius: 0.045 },
-            Mat4::from_translation(com + aside),
-            palette::COM,
-        ));
-        // its projection on the ground, and the support point below the axles
-        let support = 0.5 * (truth.axle_m(LEFT) + truth.axle_m(RIGHT)).as_vec3();
-        let mut flat = |at: Vec3, color: Rgba, radius: f32| {
-            let mut s = solid(
-                Primitive::Cylinder {
-                    radius,
-                    half_length: 0.003,
-                },
-                Mat4::from_translation(Vec3::new(at.x, at.y, 0.004) + aside),
-                color,
-            );
-            s.casts_shadow = false;
-            solids.push(s);
-        };
-        flat(com, palette::COM_SHADOW, 0.035);
-        flat(support, palette::SUPPORT, 0.025);
-        // a thin plumb line from the CoM to the ground
-        let mut line = solid(
-            Primitive::Cylinder {
-                radius: 0.004,
-                half_length: 0.5 * com.z,
-            },
-            Mat4::from_translation(Vec3::new(com.x, com.y, 0.5 * com.z) + aside),
-            palette::COM_SHADOW,
-        );
-        line.casts_shadow = false;
-        solids.push(line);
+/// Wheel `w`'s friction cone with its apex at `apex`, coloured by the demanded force's margin.
+fn friction_cone(f: &FrictionView, w: usize, apex: Vec3) -> Solid {
+    let d = &f.demanded[w];
+    let ratio = if d.normal_n > 0.0 {
+        d.friction_n.abs() / d.normal_n
+    } else {
+        f64::INFINITY
+    };
+    // tall enough to read on ice, no wider than the wheel on dry ground
+    let h = (0.25 / f.mu as f32).min(0.5);
+    Solid {
+        primitive: Primitive::Cone {
+            radius: h * f.mu as f32,
+            height: h,
+        },
+        // apex at the contact, opening upwards: local +z points down
+        world_from_local: pose_matrix(
+            apex + Vec3::Z * h,
+            Quat::from_rotation_x(std::f32::consts::PI),
+        ),
+        color: margin_color(ratio, f.mu - f.eps),
+        translucent: true,
+        casts_shadow: false,
     }
+}
 
-    let target = follow_target(truth);
-    let patches = ground
+/// The CoM as a sphere beside the robot, its projection on the ground, the support point below
+/// the axles and a plumb line between them.
+fn push_com(solids: &mut Vec<Solid>, truth: &Truth) {
+    let com = truth.com_m.as_vec3();
+    // drawn 0.16 m to the robot's right, towards the side view's camera
+    let heading = follow_heading_rad(truth);
+    let aside = 0.16 * Vec3::new(heading.sin(), -heading.cos(), 0.0);
+    solids.push(solid(
+        Primitive::Sphere { radius: 0.045 },
+        Mat4::from_translation(com + aside),
+        palette::COM,
+    ));
+    // its projection on the ground, and the support point below the axles
+    let support = 0.5 * (truth.axle_m(LEFT) + truth.axle_m(RIGHT)).as_vec3();
+    let mut flat = |at: Vec3, color: Rgba, radius: f32| {
+        let mut s = solid(
+            Primitive::Cylinder {
+                radius,
+                half_length: 0.003,
+            },
+            Mat4::from_translation(Vec3::new(at.x, at.y, 0.004) + aside),
+            color,
+        );
+        s.casts_shadow = false;
+        solids.push(s);
+    };
+    flat(com, palette::COM_SHADOW, 0.035);
+    flat(support, palette::SUPPORT, 0.025);
+    // a thin plumb line from the CoM to the ground
+    let mut line = solid(
+        Primitive::Cylinder {
+            radius: 0.004,
+            half_length: 0.5 * com.z,
+        },
+        Mat4::from_translation(Vec3::new(com.x, com.y, 0.5 * com.z) + aside),
+        palette::COM_SHADOW,
+    );
+    line.casts_shadow = false;
+    solids.push(line);
+}
+
+/// The ground's friction patches (at most [`MAX_PATCHES`]), the more slippery the bluer.
+fn ground_patches(ground: &Ground) -> Vec<GroundPatch> {
+    ground
         .patches
         .iter()
         .take(MAX_PATCHES)
         .map(|p| {
             let t = (p.mu / ground.mu).clamp(0.0, 1.0) as f32;
-            // the more slippery, the bluer
             let c = palette::ICE;
             let g = palette::GROUND;
             GroundPatch {
@@ -480,21 +529,7 @@ pub fn build(
                 ],
             }
         })
-        .collect();
-    Scene {
-        camera: camera.unwrap_or_else(|| Camera::side_view_of(target, follow_heading_rad(truth))),
-        light_dir: Vec3::new(0.35, 0.45, -1.0).normalize(),
-        light_color: Vec3::splat(0.85),
-        ambient: Vec3::splat(0.32),
-        solids,
-        ground_color: if ground.mu < 0.3 {
-            palette::ICE
-        } else {
-            palette::GROUND
-        },
-        patches,
-        sky_color: palette::SKY,
-    }
+        .collect()
 }
 
 #[cfg(test)]

@@ -4,6 +4,7 @@
 //! Its look comes from a [`ChartStyle`]: the report's or the workbench's.
 
 use super::{err, log_tick, tick, Canvas, PlotError, FONT};
+use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::prelude::*;
 
 /// How a series is drawn, and its sample in the legend.
@@ -136,6 +137,13 @@ pub struct Chart {
     pub legend: Option<SeriesLabelPosition>,
 }
 
+/// A chart's drawing context on any of the four scales (linear or log on each axis).
+pub type Ctx<'a, 'b, X, Y> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<X, Y>>;
+
+/// One axis's coordinate, linear or logarithmic: plotters' types differ, the code does not.
+pub trait Coord: Ranged<ValueType = f64> + ValueFormatter<f64> {}
+impl<T: Ranged<ValueType = f64> + ValueFormatter<f64>> Coord for T {}
+
 impl Chart {
     /// The chart as PNG bytes.
     pub fn png(&self) -> Result<Vec<u8>, PlotError> {
@@ -151,101 +159,139 @@ impl Chart {
                 .margin(st.margin_px)
                 .x_label_area_size(st.x_label_area_px)
                 .y_label_area_size(st.y_label_area_px);
-            // one body for the four scales: plotters' coordinate types differ with each
-            macro_rules! body {
-                ($built:expr) => {{
-                    let mut chart = $built.map_err(err)?;
-                    let (fx, fy) = (|v: &f64| self.x.label_of(*v), |v: &f64| self.y.label_of(*v));
-                    let mut mesh = chart.configure_mesh();
-                    mesh.x_desc(self.x.label.as_str())
-                        .y_desc(self.y.label.as_str())
-                        .label_style((FONT, st.tick_px))
-                        .axis_desc_style((FONT, st.axis_label_px));
-                    if self.x.ticks != Ticks::Default {
-                        mesh.x_label_formatter(&fx);
-                    }
-                    if self.y.ticks != Ticks::Default {
-                        mesh.y_label_formatter(&fy);
-                    }
-                    if let Some((light, bold)) = st.grid {
-                        mesh.light_line_style(light).bold_line_style(bold);
-                    }
-                    mesh.draw().map_err(err)?;
-                    let mut labelled = std::collections::BTreeSet::new();
-                    for v in &self.verticals {
-                        let style = v.colour.stroke_width(1);
-                        let pts = vec![(v.x, y0), (v.x, y1)];
-                        let drawn = if v.dashed {
-                            chart.draw_series(DashedLineSeries::new(pts, 5, 4, style))
-                        } else {
-                            chart.draw_series(LineSeries::new(pts, style))
-                        }
-                        .map_err(err)?;
-                        if labelled.insert(v.label.clone()) {
-                            let (c, dashed) = (v.colour, v.dashed);
-                            drawn
-                                .label(v.label.as_str())
-                                .legend(move |(x, y)| legend_line(x, y, c, dashed, 1));
-                        }
-                    }
-                    for s in &self.series {
-                        let c = s.colour;
-                        let pts = s.points.iter().copied();
-                        let drawn = match s.mark {
-                            Mark::Line(w) => {
-                                chart.draw_series(LineSeries::new(pts, c.stroke_width(w)))
-                            }
-                            Mark::Dashed(w) => chart.draw_series(DashedLineSeries::new(
-                                pts,
-                                7,
-                                5,
-                                c.stroke_width(w),
-                            )),
-                            Mark::Crosses(size, w) => chart.draw_series(
-                                pts.map(|p| Cross::new(p, size, c.stroke_width(w)).into_dyn()),
-                            ),
-                            Mark::Dots(r) => chart
-                                .draw_series(pts.map(|p| Circle::new(p, r, c.filled()).into_dyn())),
-                        }
-                        .map_err(err)?;
-                        if s.label.is_empty() {
-                            continue;
-                        }
-                        let mark = s.mark;
-                        drawn
-                            .label(s.label.as_str())
-                            .legend(move |(x, y)| match mark {
-                                Mark::Line(w) => legend_line(x, y, c, false, w),
-                                Mark::Dashed(w) => legend_line(x, y, c, true, w),
-                                Mark::Crosses(size, w) => {
-                                    Cross::new((x + 10, y), size - 1, c.stroke_width(w)).into_dyn()
-                                }
-                                Mark::Dots(r) => Circle::new((x + 10, y), r, c.filled()).into_dyn(),
-                            });
-                    }
-                    if let Some(position) = &self.legend {
-                        chart
-                            .configure_series_labels()
-                            .position(position.clone())
-                            .background_style(WHITE.mix(st.legend_opacity))
-                            .border_style(st.legend_border)
-                            .label_font((FONT, st.legend_px))
-                            .draw()
-                            .map_err(err)?;
-                    }
-                }};
-            }
+            let b = &mut builder;
             match (self.x.log, self.y.log) {
-                (false, false) => body!(builder.build_cartesian_2d(x0..x1, y0..y1)),
-                (true, false) => body!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)),
-                (false, true) => body!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())),
-                (true, true) => {
-                    body!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale()))
+                (false, false) => {
+                    self.body(&mut b.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?)
                 }
+                (true, false) => self.body(
+                    &mut b
+                        .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+                        .map_err(err)?,
+                ),
+                (false, true) => self.body(
+                    &mut b
+                        .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+                        .map_err(err)?,
+                ),
+                (true, true) => self.body(
+                    &mut b
+                        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+                        .map_err(err)?,
+                ),
             }
-            Ok(())
         })?;
         canvas.png()
+    }
+
+    /// The grid, the verticals, the series and the legend on a built chart.
+    fn body<'a, 'b: 'a, X: Coord, Y: Coord>(
+        &self,
+        chart: &mut Ctx<'a, 'b, X, Y>,
+    ) -> Result<(), PlotError> {
+        self.mesh(chart)?;
+        self.draw_verticals(chart)?;
+        self.draw_series(chart)?;
+        if let Some(position) = &self.legend {
+            let st = &self.style;
+            chart
+                .configure_series_labels()
+                .position(position.clone())
+                .background_style(WHITE.mix(st.legend_opacity))
+                .border_style(st.legend_border)
+                .label_font((FONT, st.legend_px))
+                .draw()
+                .map_err(err)?;
+        }
+        Ok(())
+    }
+
+    /// The axes, their labels and the grid.
+    fn mesh<'a, 'b: 'a, X: Coord, Y: Coord>(
+        &self,
+        chart: &mut Ctx<'a, 'b, X, Y>,
+    ) -> Result<(), PlotError> {
+        let st = &self.style;
+        let (fx, fy) = (|v: &f64| self.x.label_of(*v), |v: &f64| self.y.label_of(*v));
+        let mut mesh = chart.configure_mesh();
+        mesh.x_desc(self.x.label.as_str())
+            .y_desc(self.y.label.as_str())
+            .label_style((FONT, st.tick_px))
+            .axis_desc_style((FONT, st.axis_label_px));
+        if self.x.ticks != Ticks::Default {
+            mesh.x_label_formatter(&fx);
+        }
+        if self.y.ticks != Ticks::Default {
+            mesh.y_label_formatter(&fy);
+        }
+        if let Some((light, bold)) = st.grid {
+            mesh.light_line_style(light).bold_line_style(bold);
+        }
+        mesh.draw().map_err(err)
+    }
+
+    /// The vertical lines, each label into the legend once.
+    fn draw_verticals<'a, 'b: 'a, X: Coord, Y: Coord>(
+        &self,
+        chart: &mut Ctx<'a, 'b, X, Y>,
+    ) -> Result<(), PlotError> {
+        let (y0, y1) = self.y.range;
+        let mut labelled = std::collections::BTreeSet::new();
+        for v in &self.verticals {
+            let style = v.colour.stroke_width(1);
+            let pts = vec![(v.x, y0), (v.x, y1)];
+            let drawn = if v.dashed {
+                chart.draw_series(DashedLineSeries::new(pts, 5, 4, style))
+            } else {
+                chart.draw_series(LineSeries::new(pts, style))
+            }
+            .map_err(err)?;
+            if labelled.insert(v.label.clone()) {
+                let (c, dashed) = (v.colour, v.dashed);
+                drawn
+                    .label(v.label.as_str())
+                    .legend(move |(x, y)| legend_line(x, y, c, dashed, 1));
+            }
+        }
+        Ok(())
+    }
+
+    /// The series, each with its sample in the legend unless its label is empty.
+    fn draw_series<'a, 'b: 'a, X: Coord, Y: Coord>(
+        &self,
+        chart: &mut Ctx<'a, 'b, X, Y>,
+    ) -> Result<(), PlotError> {
+        for s in &self.series {
+            let c = s.colour;
+            let pts = s.points.iter().copied();
+            let drawn = match s.mark {
+                Mark::Line(w) => chart.draw_series(LineSeries::new(pts, c.stroke_width(w))),
+                Mark::Dashed(w) => {
+                    chart.draw_series(DashedLineSeries::new(pts, 7, 5, c.stroke_width(w)))
+                }
+                Mark::Crosses(size, w) => chart
+                    .draw_series(pts.map(|p| Cross::new(p, size, c.stroke_width(w)).into_dyn())),
+                Mark::Dots(r) => {
+                    chart.draw_series(pts.map(|p| Circle::new(p, r, c.filled()).into_dyn()))
+                }
+            }
+            .map_err(err)?;
+            if s.label.is_empty() {
+                continue;
+            }
+            let mark = s.mark;
+            drawn
+                .label(s.label.as_str())
+                .legend(move |(x, y)| match mark {
+                    Mark::Line(w) => legend_line(x, y, c, false, w),
+                    Mark::Dashed(w) => legend_line(x, y, c, true, w),
+                    Mark::Crosses(size, w) => {
+                        Cross::new((x + 10, y), size - 1, c.stroke_width(w)).into_dyn()
+                    }
+                    Mark::Dots(r) => Circle::new((x + 10, y), r, c.filled()).into_dyn(),
+                });
+        }
+        Ok(())
     }
 }
 

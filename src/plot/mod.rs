@@ -9,6 +9,8 @@
 
 pub mod chart;
 
+use plotters::chart::DualCoordChartContext;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
@@ -201,104 +203,152 @@ pub fn heat_map(
     marker: Option<(f64, f64, &str)>,
     size: (u32, u32),
 ) -> Result<Vec<u8>, PlotError> {
-    let xs = distinct_sorted(cells.iter().map(|c| c.x));
-    let ys = distinct_sorted(cells.iter().map(|c| c.y));
-    if xs.is_empty() || ys.is_empty() {
-        return Err(PlotError("no cells to draw".into()));
-    }
-    let (xe, ye) = (edges(&xs, x.log), edges(&ys, y.log));
-    let values: Vec<f64> = cells.iter().filter_map(|c| c.value).collect();
-    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let (lo, hi) = if values.is_empty() {
-        (0.0, 1.0)
-    } else {
-        (lo, hi)
-    };
-    let log_c = log_colours(lo, hi);
-    let fill_of = |v: f64| {
-        if log_c {
-            colour(v.ln(), lo.ln(), hi.ln())
-        } else {
-            colour(v, lo, hi)
-        }
-    };
-    let index = |v: f64, centres: &[f64]| centres.iter().position(|&c| c == v).unwrap_or(0);
+    let grid = HeatGrid::of(cells, x, y)?;
     let mut canvas = Canvas::new(size.0, size.1);
     canvas.draw(|root| {
         root.fill(&WHITE).map_err(err)?;
         let (main, bar) = root.split_horizontally(size.0.saturating_sub(130));
+        let (xe, ye) = (&grid.x_edges, &grid.y_edges);
         let xr = xe[0]..xe[xe.len() - 1];
         let yr = ye[0]..ye[ye.len() - 1];
-        let mut chart = ChartBuilder::on(&main);
-        chart
+        let mut builder = ChartBuilder::on(&main);
+        builder
             .caption(title, (FONT, 20))
             .margin(12)
             .x_label_area_size(46)
             .y_label_area_size(70);
-        let draw_cells = |rect: &mut dyn FnMut(f64, f64, f64, f64, RGBColor, bool)| {
-            for c in cells {
-                let (i, j) = (index(c.x, &xs), index(c.y, &ys));
-                let fill = c.value.map_or(RGBColor(190, 190, 190), fill_of);
-                rect(xe[i], ye[j], xe[i + 1], ye[j + 1], fill, c.marked);
-            }
-        };
-        macro_rules! body {
-            ($chart:expr) => {{
-                let mut chart = $chart.map_err(err)?;
-                let fx = |v: &f64| if x.log { log_tick(*v) } else { tick(*v) };
-                let fy = |v: &f64| if y.log { log_tick(*v) } else { tick(*v) };
-                chart
-                    .configure_mesh()
-                    .disable_mesh()
-                    .x_desc(x.label.as_str())
-                    .y_desc(y.label.as_str())
-                    .x_label_formatter(&fx)
-                    .y_label_formatter(&fy)
-                    .label_style((FONT, 14))
-                    .axis_desc_style((FONT, 16))
-                    .draw()
-                    .map_err(err)?;
-                let mut rects = Vec::new();
-                let mut crosses = Vec::new();
-                draw_cells(&mut |x0, y0, x1, y1, fill, marked| {
-                    rects.push(Rectangle::new([(x0, y0), (x1, y1)], fill.filled()));
-                    if marked {
-                        crosses.push(PathElement::new(vec![(x0, y0), (x1, y1)], BLACK));
-                        crosses.push(PathElement::new(vec![(x0, y1), (x1, y0)], BLACK));
-                    }
-                });
-                chart.draw_series(rects).map_err(err)?;
-                chart.draw_series(crosses).map_err(err)?;
-                if let Some((mx, my, label)) = marker {
-                    let white = WHITE.stroke_width(2);
-                    chart
-                        .draw_series([Circle::new((mx, my), 7, white)])
-                        .map_err(err)?;
-                    chart
-                        .draw_series([Text::new(
-                            label.to_string(),
-                            (mx, my),
-                            (FONT, 15).into_font().color(&WHITE).pos(
-                                plotters::style::text_anchor::Pos::new(
-                                    plotters::style::text_anchor::HPos::Left,
-                                    plotters::style::text_anchor::VPos::Bottom,
-                                ),
-                            ),
-                        )])
-                        .map_err(err)?;
-                }
-            }};
-        }
+        let b = &mut builder;
         match (x.log, y.log) {
-            (false, false) => body!(chart.build_cartesian_2d(xr, yr)),
-            (true, false) => body!(chart.build_cartesian_2d(xr.log_scale(), yr)),
-            (false, true) => body!(chart.build_cartesian_2d(xr, yr.log_scale())),
-            (true, true) => body!(chart.build_cartesian_2d(xr.log_scale(), yr.log_scale())),
+            (false, false) => {
+                let mut c = b.build_cartesian_2d(xr, yr).map_err(err)?;
+                grid.draw(&mut c, x, y, marker)?
+            }
+            (true, false) => {
+                let mut c = b.build_cartesian_2d(xr.log_scale(), yr).map_err(err)?;
+                grid.draw(&mut c, x, y, marker)?
+            }
+            (false, true) => {
+                let mut c = b.build_cartesian_2d(xr, yr.log_scale()).map_err(err)?;
+                grid.draw(&mut c, x, y, marker)?
+            }
+            (true, true) => {
+                let mut c = b
+                    .build_cartesian_2d(xr.log_scale(), yr.log_scale())
+                    .map_err(err)?;
+                grid.draw(&mut c, x, y, marker)?
+            }
         }
-        colour_bar(&bar, metric_label, lo, hi, log_c)
+        colour_bar(&bar, metric_label, grid.lo, grid.hi, grid.log_colours)
     })?;
     canvas.png()
+}
+
+/// A heat map's cells placed on their grid and coloured.
+struct HeatGrid<'c> {
+    cells: &'c [Cell],
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    x_edges: Vec<f64>,
+    y_edges: Vec<f64>,
+    /// The values' extent ((0, 1) with none) and whether they are coloured in log scale.
+    lo: f64,
+    hi: f64,
+    log_colours: bool,
+}
+
+impl<'c> HeatGrid<'c> {
+    fn of(cells: &'c [Cell], x: &Axis, y: &Axis) -> Result<Self, PlotError> {
+        let xs = distinct_sorted(cells.iter().map(|c| c.x));
+        let ys = distinct_sorted(cells.iter().map(|c| c.y));
+        if xs.is_empty() || ys.is_empty() {
+            return Err(PlotError("no cells to draw".into()));
+        }
+        let values: Vec<f64> = cells.iter().filter_map(|c| c.value).collect();
+        let (lo, hi) = if values.is_empty() {
+            (0.0, 1.0)
+        } else {
+            (
+                values.iter().copied().fold(f64::INFINITY, f64::min),
+                values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            )
+        };
+        Ok(HeatGrid {
+            cells,
+            x_edges: edges(&xs, x.log),
+            y_edges: edges(&ys, y.log),
+            xs,
+            ys,
+            lo,
+            hi,
+            log_colours: log_colours(lo, hi),
+        })
+    }
+
+    fn fill_of(&self, v: f64) -> RGBColor {
+        if self.log_colours {
+            colour(v.ln(), self.lo.ln(), self.hi.ln())
+        } else {
+            colour(v, self.lo, self.hi)
+        }
+    }
+
+    /// The axes, the cells (grey without a value, crossed when marked) and the marker.
+    fn draw<'a, 'b: 'a, X: chart::Coord, Y: chart::Coord>(
+        &self,
+        chart: &mut chart::Ctx<'a, 'b, X, Y>,
+        x: &Axis,
+        y: &Axis,
+        marker: Option<(f64, f64, &str)>,
+    ) -> Result<(), PlotError> {
+        let fx = |v: &f64| if x.log { log_tick(*v) } else { tick(*v) };
+        let fy = |v: &f64| if y.log { log_tick(*v) } else { tick(*v) };
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(x.label.as_str())
+            .y_desc(y.label.as_str())
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(err)?;
+        let index = |v: f64, centres: &[f64]| centres.iter().position(|&c| c == v).unwrap_or(0);
+        let (xe, ye) = (&self.x_edges, &self.y_edges);
+        let mut rects = Vec::new();
+        let mut crosses = Vec::new();
+        for c in self.cells {
+            let (i, j) = (index(c.x, &self.xs), index(c.y, &self.ys));
+            let fill = c.value.map_or(RGBColor(190, 190, 190), |v| self.fill_of(v));
+            let (x0, y0, x1, y1) = (xe[i], ye[j], xe[i + 1], ye[j + 1]);
+            rects.push(Rectangle::new([(x0, y0), (x1, y1)], fill.filled()));
+            if c.marked {
+                crosses.push(PathElement::new(vec![(x0, y0), (x1, y1)], BLACK));
+                crosses.push(PathElement::new(vec![(x0, y1), (x1, y0)], BLACK));
+            }
+        }
+        chart.draw_series(rects).map_err(err)?;
+        chart.draw_series(crosses).map_err(err)?;
+        if let Some((mx, my, label)) = marker {
+            let white = WHITE.stroke_width(2);
+            chart
+                .draw_series([Circle::new((mx, my), 7, white)])
+                .map_err(err)?;
+            chart
+                .draw_series([Text::new(
+                    label.to_string(),
+                    (mx, my),
+                    (FONT, 15).into_font().color(&WHITE).pos(
+                        plotters::style::text_anchor::Pos::new(
+                            plotters::style::text_anchor::HPos::Left,
+                            plotters::style::text_anchor::VPos::Bottom,
+                        ),
+                    ),
+                )])
+                .map_err(err)?;
+        }
+        Ok(())
+    }
 }
 
 /// A vertical colour bar from `lo` to `hi` with its label, in log scale when `log`.
@@ -479,106 +529,139 @@ pub fn two_lines(
     let line_of = |p: &[Point]| -> Vec<(f64, f64)> {
         p.iter().filter_map(|p| p.1.map(|v| (p.0, v))).collect()
     };
-    let (line_a, line_b) = (line_of(&a), line_of(&b));
-    let fell: Vec<f64> = a.iter().filter(|p| p.2).map(|p| p.0).collect();
-    let colour_b = RGBColor(200, 60, 30);
+    let t = TradeOff {
+        x,
+        left: (left.0, line_of(&a)),
+        right: (right.0, line_of(&b)),
+        right_log,
+        fell: a.iter().filter(|p| p.2).map(|p| p.0).collect(),
+        left_floor: la,
+    };
     let mut canvas = Canvas::new(size.0, size.1);
     canvas.draw(|root| {
         root.fill(&WHITE).map_err(err)?;
-        let mut chart = ChartBuilder::on(root);
-        chart
+        let mut builder = ChartBuilder::on(root);
+        builder
             .caption(title, (FONT, 20))
             .margin(12)
             .x_label_area_size(46)
             .y_label_area_size(80)
             .right_y_label_area_size(80);
-        macro_rules! body {
-            ($xr:expr, $xr2:expr, $yr2:expr, $fy2:expr) => {{
-                let mut chart = chart
-                    .build_cartesian_2d($xr, la..ha)
-                    .map_err(err)?
-                    .set_secondary_coord($xr2, $yr2);
-                let fx = |v: &f64| if x.log { log_tick(*v) } else { tick(*v) };
-                chart
-                    .configure_mesh()
-                    .x_desc(x.label.as_str())
-                    .y_desc(left.0)
-                    .x_label_formatter(&fx)
-                    .y_label_formatter(&|v: &f64| tick(*v))
-                    .label_style((FONT, 14))
-                    .axis_desc_style((FONT, 16))
-                    .draw()
-                    .map_err(err)?;
-                chart
-                    .configure_secondary_axes()
-                    .y_desc(right.0)
-                    .y_label_formatter(&$fy2)
-                    .label_style((FONT, 14))
-                    .axis_desc_style((FONT, 16))
-                    .draw()
-                    .map_err(err)?;
-                chart
-                    .draw_series(LineSeries::new(line_a.clone(), BLUE.stroke_width(2)))
-                    .map_err(err)?
-                    .label(format!("{} (left)", left.0))
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2))
-                    });
-                chart
-                    .draw_series(line_a.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
-                    .map_err(err)?;
-                chart
-                    .draw_secondary_series(LineSeries::new(
-                        line_b.clone(),
-                        colour_b.stroke_width(2),
-                    ))
-                    .map_err(err)?
-                    .label(format!("{} (right)", right.0))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], colour_b.stroke_width(2))
-                    });
-                chart
-                    .draw_secondary_series(
-                        line_b
-                            .iter()
-                            .map(|&p| TriangleMarker::new(p, 4, colour_b.filled())),
-                    )
-                    .map_err(err)?;
-                chart
-                    .draw_series(
-                        fell.iter()
-                            .map(|&x| Cross::new((x, la), 6, RED.stroke_width(2))),
-                    )
-                    .map_err(err)?;
-                chart
-                    .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperMiddle)
-                    .label_font((FONT, 14))
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .draw()
-                    .map_err(err)?;
-            }};
-        }
+        let b = &mut builder;
+        let (xr, yl, yr) = (x0..x1, la..ha, lb..hb);
         match (x.log, right_log) {
-            (true, true) => body!(
-                (x0..x1).log_scale(),
-                (x0..x1).log_scale(),
-                (lb..hb).log_scale(),
-                |v: &f64| log_tick(*v)
+            (true, true) => t.draw(
+                &mut b
+                    .build_cartesian_2d(xr.clone().log_scale(), yl)
+                    .map_err(err)?
+                    .set_secondary_coord(xr.log_scale(), yr.log_scale()),
             ),
-            (true, false) => body!(
-                (x0..x1).log_scale(),
-                (x0..x1).log_scale(),
-                lb..hb,
-                |v: &f64| tick(*v)
+            (true, false) => t.draw(
+                &mut b
+                    .build_cartesian_2d(xr.clone().log_scale(), yl)
+                    .map_err(err)?
+                    .set_secondary_coord(xr.log_scale(), yr),
             ),
-            (false, true) => body!(x0..x1, x0..x1, (lb..hb).log_scale(), |v: &f64| log_tick(*v)),
-            (false, false) => body!(x0..x1, x0..x1, lb..hb, |v: &f64| tick(*v)),
+            (false, true) => t.draw(
+                &mut b
+                    .build_cartesian_2d(xr.clone(), yl)
+                    .map_err(err)?
+                    .set_secondary_coord(xr, yr.log_scale()),
+            ),
+            (false, false) => t.draw(
+                &mut b
+                    .build_cartesian_2d(xr.clone(), yl)
+                    .map_err(err)?
+                    .set_secondary_coord(xr, yr),
+            ),
         }
-        Ok(())
     })?;
     canvas.png()
+}
+
+/// What [`two_lines`] draws: the left metric's line, the right one's, the falls.
+struct TradeOff<'a> {
+    x: &'a Axis,
+    left: (&'a str, Vec<(f64, f64)>),
+    right: (&'a str, Vec<(f64, f64)>),
+    right_log: bool,
+    /// The parameter's values of the runs that fell, crossed at `left_floor`.
+    fell: Vec<f64>,
+    left_floor: f64,
+}
+
+impl TradeOff<'_> {
+    fn draw<'a, 'b: 'a, X: chart::Coord, X2: chart::Coord, Y2: chart::Coord>(
+        &self,
+        chart: &mut DualCoordChartContext<
+            'a,
+            BitMapBackend<'b>,
+            Cartesian2d<X, RangedCoordf64>,
+            Cartesian2d<X2, Y2>,
+        >,
+    ) -> Result<(), PlotError> {
+        let x = self.x;
+        let fx = |v: &f64| if x.log { log_tick(*v) } else { tick(*v) };
+        let right_log = self.right_log;
+        let fy2 = |v: &f64| if right_log { log_tick(*v) } else { tick(*v) };
+        chart
+            .configure_mesh()
+            .x_desc(x.label.as_str())
+            .y_desc(self.left.0)
+            .x_label_formatter(&fx)
+            .y_label_formatter(&|v: &f64| tick(*v))
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(err)?;
+        chart
+            .configure_secondary_axes()
+            .y_desc(self.right.0)
+            .y_label_formatter(&fy2)
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 16))
+            .draw()
+            .map_err(err)?;
+        let (line_a, line_b) = (&self.left.1, &self.right.1);
+        let colour_b = RGBColor(200, 60, 30);
+        chart
+            .draw_series(LineSeries::new(line_a.clone(), BLUE.stroke_width(2)))
+            .map_err(err)?
+            .label(format!("{} (left)", self.left.0))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+        chart
+            .draw_series(line_a.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
+            .map_err(err)?;
+        chart
+            .draw_secondary_series(LineSeries::new(line_b.clone(), colour_b.stroke_width(2)))
+            .map_err(err)?
+            .label(format!("{} (right)", self.right.0))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour_b.stroke_width(2))
+            });
+        chart
+            .draw_secondary_series(
+                line_b
+                    .iter()
+                    .map(|&p| TriangleMarker::new(p, 4, colour_b.filled())),
+            )
+            .map_err(err)?;
+        chart
+            .draw_series(
+                self.fell
+                    .iter()
+                    .map(|&x| Cross::new((x, self.left_floor), 6, RED.stroke_width(2))),
+            )
+            .map_err(err)?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperMiddle)
+            .label_font((FONT, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)
+    }
 }
 
 #[cfg(test)]

@@ -150,194 +150,56 @@ impl Renderer {
         depth_format: wgpu::TextureFormat,
         sample_count: u32,
     ) -> Self {
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("scene.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
-        });
-        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("frame"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame"),
-            size: std::mem::size_of::<FrameUniform>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame"),
-            layout: &bgl,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniform.as_entire_binding(),
-            }],
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("scene"),
-            bind_group_layouts: &[Some(&bgl)],
-            immediate_size: 0,
-        });
+        let (bgl, uniform, bind_group) = frame_binding(device);
         let stencil = depth_format.has_stencil_aspect();
-        let encode_srgb = !color_format.is_srgb();
-        let vertex_layouts = [
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<mesh::Vertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
-            }),
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Instance>() as u64,
-                step_mode: wgpu::VertexStepMode::Instance,
-                attributes: &wgpu::vertex_attr_array![2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4],
-            }),
-        ];
+        let factory = PipelineFactory::new(device, &bgl, color_format, depth_format, sample_count);
         let blend = Some(wgpu::BlendState::ALPHA_BLENDING);
-        let make = |label: &str,
-                    vs: &str,
-                    fs: &str,
-                    buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
-                    depth_write: bool,
-                    blend: Option<wgpu::BlendState>,
-                    cull: bool,
-                    stencil_state: wgpu::StencilState| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some(vs),
-                    compilation_options: Default::default(),
-                    buffers,
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    front_face: wgpu::FrontFace::Ccw,
-                    cull_mode: if cull { Some(wgpu::Face::Back) } else { None },
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: depth_format,
-                    depth_write_enabled: Some(depth_write),
-                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                    stencil: stencil_state,
-                    bias: Default::default(),
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: sample_count,
-                    mask: !0,
-                    alpha_to_coverage_enabled: false,
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: &shader,
-                    entry_point: Some(fs),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: color_format,
-                        blend,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+        let opaque = |label, vs, fs| PipelineSpec {
+            label,
+            vs,
+            fs,
+            meshes: true,
+            depth_write: true,
+            blend: None,
+            cull: true,
+            stencil: Default::default(),
         };
-        let shadow_stencil = if stencil {
-            let face = wgpu::StencilFaceState {
-                compare: wgpu::CompareFunction::Equal,
-                fail_op: wgpu::StencilOperation::Keep,
-                depth_fail_op: wgpu::StencilOperation::Keep,
-                pass_op: wgpu::StencilOperation::IncrementClamp,
-            };
-            wgpu::StencilState {
-                front: face,
-                back: face,
-                read_mask: 0xff,
-                write_mask: 0xff,
-            }
-        } else {
-            wgpu::StencilState::default()
-        };
-        let solid = make(
-            "solid",
-            "vs_solid",
-            "fs_solid",
-            &vertex_layouts,
-            true,
-            None,
-            true,
-            Default::default(),
-        );
-        let translucent = make(
-            "translucent",
-            "vs_solid",
-            "fs_solid",
-            &vertex_layouts,
-            false,
+        let solid = factory.make(opaque("solid", "vs_solid", "fs_solid"));
+        let translucent = factory.make(PipelineSpec {
+            depth_write: false,
             blend,
-            false,
-            Default::default(),
-        );
-        let shadow = make(
-            "shadow",
-            "vs_shadow",
-            "fs_shadow",
-            &vertex_layouts,
-            false,
+            cull: false,
+            ..opaque("translucent", "vs_solid", "fs_solid")
+        });
+        let shadow = factory.make(PipelineSpec {
+            depth_write: false,
             blend,
-            false,
-            shadow_stencil,
-        );
-        let ground = make(
-            "ground",
-            "vs_ground",
-            "fs_ground",
-            &vertex_layouts,
-            true,
-            None,
-            false,
-            Default::default(),
-        );
+            cull: false,
+            stencil: shadow_stencil(stencil),
+            ..opaque("shadow", "vs_shadow", "fs_shadow")
+        });
+        let ground = factory.make(PipelineSpec {
+            cull: false,
+            ..opaque("ground", "vs_ground", "fs_ground")
+        });
         // a triangle over the whole view at the far plane, depth-tested against what the
         // opaque passes left (LessEqual on a depth cleared to 1.0), written nowhere else
-        let sky = make(
-            "sky",
-            "vs_sky",
-            "fs_sky",
-            &[],
-            false,
-            None,
-            false,
-            Default::default(),
-        );
-        let upload = |m: mesh::MeshData| Mesh {
-            vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("vertices"),
-                contents: bytemuck::cast_slice(&m.vertices),
-                usage: wgpu::BufferUsages::VERTEX,
-            }),
-            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("indices"),
-                contents: bytemuck::cast_slice(&m.indices),
-                usage: wgpu::BufferUsages::INDEX,
-            }),
-            count: m.indices.len() as u32,
-        };
-        let meshes = vec![
-            upload(mesh::cube()),
-            upload(mesh::cylinder(40)),
-            upload(mesh::sphere(16, 24)),
-            upload(mesh::cone(32)),
-            upload(mesh::ground_quad()),
-        ];
+        let sky = factory.make(PipelineSpec {
+            meshes: false,
+            depth_write: false,
+            cull: false,
+            ..opaque("sky", "vs_sky", "fs_sky")
+        });
+        let meshes = [
+            mesh::cube(),
+            mesh::cylinder(40),
+            mesh::sphere(16, 24),
+            mesh::cone(32),
+            mesh::ground_quad(),
+        ]
+        .into_iter()
+        .map(|m| upload(device, m))
+        .collect();
         let instance_capacity = 256;
         let instances = Self::instance_buffer(device, instance_capacity);
         Renderer {
@@ -352,7 +214,7 @@ impl Renderer {
             instances,
             instance_capacity,
             stencil,
-            encode_srgb,
+            encode_srgb: !color_format.is_srgb(),
         }
     }
 
@@ -373,84 +235,9 @@ impl Renderer {
         scene: &Scene,
         aspect: f32,
     ) -> DrawList {
-        let eye = scene.camera.eye();
-        let mut u = FrameUniform {
-            clip_from_world: scene.camera.view_proj(aspect).to_cols_array_2d(),
-            shadow_from_world: shadow_matrix(scene.light_dir, 0.002).to_cols_array_2d(),
-            eye: eye.extend(1.0).to_array(),
-            light_dir: scene.light_dir.extend(0.0).to_array(),
-            light_color: scene.light_color.extend(1.0).to_array(),
-            ambient: scene.ambient.extend(1.0).to_array(),
-            ground_color: scene.ground_color,
-            sky_color: scene.sky_color,
-            counts: [
-                scene.patches.len().min(MAX_PATCHES) as f32,
-                // the flat ground's lighting: ambient plus the sun on a +z normal
-                scene.ambient.x + scene.light_color.x * (-scene.light_dir.z).max(0.0),
-                if self.encode_srgb { 1.0 } else { 0.0 },
-                0.0,
-            ],
-            patch_range: [[0.0; 4]; MAX_PATCHES],
-            patch_color: [[0.0; 4]; MAX_PATCHES],
-        };
-        for (i, p) in scene.patches.iter().take(MAX_PATCHES).enumerate() {
-            u.patch_range[i] = [p.from_x_m, p.to_x_m, 0.0, 0.0];
-            u.patch_color[i] = p.color;
-        }
+        let u = frame_uniform(scene, aspect, self.encode_srgb);
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
-
-        // instances grouped: ground, opaque by mesh, translucent by mesh
-        let mut opaque: [Vec<Instance>; MESH_COUNT] = Default::default();
-        let mut clear: [Vec<Instance>; MESH_COUNT] = Default::default();
-        let mut shadow_casters: [Vec<Instance>; MESH_COUNT] = Default::default();
-        for s in &scene.solids {
-            let model = s.world_from_local * Mat4::from_scale(unit_scale(&s.primitive));
-            let inst = Instance {
-                model: model.to_cols_array_2d(),
-                color: s.color,
-            };
-            let k = mesh_index(&s.primitive);
-            if s.translucent {
-                clear[k].push(inst);
-            } else {
-                opaque[k].push(inst);
-            }
-            if s.casts_shadow {
-                shadow_casters[k].push(inst);
-            }
-        }
-        let ground_model =
-            Mat4::from_translation(Vec3::new(scene.camera.target.x, scene.camera.target.y, 0.0))
-                * Mat4::from_scale(Vec3::new(60.0, 60.0, 1.0));
-        let mut all = vec![Instance {
-            model: ground_model.to_cols_array_2d(),
-            color: scene.ground_color,
-        }];
-        let mut list = DrawList { batches: vec![] };
-        list.batches.push(Batch {
-            pass: Pass::Ground,
-            mesh: GROUND_MESH,
-            first: 0,
-            count: 1,
-        });
-        for (pass, groups) in [
-            (Pass::Solid, &opaque),
-            (Pass::Shadow, &shadow_casters),
-            (Pass::Translucent, &clear),
-        ] {
-            for (k, g) in groups.iter().enumerate() {
-                if g.is_empty() {
-                    continue;
-                }
-                list.batches.push(Batch {
-                    pass,
-                    mesh: k,
-                    first: all.len() as u32,
-                    count: g.len() as u32,
-                });
-                all.extend_from_slice(g);
-            }
-        }
+        let (all, list) = instances_in_passes(scene);
         if all.len() > self.instance_capacity {
             self.instance_capacity = all.len().next_power_of_two();
             self.instances = Self::instance_buffer(device, self.instance_capacity);
@@ -504,6 +291,267 @@ impl Renderer {
     fn draw_sky(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.set_pipeline(&self.sky);
         pass.draw(0..3, 0..1);
+    }
+}
+
+/// The frame's uniform block for `scene` in an image of `aspect` = width / height.
+fn frame_uniform(scene: &Scene, aspect: f32, encode_srgb: bool) -> FrameUniform {
+    let eye = scene.camera.eye();
+    let mut u = FrameUniform {
+        clip_from_world: scene.camera.view_proj(aspect).to_cols_array_2d(),
+        shadow_from_world: shadow_matrix(scene.light_dir, 0.002).to_cols_array_2d(),
+        eye: eye.extend(1.0).to_array(),
+        light_dir: scene.light_dir.extend(0.0).to_array(),
+        light_color: scene.light_color.extend(1.0).to_array(),
+        ambient: scene.ambient.extend(1.0).to_array(),
+        ground_color: scene.ground_color,
+        sky_color: scene.sky_color,
+        counts: [
+            scene.patches.len().min(MAX_PATCHES) as f32,
+            // the flat ground's lighting: ambient plus the sun on a +z normal
+            scene.ambient.x + scene.light_color.x * (-scene.light_dir.z).max(0.0),
+            if encode_srgb { 1.0 } else { 0.0 },
+            0.0,
+        ],
+        patch_range: [[0.0; 4]; MAX_PATCHES],
+        patch_color: [[0.0; 4]; MAX_PATCHES],
+    };
+    for (i, p) in scene.patches.iter().take(MAX_PATCHES).enumerate() {
+        u.patch_range[i] = [p.from_x_m, p.to_x_m, 0.0, 0.0];
+        u.patch_color[i] = p.color;
+    }
+    u
+}
+
+/// The instances of `scene` grouped by pass and mesh (ground, opaque, shadows, translucent)
+/// and the batches drawing them.
+fn instances_in_passes(scene: &Scene) -> (Vec<Instance>, DrawList) {
+    let mut opaque: [Vec<Instance>; MESH_COUNT] = Default::default();
+    let mut clear: [Vec<Instance>; MESH_COUNT] = Default::default();
+    let mut shadow_casters: [Vec<Instance>; MESH_COUNT] = Default::default();
+    for s in &scene.solids {
+        let model = s.world_from_local * Mat4::from_scale(unit_scale(&s.primitive));
+        let inst = Instance {
+            model: model.to_cols_array_2d(),
+            color: s.color,
+        };
+        let k = mesh_index(&s.primitive);
+        if s.translucent {
+            clear[k].push(inst);
+        } else {
+            opaque[k].push(inst);
+        }
+        if s.casts_shadow {
+            shadow_casters[k].push(inst);
+        }
+    }
+    let ground_model =
+        Mat4::from_translation(Vec3::new(scene.camera.target.x, scene.camera.target.y, 0.0))
+            * Mat4::from_scale(Vec3::new(60.0, 60.0, 1.0));
+    let mut all = vec![Instance {
+        model: ground_model.to_cols_array_2d(),
+        color: scene.ground_color,
+    }];
+    let mut list = DrawList { batches: vec![] };
+    list.batches.push(Batch {
+        pass: Pass::Ground,
+        mesh: GROUND_MESH,
+        first: 0,
+        count: 1,
+    });
+    for (pass, groups) in [
+        (Pass::Solid, &opaque),
+        (Pass::Shadow, &shadow_casters),
+        (Pass::Translucent, &clear),
+    ] {
+        for (k, g) in groups.iter().enumerate() {
+            if g.is_empty() {
+                continue;
+            }
+            list.batches.push(Batch {
+                pass,
+                mesh: k,
+                first: all.len() as u32,
+                count: g.len() as u32,
+            });
+            all.extend_from_slice(g);
+        }
+    }
+    (all, list)
+}
+
+/// The frame's uniform block: its bind group layout, buffer and bind group.
+fn frame_binding(device: &wgpu::Device) -> (wgpu::BindGroupLayout, wgpu::Buffer, wgpu::BindGroup) {
+    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("frame"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    });
+    let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("frame"),
+        size: std::mem::size_of::<FrameUniform>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("frame"),
+        layout: &bgl,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: uniform.as_entire_binding(),
+        }],
+    });
+    (bgl, uniform, bind_group)
+}
+
+/// A mesh's vertices and indices in GPU buffers.
+fn upload(device: &wgpu::Device, m: mesh::MeshData) -> Mesh {
+    Mesh {
+        vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("vertices"),
+            contents: bytemuck::cast_slice(&m.vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        }),
+        indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("indices"),
+            contents: bytemuck::cast_slice(&m.indices),
+            usage: wgpu::BufferUsages::INDEX,
+        }),
+        count: m.indices.len() as u32,
+    }
+}
+
+/// The shadow pass's stencil: each pixel darkened once where shadows overlap (none without a
+/// stencil aspect).
+fn shadow_stencil(stencil: bool) -> wgpu::StencilState {
+    if !stencil {
+        return wgpu::StencilState::default();
+    }
+    let face = wgpu::StencilFaceState {
+        compare: wgpu::CompareFunction::Equal,
+        fail_op: wgpu::StencilOperation::Keep,
+        depth_fail_op: wgpu::StencilOperation::Keep,
+        pass_op: wgpu::StencilOperation::IncrementClamp,
+    };
+    wgpu::StencilState {
+        front: face,
+        back: face,
+        read_mask: 0xff,
+        write_mask: 0xff,
+    }
+}
+
+/// How one of the renderer's pipelines differs from the others.
+struct PipelineSpec {
+    label: &'static str,
+    vs: &'static str,
+    fs: &'static str,
+    /// Reads the mesh vertices and instances (the sky reads neither).
+    meshes: bool,
+    depth_write: bool,
+    blend: Option<wgpu::BlendState>,
+    cull: bool,
+    stencil: wgpu::StencilState,
+}
+
+/// What all of the renderer's pipelines share: the shader, the layout and the targets.
+struct PipelineFactory<'a> {
+    device: &'a wgpu::Device,
+    shader: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    color_format: wgpu::TextureFormat,
+    depth_format: wgpu::TextureFormat,
+    sample_count: u32,
+}
+
+impl<'a> PipelineFactory<'a> {
+    fn new(
+        device: &'a wgpu::Device,
+        frame: &wgpu::BindGroupLayout,
+        color_format: wgpu::TextureFormat,
+        depth_format: wgpu::TextureFormat,
+        sample_count: u32,
+    ) -> Self {
+        PipelineFactory {
+            device,
+            shader: device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("scene.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+            }),
+            layout: device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("scene"),
+                bind_group_layouts: &[Some(frame)],
+                immediate_size: 0,
+            }),
+            color_format,
+            depth_format,
+            sample_count,
+        }
+    }
+
+    fn make(&self, spec: PipelineSpec) -> wgpu::RenderPipeline {
+        let vertex_layouts = [
+            Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<mesh::Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+            }),
+            Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Instance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &wgpu::vertex_attr_array![2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4],
+            }),
+        ];
+        let buffers: &[_] = if spec.meshes { &vertex_layouts } else { &[] };
+        self.device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(spec.label),
+                layout: Some(&self.layout),
+                vertex: wgpu::VertexState {
+                    module: &self.shader,
+                    entry_point: Some(spec.vs),
+                    compilation_options: Default::default(),
+                    buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: spec.cull.then_some(wgpu::Face::Back),
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: self.depth_format,
+                    depth_write_enabled: Some(spec.depth_write),
+                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                    stencil: spec.stencil,
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: self.sample_count,
+                    mask: !0,
+                    alpha_to_coverage_enabled: false,
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &self.shader,
+                    entry_point: Some(spec.fs),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: self.color_format,
+                        blend: spec.blend,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
     }
 }
 
@@ -636,47 +684,12 @@ impl Headless {
             scene,
             self.width as f32 / self.height as f32,
         );
-        let output_view = self.output.create_view(&Default::default());
         let mut enc = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
-        {
-            let sky = scene.sky_color;
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("scene"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &output_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: sky[0] as f64,
-                            g: sky[1] as f64,
-                            b: sky[2] as f64,
-                            a: 1.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            self.renderer.draw(&mut pass, &list);
-        }
+        self.draw_pass(&mut enc, scene.sky_color, &list);
         enc.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.output,
@@ -699,6 +712,51 @@ impl Headless {
             },
         );
         self.queue.submit([enc.finish()]);
+        let mut out = self.read_back()?;
+        let region = solids_screen_box(scene, self.width, self.height);
+        aa::smooth_edges(self.width as usize, self.height as usize, &mut out, region);
+        Ok(out)
+    }
+
+    /// Records the scene's pass into the output target, cleared to `sky`.
+    fn draw_pass(&self, enc: &mut wgpu::CommandEncoder, sky: [f32; 4], list: &DrawList) {
+        let output_view = self.output.create_view(&Default::default());
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("scene"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &output_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: sky[0] as f64,
+                        g: sky[1] as f64,
+                        b: sky[2] as f64,
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        self.renderer.draw(&mut pass, list);
+    }
+
+    /// Waits for the submitted copy and returns the read-back pixels without the rows' padding.
+    fn read_back(&self) -> Result<Vec<u8>, RenderError> {
         let slice = self.readback.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -721,8 +779,6 @@ impl Headless {
             }
         }
         self.readback.unmap();
-        let region = solids_screen_box(scene, self.width, self.height);
-        aa::smooth_edges(self.width as usize, self.height as usize, &mut out, region);
         Ok(out)
     }
 }

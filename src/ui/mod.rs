@@ -152,84 +152,100 @@ fn tooltip(p: &Param, allowed: &str) -> String {
 /// button. Switches are checkboxes. Returns the new value when the user changed it.
 pub fn param_row(ui: &mut Ui, id: ParamId, draft: &Settings, default: f64) -> Option<f64> {
     let p = id.param();
-    let allowed = p.allowed(draft);
     let tip = tooltip(p, &p.describe_allowed(draft));
-    let mut v = draft.get(id);
+    let v = draft.get(id);
+    let new = ui
+        .horizontal(|ui| match p.kind {
+            Kind::Choice(names) => choice_widget(ui, p, names, &tip, v),
+            Kind::Switch => switch_widget(ui, p, &tip, v),
+            _ => number_widgets(ui, p, p.allowed(draft), &tip, v, default),
+        })
+        .inner;
+    new.filter(|&n| n != v)
+}
+
+/// A choice parameter's list; the chosen index when it changed.
+fn choice_widget(ui: &mut Ui, p: &Param, names: &[&str], tip: &str, v: f64) -> Option<f64> {
+    let mut i = v.round().max(0.0) as usize;
+    let before = i;
+    egui::ComboBox::from_label(p.label)
+        .selected_text(names.get(i).copied().unwrap_or(""))
+        .show_ui(ui, |ui| {
+            for (k, name) in names.iter().enumerate() {
+                ui.selectable_value(&mut i, k, *name);
+            }
+        })
+        .response
+        .on_hover_text(tip);
+    on_reset_label(ui, p);
+    (i != before).then_some(i as f64)
+}
+
+/// A switch's checkbox; 1 or 0 when it changed.
+fn switch_widget(ui: &mut Ui, p: &Param, tip: &str, v: f64) -> Option<f64> {
+    let mut on = v != 0.0;
+    let changed = ui.checkbox(&mut on, p.label).on_hover_text(tip).changed();
+    on_reset_label(ui, p);
+    changed.then_some(if on { 1.0 } else { 0.0 })
+}
+
+/// A number's slider over its usual range, its field over the allowed range and its default
+/// button; the new value when one of them changed it.
+fn number_widgets(
+    ui: &mut Ui,
+    p: &Param,
+    allowed: registry::Range,
+    tip: &str,
+    mut v: f64,
+    default: f64,
+) -> Option<f64> {
     let mut changed = false;
-    let on_reset = |ui: &mut Ui| {
-        if p.apply == Apply::Reset {
-            ui.label(RichText::new("on reset").small().weak())
-                .on_hover_text("applies at the next reset (R)");
-        }
-    };
-    ui.horizontal(|ui| {
-        if let Kind::Choice(names) = p.kind {
-            let mut i = v.round().max(0.0) as usize;
-            let before = i;
-            egui::ComboBox::from_label(p.label)
-                .selected_text(names.get(i).copied().unwrap_or(""))
-                .show_ui(ui, |ui| {
-                    for (k, name) in names.iter().enumerate() {
-                        ui.selectable_value(&mut i, k, *name);
-                    }
-                })
-                .response
-                .on_hover_text(&tip);
-            if i != before {
-                v = i as f64;
-                changed = true;
-            }
-            on_reset(ui);
-            return;
-        }
-        if p.kind == Kind::Switch {
-            let mut on = v != 0.0;
-            if ui.checkbox(&mut on, p.label).on_hover_text(&tip).changed() {
-                v = if on { 1.0 } else { 0.0 };
-                changed = true;
-            }
-            on_reset(ui);
-            return;
-        }
-        let sweep = (
-            allowed.clamp(p.slider.0),
-            allowed.clamp(p.slider.1).max(allowed.clamp(p.slider.0)),
-        );
-        let mut s = v.clamp(sweep.0, sweep.1);
-        let mut slider = egui::Slider::new(&mut s, sweep.0..=sweep.1)
-            .text(p.label)
-            .show_value(false)
-            .logarithmic(p.log);
-        if p.kind == Kind::Count {
-            slider = slider.integer();
-        }
-        if ui.add(slider).on_hover_text(&tip).changed() {
-            v = s;
-            changed = true;
-        }
-        let lo = allowed.clamp(allowed.min);
-        let hi = allowed.clamp(allowed.max);
-        let mut field = egui::DragValue::new(&mut v)
-            .range(lo..=hi)
-            .speed(((sweep.1 - sweep.0) / 300.0).max(1e-4));
-        if !p.unit.is_empty() && p.unit != "1" {
-            field = field.suffix(format!(" {}", p.unit));
-        }
-        if p.kind == Kind::Count {
-            field = field.fixed_decimals(0);
-        }
-        changed |= ui.add(field).on_hover_text(&tip).changed();
-        on_reset(ui);
-        if ui
-            .small_button("default")
-            .on_hover_text(format!("back to the scenario's {}", p.format(default)))
-            .clicked()
-        {
-            v = default;
-            changed = true;
-        }
-    });
-    (changed && v != draft.get(id)).then_some(v)
+    let sweep = (
+        allowed.clamp(p.slider.0),
+        allowed.clamp(p.slider.1).max(allowed.clamp(p.slider.0)),
+    );
+    let mut s = v.clamp(sweep.0, sweep.1);
+    let mut slider = egui::Slider::new(&mut s, sweep.0..=sweep.1)
+        .text(p.label)
+        .show_value(false)
+        .logarithmic(p.log);
+    if p.kind == Kind::Count {
+        slider = slider.integer();
+    }
+    if ui.add(slider).on_hover_text(tip).changed() {
+        v = s;
+        changed = true;
+    }
+    let lo = allowed.clamp(allowed.min);
+    let hi = allowed.clamp(allowed.max);
+    let mut field = egui::DragValue::new(&mut v)
+        .range(lo..=hi)
+        .speed(((sweep.1 - sweep.0) / 300.0).max(1e-4));
+    if !p.unit.is_empty() && p.unit != "1" {
+        field = field.suffix(format!(" {}", p.unit));
+    }
+    if p.kind == Kind::Count {
+        field = field.fixed_decimals(0);
+    }
+    changed |= ui.add(field).on_hover_text(tip).changed();
+    on_reset_label(ui, p);
+    if ui
+        .small_button("default")
+        .on_hover_text(format!("back to the scenario's {}", p.format(default)))
+        .clicked()
+    {
+        v = default;
+        changed = true;
+    }
+    changed.then_some(v)
+}
+
+/// "on reset" beside a parameter that applies at the next reset.
+fn on_reset_label(ui: &mut Ui, p: &Param) {
+    if p.apply == Apply::Reset {
+        ui.label(RichText::new("on reset").small().weak())
+            .on_hover_text("applies at the next reset (R)");
+    }
 }
 
 /// Every registry parameter of `group`, as rows; returns the commands.
@@ -430,122 +446,154 @@ pub fn toolbar(
     requests: &mut Vec<AppRequest>,
 ) -> Vec<Command> {
     let mut out = Vec::new();
-    let typing = ui.ctx().egui_wants_keyboard_input();
-    let key = |ui: &Ui, k: egui::Key| !typing && ui.input(|i| i.key_pressed(k));
-    let running = view.state == RunState::Running;
+    let keys = Keys {
+        typing: ui.ctx().egui_wants_keyboard_input(),
+    };
     ui.horizontal(|ui| {
-        if ui
-            .button(if running { "pause" } else { "play" })
-            .on_hover_text("Space")
-            .clicked()
-            || key(ui, egui::Key::Space)
-        {
-            out.push(if running {
-                Command::Pause
-            } else {
-                Command::Play
-            });
-        }
-        if ui
-            .button("step")
-            .on_hover_text("S: one control tick while paused")
-            .clicked()
-            || key(ui, egui::Key::S)
-        {
-            out.push(Command::Pause);
-            out.push(Command::Step);
-        }
-        if ui
-            .button("reset")
-            .on_hover_text("R: back to the start with the current settings")
-            .clicked()
-            || key(ui, egui::Key::R)
-        {
-            out.push(Command::Reset);
-        }
+        run_controls(ui, keys, view.state == RunState::Running, &mut out);
         ui.separator();
-        let speeds = [0.1, 0.25, 0.5, 1.0, 2.0, 4.0];
-        let before = st.speed;
-        egui::ComboBox::from_label("speed")
-            .selected_text(format!("x{}", st.speed))
-            .show_ui(ui, |ui| {
-                for s in speeds {
-                    ui.selectable_value(&mut st.speed, s, format!("x{s}"));
-                }
-            });
-        let i = speeds.iter().position(|&s| s == st.speed).unwrap_or(3);
-        if key(ui, egui::Key::Plus) || key(ui, egui::Key::Equals) {
-            st.speed = speeds[(i + 1).min(speeds.len() - 1)];
-        }
-        if key(ui, egui::Key::Minus) {
-            st.speed = speeds[i.saturating_sub(1)];
-        }
-        if st.speed != before {
-            out.push(Command::Speed(st.speed));
-        }
-        if key(ui, egui::Key::P) {
+        speed_control(ui, st, keys, &mut out);
+        if keys.pressed(ui, egui::Key::P) {
             out.push(push(st));
         }
         // steering (beyond the paper): the arrows set a yaw rate while held
-        let held = |k: egui::Key| !typing && ui.input(|i| i.key_down(k));
         let steer = STEER_RATE_RADPS
-            * (f64::from(u8::from(held(egui::Key::ArrowLeft)))
-                - f64::from(u8::from(held(egui::Key::ArrowRight))));
+            * (f64::from(u8::from(keys.held(ui, egui::Key::ArrowLeft)))
+                - f64::from(u8::from(keys.held(ui, egui::Key::ArrowRight))));
         if steer != st.steer_radps {
             st.steer_radps = steer;
             out.push(Command::Steer(steer));
         }
         ui.separator();
-        // beyond the paper: both hardware profiles at once, live (`hardware`)
-        let (sensors, motors) = (ids::SENSORS_PROFILE, ids::MOTORS_PROFILE);
-        let realistic = Profile::Realistic as usize as f64;
-        let mut on = st.draft.get(sensors) == realistic && st.draft.get(motors) == realistic;
-        let clicked = ui
-            .checkbox(&mut on, REALISTIC_TOGGLE)
-            .on_hover_text(
-                "N: the realistic sensors (IMU noise and bias, encoder counts, sample rates, \
-                 delay) and motors (torque-speed limits, bandwidth, friction), applied live; \
-                 off: ideal, the paper's. Each value is in \"Sensors and motors\".",
-            )
-            .changed();
-        let pressed = key(ui, egui::Key::N);
-        if pressed {
-            on = !on;
-        }
-        if clicked || pressed {
-            let v = if on {
-                realistic
-            } else {
-                Profile::Ideal as usize as f64
-            };
-            out.extend(st.set(sensors, v));
-            out.extend(st.set(motors, v));
-        }
+        realistic_toggle(ui, st, keys, &mut out);
         ui.separator();
-        if ui
-            .checkbox(&mut st.rerun_on, "Rerun")
-            .on_hover_text(
-                "stream every N-th control tick to a Rerun viewer (connect; spawn if none)",
-            )
-            .changed()
-        {
-            requests.push(AppRequest::Rerun(st.rerun_on.then_some(st.rerun_every)));
-        }
-        ui.add_enabled(
-            !st.rerun_on,
-            egui::DragValue::new(&mut st.rerun_every)
-                .range(1..=1000)
-                .prefix("every "),
-        )
-        .on_hover_text("ticks per streamed row (1: every control tick, 1 kHz)");
+        rerun_controls(ui, st, requests);
         if ui.button("help").on_hover_text("H").clicked()
-            || key(ui, egui::Key::H)
-            || key(ui, egui::Key::F1)
+            || keys.pressed(ui, egui::Key::H)
+            || keys.pressed(ui, egui::Key::F1)
         {
             st.show_help = !st.show_help;
         }
     });
     out
+}
+
+/// The keyboard, for shortcuts: silent while a text field has the focus.
+#[derive(Clone, Copy)]
+struct Keys {
+    typing: bool,
+}
+
+impl Keys {
+    fn pressed(self, ui: &Ui, k: egui::Key) -> bool {
+        !self.typing && ui.input(|i| i.key_pressed(k))
+    }
+
+    fn held(self, ui: &Ui, k: egui::Key) -> bool {
+        !self.typing && ui.input(|i| i.key_down(k))
+    }
+}
+
+/// Play or pause, one step, reset.
+fn run_controls(ui: &mut Ui, keys: Keys, running: bool, out: &mut Vec<Command>) {
+    if ui
+        .button(if running { "pause" } else { "play" })
+        .on_hover_text("Space")
+        .clicked()
+        || keys.pressed(ui, egui::Key::Space)
+    {
+        out.push(if running {
+            Command::Pause
+        } else {
+            Command::Play
+        });
+    }
+    if ui
+        .button("step")
+        .on_hover_text("S: one control tick while paused")
+        .clicked()
+        || keys.pressed(ui, egui::Key::S)
+    {
+        out.push(Command::Pause);
+        out.push(Command::Step);
+    }
+    if ui
+        .button("reset")
+        .on_hover_text("R: back to the start with the current settings")
+        .clicked()
+        || keys.pressed(ui, egui::Key::R)
+    {
+        out.push(Command::Reset);
+    }
+}
+
+/// The simulation's speed against the wall clock: a list, and + and - to step through it.
+fn speed_control(ui: &mut Ui, st: &mut UiState, keys: Keys, out: &mut Vec<Command>) {
+    let speeds = [0.1, 0.25, 0.5, 1.0, 2.0, 4.0];
+    let before = st.speed;
+    egui::ComboBox::from_label("speed")
+        .selected_text(format!("x{}", st.speed))
+        .show_ui(ui, |ui| {
+            for s in speeds {
+                ui.selectable_value(&mut st.speed, s, format!("x{s}"));
+            }
+        });
+    let i = speeds.iter().position(|&s| s == st.speed).unwrap_or(3);
+    if keys.pressed(ui, egui::Key::Plus) || keys.pressed(ui, egui::Key::Equals) {
+        st.speed = speeds[(i + 1).min(speeds.len() - 1)];
+    }
+    if keys.pressed(ui, egui::Key::Minus) {
+        st.speed = speeds[i.saturating_sub(1)];
+    }
+    if st.speed != before {
+        out.push(Command::Speed(st.speed));
+    }
+}
+
+/// Beyond the paper: both hardware profiles at once, live (`hardware`), by a checkbox or N.
+fn realistic_toggle(ui: &mut Ui, st: &mut UiState, keys: Keys, out: &mut Vec<Command>) {
+    let (sensors, motors) = (ids::SENSORS_PROFILE, ids::MOTORS_PROFILE);
+    let realistic = Profile::Realistic as usize as f64;
+    let mut on = st.draft.get(sensors) == realistic && st.draft.get(motors) == realistic;
+    let clicked = ui
+        .checkbox(&mut on, REALISTIC_TOGGLE)
+        .on_hover_text(
+            "N: the realistic sensors (IMU noise and bias, encoder counts, sample rates, \
+             delay) and motors (torque-speed limits, bandwidth, friction), applied live; \
+             off: ideal, the paper's. Each value is in \"Sensors and motors\".",
+        )
+        .changed();
+    let pressed = keys.pressed(ui, egui::Key::N);
+    if pressed {
+        on = !on;
+    }
+    if clicked || pressed {
+        let v = if on {
+            realistic
+        } else {
+            Profile::Ideal as usize as f64
+        };
+        out.extend(st.set(sensors, v));
+        out.extend(st.set(motors, v));
+    }
+}
+
+/// Streaming to Rerun: on or off, and every how many ticks.
+fn rerun_controls(ui: &mut Ui, st: &mut UiState, requests: &mut Vec<AppRequest>) {
+    if ui
+        .checkbox(&mut st.rerun_on, "Rerun")
+        .on_hover_text("stream every N-th control tick to a Rerun viewer (connect; spawn if none)")
+        .changed()
+    {
+        requests.push(AppRequest::Rerun(st.rerun_on.then_some(st.rerun_every)));
+    }
+    ui.add_enabled(
+        !st.rerun_on,
+        egui::DragValue::new(&mut st.rerun_every)
+            .range(1..=1000)
+            .prefix("every "),
+    )
+    .on_hover_text("ticks per streamed row (1: every control tick, 1 kHz)");
 }
 
 /// The toolbar's checkbox for both hardware profiles.
