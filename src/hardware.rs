@@ -199,76 +199,12 @@ impl Hardware {
         if self.sensors_ideal() {
             return *exact;
         }
-        let s = self.sensors;
-        let dt = self.dt_s;
-        let rng = &mut self.rng;
-        // the biases walk every tick
-        let walk = dt.sqrt();
-        self.gyro_bias += normal3(rng) * s.gyro_bias_walk * walk;
-        self.accel_bias += normal3(rng) * s.accel_bias_walk * walk;
-        for b in &mut self.calf_bias {
-            *b += normal3(rng) * s.accel_bias_walk * walk;
-        }
+        self.walk_biases();
         if self.imu_clock.tick() {
-            let f_hz = self.imu_clock.per_tick / dt;
-            let gyro =
-                exact.imu.gyro_radps + self.gyro_bias + normal3(rng) * s.gyro_noise * f_hz.sqrt();
-            let accel =
-                exact.imu.accel_mps2 + self.accel_bias + normal3(rng) * s.accel_noise * f_hz.sqrt();
-            for (i, held) in self.calf_held.iter_mut().enumerate() {
-                *held = exact.calf_accel_mps2[i]
-                    + self.calf_bias[i]
-                    + normal3(rng) * s.accel_noise * f_hz.sqrt();
-            }
-            // the IMU's own attitude: started from the true one (a filter that has converged
-            // while the robot stood), then the gyro integrated and the accelerometer's tilt
-            // fed back while it measures gravity alone
-            let q = *self.attitude.get_or_insert(exact.imu.world_from_torso);
-            let mut w = gyro;
-            if (accel.length() - G_MPS2).abs() < ATTITUDE_GATE_MPS2 {
-                let up_measured = accel.normalize();
-                let up_predicted = q.inverse() * DVec3::Z;
-                w += up_measured.cross(up_predicted) * ATTITUDE_GAIN_PER_S;
-            }
-            let step = w / f_hz;
-            let q = (q * DQuat::from_scaled_axis(step)).normalize();
-            self.attitude = Some(q);
-            self.imu_held = Imu {
-                world_from_torso: q,
-                gyro_radps: gyro,
-                accel_mps2: accel,
-            };
+            self.sample_imu(exact);
         }
         if self.enc_clock.tick() {
-            let sample_s = dt / self.enc_clock.per_tick;
-            let quantum = if s.encoder_cpr > 0 {
-                std::f64::consts::TAU / s.encoder_cpr as f64
-            } else {
-                0.0
-            };
-            let q: [f64; 6] = std::array::from_fn(|k| {
-                let a = exact.encoders[k].angle_rad;
-                if quantum > 0.0 {
-                    (a / quantum).round() * quantum
-                } else {
-                    a
-                }
-            });
-            let alpha = 1.0 - (-std::f64::consts::TAU * ENCODER_RATE_CUTOFF_HZ * sample_s).exp();
-            match self.enc_last_q {
-                Some(last) => {
-                    for k in 0..6 {
-                        let raw = (q[k] - last[k]) / sample_s;
-                        self.enc_rate[k] += alpha * (raw - self.enc_rate[k]);
-                    }
-                }
-                None => self.enc_rate = std::array::from_fn(|k| exact.encoders[k].rate_radps),
-            }
-            self.enc_last_q = Some(q);
-            self.enc_held = std::array::from_fn(|k| Encoder {
-                angle_rad: q[k],
-                rate_radps: self.enc_rate[k],
-            });
+            self.sample_encoders(exact);
         }
         let now = Sensors {
             encoders: self.enc_held,
@@ -276,11 +212,93 @@ impl Hardware {
             calf_accel_mps2: self.calf_held,
         };
         self.delayed.push_back(now);
-        while self.delayed.len() > s.delay_ticks + 1 {
+        while self.delayed.len() > self.sensors.delay_ticks + 1 {
             self.delayed.pop_front();
         }
         // the reading of `delay_ticks` ticks ago (the oldest there is, in the first ticks)
         self.delayed[0]
+    }
+
+    /// The IMU's and the calves' biases walk every tick.
+    fn walk_biases(&mut self) {
+        let s = self.sensors;
+        let rng = &mut self.rng;
+        let walk = self.dt_s.sqrt();
+        self.gyro_bias += normal3(rng) * s.gyro_bias_walk * walk;
+        self.accel_bias += normal3(rng) * s.accel_bias_walk * walk;
+        for b in &mut self.calf_bias {
+            *b += normal3(rng) * s.accel_bias_walk * walk;
+        }
+    }
+
+    /// An IMU sample (gyro, accelerometer, the calves' accelerometers, with bias and noise)
+    /// and the IMU's own attitude filter stepped, held until the next sample.
+    fn sample_imu(&mut self, exact: &Sensors) {
+        let s = self.sensors;
+        let rng = &mut self.rng;
+        let f_hz = self.imu_clock.per_tick / self.dt_s;
+        let gyro =
+            exact.imu.gyro_radps + self.gyro_bias + normal3(rng) * s.gyro_noise * f_hz.sqrt();
+        let accel =
+            exact.imu.accel_mps2 + self.accel_bias + normal3(rng) * s.accel_noise * f_hz.sqrt();
+        for (i, held) in self.calf_held.iter_mut().enumerate() {
+            *held = exact.calf_accel_mps2[i]
+                + self.calf_bias[i]
+                + normal3(rng) * s.accel_noise * f_hz.sqrt();
+        }
+        // the IMU's own attitude: started from the true one (a filter that has converged
+        // while the robot stood), then the gyro integrated and the accelerometer's tilt
+        // fed back while it measures gravity alone
+        let q = *self.attitude.get_or_insert(exact.imu.world_from_torso);
+        let mut w = gyro;
+        if (accel.length() - G_MPS2).abs() < ATTITUDE_GATE_MPS2 {
+            let up_measured = accel.normalize();
+            let up_predicted = q.inverse() * DVec3::Z;
+            w += up_measured.cross(up_predicted) * ATTITUDE_GAIN_PER_S;
+        }
+        let step = w / f_hz;
+        let q = (q * DQuat::from_scaled_axis(step)).normalize();
+        self.attitude = Some(q);
+        self.imu_held = Imu {
+            world_from_torso: q,
+            gyro_radps: gyro,
+            accel_mps2: accel,
+        };
+    }
+
+    /// An encoder sample: angles quantised to the counts, rates from their differences
+    /// through a first-order filter, held until the next sample.
+    fn sample_encoders(&mut self, exact: &Sensors) {
+        let s = self.sensors;
+        let sample_s = self.dt_s / self.enc_clock.per_tick;
+        let quantum = if s.encoder_cpr > 0 {
+            std::f64::consts::TAU / s.encoder_cpr as f64
+        } else {
+            0.0
+        };
+        let q: [f64; 6] = std::array::from_fn(|k| {
+            let a = exact.encoders[k].angle_rad;
+            if quantum > 0.0 {
+                (a / quantum).round() * quantum
+            } else {
+                a
+            }
+        });
+        let alpha = 1.0 - (-std::f64::consts::TAU * ENCODER_RATE_CUTOFF_HZ * sample_s).exp();
+        match self.enc_last_q {
+            Some(last) => {
+                for k in 0..6 {
+                    let raw = (q[k] - last[k]) / sample_s;
+                    self.enc_rate[k] += alpha * (raw - self.enc_rate[k]);
+                }
+            }
+            None => self.enc_rate = std::array::from_fn(|k| exact.encoders[k].rate_radps),
+        }
+        self.enc_last_q = Some(q);
+        self.enc_held = std::array::from_fn(|k| Encoder {
+            angle_rad: q[k],
+            rate_radps: self.enc_rate[k],
+        });
     }
 
     /// The torques the joints get for the commanded ones, given the joints' true rates.

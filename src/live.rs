@@ -203,6 +203,50 @@ impl Runner {
         }
     }
 
+    /// Back to the start with the current settings, running.
+    fn reset(&mut self) {
+        self.session.reset();
+        self.state = RunState::Running;
+        self.last = None;
+        self.ticks = 0;
+        self.push = None;
+        let _ = self.feed.send(Feed::Reset);
+    }
+
+    /// Applies `change` to the settings: what it changed takes effect (and is streamed), or
+    /// its error becomes the message.
+    fn change_settings(
+        &mut self,
+        change: impl FnOnce(&mut Settings) -> Result<Vec<ParamId>, String>,
+    ) {
+        let before = self.settings().clone();
+        match change(&mut self.session.scenario.settings) {
+            Ok(changed) => {
+                self.message = None;
+                self.settings_changed(&before, changed);
+            }
+            Err(e) => self.message = Some(e),
+        }
+    }
+
+    /// Another scenario, from its start; the stream carries on.
+    fn load(&mut self, s: Scenario) {
+        let epoch = self.scenario_epoch + 1;
+        let telemetry = self.telemetry.take();
+        *self = Runner::new(s, self.feed.clone());
+        self.telemetry = telemetry;
+        self.scenario_epoch = epoch;
+        let _ = self.feed.send(Feed::Reset);
+    }
+
+    /// Streams to `t` from now on (none: stops streaming).
+    fn stream(&mut self, t: Option<Telemetry>) {
+        if let Some(old) = std::mem::replace(&mut self.telemetry, t) {
+            // a viewer that went away must not stall the simulation
+            std::thread::spawn(move || old.finish(Duration::from_secs(2)));
+        }
+    }
+
     fn apply(&mut self, c: Command) -> bool {
         match c {
             Command::Play => {
@@ -222,35 +266,12 @@ impl Runner {
                     self.send_pending_trace();
                 }
             }
-            Command::Reset => {
-                self.session.reset();
-                self.state = RunState::Running;
-                self.last = None;
-                self.ticks = 0;
-                self.push = None;
-                let _ = self.feed.send(Feed::Reset);
-            }
+            Command::Reset => self.reset(),
             Command::Speed(s) => self.speed = s.clamp(0.1, 4.0),
             Command::Set(id, v) => {
-                let before = self.settings().clone();
-                match registry::set(&mut self.session.scenario.settings, id, v) {
-                    Ok(changed) => {
-                        self.message = None;
-                        self.settings_changed(&before, changed);
-                    }
-                    Err(e) => self.message = Some(e.to_string()),
-                }
+                self.change_settings(|s| registry::set(s, id, v).map_err(|e| e.to_string()))
             }
-            Command::Preset(p) => {
-                let before = self.settings().clone();
-                match p.apply(&mut self.session.scenario.settings) {
-                    Ok(changed) => {
-                        self.message = None;
-                        self.settings_changed(&before, changed);
-                    }
-                    Err(e) => self.message = Some(e.to_string()),
-                }
-            }
+            Command::Preset(p) => self.change_settings(|s| p.apply(s).map_err(|e| e.to_string())),
             Command::Plan(segments) => {
                 let t = self.session.sim.time_s();
                 self.session.scenario.settings.controller.reference.segments = segments.clone();
@@ -271,20 +292,8 @@ impl Runner {
             Command::Steer(r) => {
                 self.steer_radps = r.clamp(-MAX_YAW_RATE_RADPS, MAX_YAW_RATE_RADPS)
             }
-            Command::Load(s) => {
-                let epoch = self.scenario_epoch + 1;
-                let telemetry = self.telemetry.take();
-                *self = Runner::new(*s, self.feed.clone());
-                self.telemetry = telemetry;
-                self.scenario_epoch = epoch;
-                let _ = self.feed.send(Feed::Reset);
-            }
-            Command::Stream(t) => {
-                if let Some(old) = std::mem::replace(&mut self.telemetry, t.map(|b| *b)) {
-                    // a viewer that went away must not stall the simulation
-                    std::thread::spawn(move || old.finish(Duration::from_secs(2)));
-                }
-            }
+            Command::Load(s) => self.load(*s),
+            Command::Stream(t) => self.stream(t.map(|b| *b)),
             Command::Quit => return false,
         }
         true

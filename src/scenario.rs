@@ -107,6 +107,76 @@ pub struct Scenario {
     pub source: PathBuf,
 }
 
+/// A field's error from serde, its path and first line, for the file `shown`.
+fn field_error(shown: &str, e: serde_path_to_error::Error<toml::de::Error>) -> ScenarioError {
+    ScenarioError::Field {
+        path: shown.to_string(),
+        field: e.path().to_string(),
+        message: e
+            .into_inner()
+            .to_string()
+            .lines()
+            .next()
+            .unwrap_or("")
+            .trim()
+            .to_string(),
+    }
+}
+
+/// Takes `urdf` and `[robot]` out of the scenario's table: the robot they describe (the
+/// paper's when no `urdf` is named, a relative path anchored at the scenario's folder), with
+/// the `[robot]` overrides applied.
+fn take_robot(table: &mut toml::Table, path: &Path) -> Result<RobotDescription, ScenarioError> {
+    let shown = path.display().to_string();
+    let mut robot_table = toml::Table::new();
+    for key in ["urdf", "robot"] {
+        if let Some(v) = table.remove(key) {
+            robot_table.insert(key.into(), v);
+        }
+    }
+    let robot: RobotPart = serde_path_to_error::deserialize(toml::Value::Table(robot_table))
+        .map_err(|e| field_error(&shown, e))?;
+    robot
+        .robot
+        .validate()
+        .map_err(|e| ScenarioError::Range(e, shown.clone()))?;
+    let description = match &robot.urdf {
+        Some(u) => {
+            let p = path.parent().unwrap_or(Path::new(".")).join(u);
+            RobotDescription::from_urdf_file(&p)?
+        }
+        None => RobotDescription::paper(),
+    };
+    let r = &robot.robot;
+    Ok(description.with_overrides(&RobotOverrides {
+        torso_mass_kg: r.torso_mass_kg,
+        thigh_mass_kg: r.thigh_mass_kg,
+        crus_mass_kg: r.crus_mass_kg,
+        wheel_mass_kg: r.wheel_mass_kg,
+        thigh_length_m: r.thigh_length_m,
+        crus_length_m: r.crus_length_m,
+        wheel_radius_m: r.wheel_radius_m,
+    })?)
+}
+
+/// Takes `reference.segments` out of the scenario's table, parsed (its error reported after
+/// the registry's values').
+fn take_plan(
+    table: &mut toml::Table,
+) -> Result<PlanPart, serde_path_to_error::Error<toml::de::Error>> {
+    let mut reference = toml::Table::new();
+    if let Some(segments) = table
+        .get_mut("reference")
+        .and_then(|r| r.as_table_mut())
+        .and_then(|r| r.remove("segments"))
+    {
+        reference.insert("segments".into(), segments);
+    }
+    let mut plan_table = toml::Table::new();
+    plan_table.insert("reference".into(), toml::Value::Table(reference));
+    serde_path_to_error::deserialize(toml::Value::Table(plan_table))
+}
+
 impl Scenario {
     /// Reads `path` and applies `sets` (each `key=value`, value in TOML syntax).
     pub fn load(path: &Path, sets: &[String]) -> Result<Scenario, ScenarioError> {
@@ -129,60 +199,13 @@ impl Scenario {
         for arg in sets {
             apply_set(&mut table, arg)?;
         }
-        let field_err = |e: serde_path_to_error::Error<toml::de::Error>| ScenarioError::Field {
-            path: shown.clone(),
-            field: e.path().to_string(),
-            message: e
-                .into_inner()
-                .to_string()
-                .lines()
-                .next()
-                .unwrap_or("")
-                .trim()
-                .to_string(),
-        };
-        // the robot first: the leg reach's default depends on it
-        let mut robot_table = toml::Table::new();
-        for key in ["urdf", "robot"] {
-            if let Some(v) = table.remove(key) {
-                robot_table.insert(key.into(), v);
-            }
-        }
-        let robot: RobotPart =
-            serde_path_to_error::deserialize(toml::Value::Table(robot_table)).map_err(field_err)?;
+        let field_err = |e| field_error(&shown, e);
         let err = |e: RangeError| ScenarioError::Range(e, shown.clone());
-        robot.robot.validate().map_err(err)?;
-        let description = match &robot.urdf {
-            Some(u) => {
-                let p = path.parent().unwrap_or(Path::new(".")).join(u);
-                RobotDescription::from_urdf_file(&p)?
-            }
-            None => RobotDescription::paper(),
-        };
-        let r = &robot.robot;
-        let description = description.with_overrides(&RobotOverrides {
-            torso_mass_kg: r.torso_mass_kg,
-            thigh_mass_kg: r.thigh_mass_kg,
-            crus_mass_kg: r.crus_mass_kg,
-            wheel_mass_kg: r.wheel_mass_kg,
-            thigh_length_m: r.thigh_length_m,
-            crus_length_m: r.crus_length_m,
-            wheel_radius_m: r.wheel_radius_m,
-        })?;
+        // the robot first: the leg reach's default depends on it
+        let description = take_robot(&mut table, path)?;
         // the speed plan next: the registry's plan keys (`reference.target_mps`, ...) name
         // its first segment
-        let mut reference = toml::Table::new();
-        if let Some(segments) = table
-            .get_mut("reference")
-            .and_then(|r| r.as_table_mut())
-            .and_then(|r| r.remove("segments"))
-        {
-            reference.insert("segments".into(), segments);
-        }
-        let mut plan_table = toml::Table::new();
-        plan_table.insert("reference".into(), toml::Value::Table(reference));
-        let plan: Result<PlanPart, _> =
-            serde_path_to_error::deserialize(toml::Value::Table(plan_table));
+        let plan = take_plan(&mut table);
         let segments = plan
             .as_ref()
             .map(|p| p.reference.segments.clone())

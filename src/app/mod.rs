@@ -691,24 +691,26 @@ fn apply_last_used(mut scenario: Scenario, path: Option<&Path>) -> (Scenario, Op
     (scenario, Some(note))
 }
 
-impl eframe::App for WlrApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
-        self.backend.frame();
-        let view = self.backend.snapshot();
-        self.follow_scenario(&view);
-        self.st.history.extend(self.backend.drain());
-        let fps = self.record_frame(&view);
+impl WlrApp {
+    /// Draws the toolbar, the status bar, the settings, the plots, the 3D view and the help;
+    /// returns the commands for the simulation and the requests for the app.
+    fn panels(
+        &mut self,
+        ui: &mut egui::Ui,
+        view: &Snapshot,
+        fps: Option<f64>,
+    ) -> (Vec<Command>, Vec<AppRequest>) {
         let mut commands = Vec::new();
         let mut requests = Vec::new();
         egui::Panel::top("toolbar")
             .frame(bare_panel())
             .show(ui, |ui| {
-                commands.extend(ui::toolbar(ui, &mut self.st, &view, &mut requests));
+                commands.extend(ui::toolbar(ui, &mut self.st, view, &mut requests));
             });
         egui::Panel::bottom("status")
             .frame(bare_panel())
             .show(ui, |ui| {
-                commands.extend(ui::status_bar(ui, &view, fps, &self.adapter, &self.st));
+                commands.extend(ui::status_bar(ui, view, fps, &self.adapter, &self.st));
             });
         egui::Panel::left("settings")
             .frame(bare_panel())
@@ -730,11 +732,62 @@ impl eframe::App for WlrApp {
             if self.options.hide_3d {
                 ui.centered_and_justified(|ui| ui.label("3D view hidden (gui --hide 3d)"));
             } else {
-                self.view_3d(ui, &view);
+                self.view_3d(ui, view);
             }
         });
         ui::help_window(ui.ctx(), &mut self.st);
+        (commands, requests)
+    }
 
+    /// `--quit-after-s`: once the simulation reaches it, a screenshot of the window (with
+    /// `--screenshot`), then close.
+    fn quit_when_due(&mut self, ui: &mut egui::Ui, view: &Snapshot) {
+        if let Some(limit) = self.options.quit_after_s {
+            if view.t_s >= limit && !self.screenshot_requested {
+                self.screenshot_requested = true;
+                if self.options.screenshot.is_some() {
+                    let (tx, rx) = std::sync::mpsc::channel();
+                    ui.ctx().request_screenshot(move |img| {
+                        let _ = tx.send(img);
+                    });
+                    self.screenshot_rx = Some(rx);
+                } else {
+                    ui.send_viewport_cmd(egui::ViewportCommand::Close);
+                }
+            }
+        }
+        let Some(img) = self
+            .screenshot_rx
+            .as_ref()
+            .and_then(|rx| rx.try_recv().ok())
+        else {
+            return;
+        };
+        if let Some(path) = &self.options.screenshot {
+            let [w, h] = img.size;
+            let png = render::encode_png(w as u32, h as u32, img.as_raw());
+            let ok = png.and_then(|b| std::fs::write(path, b).map_err(|e| e.to_string()));
+            if let Err(e) = ok {
+                eprintln!(
+                    "error: cannot write the window screenshot {}: {e}",
+                    path.display()
+                );
+                self.exit_code
+                    .store(1, std::sync::atomic::Ordering::Relaxed);
+            }
+        }
+        ui.send_viewport_cmd(egui::ViewportCommand::Close);
+    }
+}
+
+impl eframe::App for WlrApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.backend.frame();
+        let view = self.backend.snapshot();
+        self.follow_scenario(&view);
+        self.st.history.extend(self.backend.drain());
+        let fps = self.record_frame(&view);
+        let (commands, requests) = self.panels(ui, &view, fps);
         if commands
             .iter()
             .any(|c| matches!(c, Command::Set(..) | Command::Preset(_)))
@@ -750,40 +803,7 @@ impl eframe::App for WlrApp {
         if self.remember_due.is_some_and(|due| Instant::now() >= due) {
             self.remember();
         }
-
-        // --quit-after-s: a screenshot of the window, then close
-        if let Some(limit) = self.options.quit_after_s {
-            if view.t_s >= limit && !self.screenshot_requested {
-                self.screenshot_requested = true;
-                if self.options.screenshot.is_some() {
-                    let (tx, rx) = std::sync::mpsc::channel();
-                    ui.ctx().request_screenshot(move |img| {
-                        let _ = tx.send(img);
-                    });
-                    self.screenshot_rx = Some(rx);
-                } else {
-                    ui.send_viewport_cmd(egui::ViewportCommand::Close);
-                }
-            }
-        }
-        if let Some(rx) = &self.screenshot_rx {
-            if let Ok(img) = rx.try_recv() {
-                if let Some(path) = &self.options.screenshot {
-                    let [w, h] = img.size;
-                    let png = render::encode_png(w as u32, h as u32, img.as_raw());
-                    let ok = png.and_then(|b| std::fs::write(path, b).map_err(|e| e.to_string()));
-                    if let Err(e) = ok {
-                        eprintln!(
-                            "error: cannot write the window screenshot {}: {e}",
-                            path.display()
-                        );
-                        self.exit_code
-                            .store(1, std::sync::atomic::Ordering::Relaxed);
-                    }
-                }
-                ui.send_viewport_cmd(egui::ViewportCommand::Close);
-            }
-        }
+        self.quit_when_due(ui, &view);
         ui.request_repaint();
     }
 

@@ -136,16 +136,13 @@ fn paper_a(metric: Metric) -> f64 {
     paper::value(metric, PaperRun::A).unwrap_or(f64::NAN)
 }
 
-/// Scenario A's figures: speed reference vs actual, the speed, height and pitch errors.
-pub(super) fn figures_velocity(a: &Run, tuned: Option<&Run>) -> Vec<Figure> {
+/// Scenario A's speed error against the paper's bound (its percentage of the peak reference
+/// speed) and its two published points.
+fn speed_error_lines(a: &Run, tuned: Option<&Run>, peak_mps: f64) -> Vec<Series> {
     let t_end = a.scenario.settings.duration_s;
-    let tr = &a.result.trace;
-    let peak = a.scenario.peak_reference_speed_mps();
     let bound_pct = paper_a(Metric::SpeedErrorMaxPct);
-    let bound_mps = bound_pct / 100.0 * peak;
-    let mut speed = speed_lines(tr);
-    speed.extend(tuned_series(tuned, Sig::VTrue, 1.0, "tuned"));
-    let mut e_speed = vec![
+    let bound_mps = bound_pct / 100.0 * peak_mps;
+    let mut v = vec![
         level(
             &format!("paper's bound +-{bound_pct} %"),
             PAPER,
@@ -162,14 +159,30 @@ pub(super) fn figures_velocity(a: &Run, tuned: Option<&Run>) -> Vec<Figure> {
                 (4.5, paper_a(Metric::SpeedErrorAt4_5)),
             ],
         ),
-        line("wlr-studio", OURS, SOLID, signal(tr, Sig::ESpeed, 1.0)),
+        line(
+            "wlr-studio",
+            OURS,
+            SOLID,
+            signal(&a.result.trace, Sig::ESpeed, 1.0),
+        ),
     ];
-    e_speed.extend(tuned_series(tuned, Sig::ESpeed, 1.0, "tuned"));
-    let range = |label: &str, sig: Sig, scale: f64, (lo, hi): (f64, f64)| {
+    v.extend(tuned_series(tuned, Sig::ESpeed, 1.0, "tuned"));
+    v
+}
+
+/// Scenario A's figures: speed reference vs actual, the speed, height and pitch errors.
+pub(super) fn figures_velocity(a: &Run, tuned: Option<&Run>) -> Vec<Figure> {
+    let t_end = a.scenario.settings.duration_s;
+    let tr = &a.result.trace;
+    let peak = a.scenario.peak_reference_speed_mps();
+    let mut speed = speed_lines(tr);
+    speed.extend(tuned_series(tuned, Sig::VTrue, 1.0, "tuned"));
+    let e_speed = speed_error_lines(a, tuned, peak);
+    let range = |sig: Sig, scale: f64, lo: Metric, hi: Metric| {
         let mut v = vec![
-            level("paper's range", PAPER, lo * scale, t_end),
-            level("", PAPER, hi * scale, t_end),
-            line(label, OURS, SOLID, signal(tr, sig, scale)),
+            level("paper's range", PAPER, paper_a(lo) * scale, t_end),
+            level("", PAPER, paper_a(hi) * scale, t_end),
+            line("wlr-studio", OURS, SOLID, signal(tr, sig, scale)),
         ];
         v.extend(tuned_series(tuned, sig, scale, "tuned"));
         v
@@ -199,13 +212,10 @@ pub(super) fn figures_velocity(a: &Run, tuned: Option<&Run>) -> Vec<Figure> {
             "A: height error",
             "height error (mm)",
             range(
-                "wlr-studio",
                 Sig::EHeight,
                 1e3,
-                (
-                    paper_a(Metric::HeightErrorMin),
-                    paper_a(Metric::HeightErrorMax),
-                ),
+                Metric::HeightErrorMin,
+                Metric::HeightErrorMax,
             ),
             SeriesLabelPosition::UpperRight,
         ),
@@ -213,13 +223,10 @@ pub(super) fn figures_velocity(a: &Run, tuned: Option<&Run>) -> Vec<Figure> {
             "A: pitch error",
             "pitch error (rad)",
             range(
-                "wlr-studio",
                 Sig::EPitch,
                 1.0,
-                (
-                    paper_a(Metric::PitchErrorMin),
-                    paper_a(Metric::PitchErrorMax),
-                ),
+                Metric::PitchErrorMin,
+                Metric::PitchErrorMax,
             ),
             SeriesLabelPosition::UpperRight,
         ),

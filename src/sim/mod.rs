@@ -237,6 +237,64 @@ fn joint_parent(k: usize) -> usize {
     }
 }
 
+/// The ground: a fixed half-space at z = 0 whose collider meets the wheels only (group 1
+/// against 2), its friction the wheels' own (the Min rule).
+fn insert_ground(world: &mut PhysicsWorld) -> ColliderHandle {
+    let ground_body = world.insert_body(RigidBodyBuilder::fixed());
+    world.insert_collider(
+        ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z))
+            .friction(1.0e3)
+            .friction_combine_rule(CoefficientCombineRule::Min)
+            .collision_groups(InteractionGroups::new(
+                Group::GROUP_1,
+                Group::GROUP_2,
+                InteractionTestMode::And,
+            )),
+        Some(ground_body),
+    )
+}
+
+/// One leg's thigh, crus and wheel at the joint angles `q_rad` (hip, knee, wheel) below a
+/// torso at `torso_pose`, joined by revolute joints about the link frames' y, the wheel's
+/// collider with the ground's friction under its axle.
+fn insert_leg(
+    world: &mut PhysicsWorld,
+    torso: RigidBodyHandle,
+    (torso_pos, torso_rot): (DVec3, DQuat),
+    leg: &LegDescription,
+    [q_hip, q_knee, q_wheel]: [f64; 3],
+    ground: &Ground,
+) -> LegHandles {
+    let hip_pos = torso_pos + torso_rot * leg.hip_in_torso_m;
+    let thigh_rot = torso_rot * DQuat::from_rotation_y(q_hip);
+    let knee_pos = hip_pos + thigh_rot * leg.knee_in_thigh_m;
+    let crus_rot = thigh_rot * DQuat::from_rotation_y(q_knee);
+    let axle_pos = knee_pos + crus_rot * leg.wheel_in_crus_m;
+    let wheel_rot = crus_rot * DQuat::from_rotation_y(q_wheel);
+    let thigh = world.insert_body(body_for(&leg.thigh, hip_pos, thigh_rot));
+    let crus = world.insert_body(body_for(&leg.crus, knee_pos, crus_rot));
+    let wheel = world.insert_body(body_for(&leg.wheel, axle_pos, wheel_rot));
+    let wheel_collider = world.insert_collider(
+        link_collider(&leg.wheel).friction(ground.mu_at(axle_pos.x) as f32),
+        Some(wheel),
+    );
+    let joint = |a1: DVec3| {
+        RevoluteJointBuilder::new(Vector::Y)
+            .local_anchor1(v3(a1))
+            .local_anchor2(Vec3::ZERO)
+            .contacts_enabled(false)
+    };
+    world.insert_impulse_joint(torso, thigh, joint(leg.hip_in_torso_m));
+    world.insert_impulse_joint(thigh, crus, joint(leg.knee_in_thigh_m));
+    world.insert_impulse_joint(crus, wheel, joint(leg.wheel_in_crus_m));
+    LegHandles {
+        thigh,
+        crus,
+        wheel,
+        wheel_collider,
+    }
+}
+
 impl Sim {
     /// Builds the world with the robot standing in `pose` on `ground`.
     pub fn new(
@@ -249,55 +307,13 @@ impl Sim {
         world.gravity = Vec3::new(0.0, 0.0, -GRAVITY_MPS2 as f32);
         configure_solver(&mut world.integration_parameters, &params);
 
-        let ground_body = world.insert_body(RigidBodyBuilder::fixed());
-        let ground_collider = world.insert_collider(
-            ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z))
-                .friction(1.0e3)
-                .friction_combine_rule(CoefficientCombineRule::Min)
-                .collision_groups(InteractionGroups::new(
-                    Group::GROUP_1,
-                    Group::GROUP_2,
-                    InteractionTestMode::And,
-                )),
-            Some(ground_body),
-        );
-
+        let ground_collider = insert_ground(&mut world);
         let torso_rot = DQuat::IDENTITY;
         let torso_pos = pose.torso_com_m - torso_rot * description.torso.com_in_link_m;
         let torso = world.insert_body(body_for(&description.torso, torso_pos, torso_rot));
-
-        let mut make_leg = |i: usize, leg: &LegDescription| -> LegHandles {
-            let q_hip = pose.joint_angles_rad[joint_index(i, HIP)];
-            let q_knee = pose.joint_angles_rad[joint_index(i, KNEE)];
-            let q_wheel = pose.joint_angles_rad[joint_index(i, WHEEL)];
-            let hip_pos = torso_pos + torso_rot * leg.hip_in_torso_m;
-            let thigh_rot = torso_rot * DQuat::from_rotation_y(q_hip);
-            let knee_pos = hip_pos + thigh_rot * leg.knee_in_thigh_m;
-            let crus_rot = thigh_rot * DQuat::from_rotation_y(q_knee);
-            let axle_pos = knee_pos + crus_rot * leg.wheel_in_crus_m;
-            let wheel_rot = crus_rot * DQuat::from_rotation_y(q_wheel);
-            let thigh = world.insert_body(body_for(&leg.thigh, hip_pos, thigh_rot));
-            let crus = world.insert_body(body_for(&leg.crus, knee_pos, crus_rot));
-            let wheel = world.insert_body(body_for(&leg.wheel, axle_pos, wheel_rot));
-            let wheel_collider = world.insert_collider(
-                link_collider(&leg.wheel).friction(ground.mu_at(axle_pos.x) as f32),
-                Some(wheel),
-            );
-            let joint = |a1: DVec3| {
-                RevoluteJointBuilder::new(Vector::Y)
-                    .local_anchor1(v3(a1))
-                    .local_anchor2(Vec3::ZERO)
-                    .contacts_enabled(false)
-            };
-            world.insert_impulse_joint(torso, thigh, joint(leg.hip_in_torso_m));
-            world.insert_impulse_joint(thigh, crus, joint(leg.knee_in_thigh_m));
-            world.insert_impulse_joint(crus, wheel, joint(leg.wheel_in_crus_m));
-            LegHandles {
-                thigh,
-                crus,
-                wheel,
-                wheel_collider,
-            }
+        let mut make_leg = |i: usize, leg: &LegDescription| {
+            let q = [HIP, KNEE, WHEEL].map(|j| pose.joint_angles_rad[joint_index(i, j)]);
+            insert_leg(&mut world, torso, (torso_pos, torso_rot), leg, q, &ground)
         };
         let legs = [
             make_leg(0, &description.legs[0]),

@@ -90,6 +90,67 @@ pub struct Telemetry {
     blocking: bool,
 }
 
+/// Checks a sink before a stream is built on it: a file's folder must exist and the file be
+/// writable (an error otherwise); a viewer to connect to that does not listen gives the note
+/// the run goes on with, unstreamed.
+fn precheck(sink: &Sink) -> Result<Option<String>, TelemetryError> {
+    match sink {
+        // not truncated here: cutting an earlier recording of 15 MB takes ext4 about 9 ms,
+        // which the stream's thread pays instead when Rerun's file sink creates the file anew
+        Sink::Save(path) => {
+            let open = std::fs::OpenOptions::new()
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(path);
+            open.map_err(|e| TelemetryError::File {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            })?;
+            Ok(None)
+        }
+        Sink::Connect(url) if !viewer_reachable(url) => Ok(Some(format!(
+            "no Rerun viewer listening at {url}: the run goes on without streaming"
+        ))),
+        _ => Ok(None),
+    }
+}
+
+/// What the stream's thread says once its stream is open, or why it could not open it.
+type Ready = Receiver<Result<(), TelemetryError>>;
+
+/// Starts the stream's thread at a lower priority: it opens the stream from `setup`, says so
+/// on the returned channel, then writes what arrives on `rx`, handing buffers back on `recycle`.
+fn spawn_writer(
+    setup: StreamSetup,
+    rx: Receiver<Msg>,
+    recycle: SyncSender<Vec<(i64, TickRecord)>>,
+) -> Result<(std::thread::JoinHandle<()>, Ready), TelemetryError> {
+    let (ready_tx, ready_rx) = std::sync::mpsc::sync_channel(1);
+    let thread = std::thread::Builder::new()
+        .name("wlr-rerun".into())
+        .spawn(move || {
+            lower_thread_priority();
+            for _ in 0..SPARE_BUFFERS {
+                let _ = recycle.try_send(touched_buffer());
+            }
+            match setup.open() {
+                Ok(rec) => {
+                    let _ = ready_tx.send(Ok(()));
+                    writer(rec, rx, recycle);
+                }
+                Err(e) => {
+                    if let Err(SendError(Err(e))) = ready_tx.send(Err(e)) {
+                        // nobody waits (a file): the run goes on, unrecorded
+                        eprintln!("warning: {e}: the run goes on without recording");
+                    }
+                }
+            }
+        })
+        .map_err(|e| TelemetryError::Other(e.to_string()))?;
+    Ok((thread, ready_rx))
+}
+
 impl Telemetry {
     /// Opens the sink. `connect` with no viewer returns an inactive stream and a warning; a
     /// file that cannot be written or a viewer that cannot be spawned is an error.
@@ -108,61 +169,18 @@ impl Telemetry {
         settings: &Settings,
         every: u64,
     ) -> Result<(Telemetry, Option<String>), TelemetryError> {
-        match sink {
-            // fail early and clearly: the folder must exist and the file be writable. Not
-            // truncated here: cutting an earlier recording of 15 MB takes ext4 about 9 ms, which
-            // the stream's thread pays instead when Rerun's file sink creates the file anew
-            Sink::Save(path) => {
-                let open = std::fs::OpenOptions::new()
-                    .write(true)
-                    .create(true)
-                    .truncate(false)
-                    .open(path);
-                open.map_err(|e| TelemetryError::File {
-                    path: path.display().to_string(),
-                    message: e.to_string(),
-                })?;
-            }
-            Sink::Connect(url) if !viewer_reachable(url) => {
-                return Ok((
-                    Telemetry::inactive(),
-                    Some(format!(
-                        "no Rerun viewer listening at {url}: the run goes on without streaming"
-                    )),
-                ));
-            }
-            _ => {}
+        if let Some(note) = precheck(sink)? {
+            return Ok((Telemetry::inactive(), Some(note)));
         }
         let (tx, rx) = std::sync::mpsc::sync_channel(QUEUE_BATCHES);
         let (recycle_tx, recycled) = std::sync::mpsc::sync_channel(QUEUE_BATCHES);
-        let (ready_tx, ready_rx) = std::sync::mpsc::sync_channel(1);
         let setup = StreamSetup {
             sink: sink.clone(),
             name: name.to_string(),
             description: description.clone(),
             settings: settings.clone(),
         };
-        let thread = std::thread::Builder::new()
-            .name("wlr-rerun".into())
-            .spawn(move || {
-                lower_thread_priority();
-                for _ in 0..SPARE_BUFFERS {
-                    let _ = recycle_tx.try_send(touched_buffer());
-                }
-                match setup.open() {
-                    Ok(rec) => {
-                        let _ = ready_tx.send(Ok(()));
-                        writer(rec, rx, recycle_tx);
-                    }
-                    Err(e) => {
-                        if let Err(SendError(Err(e))) = ready_tx.send(Err(e)) {
-                            // nobody waits (a file): the run goes on, unrecorded
-                            eprintln!("warning: {e}: the run goes on without recording");
-                        }
-                    }
-                }
-            })
-            .map_err(|e| TelemetryError::Other(e.to_string()))?;
+        let (thread, ready_rx) = spawn_writer(setup, rx, recycle_tx)?;
         let file = matches!(sink, Sink::Save(_));
         if !file {
             match ready_rx.recv() {

@@ -458,6 +458,11 @@ impl Sweep {
             return Err(e.into());
         }
         drop(file);
+        self.finish(csv_path, skipped)
+    }
+
+    /// The whole file sorted by run, then the maps unless interrupted.
+    fn finish(self, csv_path: PathBuf, skipped: usize) -> Result<SweepOutcome, SweepError> {
         write_atomic(&csv_path, self.csv_text().as_bytes())?;
         let interrupted = self.rows.len() < self.plan.points.len();
         let maps = if interrupted {
@@ -468,7 +473,7 @@ impl Sweep {
         let fell = self
             .rows
             .values()
-            .filter(|l| cell(&self.header, l, "fell").as_deref() == Some("true"))
+            .filter(|l| cell(&self.header, l, Metric::Fell.name()).as_deref() == Some("true"))
             .count();
         Ok(SweepOutcome {
             runs: self.rows.len() - skipped,
@@ -497,118 +502,129 @@ impl Sweep {
         if !plan.grid {
             return Ok(Vec::new());
         }
-        let axis = |r: &SweepRange| {
-            let p = r.id.param();
-            let unit = if p.unit.is_empty() || p.unit == "1" {
-                String::new()
-            } else {
-                format!(" ({})", p.unit)
-            };
-            Axis {
-                label: format!("{}{unit}", p.id),
-                log: r.log,
-            }
-        };
         let mut out = Vec::new();
         let mut lines = Vec::new();
         for metric in self.maps.iter().map(|k| k.name()) {
-            let values: Vec<(usize, Option<f64>, bool)> = self
-                .rows
-                .iter()
-                .map(|(&run, line)| {
-                    let fell =
-                        cell(&self.header, line, Metric::Fell.name()).as_deref() == Some("true");
-                    let v = cell(&self.header, line, metric)
-                        .and_then(|c| c.parse::<f64>().ok())
-                        .filter(|v| v.is_finite() && !fell);
-                    (run, v, fell)
-                })
-                .collect();
+            let values = self.metric_values(metric);
             let title = format!("{} over {} runs", metric, values.len());
-            if let [first, x, y] = &plan.ranges[..] {
-                // three: a map of the last two per value of the first
-                let slices = axis_values(first, first.n.unwrap_or(1));
-                for v0 in slices {
+            match &plan.ranges[..] {
+                [first, x, y] => out.extend(self.draw_slices(metric, &values, first, x, y)?),
+                [x, y] => {
                     let cells: Vec<Cell> = values
                         .iter()
-                        .filter(|&&(run, ..)| plan.points[run][0] == v0)
                         .map(|&(run, value, marked)| Cell {
-                            x: plan.points[run][1],
-                            y: plan.points[run][2],
+                            x: plan.points[run][0],
+                            y: plan.points[run][1],
                             value,
                             marked,
                         })
                         .collect();
-                    let p = first.id.param();
-                    let title = format!(
-                        "{metric} at {} = {} over {} runs",
-                        p.id,
-                        p.format(v0),
-                        cells.len()
-                    );
+                    let marker = self.base_point.map(|(x, y)| (x, y, " scenario"));
                     let png = plot::heat_map(
                         &title,
                         &axis(x),
                         &axis(y),
                         metric,
                         &cells,
-                        None,
+                        marker,
                         (900, 700),
-                    )
-                    .map_err(|e| SweepError::Plan(e.to_string()))?;
-                    let path =
-                        self.dir
-                            .join(format!("map_{metric}_{}_{}.png", p.id, plot::tick(v0)));
-                    write_atomic(&path, &png)?;
-                    out.push(path);
+                    );
+                    out.push(self.write_png(&format!("map_{metric}.png"), png)?);
                 }
-                continue;
+                _ => {
+                    let pts: Vec<plot::Point> = values
+                        .iter()
+                        .map(|&(run, v, fell)| (plan.points[run][0], v, fell))
+                        .collect();
+                    let png = plot::line(&title, &axis(&plan.ranges[0]), metric, &pts, (900, 600));
+                    out.push(self.write_png(&format!("plot_{metric}.png"), png)?);
+                    lines.push((metric.to_string(), pts));
+                }
             }
-            let (name, png) = if plan.ranges.len() == 2 {
-                let cells: Vec<Cell> = values
-                    .iter()
-                    .map(|&(run, value, marked)| Cell {
-                        x: plan.points[run][0],
-                        y: plan.points[run][1],
-                        value,
-                        marked,
-                    })
-                    .collect();
-                let png = plot::heat_map(
-                    &title,
-                    &axis(&plan.ranges[0]),
-                    &axis(&plan.ranges[1]),
-                    metric,
-                    &cells,
-                    self.base_point.map(|(x, y)| (x, y, " scenario")),
-                    (900, 700),
-                )
-                .map_err(|e| SweepError::Plan(e.to_string()))?;
-                (format!("map_{metric}.png"), png)
-            } else {
-                let pts: Vec<(f64, Option<f64>, bool)> = values
-                    .iter()
-                    .map(|&(run, v, fell)| (plan.points[run][0], v, fell))
-                    .collect();
-                let png = plot::line(&title, &axis(&plan.ranges[0]), metric, &pts, (900, 600))
-                    .map_err(|e| SweepError::Plan(e.to_string()))?;
-                lines.push((metric.to_string(), pts));
-                (format!("plot_{metric}.png"), png)
-            };
-            let path = self.dir.join(name);
-            write_atomic(&path, &png)?;
-            out.push(path);
         }
         // one parameter: the first two metrics on one plot, the trade-off between them
         if let [(a, pa), (b, pb), ..] = lines.as_slice() {
             let title = format!("{a} and {b} over {} runs", pa.len());
-            let png = plot::two_lines(&title, &axis(&plan.ranges[0]), (a, pa), (b, pb), (900, 600))
-                .map_err(|e| SweepError::Plan(e.to_string()))?;
-            let path = self.dir.join("plot_trade_off.png");
-            write_atomic(&path, &png)?;
-            out.push(path);
+            let png = plot::two_lines(&title, &axis(&plan.ranges[0]), (a, pa), (b, pb), (900, 600));
+            out.push(self.write_png("plot_trade_off.png", png)?);
         }
         Ok(out)
+    }
+
+    /// Each done run's value of `metric` (none where it fell or has none) and whether it fell.
+    fn metric_values(&self, metric: &str) -> Vec<(usize, Option<f64>, bool)> {
+        self.rows
+            .iter()
+            .map(|(&run, line)| {
+                let fell = cell(&self.header, line, Metric::Fell.name()).as_deref() == Some("true");
+                let v = cell(&self.header, line, metric)
+                    .and_then(|c| c.parse::<f64>().ok())
+                    .filter(|v| v.is_finite() && !fell);
+                (run, v, fell)
+            })
+            .collect()
+    }
+
+    /// Three parameters: a map of the last two per value of the first.
+    fn draw_slices(
+        &self,
+        metric: &str,
+        values: &[(usize, Option<f64>, bool)],
+        first: &SweepRange,
+        x: &SweepRange,
+        y: &SweepRange,
+    ) -> Result<Vec<PathBuf>, SweepError> {
+        let plan = &self.plan;
+        let mut out = Vec::new();
+        for v0 in axis_values(first, first.n.unwrap_or(1)) {
+            let cells: Vec<Cell> = values
+                .iter()
+                .filter(|&&(run, ..)| plan.points[run][0] == v0)
+                .map(|&(run, value, marked)| Cell {
+                    x: plan.points[run][1],
+                    y: plan.points[run][2],
+                    value,
+                    marked,
+                })
+                .collect();
+            let p = first.id.param();
+            let title = format!(
+                "{metric} at {} = {} over {} runs",
+                p.id,
+                p.format(v0),
+                cells.len()
+            );
+            let png = plot::heat_map(&title, &axis(x), &axis(y), metric, &cells, None, (900, 700));
+            let name = format!("map_{metric}_{}_{}.png", p.id, plot::tick(v0));
+            out.push(self.write_png(&name, png)?);
+        }
+        Ok(out)
+    }
+
+    /// Writes a drawn plot into the sweep's folder as `name`.
+    fn write_png(
+        &self,
+        name: &str,
+        png: Result<Vec<u8>, plot::PlotError>,
+    ) -> Result<PathBuf, SweepError> {
+        let png = png.map_err(|e| SweepError::Plan(e.to_string()))?;
+        let path = self.dir.join(name);
+        write_atomic(&path, &png)?;
+        Ok(path)
+    }
+}
+
+/// A plot's axis for a swept parameter: its id with the unit, log as swept.
+fn axis(r: &SweepRange) -> Axis {
+    let p = r.id.param();
+    let unit = if p.unit.is_empty() || p.unit == "1" {
+        String::new()
+    } else {
+        format!(" ({})", p.unit)
+    };
+    Axis {
+        label: format!("{}{unit}", p.id),
+        log: r.log,
     }
 }
 
