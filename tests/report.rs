@@ -115,14 +115,21 @@ fn the_report_is_self_contained_complete_and_renders_in_chromium() {
     let path = out.join("report.html");
     let html = std::fs::read_to_string(&path).unwrap();
 
-    // self-contained: no address anywhere, every source inline
+    assert_self_contained(&html);
+    assert_tables(&html);
+    assert_departures(&html);
+    assert_renders_in_chromium(&dir, &path);
+}
+
+/// No address anywhere in the page, every image an inline PNG of the plots' size.
+fn assert_self_contained(html: &str) {
     let lower = html.to_lowercase();
     for bad in [
         "http://", "https://", "url(", "@import", "href=", "<script", "<link",
     ] {
         assert!(!lower.contains(bad), "the page holds `{bad}`");
     }
-    let sources = attribute_values(&html, "src");
+    let sources = attribute_values(html, "src");
     assert!(
         sources.len() >= 6,
         "A's 4 plots and B's 2: {} sources",
@@ -142,12 +149,15 @@ fn the_report_is_self_contained_complete_and_renders_in_chromium() {
             wlr_studio::report::figures::PLOT_SIZE
         );
     }
+}
 
-    // both scenarios' tables, with the paper's figures and the tuned column
+/// Both scenarios' tables, with the paper's figures, the tuned column and a verdict per
+/// compared row and column.
+fn assert_tables(html: &str) {
     for id in ["id=\"scenario-a\"", "id=\"scenario-b\""] {
         assert!(html.contains(id), "no table {id}");
     }
-    let text = text_of(&html);
+    let text = text_of(html);
     for figure in [
         "2.656 %",
         "-0.1204 m/s",
@@ -189,8 +199,11 @@ fn the_report_is_self_contained_complete_and_renders_in_chromium() {
         text.contains("of 16 of the paper's figures met"),
         "the tally counts comparisons"
     );
+}
 
-    // every departure of docs/departures.md, in full
+/// Every departure of docs/departures.md, in full.
+fn assert_departures(html: &str) {
+    let text = text_of(html);
     let departures = readme_departures();
     assert!(departures.len() >= 10, "{departures:?}");
     assert_eq!(
@@ -203,8 +216,10 @@ fn the_report_is_self_contained_complete_and_renders_in_chromium() {
             "the page lacks the departure `{d}`"
         );
     }
+}
 
-    // rendered by a real browser: not blank
+/// The page rendered by a real browser is not blank: its plots and tables show.
+fn assert_renders_in_chromium(dir: &Path, path: &Path) {
     let shot = dir.join("shot.png");
     let profile = dir.join("chromium-profile");
     let browser = Command::new("chromium")

@@ -97,14 +97,39 @@ const ICE_REACHED_S: f64 = 4.357;
 fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
     let (m, trace) = run(ICE, &[]);
     assert!(!m.fell, "{:?}", m.fault);
+    let settings = Scenario::load(Path::new(ICE), &[]).unwrap().settings;
+    let slip = &settings.controller.slip;
+    let (fired, decel) = assert_ice_events(&m, settings.sim.dt_s, slip.t_para_s);
+    // the peak demanded F/N (Eq. 11, the paper's Fig. 19) inside the cone's margin, mu - eps,
+    // and at least the 0.8 of it the plan uses: lower, and the reference did not accelerate
+    // as planned
+    let cone = slip.mu - slip.eps;
+    assert!(
+        m.friction_ratio_est_max <= cone && m.friction_ratio_est_max >= 0.8 * cone,
+        "peak demanded F/N {} against mu - eps = {cone}",
+        m.friction_ratio_est_max
+    );
+    assert_ice_phases(&trace, fired, decel);
+    // The engine's |F|/N cannot exceed mu (Coulomb friction caps it); what shows the cone
+    // kept is that the wheels roll: slip below the estimator's own definition of a slipping
+    // wheel (SLIP_GATE_MPS; `gains.c0=0` slips at 0.11-0.13 m/s, no predictor at 120 m/s).
+    assert!(
+        m.slip_speed_max_mps <= SLIP_GATE_MPS,
+        "slip {}",
+        m.slip_speed_max_mps
+    );
+    assert_predictor_sees_the_engines_friction(&trace, slip.eps);
+    let last = trace.last().unwrap();
+    assert!((last.truth.torso_vel_mps.x - 3.0).abs() < 0.06);
+}
+
+/// The ice run's replanning (to two ticks), deceleration, plan end (T_para after the
+/// deceleration started, to two ticks) and target reached at their times; returns the
+/// replanning's and the deceleration's times.
+fn assert_ice_events(m: &Metrics, dt: f64, t_para: f64) -> (f64, f64) {
     let fired = *m.replan_times_s.first().expect("the generator replanned");
     let decel = *m.decel_start_times_s.first().expect("a deceleration phase");
     let done = m.reference_done_s.expect("the plan ended");
-    let dt = Scenario::load(Path::new(ICE), &[])
-        .unwrap()
-        .settings
-        .sim
-        .dt_s;
     assert!(
         (fired - ICE_REPLAN_S).abs() <= 2.0 * dt,
         "replanned at {fired} s"
@@ -113,12 +138,6 @@ fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
         (decel - ICE_DECEL_S).abs() <= 0.05,
         "deceleration at {decel} s"
     );
-    let t_para = Scenario::load(Path::new(ICE), &[])
-        .unwrap()
-        .settings
-        .controller
-        .slip
-        .t_para_s;
     assert!(
         (done - decel - t_para).abs() <= 2.0 * dt,
         "plan done at {done} s, {} s after the deceleration started",
@@ -129,63 +148,31 @@ fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
         (reached - ICE_REACHED_S).abs() <= 0.05,
         "target reached at {reached} s"
     );
-    // the peak demanded F/N (Eq. 11, the paper's Fig. 19) inside the cone's margin, mu - eps,
-    // and at least the 0.8 of it the plan uses: lower, and the reference did not accelerate
-    // as planned
-    let slip = &Scenario::load(Path::new(ICE), &[])
-        .unwrap()
-        .settings
-        .controller
-        .slip;
-    let cone = slip.mu - slip.eps;
-    assert!(
-        m.friction_ratio_est_max <= cone && m.friction_ratio_est_max >= 0.8 * cone,
-        "peak demanded F/N {} against mu - eps = {cone}",
-        m.friction_ratio_est_max
-    );
-    // phases in order: nominal (0) before the firing, max-acceleration (1), deceleration (2)
-    let phase_at = |t: f64| trace.iter().find(|r| r.t_s >= t).unwrap().control.phase;
-    assert_eq!(phase_at(fired - 0.01), Phase::Nominal);
-    assert_eq!(phase_at(0.5 * (fired + decel)), Phase::MaxAccel);
-    assert_eq!(phase_at(decel + 0.5), Phase::Decel);
-    // Eq. 29: the reference's acceleration falls linearly to zero over T_para = 1.8 s
-    let a0 = trace
-        .iter()
-        .find(|r| r.t_s >= decel)
-        .unwrap()
-        .control
-        .reference
-        .accel_mps2;
-    let a_mid = trace
-        .iter()
-        .find(|r| r.t_s >= decel + 0.9)
-        .unwrap()
-        .control
-        .reference
-        .accel_mps2;
+    (fired, decel)
+}
+
+/// The generator's phases in order (nominal before the firing, max-acceleration, then
+/// deceleration), and Eq. 29: the reference's acceleration falls linearly to zero over
+/// T_para = 1.8 s (half of it 0.9 s in).
+fn assert_ice_phases(trace: &[TickRecord], fired: f64, decel: f64) {
+    let at = |t: f64| trace.iter().find(|r| r.t_s >= t).unwrap();
+    assert_eq!(at(fired - 0.01).control.phase, Phase::Nominal);
+    assert_eq!(at(0.5 * (fired + decel)).control.phase, Phase::MaxAccel);
+    assert_eq!(at(decel + 0.5).control.phase, Phase::Decel);
+    let a0 = at(decel).control.reference.accel_mps2;
+    let a_mid = at(decel + 0.9).control.reference.accel_mps2;
     assert!(
         (a_mid - a0 / 2.0).abs() < 0.01 * a0.abs().max(1e-3) + 1e-3,
         "a0 {a0} mid {a_mid}"
     );
-    // The engine's |F|/N cannot exceed mu (Coulomb friction caps it); what shows the cone
-    // kept is that the wheels roll: slip below the estimator's own definition of a slipping
-    // wheel (SLIP_GATE_MPS; `gains.c0=0` slips at 0.11-0.13 m/s, no predictor at 120 m/s).
-    assert!(
-        m.slip_speed_max_mps <= SLIP_GATE_MPS,
-        "slip {}",
-        m.slip_speed_max_mps
-    );
-    // The predictor sees the friction the engine applies: its F/N (Eq. 11 on the commanded
-    // wrench) within eps of the engine's at every tick in contact, so that the engine's ratio
-    // cannot reach mu before the predictor's reaches mu - eps. And Eq. 11's F itself within
-    // eps N of the engine's: its error alone does not use up that margin.
-    let eps = Scenario::load(Path::new(ICE), &[])
-        .unwrap()
-        .settings
-        .controller
-        .slip
-        .eps;
-    for r in &trace {
+}
+
+/// The predictor sees the friction the engine applies: its F/N (Eq. 11 on the commanded
+/// wrench) within eps of the engine's at every tick in contact, so that the engine's ratio
+/// cannot reach mu before the predictor's reaches mu - eps. And Eq. 11's F itself within eps N
+/// of the engine's: its error alone does not use up that margin.
+fn assert_predictor_sees_the_engines_friction(trace: &[TickRecord], eps: f64) {
+    for r in trace {
         for w in 0..2 {
             let (e, t) = (&r.control.contact_est[w], &r.truth.contacts[w].force());
             if let (Some(engine), Some(demanded)) = (t.friction_ratio(), e.friction_ratio()) {
@@ -200,8 +187,6 @@ fn paper_ice_replans_without_slipping_and_reaches_3_mps() {
             }
         }
     }
-    let last = trace.last().unwrap();
-    assert!((last.truth.torso_vel_mps.x - 3.0).abs() < 0.06);
 }
 
 /// The predictor's value: the same ice run without it spins the wheels out (or falls).

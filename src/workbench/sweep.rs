@@ -510,15 +510,7 @@ impl Sweep {
             match &plan.ranges[..] {
                 [first, x, y] => out.extend(self.draw_slices(metric, &values, first, x, y)?),
                 [x, y] => {
-                    let cells: Vec<Cell> = values
-                        .iter()
-                        .map(|&(run, value, marked)| Cell {
-                            x: plan.points[run][0],
-                            y: plan.points[run][1],
-                            value,
-                            marked,
-                        })
-                        .collect();
+                    let cells = self.cells(&values, (0, 1), |_| true);
                     let marker = self.base_point.map(|(x, y)| (x, y, " scenario"));
                     let png = plot::heat_map(
                         &title,
@@ -574,19 +566,9 @@ impl Sweep {
         x: &SweepRange,
         y: &SweepRange,
     ) -> Result<Vec<PathBuf>, SweepError> {
-        let plan = &self.plan;
         let mut out = Vec::new();
         for v0 in axis_values(first, first.n.unwrap_or(1)) {
-            let cells: Vec<Cell> = values
-                .iter()
-                .filter(|&&(run, ..)| plan.points[run][0] == v0)
-                .map(|&(run, value, marked)| Cell {
-                    x: plan.points[run][1],
-                    y: plan.points[run][2],
-                    value,
-                    marked,
-                })
-                .collect();
+            let cells = self.cells(values, (1, 2), |point| point[0] == v0);
             let p = first.id.param();
             let title = format!(
                 "{metric} at {} = {} over {} runs",
@@ -599,6 +581,26 @@ impl Sweep {
             out.push(self.write_png(&name, png)?);
         }
         Ok(out)
+    }
+
+    /// The heat map's cells of the runs whose point passes `keep`: parameters `x` and `y` of
+    /// the point as the cell's centre.
+    fn cells(
+        &self,
+        values: &[(usize, Option<f64>, bool)],
+        (x, y): (usize, usize),
+        keep: impl Fn(&[f64]) -> bool,
+    ) -> Vec<Cell> {
+        values
+            .iter()
+            .filter(|&&(run, ..)| keep(&self.plan.points[run]))
+            .map(|&(run, value, marked)| Cell {
+                x: self.plan.points[run][x],
+                y: self.plan.points[run][y],
+                value,
+                marked,
+            })
+            .collect()
     }
 
     /// Writes a drawn plot into the sweep's folder as `name`.
