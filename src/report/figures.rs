@@ -75,7 +75,7 @@ fn level(label: &str, colour: RGBColor, y: f64, t_end_s: f64) -> Series {
 
 /// The figure as a chart over `[0, t_end_s]`: its y range fixed, or the data's with room for
 /// the legend above or below it.
-fn draw(fig: &Figure, t_end_s: f64) -> Result<Vec<u8>, PlotError> {
+fn draw(fig: Figure, t_end_s: f64) -> Result<Vec<u8>, PlotError> {
     let (lo, hi) = fig.y_range.unwrap_or_else(|| {
         let ys = fig.series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
         let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
@@ -89,7 +89,7 @@ fn draw(fig: &Figure, t_end_s: f64) -> Result<Vec<u8>, PlotError> {
         (lo - below * span, hi + above * span)
     });
     Chart {
-        title: fig.title.clone(),
+        title: fig.title,
         size: PLOT_SIZE,
         style: ChartStyle::REPORT,
         x: ChartAxis {
@@ -99,14 +99,14 @@ fn draw(fig: &Figure, t_end_s: f64) -> Result<Vec<u8>, PlotError> {
             ticks: Ticks::Default,
         },
         y: ChartAxis {
-            label: fig.y_label.clone(),
+            label: fig.y_label,
             range: (lo, hi),
             log: false,
             ticks: Ticks::Span,
         },
-        verticals: fig.events.clone(),
-        series: fig.series.clone(),
-        legend: Some(fig.legend.clone()),
+        verticals: fig.events,
+        series: fig.series,
+        legend: Some(fig.legend),
     }
     .png()
 }
@@ -333,10 +333,11 @@ pub(super) fn img(png: &[u8], alt: &str) -> String {
     )
 }
 
-pub(super) fn plots(figs: &[Figure], t_end_s: f64) -> Result<String, PlotError> {
+pub(super) fn plots(figs: Vec<Figure>, t_end_s: f64) -> Result<String, PlotError> {
     let mut h = String::from("<div class=\"plots\">");
     for f in figs {
-        h.push_str(&img(&draw(f, t_end_s)?, &f.title));
+        let title = f.title.clone();
+        h.push_str(&img(&draw(f, t_end_s)?, &title));
     }
     h.push_str("</div>");
     Ok(h)

@@ -211,11 +211,11 @@ pub fn html(runs: &Runs, machine: &Machine, now_unix_s: u64) -> Result<String, P
     };
     let tally = tally_line(ta + tb, tuned_tally);
     let plots_a = plots(
-        &figures_velocity(a, tuned.map(|t| &t.1)),
+        figures_velocity(a, tuned.map(|t| &t.1)),
         a.scenario.settings.duration_s,
     )?;
     let plots_b = plots(
-        &figures_ice(b, tuned.map(|t| &t.2)),
+        figures_ice(b, tuned.map(|t| &t.2)),
         b.scenario.settings.duration_s,
     )?;
     let departures: String = departures()

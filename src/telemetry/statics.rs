@@ -65,33 +65,14 @@ pub(super) fn log_statics(rec: &RecordingStream, d: &RobotDescription, settings:
         rgb(palette::TORSO),
     );
     for (i, leg) in d.legs.iter().enumerate() {
-        log_link_shape(
-            rec,
-            &format!(
-                "world/robot/{}/shape",
-                LINK_NAMES[leg_link(i, LegLink::Thigh)]
-            ),
-            &leg.thigh,
-            rgb(palette::THIGH),
-        );
-        log_link_shape(
-            rec,
-            &format!(
-                "world/robot/{}/shape",
-                LINK_NAMES[leg_link(i, LegLink::Crus)]
-            ),
-            &leg.crus,
-            rgb(palette::CRUS),
-        );
-        log_link_shape(
-            rec,
-            &format!(
-                "world/robot/{}/shape",
-                LINK_NAMES[leg_link(i, LegLink::Wheel)]
-            ),
-            &leg.wheel,
-            rgb(palette::WHEEL),
-        );
+        for (part, link, colour) in [
+            (LegLink::Thigh, &leg.thigh, palette::THIGH),
+            (LegLink::Crus, &leg.crus, palette::CRUS),
+            (LegLink::Wheel, &leg.wheel, palette::WHEEL),
+        ] {
+            let path = format!("world/robot/{}/shape", LINK_NAMES[leg_link(i, part)]);
+            log_link_shape(rec, &path, link, rgb(colour));
+        }
     }
     let _ = rec.log_static(
         "world/ground",
