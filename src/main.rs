@@ -98,6 +98,16 @@ enum Command {
     /// DIR/best.toml`, the window's "load preset").
     #[command(after_help = EXIT_STATUS, verbatim_doc_comment)]
     Tune(TuneArgs),
+    /// Run a list of run specifications (one JSON line each); write one JSON line of metrics
+    /// per run
+    ///
+    /// The tasks are what `sweep --emit-tasks` and `tune --emit-tasks` write (a scenario file,
+    /// its preset and --set overrides, the run's registry values): what any engine (Ray, Slurm,
+    /// a shell loop) calls on its share. Results go to stdout as runs finish, or with --out to
+    /// DIR/results.jsonl, sorted by run; `sweep --results` reads them. A task that cannot be
+    /// run is a result line with its error, not a failure of the batch. See docs/ray.md.
+    #[command(name = "run-batch", after_help = EXIT_STATUS, verbatim_doc_comment)]
+    RunBatch(RunBatchArgs),
     /// The window: the robot in 3D while it simulates in real time, sliders for every gain,
     /// live plots.
     Gui(GuiArgs),
@@ -189,6 +199,12 @@ struct SweepArgs {
     /// Also write each run's trace.csv and metrics.json to DIR/runs/<run>/.
     #[arg(long)]
     traces: bool,
+    /// Take the runs these results files hold (`run-batch` output for this sweep's
+    /// --emit-tasks) as done, then run the rest (repeatable).
+    #[arg(long = "results", value_name = "FILE.jsonl")]
+    results: Vec<PathBuf>,
+    #[command(flatten)]
+    backend: BackendArgs,
     /// Output folder.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -224,9 +240,61 @@ struct TuneArgs {
     #[arg(long, value_name = "N",
           value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=256))]
     threads: Option<usize>,
+    #[command(flatten)]
+    backend: BackendArgs,
     /// Output folder.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+}
+
+/// Where a sweep's or a tune's runs execute, and their tasks.
+#[derive(Args)]
+struct BackendArgs {
+    /// Where the runs execute: `local` (this machine's threads) or `ray[=HOST:PORT]` (the Ray
+    /// cluster whose head listens there; `ray` alone starts a local one). See docs/ray.md.
+    #[arg(long, value_name = "local|ray[=ADDRESS]", default_value = "local")]
+    backend: String,
+    /// With --backend ray: runs per Ray task, N in [1, 10000].
+    #[arg(long = "ray-batch", value_name = "N", default_value_t = 25,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000))]
+    ray_batch: usize,
+    /// With --backend ray: retries of a Ray task that failed (a crash, a lost node), N in
+    /// [0, 100]; then its runs are retried alone, and one that still fails is a failed row.
+    #[arg(long = "ray-retries", value_name = "N", default_value_t = 3,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=100))]
+    ray_retries: usize,
+    /// With --backend ray: the Python that has `ray` [default: $WLR_RAY_PYTHON, else
+    /// ~/.cache/wlr-studio/ray-venv/bin/python, else python3].
+    #[arg(long = "ray-python", value_name = "PYTHON")]
+    ray_python: Option<PathBuf>,
+    /// With --backend ray: the wlr-studio binary's path on the cluster's nodes [default:
+    /// this binary's path].
+    #[arg(long = "ray-binary", value_name = "PATH")]
+    ray_binary: Option<PathBuf>,
+    /// Write the runs' tasks (one JSON line each, for `run-batch`) to FILE: `sweep` writes
+    /// those not done yet and exits without running; `tune` appends each generation's as it
+    /// sends them.
+    #[arg(long = "emit-tasks", value_name = "FILE")]
+    emit_tasks: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct RunBatchArgs {
+    /// The tasks file (`-`: standard input).
+    #[arg(value_name = "TASKS.jsonl")]
+    tasks: PathBuf,
+    /// Run only the task on this line (0-based, blank lines not counted): one run per job of
+    /// an array (Slurm's $SLURM_ARRAY_TASK_ID).
+    #[arg(long, value_name = "I")]
+    index: Option<usize>,
+    /// Write DIR/results.jsonl (DIR/results-I.jsonl with --index), sorted by run, instead of
+    /// standard output.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Worker threads, N in [1, 256] [default: every core].
+    #[arg(long, value_name = "N",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=256))]
+    threads: Option<usize>,
 }
 
 #[derive(Args)]
@@ -310,6 +378,8 @@ enum BadInput {
     Preset(#[from] wlr_studio::presets::PresetError),
     #[error(transparent)]
     Sweep(#[from] wlr_studio::workbench::sweep::SweepError),
+    #[error(transparent)]
+    Base(#[from] wlr_studio::workbench::tasks::BaseError),
     #[error("{0}")]
     Value(String),
 }
@@ -321,6 +391,7 @@ fn main() -> ExitCode {
         Some(Command::Sweep(a)) => cmd_sweep(a),
         Some(Command::Bench(a)) => cmd_bench(a),
         Some(Command::Tune(a)) => cmd_tune(a),
+        Some(Command::RunBatch(a)) => cmd_run_batch(a),
         Some(Command::Gui(a)) => cmd_gui(a.scenario, a.window),
         Some(Command::Report(a)) => cmd_report(a),
         None => cmd_gui(DEFAULT_SCENARIO.to_string(), cli.window),
@@ -418,14 +489,7 @@ fn load_scenario(
     preset: Option<&Path>,
     user_sets: &[String],
 ) -> anyhow::Result<Scenario> {
-    let mut sets = match preset {
-        Some(p) => wlr_studio::presets::Preset::load(p)
-            .map_err(BadInput::from)?
-            .to_sets(),
-        None => Vec::new(),
-    };
-    sets.extend(user_sets.iter().cloned());
-    Ok(Scenario::load(path, &sets).map_err(BadInput::from)?)
+    Ok(wlr_studio::workbench::tasks::load_base(path, preset, user_sets).map_err(BadInput::from)?)
 }
 
 /// Ctrl-C sets the returned flag (runs stop between ticks and write what they did).
@@ -439,8 +503,9 @@ fn stop_on_ctrl_c(what: &str) -> Arc<AtomicBool> {
 }
 
 fn cmd_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
-    use wlr_studio::workbench::{self, sweep};
-    let base = load_scenario(&a.scenario, a.preset.as_deref(), &a.sets)?;
+    use wlr_studio::workbench::{self, sweep, tasks};
+    let spec = tasks::BaseSpec::new(&a.scenario, a.preset.as_deref(), &a.sets);
+    let base = spec.load().map_err(BadInput::from)?;
     let mut ranges = a
         .params
         .iter()
@@ -464,24 +529,43 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
         None => sweep::DEFAULT_MAPS.to_vec(),
     };
     let runs = plan.points.len();
-    let prepared = sweep::Sweep::prepare(&base, plan, maps, &a.out).map_err(BadInput::from)?;
+    let mut prepared =
+        sweep::Sweep::prepare(&base, spec, plan, maps, &a.out).map_err(BadInput::from)?;
+    if !a.results.is_empty() {
+        let results = tasks::read_results(&a.results).map_err(BadInput::Value)?;
+        let n = prepared.import(results);
+        eprintln!("sweep: {n} runs taken from --results");
+    }
+    if let Some(path) = &a.backend.emit_tasks {
+        let t = prepared.tasks(a.traces);
+        output::write_atomic(path, tasks::tasks_text(&t).as_bytes())?;
+        out!(
+            "wrote {} tasks (of {runs} runs) to {}",
+            t.len(),
+            path.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     let threads = a.threads.unwrap_or_else(workbench::available_threads);
+    let mut backend = connect_backend(&a.backend, threads)?;
     eprintln!(
-        "sweep: {runs} runs of {} on {threads} threads ({} already in {})",
+        "sweep: {runs} runs of {} on {} ({} already in {})",
         base.name,
+        backend.describe(),
         prepared.already_done(),
         a.out.join("sweep.csv").display()
     );
     let stop = stop_on_ctrl_c("sweep");
     let started = std::time::Instant::now();
-    let o = prepared.run(threads, a.traces, &stop)?;
+    let o = prepared.run(&mut backend, a.traces, &stop)?;
     let wall_s = started.elapsed().as_secs_f64();
     out!(
-        "{} runs in {wall_s:.1} s ({:.2} runs/s), {} skipped (already done), {} fell",
+        "{} runs in {wall_s:.1} s ({:.2} runs/s), {} skipped (already done), {} fell, {} failed",
         o.runs,
         o.runs as f64 / wall_s.max(1e-9),
         o.skipped,
-        o.fell
+        o.fell,
+        o.failed
     );
     out!("wrote {}", o.csv.display());
     for m in &o.maps {
@@ -489,6 +573,105 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
     }
     if o.interrupted {
         eprintln!("interrupted: sweep.csv holds the finished rows; rerun to go on");
+        return Ok(ExitCode::from(130));
+    }
+    if o.failed > 0 {
+        eprintln!(
+            "error: {} runs could not be run: their rows' `fault` says why; a rerun into the \
+             same --out runs them again",
+            o.failed
+        );
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The backend `--backend` names, connected before any run (no cluster there: exit 2).
+fn connect_backend(
+    a: &BackendArgs,
+    threads: usize,
+) -> anyhow::Result<wlr_studio::workbench::backend::Backend> {
+    use wlr_studio::workbench::backend::{Backend, BackendError, RaySettings};
+    let python = a.ray_python.clone().unwrap_or_else(|| {
+        if let Some(p) = std::env::var_os("WLR_RAY_PYTHON") {
+            return PathBuf::from(p);
+        }
+        let venv = std::env::var_os("HOME")
+            .map(|h| PathBuf::from(h).join(".cache/wlr-studio/ray-venv/bin/python"));
+        venv.filter(|p| p.exists())
+            .unwrap_or_else(|| PathBuf::from("python3"))
+    });
+    let binary = match &a.ray_binary {
+        Some(b) => b.clone(),
+        None => std::env::current_exe()?,
+    };
+    Backend::connect(&a.backend, threads, |address| RaySettings {
+        address,
+        python,
+        driver: None,
+        binary,
+        batch: a.ray_batch,
+        retries: a.ray_retries,
+    })
+    .map_err(|e| match e {
+        BackendError::Spec(_) | BackendError::Connect(_) => BadInput::Value(e.to_string()).into(),
+        other => other.into(),
+    })
+}
+
+fn cmd_run_batch(a: RunBatchArgs) -> anyhow::Result<ExitCode> {
+    use wlr_studio::workbench::{self, tasks};
+    let name = a.tasks.display().to_string();
+    let text = if a.tasks.as_os_str() == "-" {
+        std::io::read_to_string(std::io::stdin())
+    } else {
+        std::fs::read_to_string(&a.tasks)
+    }
+    .map_err(|e| BadInput::Value(format!("cannot read {name}: {e}")))?;
+    let mut all = tasks::parse_tasks(&text, &name).map_err(BadInput::Value)?;
+    if let Some(i) = a.index {
+        if i >= all.len() {
+            return Err(BadInput::Value(format!(
+                "--index {i}: {name} holds {} tasks (0 to {})",
+                all.len(),
+                all.len().saturating_sub(1)
+            ))
+            .into());
+        }
+        all = vec![all.swap_remove(i)];
+    }
+    let out_file = match &a.out {
+        Some(dir) => {
+            output::prepare_out_dir(dir)?;
+            Some(dir.join(match a.index {
+                Some(i) => format!("results-{i}.jsonl"),
+                None => "results.jsonl".into(),
+            }))
+        }
+        None => None,
+    };
+    let threads = a.threads.unwrap_or_else(workbench::available_threads);
+    let stop = stop_on_ctrl_c("batch");
+    let n = all.len();
+    let mut lines = Vec::with_capacity(n);
+    tasks::run_batch(all, threads, &stop, |run, outcome| {
+        let line = tasks::result_line(run, &outcome);
+        if out_file.is_some() {
+            lines.push((run, line));
+        } else {
+            out!("{line}");
+        }
+    })
+    .map_err(anyhow::Error::msg)?;
+    let done = lines.len();
+    if let Some(path) = &out_file {
+        lines.sort_by_key(|(run, _)| *run);
+        let text: String = lines.into_iter().map(|(_, l)| l + "\n").collect();
+        output::write_atomic(path, text.as_bytes())?;
+        eprintln!("wrote {} ({done} of {n} runs)", path.display());
+    }
+    if stop.load(Ordering::Relaxed) {
+        eprintln!("interrupted: the finished runs' results are written");
         return Ok(ExitCode::from(130));
     }
     Ok(ExitCode::SUCCESS)
@@ -745,7 +928,7 @@ fn cmd_report(a: ReportArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn cmd_tune(a: TuneArgs) -> anyhow::Result<ExitCode> {
-    use wlr_studio::workbench::{self, sweep, tune};
+    use wlr_studio::workbench::{self, sweep, tasks, tune};
     let bad = |e: tune::TuneError| -> anyhow::Error {
         if e.is_bad_input() {
             BadInput::Value(e.to_string()).into()
@@ -757,23 +940,30 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<ExitCode> {
     let scenarios = a
         .scenarios
         .iter()
-        .map(|p| Scenario::load(p, &a.sets))
+        .map(|p| {
+            let spec = tasks::BaseSpec::new(p, None, &a.sets);
+            spec.load().map(|s| (spec, s))
+        })
         .collect::<Result<Vec<_>, _>>()
         .map_err(BadInput::from)?;
-    let names: Vec<String> = scenarios.iter().map(|s| s.name.clone()).collect();
-    let t =
+    let names: Vec<String> = scenarios.iter().map(|(_, s)| s.name.clone()).collect();
+    let mut t =
         tune::Tune::prepare(scenarios, params, &a.cost, a.budget, a.seed, &a.out).map_err(bad)?;
+    if let Some(path) = &a.backend.emit_tasks {
+        t = t.emit_tasks_to(path.clone());
+    }
     let threads = a.threads.unwrap_or_else(workbench::available_threads);
+    let mut backend = connect_backend(&a.backend, threads)?;
     eprintln!(
-        "tune: {} evaluations of {} on {threads} thread{}, seed {}",
+        "tune: {} evaluations of {} on {}, seed {}",
         a.budget,
         names.join(" + "),
-        if threads == 1 { "" } else { "s" },
+        backend.describe(),
         a.seed
     );
     let stop = stop_on_ctrl_c("tune");
     let started = std::time::Instant::now();
-    let o = match t.run(threads, &stop) {
+    let o = match t.run(&mut backend, &stop) {
         Ok(o) => o,
         Err(e) if stop.load(Ordering::Relaxed) => {
             eprintln!("interrupted: {e}");

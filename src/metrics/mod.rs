@@ -429,6 +429,18 @@ impl Metric {
     }
 }
 
+/// Where the workbench reads a run's metrics: a run's [`Metrics`] here, or the results another
+/// process sent back (`workbench::tasks::RunValues`).
+pub trait MetricSource {
+    fn metric(&self, k: Metric) -> Value;
+}
+
+impl MetricSource for Metrics {
+    fn metric(&self, k: Metric) -> Value {
+        k.of(self)
+    }
+}
+
 /// The metric named `name` (as in `sweep.csv` and the cost expressions).
 pub fn lookup(name: &str) -> Option<Metric> {
     METRICS.iter().find(|d| d.name == name).map(|d| d.metric)

@@ -7,7 +7,7 @@
 //! (`target_reached_s` when the target was never reached, text) is NaN, and a run whose cost
 //! is not a finite number costs [`NOT_FINITE_COST`].
 
-use crate::metrics::{self, Metric, Metrics};
+use crate::metrics::{self, Metric, MetricSource};
 
 /// The cost of one run when its expression is not a finite number (NaN metrics).
 pub const NOT_FINITE_COST: f64 = 1e4;
@@ -283,17 +283,17 @@ impl CostExpr {
     }
 
     /// The expression's value for a run's metrics (NaN where a metric has no number).
-    pub fn value(&self, m: &Metrics) -> f64 {
+    pub fn value(&self, m: &impl MetricSource) -> f64 {
         let values: Vec<f64> = self
             .metrics
             .iter()
-            .map(|k| k.of(m).number().unwrap_or(f64::NAN))
+            .map(|&k| m.metric(k).number().unwrap_or(f64::NAN))
             .collect();
         eval(&self.root, &values)
     }
 
     /// The run's cost: [`Self::value`], or [`NOT_FINITE_COST`] where that is not finite.
-    pub fn cost(&self, m: &Metrics) -> f64 {
+    pub fn cost(&self, m: &impl MetricSource) -> f64 {
         let v = self.value(m);
         if v.is_finite() {
             v
@@ -344,6 +344,7 @@ fn eval(n: &Node, metrics: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::metrics::Metrics;
     use crate::scenario::Scenario;
 
     fn scenario() -> Scenario {

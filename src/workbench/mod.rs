@@ -4,9 +4,11 @@
 //! threads, and a progress display. The metrics' columns are the catalogue's
 //! (`crate::metrics::columns`).
 
+pub mod backend;
 pub mod cost;
 pub mod optimiser;
 pub mod sweep;
+pub mod tasks;
 pub mod tune;
 
 use crate::headless;
@@ -59,11 +61,11 @@ pub fn run_pool(
 
 /// [`run_pool`] with the work of a run given: `work` returns None for a run to leave out
 /// (interrupted).
-pub fn run_pool_with<R: Send>(
-    jobs: Vec<(usize, Scenario)>,
+pub fn run_pool_with<J: Send, R: Send>(
+    jobs: Vec<(usize, J)>,
     threads: usize,
     stop: &AtomicBool,
-    work: impl Fn(usize, Scenario, &AtomicBool) -> Option<R> + Sync,
+    work: impl Fn(usize, J, &AtomicBool) -> Option<R> + Sync,
     mut done: impl FnMut(usize, R),
 ) -> Result<(), String> {
     use rayon::prelude::*;

@@ -8,8 +8,10 @@
 //! index and values), Ctrl-C leaves the finished rows, and the finished file is sorted by run
 //! index, so its bytes do not depend on the number of threads.
 
-use super::{run_pool_with, with_values, Progress, Values};
-use crate::metrics::{self, Metric, Metrics};
+use super::backend::{Backend, Job};
+use super::tasks::{BaseSpec, Fit, Outcome, RunValues, Task};
+use super::{with_values, Progress, Values};
+use crate::metrics::{self, Metric};
 use crate::output::{write_atomic, OutputError};
 use crate::plot::{self, Axis, Cell};
 use crate::registry::{self, Kind, ParamId};
@@ -291,6 +293,8 @@ fn check_ranges(ranges: &[SweepRange]) -> Result<(), SweepError> {
 /// A sweep ready to run: its plan, the scenario of every run, the CSV so far.
 pub struct Sweep {
     pub plan: SweepPlan,
+    /// What every run's task loads.
+    base: BaseSpec,
     pub dir: PathBuf,
     scenarios: Vec<Scenario>,
     header: String,
@@ -309,6 +313,8 @@ pub struct SweepOutcome {
     /// Rows that were already in `sweep.csv` and were not run again.
     pub skipped: usize,
     pub fell: usize,
+    /// Rows of runs that could not be run (their `fault` says why; a rerun runs them again).
+    pub failed: usize,
     pub interrupted: bool,
     pub csv: PathBuf,
     pub maps: Vec<PathBuf>,
@@ -324,6 +330,7 @@ impl Sweep {
     /// `sweep.csv` already there (its header must be this sweep's).
     pub fn prepare(
         base: &Scenario,
+        spec: BaseSpec,
         plan: SweepPlan,
         maps: Vec<Metric>,
         dir: &Path,
@@ -354,6 +361,10 @@ impl Sweep {
                 )));
             }
             let width = header.split(',').count();
+            let fell_at = header
+                .split(',')
+                .position(|h| h == Metric::Fell.name())
+                .unwrap_or(0);
             for line in lines {
                 // a row is kept when its run index and values are this plan's (and it is
                 // whole: a line cut by a killed process has fewer cells)
@@ -361,7 +372,9 @@ impl Sweep {
                 let Some(run) = cells.first().and_then(|c| c.parse::<usize>().ok()) else {
                     continue;
                 };
+                // a failed run (no `fell`) is run again
                 if cells.len() == width
+                    && !cells[fell_at].is_empty()
                     && run < plan.points.len()
                     && cells[1..=plan.ranges.len()] == fmt_values(&plan, run)[..]
                 {
@@ -380,6 +393,7 @@ impl Sweep {
             _ => None,
         };
         Ok(Sweep {
+            base: spec,
             base_point,
             plan,
             dir: dir.to_path_buf(),
@@ -395,12 +409,41 @@ impl Sweep {
         self.rows.len()
     }
 
-    /// Runs what is not done yet on `threads` threads; writes each row as it finishes, then
-    /// the whole file sorted by run, then the maps. With `traces`, each run's `trace.csv` and
-    /// `metrics.json` go to `DIR/runs/<run>/`. Ctrl-C (`stop`) keeps the finished rows.
+    /// The tasks of the runs not done yet (with `traces`, each writing its trace to
+    /// `DIR/runs/<run>/`): what `--emit-tasks` writes and a backend runs.
+    pub fn tasks(&self, traces: bool) -> Vec<Task> {
+        let runs_dir = self.dir.join("runs");
+        (0..self.plan.points.len())
+            .filter(|r| !self.rows.contains_key(r))
+            .map(|run| Task {
+                trace_dir: traces.then(|| runs_dir.join(run.to_string())),
+                ..self.base.task(run, self.plan.values(run), Fit::Refuse)
+            })
+            .collect()
+    }
+
+    /// Takes results computed elsewhere (`--results`: `run-batch`'s or the Ray driver's
+    /// lines for this sweep's tasks) as done rows; a failed one is a failed row. Returns how
+    /// many rows it took.
+    pub fn import(&mut self, results: Vec<(usize, Outcome)>) -> usize {
+        let mut n = 0;
+        for (run, outcome) in results {
+            if run < self.plan.points.len() {
+                let values = outcome.unwrap_or_else(|e| RunValues::failed(&e));
+                self.rows.insert(run, row(&self.plan, run, &values));
+                n += 1;
+            }
+        }
+        n
+    }
+
+    /// Runs what is not done yet on `backend`; writes each row as it finishes, then the whole
+    /// file sorted by run, then the maps. With `traces`, each run's `trace.csv` and
+    /// `metrics.json` go to `DIR/runs/<run>/`. Ctrl-C (`stop`) keeps the finished rows. A run
+    /// that could not be run is a row with its error in `fault` and no other value.
     pub fn run(
         mut self,
-        threads: usize,
+        backend: &mut Backend,
         traces: bool,
         stop: &AtomicBool,
     ) -> Result<SweepOutcome, SweepError> {
@@ -416,43 +459,35 @@ impl Sweep {
             .append(true)
             .open(&csv_path)
             .map_err(io)?;
-        let jobs: Vec<(usize, Scenario)> = (0..self.plan.points.len())
-            .filter(|r| !self.rows.contains_key(r))
-            .map(|r| (r, self.scenarios[r].clone()))
+        let jobs: Vec<Job> = self
+            .tasks(traces)
+            .into_iter()
+            .map(|task| Job {
+                scenario: self.scenarios[task.run].clone(),
+                task,
+            })
             .collect();
         let mut progress = Progress::new("sweep", self.plan.points.len() as u64, skipped as u64);
         let mut write_err = None;
         let plan = &self.plan;
         let rows = &mut self.rows;
-        let runs_dir = self.dir.join("runs");
-        let work = |run: usize, s: Scenario, stop: &AtomicBool| {
-            if !traces {
-                let m = crate::headless::simulate_metrics(s, stop);
-                return (!m.interrupted).then_some(Ok(m));
-            }
-            let r = crate::headless::simulate_until(s, stop, |_, _| {});
-            if r.metrics.interrupted {
-                return None;
-            }
-            Some(write_run(&runs_dir.join(run.to_string()), &r).map(|_| r.metrics))
-        };
-        run_pool_with(jobs, threads, stop, work, |run, result| {
-            let m = match result {
-                Ok(m) => m,
-                Err(e) => {
-                    write_err.get_or_insert(e);
-                    return;
+        backend
+            .run(jobs, stop, |run, outcome| {
+                let note = match &outcome {
+                    Ok(v) if v.fell() => "(fell)",
+                    Ok(_) => "",
+                    Err(_) => "(failed)",
+                };
+                let values = outcome.unwrap_or_else(|e| RunValues::failed(&e));
+                let line = row(plan, run, &values);
+                // one write per whole line: an interrupted sweep leaves only whole rows
+                if let Err(e) = file.write_all(format!("{line}\n").as_bytes()) {
+                    write_err.get_or_insert(io(e));
                 }
-            };
-            let line = row(plan, run, &m);
-            // one write per whole line: an interrupted sweep leaves only whole rows
-            if let Err(e) = file.write_all(format!("{line}\n").as_bytes()) {
-                write_err.get_or_insert(io(e));
-            }
-            rows.insert(run, line);
-            progress.inc(if m.fell { "(fell)" } else { "" });
-        })
-        .map_err(SweepError::Plan)?;
+                rows.insert(run, line);
+                progress.inc(note);
+            })
+            .map_err(|e| SweepError::Plan(e.to_string()))?;
         progress.finish();
         if let Some(e) = write_err {
             return Err(e.into());
@@ -470,15 +505,25 @@ impl Sweep {
         } else {
             self.draw_maps()?
         };
-        let fell = self
+        let fell_cells: Vec<Option<String>> = self
             .rows
             .values()
-            .filter(|l| cell(&self.header, l, Metric::Fell.name()).as_deref() == Some("true"))
+            .map(|l| cell(&self.header, l, Metric::Fell.name()))
+            .collect();
+        let fell = fell_cells
+            .iter()
+            .filter(|c| c.as_deref() == Some("true"))
+            .count();
+        // a run that could not be run has no `fell`
+        let failed = fell_cells
+            .iter()
+            .filter(|c| c.as_deref() == Some(""))
             .count();
         Ok(SweepOutcome {
             runs: self.rows.len() - skipped,
             skipped,
             fell,
+            failed,
             interrupted,
             csv: csv_path,
             maps,
@@ -631,7 +676,7 @@ fn axis(r: &SweepRange) -> Axis {
 }
 
 /// A run's `trace.csv` and `metrics.json` in `dir`.
-fn write_run(dir: &Path, r: &crate::headless::RunResult) -> Result<(), OutputError> {
+pub(super) fn write_run(dir: &Path, r: &crate::headless::RunResult) -> Result<(), OutputError> {
     crate::output::prepare_out_dir(dir)?;
     let json = serde_json::to_string_pretty(&r.metrics).unwrap_or_default();
     write_atomic(
@@ -642,10 +687,10 @@ fn write_run(dir: &Path, r: &crate::headless::RunResult) -> Result<(), OutputErr
 }
 
 /// One CSV row: the run index, its values, every metric.
-fn row(plan: &SweepPlan, run: usize, m: &Metrics) -> String {
+fn row(plan: &SweepPlan, run: usize, values: &RunValues) -> String {
     let mut cells = vec![run.to_string()];
     cells.extend(fmt_values(plan, run));
-    cells.extend(metrics::columns(m).into_iter().map(|(_, v)| v.csv()));
+    cells.extend(values.csv_cells());
     cells.join(",")
 }
 

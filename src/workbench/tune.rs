@@ -11,10 +11,12 @@
 //! the run pool; costs are gathered by index, so the history, the optimiser's path and every
 //! file are the same bytes whatever the number of threads.
 
+use super::backend::{Backend, Job};
 use super::cost::CostExpr;
 use super::optimiser::{Cmaes, Optimiser};
-use super::{run_pool, Progress, Values};
-use crate::metrics::{Metric, Metrics};
+use super::tasks::{apply_values, BaseSpec, Fit, RunValues};
+use super::{Progress, Values};
+use crate::metrics::{Metric, MetricSource};
 use crate::output::{write_atomic, OutputError};
 use crate::plot::{self, PlotError};
 use crate::presets::Preset;
@@ -139,10 +141,7 @@ impl Dim {
 /// `values` over `base` with the registry's rules; a value outside its allowed range (a
 /// candidate's c0 above its M) is clamped into it (`registry::OutOfRange::Clamp`).
 fn apply(base: &Scenario, values: &[(ParamId, f64)]) -> Result<Scenario, RangeError> {
-    let mut s = base.clone();
-    registry::set_all(&mut s.settings, values, registry::OutOfRange::Clamp)?;
-    registry::validate(&s.settings)?;
-    Ok(s)
+    apply_values(base, values, Fit::Clamp)
 }
 
 /// One evaluated candidate.
@@ -162,6 +161,10 @@ pub struct Candidate {
 /// A tune ready to run: every input checked, the output folder writable.
 pub struct Tune {
     scenarios: Vec<Scenario>,
+    /// What each scenario's tasks load (a remote backend's runs).
+    specs: Vec<BaseSpec>,
+    /// Where every generation's tasks are appended as they are sent (`--emit-tasks`).
+    emit_tasks: Option<PathBuf>,
     dims: Vec<Dim>,
     cost: CostExpr,
     budget: usize,
@@ -187,7 +190,7 @@ impl Tune {
     /// Checks everything before any run: at least one scenario and parameter, the budget,
     /// the cost expression against the metric names, the start values, the output folder.
     pub fn prepare(
-        scenarios: Vec<Scenario>,
+        scenarios: Vec<(BaseSpec, Scenario)>,
         params: Vec<ParamId>,
         cost: &str,
         budget: usize,
@@ -197,6 +200,7 @@ impl Tune {
         if scenarios.is_empty() {
             return Err(TuneError::Input("tune needs at least one scenario".into()));
         }
+        let (specs, scenarios): (Vec<BaseSpec>, Vec<Scenario>) = scenarios.into_iter().unzip();
         if params.is_empty() {
             return Err(TuneError::Input("--params: give at least one id".into()));
         }
@@ -220,6 +224,8 @@ impl Tune {
             .collect();
         let tune = Tune {
             scenarios,
+            specs,
+            emit_tasks: None,
             dims,
             cost,
             budget,
@@ -234,6 +240,31 @@ impl Tune {
         }
         crate::output::prepare_out_dir(dir).map_err(TuneError::Dir)?;
         Ok(tune)
+    }
+
+    /// Appends every generation's tasks to `path` as they are sent (the file starts empty).
+    pub fn emit_tasks_to(mut self, path: PathBuf) -> Self {
+        self.emit_tasks = Some(path);
+        self
+    }
+
+    /// Appends `jobs`' tasks to the `--emit-tasks` file, if any.
+    fn emit(&self, jobs: &[Job]) -> Result<(), TuneError> {
+        let Some(path) = &self.emit_tasks else {
+            return Ok(());
+        };
+        let io = |source| OutputError::Io {
+            path: path.display().to_string(),
+            source,
+        };
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .create(true)
+            .open(path)
+            .map_err(io)?;
+        let text: String = jobs.iter().map(|j| j.task.to_json() + "\n").collect();
+        std::io::Write::write_all(&mut f, text.as_bytes()).map_err(io)?;
+        Ok(())
     }
 
     /// The start point: the first scenario's values, each clamped into its log range.
@@ -286,7 +317,7 @@ impl Tune {
         &self,
         generation: usize,
         candidates: Vec<(Values, f64)>,
-        threads: usize,
+        backend: &mut Backend,
         stop: &AtomicBool,
         progress: &mut Progress,
         best_cost: &mut f64,
@@ -295,28 +326,33 @@ impl Tune {
         let n_c = candidates.len();
         let mut jobs = Vec::with_capacity(n_c * n_s);
         for (c, (values, _)) in candidates.iter().enumerate() {
-            for (k, s) in self.scenarios.iter().enumerate() {
+            for (k, (spec, s)) in self.specs.iter().zip(&self.scenarios).enumerate() {
                 // the values are inside their ranges by construction
-                let run = apply(s, values).map_err(|e| TuneError::Pool(e.to_string()))?;
-                jobs.push((c * n_s + k, run));
+                let scenario = apply(s, values).map_err(|e| TuneError::Pool(e.to_string()))?;
+                let task = spec.task(c * n_s + k, values.clone(), Fit::Clamp);
+                jobs.push(Job { task, scenario });
             }
         }
+        self.emit(&jobs)?;
         let prepared = candidates;
-        let mut metrics: Vec<Option<Metrics>> = vec![None; n_c * n_s];
+        let mut metrics: Vec<Option<RunValues>> = vec![None; n_c * n_s];
         let mut left = vec![n_s; n_c];
         let mut partial = vec![0.0; n_c];
-        run_pool(jobs, threads, stop, |i, m| {
-            let c = i / n_s;
-            partial[c] += self.cost.cost(&m);
-            metrics[i] = Some(m);
-            left[c] -= 1;
-            if left[c] == 0 {
-                // display only: the history's costs are summed in scenario order below
-                *best_cost = best_cost.min(partial[c] + prepared[c].1);
-            }
-            progress.inc(&format!("best cost {best_cost:.4}"));
-        })
-        .map_err(TuneError::Pool)?;
+        backend
+            .run(jobs, stop, |i, outcome| {
+                // a run that could not be run has no values: it costs NOT_FINITE_COST
+                let m = outcome.unwrap_or_else(|e| RunValues::failed(&e));
+                let c = i / n_s;
+                partial[c] += self.cost.cost(&m);
+                metrics[i] = Some(m);
+                left[c] -= 1;
+                if left[c] == 0 {
+                    // display only: the history's costs are summed in scenario order below
+                    *best_cost = best_cost.min(partial[c] + prepared[c].1);
+                }
+                progress.inc(&format!("best cost {best_cost:.4}"));
+            })
+            .map_err(|e| TuneError::Pool(e.to_string()))?;
         let mut out = Vec::new();
         for (c, (values, penalty)) in prepared.into_iter().enumerate() {
             let runs = &metrics[c * n_s..(c + 1) * n_s];
@@ -330,7 +366,7 @@ impl Tune {
                 .map(|m| {
                     let cost = self.cost.cost(m);
                     total += cost;
-                    let cells = HISTORY_METRICS.iter().map(|k| k.of(m).csv()).collect();
+                    let cells = HISTORY_METRICS.iter().map(|&k| m.metric(k).csv()).collect();
                     (cost, cells)
                 })
                 .collect();
@@ -349,7 +385,10 @@ impl Tune {
     /// Runs the tune on `threads` threads: the start, then CMA-ES generations until the
     /// budget is spent (the last generation cut to what is left) or `stop` is set. Writes
     /// `history.csv` and `best.toml` after every generation, `convergence.png` at the end.
-    pub fn run(self, threads: usize, stop: &AtomicBool) -> Result<TuneOutcome, TuneError> {
+    pub fn run(self, backend: &mut Backend, stop: &AtomicBool) -> Result<TuneOutcome, TuneError> {
+        if let Some(path) = &self.emit_tasks {
+            write_atomic(path, b"")?;
+        }
         let n_s = self.scenarios.len();
         let mut progress = Progress::new("tune", (self.budget * n_s) as u64, 0);
         let mut shown_best = f64::INFINITY;
@@ -369,7 +408,7 @@ impl Tune {
             let done = self.evaluate(
                 generation,
                 pending,
-                threads,
+                backend,
                 stop,
                 &mut progress,
                 &mut shown_best,
