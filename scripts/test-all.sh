@@ -6,12 +6,13 @@ cd "$(dirname "$0")/.."
 
 # System packages: lavapipe (software Vulkan) for the renderer and the window with no GPU,
 # Xvfb for a real window with no display, python3-venv for the Rerun tooling, Chromium to
-# render the report (tests/report.rs).
+# render the report (tests/report.rs), procps (pgrep) for the Ray fault tests.
 need_apt=()
 ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || need_apt+=(mesa-vulkan-drivers libvulkan1)
 command -v xvfb-run >/dev/null 2>&1 || need_apt+=(xvfb xauth)
 python3 -m venv --help >/dev/null 2>&1 || need_apt+=(python3-venv)
 command -v chromium >/dev/null 2>&1 || need_apt+=(chromium)
+command -v pgrep >/dev/null 2>&1 || need_apt+=(procps)
 if [ ${#need_apt[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi
   $SUDO apt-get update -qq
@@ -27,6 +28,17 @@ if [ ! -x "$WLR_RERUN_VENV/bin/rerun" ]; then
   "$WLR_RERUN_VENV/bin/pip" install -q rerun-sdk==0.36.3
 fi
 "$WLR_RERUN_VENV/bin/rerun" analytics disable >/dev/null 2>&1 || true
+
+# Ray, for the Ray backend's tests (tests/ray.rs: a local cluster on 127.0.0.1), pinned in
+# python/requirements.txt.
+ray_venv="${WLR_RAY_VENV:-$HOME/.cache/wlr-studio/ray-venv}"
+export WLR_RAY_PYTHON="$ray_venv/bin/python"
+if ! "$WLR_RAY_PYTHON" -c 'import ray' >/dev/null 2>&1; then
+  rm -rf "$ray_venv"
+  mkdir -p "$(dirname "$ray_venv")"
+  python3 -m venv "$ray_venv"
+  "$ray_venv/bin/pip" install -q -r python/requirements.txt
+fi
 
 cargo fmt --check
 

@@ -394,3 +394,149 @@ fn latin_hypercube_samples_run_and_repeat_with_their_seed() {
         "no map for samples"
     );
 }
+
+/// The tasks a sweep emits, run by `run-batch` in two ways (the whole file on two threads,
+/// and one task per `--index` as an array job would), come back as the same rows.
+#[test]
+fn emitted_tasks_run_by_run_batch_give_the_sweeps_own_rows() {
+    let dir = tmp("batch");
+    ok(&sweep(&dir.join("direct"), &GRID));
+    let tasks = dir.join("tasks.jsonl");
+    let said = ok(&sweep(
+        &dir.join("emitted"),
+        &[&GRID[..], &["--emit-tasks", tasks.to_str().unwrap()]].concat(),
+    ));
+    assert!(said.contains("wrote 6 tasks (of 6 runs)"), "{said}");
+    assert!(
+        !dir.join("emitted/sweep.csv").exists(),
+        "--emit-tasks runs nothing"
+    );
+    let batch = |args: &[&str]| {
+        let o = Command::new(BIN)
+            .arg("run-batch")
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let out = dir.join("results");
+    batch(&[
+        tasks.to_str().unwrap(),
+        "--threads",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let results = std::fs::read_to_string(out.join("results.jsonl")).unwrap();
+    // sorted by run, one line each
+    let runs: Vec<String> = results
+        .lines()
+        .map(|l| {
+            l.rsplit("\"run\":")
+                .next()
+                .unwrap()
+                .trim_end_matches('}')
+                .to_string()
+        })
+        .collect();
+    assert_eq!(runs, ["0", "1", "2", "3", "4", "5"]);
+    let o = sweep(
+        &dir.join("imported"),
+        &[
+            &GRID[..],
+            &["--results", out.join("results.jsonl").to_str().unwrap()],
+        ]
+        .concat(),
+    );
+    ok(&o);
+    assert_eq!(
+        read(&dir.join("direct/sweep.csv")),
+        read(&dir.join("imported/sweep.csv"))
+    );
+    // one task per invocation, to stdout, results merged from several files
+    let mut files = Vec::new();
+    for i in 0..6 {
+        let line = batch(&[tasks.to_str().unwrap(), "--index", &i.to_string()]);
+        assert_eq!(line.lines().count(), 1);
+        let f = dir.join(format!("r{i}.jsonl"));
+        std::fs::write(&f, line).unwrap();
+        files.push(f);
+    }
+    let mut args: Vec<&str> = GRID.to_vec();
+    for f in &files {
+        args.extend(["--results", f.to_str().unwrap()]);
+    }
+    ok(&sweep(&dir.join("array"), &args));
+    assert_eq!(
+        read(&dir.join("direct/sweep.csv")),
+        read(&dir.join("array/sweep.csv"))
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn run_batch_refuses_a_bad_tasks_file_and_reports_a_bad_task() {
+    let dir = tmp("batch-bad");
+    let run_batch = |args: &[&str], stdin: &str| {
+        use std::io::Write as _;
+        let mut c = Command::new(BIN)
+            .arg("run-batch")
+            .args(args)
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        c.stdin.take().unwrap().write_all(stdin.as_bytes()).unwrap();
+        c.wait_with_output().unwrap()
+    };
+    let good = format!(r#"{{"run": 0, "scenario": "{VELOCITY}", "sets": ["duration_s=0.2"]}}"#);
+    for (args, input, said) in [
+        (
+            vec!["-"],
+            "{\"run\": 0}\n".to_string(),
+            "- line 1: `scenario`: missing",
+        ),
+        (
+            vec!["-"],
+            format!("{good}\nnot json\n"),
+            "- line 2: not JSON",
+        ),
+        (
+            vec!["-", "--index", "1"],
+            format!("{good}\n"),
+            "--index 1: - holds 1 tasks",
+        ),
+        (
+            vec!["/no/such/tasks.jsonl"],
+            String::new(),
+            "cannot read /no/such/tasks.jsonl",
+        ),
+    ] {
+        let o = run_batch(&args, &input);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(said), "{args:?}: {err}");
+        assert!(o.stdout.is_empty());
+    }
+    // a task that cannot be run is its result line, and the batch goes on
+    let bad = good.replace("duration_s=0.2", "slip.eps=2");
+    let o = run_batch(
+        &["-", "--threads", "1"],
+        &format!("{bad}\n{}\n", good.replace("\"run\": 0", "\"run\": 1")),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 2, "{out}");
+    let failed = lines.iter().find(|l| l.contains("\"run\":0")).unwrap();
+    assert!(
+        failed.contains("\"error\"") && failed.contains("slip.eps"),
+        "{failed}"
+    );
+    assert!(lines
+        .iter()
+        .any(|l| l.contains("\"run\":1") && l.contains("\"metrics\"")));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -433,3 +433,114 @@ pub fn run_scenario(s: Scenario, trace_dir: Option<&Path>, stop: &AtomicBool) ->
             .map_err(|e| e.to_string()),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn id(name: &str) -> ParamId {
+        registry::lookup(name).unwrap()
+    }
+
+    fn task() -> Task {
+        Task {
+            run: 7,
+            scenario: PathBuf::from("/abs/scenarios/paper_velocity.toml"),
+            preset: Some(PathBuf::from("/abs/presets/tuned.toml")),
+            sets: vec![
+                "duration_s=3".into(),
+                "ground.patch=[{from_m=1.0,to_m=2.0,mu=0.2}]".into(),
+            ],
+            // values whose shortest decimal forms need all 17 digits, or none
+            values: vec![
+                (id("gains.lambda"), 0.1 + 0.2),
+                (id("gains.boundary_layer"), 1e-300),
+                (id("gains.kp_z"), -0.0),
+                (id("gains.kp_pitch"), 123456.78901234567),
+            ],
+            fit: Fit::Clamp,
+            trace_dir: Some(PathBuf::from("/abs/out/runs/7")),
+        }
+    }
+
+    #[test]
+    fn a_task_reads_back_to_the_same_bits() {
+        let t = task();
+        let back = Task::from_json(&t.to_json()).unwrap();
+        assert_eq!(back, t);
+        for ((_, a), (_, b)) in t.values.iter().zip(&back.values) {
+            assert_eq!(a.to_bits(), b.to_bits());
+        }
+        // the defaults: no preset, no sets, refuse, no trace
+        let minimal = r#"{"run": 0, "scenario": "/s.toml"}"#;
+        let m = Task::from_json(minimal).unwrap();
+        assert_eq!(
+            (m.preset, m.sets.len(), m.fit, m.trace_dir),
+            (None, 0, Fit::Refuse, None)
+        );
+    }
+
+    #[test]
+    fn a_bad_task_names_its_field() {
+        for (line, field) in [
+            ("[1, 2]", "`run`"),
+            (r#"{"run": -1, "scenario": "/s"}"#, "`run`"),
+            (r#"{"run": 1}"#, "`scenario`"),
+            (r#"{"run": 1, "scenario": 3}"#, "`scenario`"),
+            (r#"{"run": 1, "scenario": "/s", "sets": "a=1"}"#, "`sets`"),
+            (
+                r#"{"run": 1, "scenario": "/s", "values": [["gains.lamda", "3"]]}"#,
+                "gains.lamda",
+            ),
+            (
+                r#"{"run": 1, "scenario": "/s", "values": [["gains.lambda", 3]]}"#,
+                "gains.lambda",
+            ),
+            (r#"{"run": 1, "scenario": "/s", "fit": "squeeze"}"#, "`fit`"),
+            ("not json", "not JSON"),
+        ] {
+            let e = Task::from_json(line).unwrap_err();
+            assert!(e.contains(field), "{line}: {e}");
+        }
+        let e = parse_tasks(
+            "\n{\"run\": 0, \"scenario\": \"/s\"}\n{\"run\": 1}\n",
+            "t.jsonl",
+        )
+        .unwrap_err();
+        assert!(e.starts_with("t.jsonl line 3: `scenario`"), "{e}");
+    }
+
+    #[test]
+    fn results_read_back_to_the_same_values_and_cells() {
+        let s = Scenario::load(
+            Path::new("assets/scenarios/paper_ice.toml"),
+            &["duration_s=1.5".into()],
+        )
+        .unwrap();
+        let m = crate::headless::simulate_metrics(s, &AtomicBool::new(false));
+        let v = RunValues::of(&m);
+        // every kind of value: numbers, flags, a list, missing ones
+        assert!(matches!(v.metric(Metric::Fell), Value::Flag(false)));
+        assert!(matches!(v.metric(Metric::ReplanTimes), Value::List(ref l) if l.len() == 1));
+        assert_eq!(v.metric(Metric::TargetReached), Value::Missing);
+        let line = result_line(3, &Ok(v.clone()));
+        let (run, back) = parse_result(&line).unwrap();
+        assert_eq!(run, 3);
+        let back = back.unwrap();
+        assert_eq!(back, v);
+        assert_eq!(
+            back.csv_cells().collect::<Vec<_>>(),
+            v.csv_cells().collect::<Vec<_>>()
+        );
+        // a failed run: only its fault, and no `fell` (a rerun runs it again)
+        let failed = RunValues::failed("gains.kp_z = NaN is out of range");
+        let (_, f) = parse_result(&result_line(4, &Err("boom".into()))).unwrap();
+        assert_eq!(f, Err("boom".to_string()));
+        assert!(!failed.fell());
+        assert_eq!(failed.metric(Metric::Fell), Value::Missing);
+        assert!(matches!(failed.metric(Metric::Fault), Value::Text(t) if t.contains("kp_z")));
+        // a line that lacks a metric is refused with its name
+        let cut = line.replace("\"fell\":false,", "");
+        assert!(parse_result(&cut).unwrap_err().contains("`fell`"));
+    }
+}
