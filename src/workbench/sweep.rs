@@ -412,7 +412,8 @@ impl Sweep {
     /// The tasks of the runs not done yet (with `traces`, each writing its trace to
     /// `DIR/runs/<run>/`): what `--emit-tasks` writes and a backend runs.
     pub fn tasks(&self, traces: bool) -> Vec<Task> {
-        let runs_dir = self.dir.join("runs");
+        // absolute: a remote node writes there (shared storage)
+        let runs_dir = std::path::absolute(self.dir.join("runs")).unwrap_or(self.dir.join("runs"));
         (0..self.plan.points.len())
             .filter(|r| !self.rows.contains_key(r))
             .map(|run| Task {
