@@ -7,6 +7,7 @@
 pub mod app;
 pub mod bench;
 pub mod control;
+pub mod events;
 pub mod hardware;
 pub mod headless;
 pub mod live;

@@ -16,7 +16,7 @@
 use crate::control::trajectory::Segment;
 use crate::control::TickTrace;
 use crate::presets::Preset;
-use crate::registry::{self, Apply, ParamId, Settings};
+use crate::registry::{self, ParamId, Settings};
 use crate::scenario::{Scenario, MAX_YAW_RATE_RADPS};
 use crate::session::{Session, TickRecord};
 use crate::signals::Sample;
@@ -157,46 +157,9 @@ impl Runner {
         &self.session.scenario.settings
     }
 
-    /// Brings the running session up to the settings for each place the `changed` values take
-    /// effect (the registry's `Apply` column): the controller's settings, the plan (restarted
-    /// from the current reference with its new first segment), the ground, the sensor and
-    /// motor models; values that apply on reset wait for it (`Session::reset` reads the
-    /// settings).
-    fn apply_live(&mut self, changed: &[ParamId]) {
-        let mut places: Vec<Apply> = changed.iter().map(|id| id.param().apply).collect();
-        places.dedup();
-        let s = &self.session.scenario.settings;
-        for place in [
-            Apply::Controller,
-            Apply::Plan,
-            Apply::Ground,
-            Apply::Hardware,
-        ] {
-            if !places.contains(&place) {
-                continue;
-            }
-            match place {
-                Apply::Controller => {
-                    let segments = self.session.controller.config().reference.segments.clone();
-                    let cfg = self.session.controller.config_mut();
-                    *cfg = s.controller.clone();
-                    cfg.reference.segments = segments;
-                }
-                Apply::Plan => {
-                    let t_s = self.session.sim.time_s();
-                    let segments = s.controller.reference.segments.clone();
-                    self.session.controller.set_segments(segments, t_s);
-                }
-                Apply::Ground => self.session.sim.set_ground(s.ground.clone()),
-                Apply::Hardware => self.session.hardware.set_params(s.sensors, s.motors),
-                Apply::Reset => {}
-            }
-        }
-    }
-
     /// Applies `changed` settings (already in the scenario) and logs them to Rerun.
     fn settings_changed(&mut self, before: &Settings, changed: Vec<ParamId>) {
-        self.apply_live(&changed);
+        self.session.apply_settings(&changed);
         if let Some(t) = &mut self.telemetry {
             let t_s = self.session.sim.time_s();
             t.settings_changed(t_s, before, &self.session.scenario.settings, &changed);
@@ -309,7 +272,7 @@ impl Runner {
             }
             None => DVec3::ZERO,
         };
-        self.session.sim.set_push(push + self.drag);
+        self.session.external_push_n = push + self.drag;
         self.session.controller.set_steer(self.steer_radps);
         let fault = match self.session.step() {
             Ok(rec) => {

@@ -31,6 +31,8 @@ pub struct Settings {
     /// Beyond the paper: the simulated sensors' and motors' imperfections (`hardware`).
     pub sensors: SensorParams,
     pub motors: MotorParams,
+    /// The scripted disturbances (`[[events]]`), in the file's order.
+    pub events: Vec<crate::events::Event>,
 }
 
 /// The leg reach L_max of Eq. 30 as a fraction of L1 + L2, when not given.
@@ -57,6 +59,7 @@ impl Settings {
             sim: SimParams::default(),
             sensors: SensorParams::default(),
             motors: MotorParams::default(),
+            events: Vec::new(),
         };
         for p in PARAMS {
             if let Default::Value(v) | Default::Required(v) = p.default {
@@ -1003,7 +1006,7 @@ pub fn validate(s: &Settings) -> Result<(), RangeError> {
     {
         p.check(s, (p.get)(s))?;
     }
-    Ok(())
+    crate::events::validate(s)
 }
 
 /// Sets `id` to `v` in `s` with the rules between values, and returns every parameter that

@@ -49,6 +49,9 @@ struct ScenarioFile {
     /// key here is unknown.
     #[serde(default, rename = "reference")]
     _reference: EmptyTable,
+    /// Scripted disturbances (`crate::events`).
+    #[serde(default)]
+    events: Vec<crate::events::EventToml>,
 }
 
 /// The speed plan, `reference.segments`.
@@ -229,6 +232,7 @@ impl Scenario {
         let file: ScenarioFile =
             serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(field_err)?;
         settings.ground.patches = file.ground.patch;
+        settings.events = crate::events::from_toml(file.events).map_err(err)?;
         crate::registry::validate(&settings).map_err(err)?;
         validate_plan(&settings, &description).map_err(err)?;
         Ok(Scenario {

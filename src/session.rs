@@ -6,11 +6,14 @@
 //! step the physics, read the contact forces of that step. Faults (a NaN, a fall) are returned, never panicked on.
 
 use crate::control::{Controller, TickTrace};
+use crate::events::Script;
 use crate::hardware::Hardware;
 use crate::model::RobotModel;
+use crate::registry::{self, Apply, ParamId};
 use crate::scenario::Scenario;
 use crate::sensors::{LEFT, RIGHT};
 use crate::sim::{Sim, SimFault, Truth};
+use glam::DVec3;
 
 /// The record of one tick.
 #[derive(Debug, Clone, Copy)]
@@ -32,6 +35,11 @@ pub struct Session {
     pub controller: Controller,
     /// The sensors and motors between them (exact and ideal in the paper's setting).
     pub hardware: Hardware,
+    /// The scenario's scripted disturbances, as they play.
+    script: Script,
+    /// A force on the torso's CoM from outside the script (N, world): the window's push and
+    /// drag. The tick applies it with the script's.
+    pub external_push_n: DVec3,
 }
 
 /// How long the robot stands before t = 0 (s): the wheels settle into the ground contact and
@@ -46,9 +54,11 @@ impl Session {
         let (sim, controller) = Self::start(&scenario, ground, config);
         Session {
             hardware: Self::hardware_of(&scenario),
+            script: Script::new(&scenario.settings.events),
             scenario,
             sim,
             controller,
+            external_push_n: DVec3::ZERO,
         }
     }
 
@@ -101,10 +111,71 @@ impl Session {
         self.sim = sim;
         self.controller = controller;
         self.hardware = Self::hardware_of(&self.scenario);
+        self.script = Script::new(&self.scenario.settings.events);
+    }
+
+    /// Makes `changed` settings (already in `scenario.settings`) take effect where the
+    /// registry's `Apply` column says: the controller's gains, the speed plan (restarted from
+    /// the current reference with its new first segment), the ground, the sensor and motor
+    /// models; values that apply on reset wait for it ([`Session::reset`] reads the settings).
+    pub fn apply_settings(&mut self, changed: &[ParamId]) {
+        let places: Vec<Apply> = changed.iter().map(|id| id.param().apply).collect();
+        let s = &self.scenario.settings;
+        for place in [
+            Apply::Controller,
+            Apply::Plan,
+            Apply::Ground,
+            Apply::Hardware,
+        ] {
+            if !places.contains(&place) {
+                continue;
+            }
+            match place {
+                Apply::Controller => {
+                    let segments = self.controller.config().reference.segments.clone();
+                    let cfg = self.controller.config_mut();
+                    *cfg = s.controller.clone();
+                    cfg.reference.segments = segments;
+                }
+                Apply::Plan => {
+                    let t_s = self.sim.time_s();
+                    let segments = s.controller.reference.segments.clone();
+                    self.controller.set_segments(segments, t_s);
+                }
+                Apply::Ground => self.sim.set_ground(s.ground.clone()),
+                Apply::Hardware => self.hardware.set_params(s.sensors, s.motors),
+                Apply::Reset => {}
+            }
+        }
+    }
+
+    /// The disturbances of this tick: the script's events due (sets applied as a slider
+    /// would, the ground's mu ramped) and the push on the torso, the script's and the
+    /// external one together.
+    fn disturb(&mut self) {
+        if self.script.is_empty() {
+            self.sim.set_push(self.external_push_n);
+            return;
+        }
+        let due = self.script.tick(self.sim.time_s(), self.sim.ground().mu);
+        for (id, v) in due.sets {
+            // checked in this order when the scenario was read (`events::validate`); a live
+            // change since may refuse it, and then the value stays as it is
+            if let Ok(changed) = registry::set(&mut self.scenario.settings, id, v) {
+                self.apply_settings(&changed);
+            }
+        }
+        if let Some(mu) = due.ground_mu {
+            let mut ground = self.sim.ground().clone();
+            ground.mu = mu;
+            self.sim.set_ground(ground);
+        }
+        self.sim.set_push(self.external_push_n + due.push_n);
     }
 
     /// One tick without reading the engine's truth (the benchmark's loop).
     pub fn step_fast(&mut self) -> Result<(), SimFault> {
+        self.disturb();
         let dt = self.sim.params().dt_s;
         let exact = self.sim.sensors();
         let sensors = self.hardware.measure(&exact);
@@ -122,6 +193,7 @@ impl Session {
     /// being impulses over a step: they are read after it, the forces that the torques
     /// commanded at `t_s` produced, which is what Eq. 11 estimates from the commanded wrench.
     pub fn step(&mut self) -> Result<TickRecord, SimFault> {
+        self.disturb();
         let t_s = self.sim.time_s();
         let dt = self.sim.params().dt_s;
         let exact = self.sim.sensors();

@@ -69,17 +69,16 @@ fn run_with(m: &Member, realistic: bool, extra: &[&str]) -> Metrics {
             m.target_mps, m.ramp_s
         ),
         format!("duration_s={DURATION_S}"),
+        // the push as a scripted event: on the torso's CoM, world frame
+        format!(
+            "events=[{{at_s={:?},push={{force_n=[{:?},{:?},0.0],for_s={PUSH_S:?}}}}}]",
+            m.push_at_s, m.push_n.x, m.push_n.y
+        ),
     ]);
 
     let scenario = Scenario::load(Path::new("assets/scenarios/paper_velocity.toml"), &sets)
         .expect("scenario loads");
-    headless::simulate_metrics_with(scenario, |session| {
-        let t = session.sim.time_s();
-        let pushing = t >= m.push_at_s && t < m.push_at_s + PUSH_S;
-        session
-            .sim
-            .set_push(if pushing { m.push_n } else { DVec3::ZERO });
-    })
+    headless::simulate_metrics(scenario, &std::sync::atomic::AtomicBool::new(false))
 }
 
 /// Zero falls in the family; the worst metrics printed. The bounds, each with its own reason:

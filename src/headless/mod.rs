@@ -33,33 +33,21 @@ pub fn simulate_until(
     mut each: impl FnMut(&Session, &TickRecord),
 ) -> RunResult {
     let mut trace = Vec::with_capacity(scenario.steps() as usize);
-    let metrics = run_loop(
-        scenario,
-        stop,
-        |_| {},
-        |session, rec| {
-            each(session, rec);
-            trace.push(*rec);
-        },
-    );
+    let metrics = run_loop(scenario, stop, |session, rec| {
+        each(session, rec);
+        trace.push(*rec);
+    });
     RunResult { metrics, trace }
 }
 
 /// A run's metrics only, keeping no trace (the sweeps' and the tuner's runs).
 pub fn simulate_metrics(scenario: Scenario, stop: &AtomicBool) -> Metrics {
-    run_loop(scenario, stop, |_| {}, |_, _| {})
-}
-
-/// A run's metrics, calling `before` ahead of every tick with the session (a disturbance
-/// applied by time: the tests' pushes).
-pub fn simulate_metrics_with(scenario: Scenario, before: impl FnMut(&mut Session)) -> Metrics {
-    run_loop(scenario, &AtomicBool::new(false), before, |_, _| {})
+    run_loop(scenario, stop, |_, _| {})
 }
 
 fn run_loop(
     scenario: Scenario,
     stop: &AtomicBool,
-    mut before: impl FnMut(&mut Session),
     mut each: impl FnMut(&Session, &TickRecord),
 ) -> Metrics {
     let steps = scenario.steps();
@@ -71,7 +59,6 @@ fn run_loop(
             metrics.interrupted(session.sim.time_s());
             break;
         }
-        before(&mut session);
         match session.step() {
             Ok(rec) => {
                 metrics.add(&rec);

@@ -1,8 +1,10 @@
 //! The metrics' computation: a run's tick records, one by one, into [`Metrics`], reading the
 //! signal catalogue.
 
+use super::pushes::Pushes;
 use super::{HighPass, Metrics};
 use crate::control::trajectory::Phase;
+use crate::events::push_times_s;
 use crate::scenario::Scenario;
 use crate::sensors::{joint_index, LEFT, RIGHT, WHEEL};
 use crate::session::TickRecord;
@@ -38,6 +40,8 @@ pub struct MetricsBuilder {
     /// The predictor's mu - eps, and the earliest replanning not yet back inside it (s).
     cone_limit: f64,
     out_of_cone_since_s: Option<f64>,
+    /// The scripted pushes' windows (disturbance rejection).
+    pushes: Pushes,
 }
 
 /// The chattering sums, tick by tick.
@@ -76,6 +80,7 @@ impl MetricsBuilder {
             slip_ticks: 0,
             cone_limit: s.controller.slip.mu - s.controller.slip.eps,
             out_of_cone_since_s: None,
+            pushes: Pushes::new(&push_times_s(&s.events), s.duration_s, s.sim.dt_s),
         }
     }
 
@@ -85,6 +90,7 @@ impl MetricsBuilder {
         self.contacts(r);
         self.events(r);
         self.torques(r);
+        self.pushes.add(r);
         self.m.steps += 1;
     }
 
@@ -264,6 +270,14 @@ impl MetricsBuilder {
         if self.out_of_cone_since_s.is_some() {
             m.back_in_cone_max_s = None;
         }
+        let p = self.pushes.finish();
+        m.push_pitch_dev_max_rad = p.pitch_dev_max_rad;
+        m.push_speed_dev_max_mps = p.speed_dev_max_mps;
+        m.push_settle_max_s = p.settle_max_s;
+        m.push_fell = match (self.pushes.first_s(), m.fall_time_s) {
+            (Some(t0), Some(fall)) => m.fell && fall >= t0 - 1e-9,
+            _ => false,
+        };
         m.wall_s = wall_s;
         m.steps_per_s = if wall_s > 0.0 {
             m.steps as f64 / wall_s

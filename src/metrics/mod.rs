@@ -15,6 +15,7 @@
 pub mod builder;
 mod filter;
 pub mod paper;
+pub mod pushes;
 
 pub use builder::{MetricsBuilder, CHATTER_CUTOFF_HZ, SLIP_STRETCH_MPS};
 pub use filter::HighPass;
@@ -343,6 +344,21 @@ catalogue! {
         summary false, paper &[],
         meaning "The longest time from a replanning until the demanded |F|/N of both wheels is back under the predictor's mu - eps; 0 with no replanning, none if one never came back.",
         computed "from each replan_event to the first tick with both ratio_est <= mu - eps";
+    PushPitchDev push_pitch_dev_max_rad: Option<f64>, "push_pitch_dev_max_rad", unit "rad",
+        show RAD, Run, summary false, paper &[],
+        meaning "Disturbance rejection: the largest move of the pitch error after a scripted push from where it was before it; none without pushes.",
+        computed "per push, max |e_pitch_rad - its mean over the 0.5 s before the push| from the push's start to the next push (at most 10 s); the largest over the pushes";
+    PushSpeedDev push_speed_dev_max_mps: Option<f64>, "push_speed_dev_max_mps", unit "m/s",
+        show MPS, Run, summary false, paper &[],
+        meaning "Disturbance rejection: the largest move of the speed error after a scripted push from where it was before it; none without pushes.",
+        computed "as push_pitch_dev_max_rad, of e_v_mps";
+    PushSettle push_settle_max_s: Option<f64>, "push_settle_max_s", unit "s", show S, Run,
+        summary false, paper &[],
+        meaning "Disturbance rejection: the longest time a push's pitch and speed errors took to come back into their band before it; none without pushes, or when one did not come back before the next push (or the run's end, or 10 s).",
+        computed "per push and error, the band is its range over the 0.5 s before, widened by a tenth of the push's deviation (at least 1 mrad, 5 mm/s); the time from the push to the last tick outside it, plus one tick";
+    PushFell push_fell: bool, "push_fell", unit "", show PLAIN, Run, summary false, paper &[],
+        meaning "Whether the robot fell (or faulted) after a scripted push had started.",
+        computed "fell, with the fall at or after the first push's start";
     ContactForceEstErrorRms contact_force_est_error_rms_n: f64, "contact_force_est_error_rms_n",
         unit "N", show show(1.0, 2, "N"), Run, summary true, paper &[],
         meaning "The RMS of Eq. 11's estimated (unfiltered) minus the engine-measured normal force, both wheels, in contact.",
