@@ -26,6 +26,7 @@ pub mod sensors;
 pub mod session;
 pub mod signals;
 pub mod sim;
+pub mod soak;
 pub mod telemetry;
 pub mod ui;
 pub mod workbench;

@@ -98,6 +98,17 @@ enum Command {
     /// DIR/best.toml`, the window's "load preset").
     #[command(after_help = EXIT_STATUS, verbatim_doc_comment)]
     Tune(TuneArgs),
+    /// The window's simulation loop for hours of simulated time under random actions;
+    /// print its reliability figures
+    ///
+    /// The live runner driven through its own command path (no drawing, no clock), a random
+    /// action every 0.5 s simulated: a registry value anywhere in its allowed range, pushes,
+    /// drags, friction patches, mu ramps, speed plans, resets, preset loads, scenario
+    /// switches, seeded. Prints the panics (goal 0), faults shown and recovered, resident
+    /// memory after the warm-up and at the end (goal: within 5 MB), the slowest tick and the
+    /// count of each action. Exit status 1 when a goal is missed.
+    #[command(verbatim_doc_comment)]
+    Soak(SoakArgs),
     /// Run a list of run specifications (one JSON line each); write one JSON line of metrics
     /// per run
     ///
@@ -279,6 +290,19 @@ struct BackendArgs {
 }
 
 #[derive(Args)]
+struct SoakArgs {
+    /// Simulated hours, H in (0, 100].
+    #[arg(long = "sim-hours", value_name = "H", default_value_t = 1.0)]
+    sim_hours: f64,
+    /// The random actions' seed: the same seed, the same actions.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    seed: u64,
+    /// The folder with scenarios/ and presets/ to switch between and load.
+    #[arg(long, value_name = "DIR", default_value = "assets")]
+    assets: PathBuf,
+}
+
+#[derive(Args)]
 struct RunBatchArgs {
     /// The tasks file (`-`: standard input).
     #[arg(value_name = "TASKS.jsonl")]
@@ -392,6 +416,7 @@ fn main() -> ExitCode {
         Some(Command::Bench(a)) => cmd_bench(a),
         Some(Command::Tune(a)) => cmd_tune(a),
         Some(Command::RunBatch(a)) => cmd_run_batch(a),
+        Some(Command::Soak(a)) => cmd_soak(a),
         Some(Command::Gui(a)) => cmd_gui(a.scenario, a.window),
         Some(Command::Report(a)) => cmd_report(a),
         None => cmd_gui(DEFAULT_SCENARIO.to_string(), cli.window),
@@ -506,24 +531,7 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
     use wlr_studio::workbench::{self, sweep, tasks};
     let spec = tasks::BaseSpec::new(&a.scenario, a.preset.as_deref(), &a.sets);
     let base = spec.load().map_err(BadInput::from)?;
-    let mut ranges = a
-        .params
-        .iter()
-        .map(|p| sweep::parse_range(p))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(BadInput::from)?;
-    for id in &a.logs {
-        let r = ranges
-            .iter_mut()
-            .find(|r| r.id.param().id == id.trim())
-            .ok_or_else(|| BadInput::Value(format!("--log {id}: not one of the --param ids")))?;
-        r.log = true;
-    }
-    let plan = match a.random {
-        Some(n) => sweep::SweepPlan::latin_hypercube(ranges, n, a.seed),
-        None => sweep::SweepPlan::grid(ranges),
-    }
-    .map_err(BadInput::from)?;
+    let plan = sweep_plan(&a)?;
     let maps = match &a.maps {
         Some(names) => sweep::parse_maps(names).map_err(BadInput::from)?,
         None => sweep::DEFAULT_MAPS.to_vec(),
@@ -586,6 +594,29 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The sweep's plan: `--param` ranges (`--log` ones geometric), a grid or `--random` samples.
+fn sweep_plan(a: &SweepArgs) -> anyhow::Result<wlr_studio::workbench::sweep::SweepPlan> {
+    use wlr_studio::workbench::sweep;
+    let mut ranges = a
+        .params
+        .iter()
+        .map(|p| sweep::parse_range(p))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(BadInput::from)?;
+    for id in &a.logs {
+        let r = ranges
+            .iter_mut()
+            .find(|r| r.id.param().id == id.trim())
+            .ok_or_else(|| BadInput::Value(format!("--log {id}: not one of the --param ids")))?;
+        r.log = true;
+    }
+    Ok(match a.random {
+        Some(n) => sweep::SweepPlan::latin_hypercube(ranges, n, a.seed),
+        None => sweep::SweepPlan::grid(ranges),
+    }
+    .map_err(BadInput::from)?)
+}
+
 /// The backend `--backend` names, connected before any run (no cluster there: exit 2).
 fn connect_backend(
     a: &BackendArgs,
@@ -616,6 +647,44 @@ fn connect_backend(
     .map_err(|e| match e {
         BackendError::Spec(_) | BackendError::Connect(_) => BadInput::Value(e.to_string()).into(),
         other => other.into(),
+    })
+}
+
+fn cmd_soak(a: SoakArgs) -> anyhow::Result<ExitCode> {
+    use wlr_studio::soak;
+    if !(a.sim_hours > 0.0 && a.sim_hours <= 100.0) {
+        return Err(
+            BadInput::Value(format!("--sim-hours {}: allowed (0, 100]", a.sim_hours)).into(),
+        );
+    }
+    let inputs = soak::SoakInputs::shipped(&a.assets).map_err(BadInput::Value)?;
+    let sim_s = a.sim_hours * 3600.0;
+    eprintln!(
+        "soak: {:.2} h simulated, seed {}, {} scenarios, {} presets",
+        a.sim_hours,
+        a.seed,
+        inputs.scenarios.len(),
+        inputs.presets.len()
+    );
+    let started = std::time::Instant::now();
+    let report = soak::soak(&inputs, sim_s, a.seed, |done_s| {
+        if ((done_s / 60.0).round() as u64).is_multiple_of(10) {
+            eprintln!(
+                "soak: {:.0} of {:.0} min simulated, {:.0} s wall, {:.1} MB resident",
+                done_s / 60.0,
+                sim_s / 60.0,
+                started.elapsed().as_secs_f64(),
+                soak::rss_mb()
+            );
+        }
+    });
+    for line in report.lines() {
+        out!("{line}");
+    }
+    Ok(if report.passed() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
     })
 }
 

@@ -209,7 +209,7 @@ fn a_sweep_and_a_tune_on_ray_write_what_they_write_locally() {
 }
 
 #[test]
-fn a_failed_task_is_a_failed_row_and_a_killed_worker_loses_no_row() {
+fn a_failed_task_is_a_failed_row_with_its_message() {
     let _turn = RAY.lock().unwrap_or_else(|e| e.into_inner());
     let cluster = Cluster::start(6382);
     let dir = TempDir::new("faults");
@@ -274,8 +274,15 @@ fn a_failed_task_is_a_failed_row_and_a_killed_worker_loses_no_row() {
         "{row7}"
     );
     assert!(String::from_utf8_lossy(&o.stderr).contains("1 runs could not be run"));
+}
 
-    // a Ray worker and a run-batch process killed mid-sweep: retried, every row as locally
+/// A Ray worker and a run-batch process killed (SIGKILL) mid-sweep: retried, every row as
+/// the local backend's.
+#[test]
+fn a_killed_worker_and_a_killed_run_batch_lose_no_row() {
+    let _turn = RAY.lock().unwrap_or_else(|e| e.into_inner());
+    let cluster = Cluster::start(6383);
+    let dir = TempDir::new("killed");
     let g = grid("12");
     ok(&sweep(&dir.join("local"), &g, &[]));
     let remote = format!("ray={}", cluster.address);
