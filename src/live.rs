@@ -512,6 +512,10 @@ impl Stepped {
     pub fn snapshot(&self) -> Snapshot {
         self.runner.snapshot(self.epoch, 1.0)
     }
+    /// The run's state, without building a snapshot.
+    pub fn state(&self) -> &RunState {
+        &self.runner.state
+    }
     pub fn scenario(&self) -> Arc<Scenario> {
         Arc::new(self.runner.session.scenario.clone())
     }

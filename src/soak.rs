@@ -406,7 +406,7 @@ impl Soaker<'_> {
         }
         r.ticks += 1;
         self.done_s += dt;
-        if let RunState::Faulted(why) = self.stepped.snapshot().state {
+        if let RunState::Faulted(why) = self.stepped.state().clone() {
             r.faults += 1;
             *r.fault_kinds.entry(fault_kind(&why)).or_default() += 1;
             let quick = self.done_s - self.last_reset_s < REFALL_S;

@@ -286,17 +286,11 @@ fn a_killed_worker_and_a_killed_run_batch_lose_no_row() {
     let g = grid("12");
     ok(&sweep(&dir.join("local"), &g, &[]));
     let remote = format!("ray={}", cluster.address);
-    let mut args: Vec<String> = vec!["sweep".into(), VELOCITY.into()];
-    args.extend(g.iter().cloned());
-    args.extend(["--backend", &remote, "--ray-batch", "3", "--out"].map(String::from));
-    args.push(dir.join("killed").display().to_string());
-    let child = Command::new(BIN)
-        .args(&args)
-        .env("WLR_RAY_PYTHON", python())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn_sweep(
+        &g,
+        &["--backend", &remote, "--ray-batch", "3"],
+        &dir.join("killed"),
+    );
     let killed_worker = kill_one("^ray::run_shard");
     let killed_batch = kill_one("wlr-studio run-batch");
     let o = child.wait_with_output().unwrap();
@@ -309,6 +303,22 @@ fn a_killed_worker_and_a_killed_run_batch_lose_no_row() {
         read(&dir.join("local/sweep.csv")),
         read(&dir.join("killed/sweep.csv"))
     );
+}
+
+/// A sweep started in the background (stderr kept for the assertions' messages).
+fn spawn_sweep(grid: &[String], extra: &[&str], out: &Path) -> std::process::Child {
+    Command::new(BIN)
+        .arg("sweep")
+        .arg(VELOCITY)
+        .args(grid)
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .env("WLR_RAY_PYTHON", python())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
 }
 
 /// Kills (SIGKILL) the first process whose command line matches `pattern`, waiting up to 60 s
@@ -356,17 +366,7 @@ fn ctrl_c_leaves_a_valid_partial_csv_and_no_cluster_is_refused_before_any_run() 
 
     // Ctrl-C on a sweep on the driver's own local cluster: whole rows, exit 130, Ray gone
     let out = dir.join("stopped");
-    let mut args: Vec<String> = vec!["sweep".into(), VELOCITY.into()];
-    args.extend(grid("12"));
-    args.extend(["--backend", "ray", "--ray-batch", "2", "--out"].map(String::from));
-    args.push(out.display().to_string());
-    let child = Command::new(BIN)
-        .args(&args)
-        .env("WLR_RAY_PYTHON", python())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn_sweep(&grid("12"), &["--backend", "ray", "--ray-batch", "2"], &out);
     // stopped once some rows are written
     let csv = out.join("sweep.csv");
     let start = Instant::now();
