@@ -13,8 +13,12 @@
 //! [[events]]
 //! at_s = 4.0
 //! set = { id = "gains.lambda", to = 120.0 }            # any live registry parameter
+//! [[events]]
+//! at_s = 5.0
+//! inject = "estimator"                                 # a NaN there: the run stops, named
 //! ```
 
+use crate::fault::Stage;
 use crate::registry::{self, Apply, ParamId, Range, RangeError, Settings};
 use glam::DVec3;
 use serde::Deserialize;
@@ -41,7 +45,20 @@ pub enum Action {
     GroundMu { to: f64, over_s: f64 },
     /// A registry parameter set to `to` by the registry's rules, as a slider would.
     Set { id: ParamId, to: f64 },
+    /// A NaN written into a stage (one of [`INJECTABLE`]): the run stops with a fault naming
+    /// that stage (`fault`), which is what the divergence checks' tests ask.
+    Inject { stage: Stage },
 }
+
+/// The stages an `inject` event can write a NaN into: the measured sensors, the estimator's
+/// and the torso controller's memories, the applied torques and the force on the torso.
+pub const INJECTABLE: [Stage; 5] = [
+    Stage::Sensors,
+    Stage::Estimator,
+    Stage::Torso,
+    Stage::Motors,
+    Stage::Physics,
+];
 
 impl Event {
     /// When its effect ends (s): the push's end, the ramp's end, its start for a set.
@@ -49,7 +66,7 @@ impl Event {
         match self.action {
             Action::Push { for_s, .. } => self.at_s + for_s,
             Action::GroundMu { over_s, .. } => self.at_s + over_s,
-            Action::Set { .. } => self.at_s,
+            Action::Set { .. } | Action::Inject { .. } => self.at_s,
         }
     }
 }
@@ -62,6 +79,7 @@ pub struct EventToml {
     push: Option<PushToml>,
     ground_mu: Option<RampToml>,
     set: Option<SetToml>,
+    inject: Option<String>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -101,17 +119,34 @@ pub fn from_toml(events: Vec<EventToml>) -> Result<Vec<Event>, RangeError> {
         .into_iter()
         .enumerate()
         .map(|(i, e)| {
-            let actions = [e.push.is_some(), e.ground_mu.is_some(), e.set.is_some()];
-            let action = match (e.push, e.ground_mu, e.set) {
-                (Some(p), None, None) => Action::Push {
+            let actions = [
+                e.push.is_some(),
+                e.ground_mu.is_some(),
+                e.set.is_some(),
+                e.inject.is_some(),
+            ];
+            let action = match (e.push, e.ground_mu, e.set, e.inject) {
+                (Some(p), None, None, None) => Action::Push {
                     force_n: DVec3::from_array(p.force_n),
                     for_s: p.for_s,
                 },
-                (None, Some(r), None) => Action::GroundMu {
+                (None, Some(r), None, None) => Action::GroundMu {
                     to: r.to,
                     over_s: r.over_s,
                 },
-                (None, None, Some(s)) => {
+                (None, None, None, Some(name)) => {
+                    let stage = Stage::from_name(&name)
+                        .filter(|s| INJECTABLE.contains(s))
+                        .ok_or_else(|| {
+                            bad(
+                                format!("events[{i}].inject"),
+                                format!("\"{name}\""),
+                                &format!("one of {}", INJECTABLE.map(|s| s.name()).join(", ")),
+                            )
+                        })?;
+                    Action::Inject { stage }
+                }
+                (None, None, Some(s), None) => {
                     let id = registry::lookup(&s.id).ok_or_else(|| {
                         bad(
                             format!("events[{i}].set.id"),
@@ -125,7 +160,7 @@ pub fn from_toml(events: Vec<EventToml>) -> Result<Vec<Event>, RangeError> {
                     return Err(bad(
                         format!("events[{i}]"),
                         format!("{} actions", actions.iter().filter(|a| **a).count()),
-                        "exactly one of push, ground_mu, set",
+                        "exactly one of push, ground_mu, set, inject",
                     ))
                 }
             };
@@ -182,10 +217,19 @@ pub fn validate(s: &Settings) -> Result<(), RangeError> {
                 }
                 p.range.check(&f("set.to"), to)?;
             }
+            Action::Inject { .. } => {}
         }
     }
     // the sets in the order they play, on a copy: each within its bound given the others
-    // (`slip.eps` below `slip.mu`, ...) as it will be then
+    // (`slip.eps` below `slip.mu`, ...) as it will be then. Without sets there is nothing to
+    // play, and no copy is made (this runs for every sweep point and tune candidate).
+    if !s
+        .events
+        .iter()
+        .any(|e| matches!(e.action, Action::Set { .. }))
+    {
+        return Ok(());
+    }
     let mut trial = s.clone();
     for (i, e) in s.events.iter().enumerate() {
         if let Action::Set { id, to } = e.action {
@@ -235,6 +279,8 @@ pub struct Due {
     pub ground_mu: Option<f64>,
     /// Registry values to set now, in the file's order.
     pub sets: Vec<(ParamId, f64)>,
+    /// A stage to write a NaN into this tick.
+    pub inject: Option<Stage>,
 }
 
 impl Script {
@@ -268,6 +314,7 @@ impl Script {
                     self.ramp = Some((e.at_s, from, to, over_s));
                 }
                 Action::Set { id, to } => due.sets.push((id, to)),
+                Action::Inject { stage } => due.inject = Some(stage),
             }
         }
         self.pushes.retain(|&(_, until)| t_s < until - eps);

@@ -8,6 +8,7 @@ pub mod app;
 pub mod bench;
 pub mod control;
 pub mod events;
+pub mod fault;
 pub mod hardware;
 pub mod headless;
 pub mod live;

@@ -705,6 +705,38 @@ mod tests {
         assert_eq!(s.snapshot().state, RunState::Running);
     }
 
+    /// A NaN in the estimator (a scripted `inject`) is shown as a fault naming the stage and
+    /// the tick, the simulation stops there, and a reset runs again from the start.
+    #[test]
+    fn a_divergence_is_shown_with_its_stage_and_reset_recovers() {
+        let mut sc = scenario();
+        sc.settings.events = vec![crate::events::Event {
+            at_s: 0.5,
+            action: crate::events::Action::Inject {
+                stage: crate::fault::Stage::Estimator,
+            },
+        }];
+        let mut s = Stepped::new(sc);
+        s.advance(800);
+        let snap = s.snapshot();
+        match &snap.state {
+            RunState::Faulted(why) => assert!(
+                why.contains("state estimator (estimator)") && why.contains("tick 500"),
+                "{why}"
+            ),
+            other => panic!("expected a divergence, got {other:?}"),
+        }
+        assert!(
+            (snap.t_s - 0.5).abs() < 1e-9,
+            "stopped at the fault: {}",
+            snap.t_s
+        );
+        s.send(Command::Reset);
+        assert_eq!(s.snapshot().state, RunState::Running);
+        s.advance(100);
+        assert_eq!(s.snapshot().state, RunState::Running);
+    }
+
     /// The thread runs and answers commands (its pace is the benchmark's business, not a
     /// test's).
     #[test]

@@ -24,10 +24,19 @@ impl OutputError {
     }
 }
 
+/// The temporary name a file is written under before its rename: `NAME.partial` beside it.
+/// One left behind means a process was killed while writing (the file itself is then the
+/// last whole one, or absent).
+pub fn partial_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".partial");
+    path.with_file_name(name)
+}
+
 /// Writes `bytes` to `path` through a temporary file and a rename, so a reader never sees half
 /// a file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    let tmp = path.with_extension("partial");
+    let tmp = partial_path(path);
     let write = || -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;

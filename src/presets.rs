@@ -146,9 +146,8 @@ impl Preset {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(err)?;
         }
-        let tmp = path.with_extension("partial");
-        std::fs::write(&tmp, self.to_toml()).map_err(err)?;
-        std::fs::rename(&tmp, path).map_err(err)
+        crate::output::write_atomic(path, self.to_toml().as_bytes())
+            .map_err(|crate::output::OutputError::Io { source, .. }| err(source))
     }
 }
 

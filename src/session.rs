@@ -3,15 +3,17 @@
 //! run the same loop.
 //!
 //! A tick: read the sensors and the engine's truth, run the controller, command its torques,
-//! step the physics, read the contact forces of that step. Faults (a NaN, a fall) are returned, never panicked on.
+//! step the physics, read the contact forces of that step. Faults (a NaN or a blow-up, named
+//! in the stage where it first appeared; a fall) are returned, never panicked on.
 
 use crate::control::{Controller, TickTrace};
 use crate::events::Script;
+use crate::fault::{self, Divergence, Stage};
 use crate::hardware::Hardware;
 use crate::model::RobotModel;
 use crate::registry::{self, Apply, ParamId};
 use crate::scenario::Scenario;
-use crate::sensors::{LEFT, RIGHT};
+use crate::sensors::{Sensors, LEFT, RIGHT};
 use crate::sim::{Sim, SimFault, Truth};
 use glam::DVec3;
 
@@ -150,12 +152,14 @@ impl Session {
     }
 
     /// The disturbances of this tick: the script's events due (sets applied as a slider
-    /// would, the ground's mu ramped) and the push on the torso, the script's and the
-    /// external one together.
-    fn disturb(&mut self) {
+    /// would, the ground's mu ramped, a NaN injected into a memory) and the push on the
+    /// torso, the script's and the external one together. Returns the stage this tick must
+    /// corrupt later (the sensors' reading, the motors' torques, the physics' state after the
+    /// sensors read it), when one is due.
+    fn disturb(&mut self) -> Option<Stage> {
         if self.script.is_empty() {
             self.sim.set_push(self.external_push_n);
-            return;
+            return None;
         }
         let due = self.script.tick(self.sim.time_s(), self.sim.ground().mu);
         for (id, v) in due.sets {
@@ -171,18 +175,58 @@ impl Session {
             self.sim.set_ground(ground);
         }
         self.sim.set_push(self.external_push_n + due.push_n);
+        match due.inject {
+            Some(stage @ (Stage::Estimator | Stage::Torso)) => {
+                self.controller.inject_nan(stage);
+                None
+            }
+            other => other,
+        }
+    }
+
+    /// The fault of a stage's output found bad, at this tick.
+    fn diverged(&self, bad: Option<Divergence>) -> Result<(), SimFault> {
+        match bad {
+            None => Ok(()),
+            Some(at) => Err(SimFault::Diverged {
+                t_s: self.sim.time_s(),
+                tick: self.sim.steps(),
+                at,
+            }),
+        }
+    }
+
+    /// The tick's first half, shared by [`Session::step`] and [`Session::step_fast`]: the
+    /// disturbances, the sensors measured, the controller's tick, the torques through the
+    /// motors and into the physics (not yet stepped), each stage's output checked as it
+    /// comes (`fault`): a NaN or a blow-up is named where it first appeared.
+    fn control(&mut self) -> Result<(Sensors, TickTrace, [f64; 6]), SimFault> {
+        let inject = self.disturb();
+        let dt = self.sim.params().dt_s;
+        let exact = self.sim.sensors();
+        let mut sensors = self.hardware.measure(&exact);
+        if inject == Some(Stage::Sensors) {
+            sensors.imu.gyro_radps.y = f64::NAN;
+        }
+        self.diverged(fault::check_sensors(&sensors))?;
+        let control = self.controller.tick(self.sim.time_s(), dt, &sensors);
+        self.diverged(control.divergence())?;
+        let rates = std::array::from_fn(|k| exact.encoders[k].rate_radps);
+        let mut applied = self.hardware.actuate(control.torques_nm, rates);
+        if inject == Some(Stage::Motors) {
+            applied[0] = f64::NAN;
+        }
+        self.diverged(fault::check_torques(Stage::Motors, &applied))?;
+        self.sim.set_torques(applied);
+        if inject == Some(Stage::Physics) {
+            self.sim.inject_nan();
+        }
+        Ok((exact, control, rates))
     }
 
     /// One tick without reading the engine's truth (the benchmark's loop).
     pub fn step_fast(&mut self) -> Result<(), SimFault> {
-        self.disturb();
-        let dt = self.sim.params().dt_s;
-        let exact = self.sim.sensors();
-        let sensors = self.hardware.measure(&exact);
-        let trace = self.controller.tick(self.sim.time_s(), dt, &sensors);
-        let rates = std::array::from_fn(|k| exact.encoders[k].rate_radps);
-        let applied = self.hardware.actuate(trace.torques_nm, rates);
-        self.sim.set_torques(applied);
+        self.control()?;
         self.sim.step()
     }
 
@@ -193,16 +237,9 @@ impl Session {
     /// being impulses over a step: they are read after it, the forces that the torques
     /// commanded at `t_s` produced, which is what Eq. 11 estimates from the commanded wrench.
     pub fn step(&mut self) -> Result<TickRecord, SimFault> {
-        self.disturb();
         let t_s = self.sim.time_s();
-        let dt = self.sim.params().dt_s;
-        let exact = self.sim.sensors();
-        let sensors = self.hardware.measure(&exact);
         let mut truth = self.sim.truth_without_contacts();
-        let control = self.controller.tick(t_s, dt, &sensors);
-        let joint_rates_radps = std::array::from_fn(|k| exact.encoders[k].rate_radps);
-        let applied = self.hardware.actuate(control.torques_nm, joint_rates_radps);
-        self.sim.set_torques(applied);
+        let (_, control, joint_rates_radps) = self.control()?;
         self.sim.step()?;
         truth.contacts = [LEFT, RIGHT].map(|leg| self.sim.wheel_contact(leg));
         Ok(TickRecord {

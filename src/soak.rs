@@ -451,8 +451,12 @@ fn panic_text(p: &(dyn std::any::Any + Send), at_s: f64, after: &str) -> String 
 
 /// A fault's kind for the counts: what fell or what was not finite.
 fn fault_kind(why: &str) -> String {
-    if why.contains("not finite") || why.contains("NaN") {
-        "not finite".into()
+    // a divergence's message names its stage as "(stage):" (`fault::Divergence`)
+    let stage = crate::fault::Stage::ALL
+        .into_iter()
+        .find(|s| why.starts_with("diverged") && why.contains(&format!("({}):", s.name())));
+    if let Some(stage) = stage {
+        format!("diverged in {}", stage.name())
     } else if why.contains("touched the ground") || why.contains("fell") {
         "fell".into()
     } else {

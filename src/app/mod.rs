@@ -766,7 +766,8 @@ impl WlrApp {
         if let Some(path) = &self.options.screenshot {
             let [w, h] = img.size;
             let png = render::encode_png(w as u32, h as u32, img.as_raw());
-            let ok = png.and_then(|b| std::fs::write(path, b).map_err(|e| e.to_string()));
+            let ok =
+                png.and_then(|b| crate::output::write_atomic(path, &b).map_err(|e| e.to_string()));
             if let Err(e) = ok {
                 eprintln!(
                     "error: cannot write the window screenshot {}: {e}",

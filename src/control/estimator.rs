@@ -116,6 +116,11 @@ impl Estimator {
         self.innovation_lp_mps = [0.0; 2];
     }
 
+    /// A NaN in the velocity estimate (`Controller::inject_nan`).
+    pub fn inject_nan(&mut self) {
+        self.velocity_mps = Some(DVec3::NAN);
+    }
+
     pub fn update(&mut self, model: &RobotModel, s: &Sensors, dt_s: f64) -> Estimate {
         let g = model.torso.g_mps2;
         let gravity = DVec3::new(0.0, 0.0, -g);

@@ -24,6 +24,7 @@ pub mod torso;
 pub mod traction;
 pub mod trajectory;
 
+use crate::fault::{self, Divergence, Stage};
 use crate::model::leg::{self, ContactForce};
 use crate::model::RobotModel;
 use crate::sensors::{joint_index, Sensors, HIP, KNEE, WHEEL};
@@ -85,6 +86,86 @@ pub struct TickTrace {
     pub boundary_layer_mps2: f64,
     /// Beyond the paper: the heading loop's reference, measurement and yaw moment.
     pub heading: HeadingOutput,
+}
+
+impl TickTrace {
+    /// The tick's outputs checked stage by stage in the order [`Controller::tick`] runs
+    /// them: the first stage whose output is bad is the one that made it, its inputs (the
+    /// stages before) being good. A sum of several values stands for them all (a NaN or an
+    /// infinity in one makes it so).
+    pub fn divergence(&self) -> Option<Divergence> {
+        let t = self;
+        let (e, [l, r]) = (&t.estimate.torso, &t.estimate.legs);
+        let estimate = [
+            ("estimated speed (m/s)", e.speed_mps),
+            ("estimated acceleration (m/s^2)", e.accel_mps2),
+            ("estimated height (m)", e.height_m),
+            ("estimated height rate (m/s)", e.height_rate_mps),
+            ("estimated pitch (rad)", e.pitch_rad),
+            ("estimated pitch rate (rad/s)", e.pitch_rate_radps),
+            ("estimated roll (rad)", e.roll_rad),
+            ("estimated roll rate (rad/s)", e.roll_rate_radps),
+            ("estimated yaw (rad)", t.estimate.attitude.yaw_rad),
+            (
+                "estimated yaw rate (rad/s)",
+                t.estimate.attitude.yaw_rate_radps,
+            ),
+            (
+                "left leg's joint accelerations (rad/s^2)",
+                l.ddth01_radps2 + l.ddth2_radps2,
+            ),
+            (
+                "right leg's joint accelerations (rad/s^2)",
+                r.ddth01_radps2 + r.ddth2_radps2,
+            ),
+            (
+                "left axle's speed (m/s)",
+                l.axle_speed_mps + l.axle_accel_mps2,
+            ),
+            (
+                "right axle's speed (m/s)",
+                r.axle_speed_mps + r.axle_accel_mps2,
+            ),
+        ];
+        let reference = [
+            ("reference speed (m/s)", t.reference.speed_mps),
+            ("reference acceleration (m/s^2)", t.reference.accel_mps2),
+            ("reference height (m)", t.reference.height_m),
+        ];
+        let w = &t.torso.w_d;
+        let torso = [
+            ("desired wrench (N, N m)", w.fx_n + w.fz_n + w.ny_nm),
+            ("sliding variable s", t.torso.s),
+            ("adaptive gain c_hat", t.torso.c_hat),
+        ];
+        let heading = [("yaw moment (N m)", t.heading.yaw_moment_nm)];
+        let c = &t.contact_raw;
+        let legs = [
+            ("left contact estimate (N)", c[0].friction_n + c[0].normal_n),
+            (
+                "right contact estimate (N)",
+                c[1].friction_n + c[1].normal_n,
+            ),
+        ];
+        let c = &t.contact_est;
+        let predictor = [
+            (
+                "left filtered contact estimate (N)",
+                c[0].friction_n + c[0].normal_n,
+            ),
+            (
+                "right filtered contact estimate (N)",
+                c[1].friction_n + c[1].normal_n,
+            ),
+        ];
+        fault::first_bad(Stage::Estimator, fault::MAX_VALUE, &estimate)
+            .or_else(|| fault::first_bad(Stage::Reference, fault::MAX_VALUE, &reference))
+            .or_else(|| fault::first_bad(Stage::Torso, fault::MAX_VALUE, &torso))
+            .or_else(|| fault::first_bad(Stage::Heading, fault::MAX_VALUE, &heading))
+            .or_else(|| fault::first_bad(Stage::Legs, fault::MAX_VALUE, &legs))
+            .or_else(|| fault::check_torques(Stage::Limits, &t.torques_nm))
+            .or_else(|| fault::first_bad(Stage::Predictor, fault::MAX_VALUE, &predictor))
+    }
 }
 
 /// Beyond the paper (planar): the difference of the two legs' vertical forces that keeps the
@@ -153,6 +234,17 @@ impl Controller {
     /// back to 0.
     pub fn set_steer(&mut self, yaw_rate_radps: f64) {
         self.steer_radps = yaw_rate_radps;
+    }
+
+    /// Writes a NaN into a stage's memory (a scripted `inject` event, for the divergence
+    /// checks' tests): the estimator's velocity estimate, or the torso controller's c_hat.
+    /// Other stages have no memory to corrupt here.
+    pub fn inject_nan(&mut self, stage: Stage) {
+        match stage {
+            Stage::Estimator => self.estimator.inject_nan(),
+            Stage::Torso => self.smc.c_hat = f64::NAN,
+            _ => {}
+        }
     }
 
     /// One control tick at time `t_s`: the stages in the order of the module's header, each a

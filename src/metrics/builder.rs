@@ -235,10 +235,13 @@ impl MetricsBuilder {
 
     /// The run ended in a fault.
     pub fn fault(&mut self, f: &SimFault) {
-        let (SimFault::Fell { t_s, .. } | SimFault::NotFinite { t_s }) = f;
+        let (SimFault::Fell { t_s, .. } | SimFault::Diverged { t_s, .. }) = f;
         self.m.fell = true;
         self.m.fall_time_s = Some(*t_s);
         self.m.fault = Some(f.to_string());
+        if let SimFault::Diverged { at, .. } = f {
+            self.m.diverged_in = Some(at.stage.name().to_string());
+        }
         self.m.target_reached_s = None;
     }
 

@@ -269,14 +269,17 @@ catalogue! {
         computed "the scenario file's `name`";
     Fell fell: bool, "fell", unit "", show PLAIN, Run, summary true,
         paper &[fig(A, "no fall", None, IsFalse), fig(B, "no fall", None, IsFalse)],
-        meaning "Whether the run ended in a fall or a fault (a NaN in the physics).",
+        meaning "Whether the run ended in a fall or a fault (a NaN or a blow-up anywhere in the tick).",
         computed "set by `Sim::fall_check` after a tick, or a step's fault";
     FallTime fall_time_s: Option<f64>, "fall_time_s", unit "s", show S, Run, summary false, paper &[],
         meaning "When the fall or fault happened.",
         computed "the simulated time of the fault";
     Fault fault: Option<String>, "fault", unit "", show PLAIN, Run, summary false, paper &[],
-        meaning "Why the run stopped early: the fall's reason, the NaN, or an interruption.",
+        meaning "Why the run stopped early: the fall's reason, the divergence (its stage, quantity, value and tick), or an interruption.",
         computed "the fault's message";
+    DivergedIn diverged_in: Option<String>, "diverged_in", unit "", show PLAIN, Run, summary false, paper &[],
+        meaning "Where a NaN or a blow-up first appeared, when the run diverged: one of the tick's stages (sensors, estimator, reference, torso, heading, legs, limits, predictor, motors, physics).",
+        computed "the stage of the first bad output, checked stage by stage as the tick runs (`fault`)";
     Interrupted interrupted: bool, "interrupted", unit "", show PLAIN, Run, summary false, paper &[],
         meaning "Whether Ctrl-C stopped the run before its end.",
         computed "set when the stop flag is seen between ticks";

@@ -310,8 +310,70 @@ impl RobotDescription {
                 .iter()
                 .flat_map(|l| [&l.thigh, &l.crus, &l.wheel].into_iter()),
         );
+        let finite_within = |what: String, v: DVec3, bound: f64| {
+            if v.is_finite() && v.abs().max_element() <= bound {
+                Ok(())
+            } else {
+                Err(DescriptionError::Invalid(format!(
+                    "{what} = {v} is out of range: allowed finite, each coordinate within \
+                     +-{bound} m"
+                )))
+            }
+        };
         for l in links {
             check(format!("link `{}` mass (kg)", l.name), l.mass_kg, 0.0, 1e4)?;
+            // every shape's size, not only the wheels' radius: rapier's shapes assert their
+            // sizes positive (found by tests/properties.rs: a NaN box or cylinder size
+            // panicked in parry3d)
+            match l.shape {
+                Shape::Box { size_m } => {
+                    for (axis, v) in ["x", "y", "z"].into_iter().zip(size_m.to_array()) {
+                        check(
+                            format!("link `{}` <box size> {axis} (m)", l.name),
+                            v,
+                            0.0,
+                            10.0,
+                        )?;
+                    }
+                }
+                Shape::Cylinder { radius_m, length_m } => {
+                    check(
+                        format!("link `{}` <cylinder radius> (m)", l.name),
+                        radius_m,
+                        0.0,
+                        10.0,
+                    )?;
+                    check(
+                        format!("link `{}` <cylinder length> (m)", l.name),
+                        length_m,
+                        0.0,
+                        10.0,
+                    )?;
+                }
+            }
+            finite_within(
+                format!("link `{}` <inertial><origin xyz>", l.name),
+                l.com_in_link_m,
+                10.0,
+            )?;
+            finite_within(
+                format!("link `{}` <collision><origin xyz>", l.name),
+                l.shape_origin_m,
+                10.0,
+            )?;
+        }
+        for leg in &self.legs {
+            for (joint, at) in [
+                ("hip", leg.hip_in_torso_m),
+                ("knee", leg.knee_in_thigh_m),
+                ("wheel", leg.wheel_in_crus_m),
+            ] {
+                finite_within(
+                    format!("joint `{joint}` of `{}` <origin xyz>", leg.thigh.name),
+                    at,
+                    10.0,
+                )?;
+            }
         }
         for leg in &self.legs {
             check(

@@ -113,8 +113,13 @@ impl Truth {
 /// What can go wrong at run time.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimFault {
-    #[error("the physics state is not finite (NaN or infinity) at t = {t_s:.3} s")]
-    NotFinite { t_s: f64 },
+    /// A NaN, an infinity or a blow-up, in the stage where it first appeared.
+    #[error("diverged at tick {tick} (t = {t_s:.3} s) {at}")]
+    Diverged {
+        t_s: f64,
+        tick: u64,
+        at: crate::fault::Divergence,
+    },
     #[error("the robot fell at t = {t_s:.3} s: {reason}")]
     Fell { t_s: f64, reason: String },
 }
@@ -138,6 +143,8 @@ pub struct Sim {
     torques_nm: [f64; 6],
     /// Extra force on the torso's CoM (N), world, for pushes.
     push_n: DVec3,
+    /// A NaN to write into the torso's velocity after the next step ([`Sim::inject_nan`]).
+    poisoned: bool,
     wheel_angle_rad: [f64; 2],
     wheel_raw_rad: [f64; 2],
     prev_torso_vel: DVec3,
@@ -329,6 +336,7 @@ impl Sim {
             description: description.clone(),
             torques_nm: [0.0; 6],
             push_n: DVec3::ZERO,
+            poisoned: false,
             wheel_angle_rad: [0.0; 2],
             wheel_raw_rad: [0.0; 2],
             prev_torso_vel: DVec3::ZERO,
@@ -422,6 +430,15 @@ impl Sim {
     }
 
     /// A force on the torso's CoM (N, world), held until changed; zero to release.
+    /// A NaN in the torso's velocity at the end of the next step (a scripted `inject` event,
+    /// for the divergence checks' tests), as a divergence inside the engine would appear.
+    /// Found here: a NaN set before the step, as a velocity or a force, does not survive
+    /// rapier's step (its solver rewrites the bodies' velocities), which is why the
+    /// controller's and the motors' outputs are checked before they reach it.
+    pub fn inject_nan(&mut self) {
+        self.poisoned = true;
+    }
+
     pub fn set_push(&mut self, force_n: DVec3) {
         self.push_n = force_n;
     }
@@ -513,6 +530,9 @@ impl Sim {
         self.prev_torso_vel = d3(self.body(self.torso).linvel());
         self.prev_axle_vel = [self.axle_velocity(0), self.axle_velocity(1)];
         self.world.step();
+        if std::mem::take(&mut self.poisoned) {
+            self.world.bodies[self.torso].set_linvel(Vec3::NAN, false);
+        }
         self.steps += 1;
         self.time_s = self.steps as f64 * self.params.dt_s;
 
@@ -524,18 +544,86 @@ impl Sim {
             self.wheel_angle_rad[i] += wrap_angle(raw - self.wheel_raw_rad[i]);
             self.wheel_raw_rad[i] = raw;
         }
-        let torso = self.body(self.torso);
-        let finite = torso.translation().is_finite()
-            && torso.linvel().is_finite()
-            && torso.angvel().is_finite()
-            && self
-                .legs
-                .iter()
-                .all(|l| self.body(l.wheel).linvel().is_finite());
-        if !finite {
-            return Err(SimFault::NotFinite { t_s: self.time_s });
+        if let Some(at) = self.blow_up() {
+            // the tick that stepped into it: its time, as the other stages' faults give theirs
+            let tick = self.steps - 1;
+            return Err(SimFault::Diverged {
+                t_s: tick as f64 * self.params.dt_s,
+                tick,
+                at,
+            });
         }
         Ok(())
+    }
+
+    /// The first body whose position, velocity or angular velocity is not finite or past
+    /// the physics' blow-up bounds (`fault::MAX_*`), after a step: the torso, then each leg's
+    /// thigh, crus and wheel, left first.
+    fn blow_up(&self) -> Option<crate::fault::Divergence> {
+        use crate::fault::{first_bad, Stage, MAX_DISTANCE_M, MAX_RATE_RADPS, MAX_SPEED_MPS};
+        const LABELS: [[&str; 3]; 7] = [
+            [
+                "torso position (m)",
+                "torso velocity (m/s)",
+                "torso angular velocity (rad/s)",
+            ],
+            [
+                "left thigh position (m)",
+                "left thigh velocity (m/s)",
+                "left thigh angular velocity (rad/s)",
+            ],
+            [
+                "left crus position (m)",
+                "left crus velocity (m/s)",
+                "left crus angular velocity (rad/s)",
+            ],
+            [
+                "left wheel position (m)",
+                "left wheel velocity (m/s)",
+                "left wheel angular velocity (rad/s)",
+            ],
+            [
+                "right thigh position (m)",
+                "right thigh velocity (m/s)",
+                "right thigh angular velocity (rad/s)",
+            ],
+            [
+                "right crus position (m)",
+                "right crus velocity (m/s)",
+                "right crus angular velocity (rad/s)",
+            ],
+            [
+                "right wheel position (m)",
+                "right wheel velocity (m/s)",
+                "right wheel angular velocity (rad/s)",
+            ],
+        ];
+        let [l, r] = &self.legs;
+        let bodies = [
+            self.torso, l.thigh, l.crus, l.wheel, r.thigh, r.crus, r.wheel,
+        ];
+        bodies.iter().zip(LABELS).find_map(|(&h, [p, v, w])| {
+            let b = self.body(h);
+            first_bad(
+                Stage::Physics,
+                MAX_DISTANCE_M,
+                &[(p, b.translation().length() as f64)],
+            )
+            .or_else(|| {
+                first_bad(
+                    Stage::Physics,
+                    MAX_SPEED_MPS,
+                    &[(v, b.linvel().length() as f64)],
+                )
+            })
+            .or_else(|| {
+                first_bad(
+                    Stage::Physics,
+                    MAX_RATE_RADPS,
+                    &[(w, b.angvel().length() as f64)],
+                )
+            })
+        })
     }
 
     /// The robot's sensors now.
@@ -846,6 +934,37 @@ mod tests {
         let z = lowest_point_z_m(&w, at, q);
         let centre_z = at.z + (q * w.shape_origin_m).z;
         assert!((z - (centre_z - 0.02)).abs() < 1e-12, "{z}");
+    }
+
+    /// A finite state past the physics' bounds is a divergence too (MuJoCo's "bad qvel"),
+    /// named by the body and quantity: the left wheel at 2 km/s (the torso is checked first
+    /// and is fine), and a NaN force on the torso.
+    #[test]
+    fn a_blow_up_and_a_nan_in_the_bodies_are_named() {
+        let d = RobotDescription::paper();
+        let ground = Ground {
+            mu: 1.0,
+            patches: vec![],
+        };
+        let mut sim = Sim::standing(&d, ground, 1.14, SimParams::default());
+        assert_eq!(sim.step(), Ok(()));
+        assert_eq!(sim.blow_up(), None);
+        // set after the step, as the step itself would have left it (one set before a step
+        // does not survive it: rapier's solver rewrites the velocities)
+        let wheel = sim.legs[0].wheel;
+        sim.world.bodies[wheel].set_linvel(Vec3::new(2000.0, 0.0, 0.0), false);
+        let at = sim.blow_up().expect("2 km/s passed the physics' check");
+        assert_eq!(
+            (at.stage, at.what),
+            (crate::fault::Stage::Physics, "left wheel velocity (m/s)")
+        );
+        assert!(at.value > crate::fault::MAX_SPEED_MPS && at.value.is_finite());
+        let mut sim = Sim::standing(&d, sim.ground().clone(), 1.14, SimParams::default());
+        sim.inject_nan();
+        let Err(SimFault::Diverged { at, .. }) = sim.step() else {
+            panic!("a NaN velocity passed the physics' check");
+        };
+        assert!(at.what.starts_with("torso") && at.value.is_nan(), "{at}");
     }
 
     /// The robot with no joint torques, its torso held level, folds its legs until a link

@@ -98,11 +98,12 @@ fn precheck(sink: &Sink) -> Result<Option<String>, TelemetryError> {
         // not truncated here: cutting an earlier recording of 15 MB takes ext4 about 9 ms,
         // which the stream's thread pays instead when Rerun's file sink creates the file anew
         Sink::Save(path) => {
+            // the file is written under its partial name (`writer`): that one is probed
             let open = std::fs::OpenOptions::new()
                 .write(true)
                 .create(true)
                 .truncate(false)
-                .open(path);
+                .open(crate::output::partial_path(path));
             open.map_err(|e| TelemetryError::File {
                 path: path.display().to_string(),
                 message: e.to_string(),
@@ -137,7 +138,7 @@ fn spawn_writer(
             match setup.open() {
                 Ok(rec) => {
                     let _ = ready_tx.send(Ok(()));
-                    writer(rec, rx, recycle);
+                    writer(rec, rx, recycle, &setup.sink);
                 }
                 Err(e) => {
                     if let Err(SendError(Err(e))) = ready_tx.send(Err(e)) {

@@ -54,8 +54,11 @@ impl StreamSetup {
                 // an earlier recording is removed rather than truncated: ext4 writes a file
                 // that was truncated and rewritten out at its close, and the run's own files
                 // (`trace.csv`, synced) would then wait for the whole recording to reach disk
-                let _ = std::fs::remove_file(path);
-                builder.save(path).map_err(|e| TelemetryError::File {
+                // written under `NAME.partial` and renamed when finished (`writer`): a run
+                // killed mid-recording leaves the earlier recording, not half of a new one
+                let partial = crate::output::partial_path(path);
+                let _ = std::fs::remove_file(&partial);
+                builder.save(&partial).map_err(|e| TelemetryError::File {
                     path: path.display().to_string(),
                     message: e.to_string(),
                 })?
@@ -120,6 +123,7 @@ pub(super) fn writer(
     rec: RecordingStream,
     rx: Receiver<Msg>,
     recycle: SyncSender<Vec<(i64, TickRecord)>>,
+    sink: &Sink,
 ) {
     while let Ok(msg) = rx.recv() {
         match msg {
@@ -143,7 +147,17 @@ pub(super) fn writer(
             }
         }
     }
-    // dropping `rec` flushes it; for a file this writes the footer
+    // dropping `rec` flushes it; for a file this writes the footer, and the whole file then
+    // takes the recording's name
+    drop(rec);
+    if let Sink::Save(path) = sink {
+        if let Err(e) = std::fs::rename(crate::output::partial_path(path), path) {
+            eprintln!(
+                "warning: the recording could not be renamed to {}: {e}",
+                path.display()
+            );
+        }
+    }
 }
 
 /// `rec.send_columns` for rows already in time order (a batch's ticks are): the same chunk,

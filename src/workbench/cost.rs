@@ -64,10 +64,22 @@ enum Func {
 
 /// Why an expression does not parse, with the position (in characters) where it fails.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("--cost `{text}`: {message}")]
+#[error("--cost `{}`: {message}", shown(text))]
 pub struct CostError {
     pub text: String,
     pub message: String,
+}
+
+/// An expression as an error shows it: whole up to 120 characters, else its first 100 and
+/// how many more (a message of 200,000 parentheses helps nobody).
+fn shown(text: &str) -> String {
+    let n = text.chars().count();
+    if n <= 120 {
+        text.to_string()
+    } else {
+        let head: String = text.chars().take(100).collect();
+        format!("{head}... ({} characters more)", n - 100)
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -117,12 +129,21 @@ fn tokens(text: &str) -> Result<Vec<(usize, Token)>, String> {
     Ok(out)
 }
 
+/// The most tokens an expression may have: a cost is a line of tens; a bound keeps the
+/// parsed tree (evaluated and dropped recursively) shallow enough for any thread's stack.
+pub const MAX_TOKENS: usize = 1000;
+/// The deepest nesting of parentheses, calls and unary minus (the parser recurses per level;
+/// found by `tests/properties.rs`: 100,000 `(` overflowed the stack and aborted the process).
+pub const MAX_DEPTH: usize = 64;
+
 /// A recursive-descent parser over the tokens.
 struct Parser {
     toks: Vec<(usize, Token)>,
     at: usize,
     metrics: Vec<Metric>,
     end: usize,
+    /// The nesting where the parser is (parentheses, calls, unary minus).
+    depth: usize,
 }
 
 impl Parser {
@@ -175,12 +196,22 @@ impl Parser {
             left = Node::Binary(op, Box::new(left), Box::new(self.unary()?));
         }
     }
-    /// unary := '-' unary | primary
+    /// unary := '-' unary | primary; each level counted against [`MAX_DEPTH`].
     fn unary(&mut self) -> Result<Node, String> {
-        if self.eat('-') {
-            return Ok(Node::Neg(Box::new(self.unary()?)));
+        if self.depth >= MAX_DEPTH {
+            return Err(format!(
+                "nested deeper than {MAX_DEPTH} levels at {}",
+                self.pos()
+            ));
         }
-        self.primary()
+        self.depth += 1;
+        let node = if self.eat('-') {
+            self.unary().map(|n| Node::Neg(Box::new(n)))
+        } else {
+            self.primary()
+        };
+        self.depth -= 1;
+        node
     }
     /// primary := number | metric | func '(' expr (',' expr)* ')' | '(' expr ')'
     fn primary(&mut self) -> Result<Node, String> {
@@ -261,11 +292,18 @@ impl CostExpr {
             message,
         };
         let toks = tokens(text).map_err(err)?;
+        if toks.len() > MAX_TOKENS {
+            return Err(err(format!(
+                "{} tokens, more than the {MAX_TOKENS} an expression may have",
+                toks.len()
+            )));
+        }
         let mut p = Parser {
             toks,
             at: 0,
             metrics: Vec::new(),
             end: text.chars().count(),
+            depth: 0,
         };
         let root = p.expr().map_err(err)?;
         if p.at < p.toks.len() {
@@ -424,5 +462,27 @@ mod tests {
         assert!(msg("1.2.3").contains("not a number"));
         // a fact of the machine is no result of the run
         assert!(msg("wall_s").contains("unknown metric `wall_s`"));
+    }
+
+    /// Regression (found by `tests/properties.rs`): 100,000 nested parentheses overflowed the
+    /// parser's stack and aborted the process; nesting and length are bounded, with errors.
+    #[test]
+    fn deep_nesting_and_huge_expressions_are_errors_not_stack_overflows() {
+        let deep = format!("{}1{}", "(".repeat(400), ")".repeat(400));
+        let e = CostExpr::parse(&deep).unwrap_err();
+        assert!(e.to_string().contains("nested deeper than 64"), "{e}");
+        let minus = format!("{}1", "-".repeat(500));
+        assert!(CostExpr::parse(&minus).is_err());
+        let e = CostExpr::parse(&vec!["fell"; 100_000].join("+")).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("199999 tokens, more than the 1000"), "{msg}");
+        assert!(
+            msg.len() < 300,
+            "the message shows the expression cut: {msg}"
+        );
+        // 62 parentheses still parse
+        let ok = format!("{}1{}", "(".repeat(62), ")".repeat(62));
+        let m = crate::metrics::Metrics::default();
+        assert_eq!(CostExpr::parse(&ok).unwrap().value(&m), 1.0);
     }
 }

@@ -352,8 +352,7 @@ impl Sweep {
         let csv = dir.join("sweep.csv");
         let mut rows = BTreeMap::new();
         if let Ok(text) = std::fs::read_to_string(&csv) {
-            let mut lines = text.lines();
-            if lines.next() != Some(header.as_str()) {
+            if text.lines().next() != Some(header.as_str()) {
                 return Err(SweepError::Plan(format!(
                     "{} is from another sweep (its header differs): use another --out or \
                      remove it",
@@ -365,9 +364,15 @@ impl Sweep {
                 .split(',')
                 .position(|h| h == Metric::Fell.name())
                 .unwrap_or(0);
-            for line in lines {
+            // only lines ended by their newline: a row cut by a killed process or a full
+            // disk has lost its end (fewer cells, or its last number shortened)
+            let whole = text
+                .split_inclusive('\n')
+                .skip(1)
+                .filter_map(|l| l.strip_suffix('\n'));
+            for line in whole {
                 // a row is kept when its run index and values are this plan's (and it is
-                // whole: a line cut by a killed process has fewer cells)
+                // whole: see above)
                 let cells = split_csv(line);
                 let Some(run) = cells.first().and_then(|c| c.parse::<usize>().ok()) else {
                     continue;

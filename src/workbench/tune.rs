@@ -22,6 +22,7 @@ use crate::plot::{self, PlotError};
 use crate::presets::Preset;
 use crate::registry::{self, Kind, ParamId, RangeError};
 use crate::scenario::Scenario;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -316,7 +317,7 @@ impl Tune {
     fn evaluate(
         &self,
         generation: usize,
-        candidates: Vec<(Values, f64)>,
+        candidates: Vec<(usize, Values, f64)>,
         backend: &mut Backend,
         stop: &AtomicBool,
         progress: &mut Progress,
@@ -325,7 +326,7 @@ impl Tune {
         let n_s = self.scenarios.len();
         let n_c = candidates.len();
         let mut jobs = Vec::with_capacity(n_c * n_s);
-        for (c, (values, _)) in candidates.iter().enumerate() {
+        for (c, (_, values, _)) in candidates.iter().enumerate() {
             for (k, (spec, s)) in self.specs.iter().zip(&self.scenarios).enumerate() {
                 // the values are inside their ranges by construction
                 let scenario = apply(s, values).map_err(|e| TuneError::Pool(e.to_string()))?;
@@ -348,13 +349,13 @@ impl Tune {
                 left[c] -= 1;
                 if left[c] == 0 {
                     // display only: the history's costs are summed in scenario order below
-                    *best_cost = best_cost.min(partial[c] + prepared[c].1);
+                    *best_cost = best_cost.min(partial[c] + prepared[c].2);
                 }
                 progress.inc(&format!("best cost {best_cost:.4}"));
             })
             .map_err(|e| TuneError::Pool(e.to_string()))?;
         let mut out = Vec::new();
-        for (c, (values, penalty)) in prepared.into_iter().enumerate() {
+        for (c, (index, values, penalty)) in prepared.into_iter().enumerate() {
             let runs = &metrics[c * n_s..(c + 1) * n_s];
             if runs.iter().any(Option::is_none) {
                 continue;
@@ -372,7 +373,7 @@ impl Tune {
                 .collect();
             out.push(Candidate {
                 generation,
-                index: c,
+                index,
                 values: values.iter().map(|(_, v)| *v).collect(),
                 bound_penalty: penalty,
                 cost: total,
@@ -389,8 +390,10 @@ impl Tune {
         if let Some(path) = &self.emit_tasks {
             write_atomic(path, b"")?;
         }
+        let mut cached = self.resume()?;
         let n_s = self.scenarios.len();
-        let mut progress = Progress::new("tune", (self.budget * n_s) as u64, 0);
+        let kept = cached.len().min(self.budget);
+        let mut progress = Progress::new("tune", (self.budget * n_s) as u64, (kept * n_s) as u64);
         let mut shown_best = f64::INFINITY;
         let mut history: Vec<Candidate> = Vec::new();
         let mut best: Option<Candidate> = None;
@@ -405,14 +408,18 @@ impl Tune {
             let take = pending.len().min(self.budget - history.len());
             let asked = pending.len();
             pending.truncate(take);
-            let done = self.evaluate(
+            // what an earlier, interrupted tune of the same spec already ran is taken from
+            // its history (the runs are deterministic: the same values give the same costs)
+            let (mut done, to_run) = take_cached(&mut cached, generation, pending);
+            done.extend(self.evaluate(
                 generation,
-                pending,
+                to_run,
                 backend,
                 stop,
                 &mut progress,
                 &mut shown_best,
-            )?;
+            )?);
+            done.sort_by_key(|c| c.index);
             let whole = done.len() == take;
             for c in &done {
                 if best.as_ref().is_none_or(|b| c.cost < b.cost) {
@@ -465,6 +472,104 @@ impl Tune {
         })
     }
 
+    /// What identifies this tune for a resume: the scenarios as their tasks load them (file,
+    /// preset, sets), the parameters, the cost and the seed. Kept as `tune.json`.
+    fn spec_json(&self) -> String {
+        let scenarios: Vec<serde_json::Value> = self
+            .specs
+            .iter()
+            .map(|s| {
+                let task = s.task(0, Vec::new(), Fit::Clamp).to_json();
+                serde_json::from_str(&task).unwrap_or_default()
+            })
+            .collect();
+        let params: Vec<&str> = self.dims.iter().map(|d| d.id.param().id).collect();
+        let spec = serde_json::json!({
+            "scenarios": scenarios,
+            "params": params,
+            "cost": self.cost.text(),
+            "seed": self.seed,
+        });
+        serde_json::to_string_pretty(&spec).unwrap_or_default() + "\n"
+    }
+
+    /// The evaluations an earlier run of this same tune (`tune.json` equal) left in
+    /// `history.csv`, by generation and index, to be taken instead of run again; then
+    /// `tune.json` written for this one. Another tune's files are started afresh, as before.
+    fn resume(&self) -> Result<BTreeMap<(usize, usize), Candidate>, TuneError> {
+        let spec_path = self.dir.join("tune.json");
+        let spec = self.spec_json();
+        let mut cached = BTreeMap::new();
+        let history = std::fs::read_to_string(self.dir.join("history.csv")).ok();
+        match (std::fs::read_to_string(&spec_path).ok(), history) {
+            (Some(old), Some(text)) if old == spec => {
+                cached = self.parse_history(&text);
+                eprintln!(
+                    "tune: {} evaluations taken from {}",
+                    cached.len(),
+                    self.dir.join("history.csv").display()
+                );
+            }
+            (Some(_), Some(_)) => eprintln!(
+                "tune: {} held another tune (its scenarios, parameters, cost or seed \
+                 differ): starting afresh",
+                self.dir.display()
+            ),
+            _ => {}
+        }
+        write_atomic(&spec_path, spec.as_bytes())?;
+        Ok(cached)
+    }
+
+    /// `history.csv`'s whole rows (ended by their newline, with every cell) as candidates,
+    /// when its header is this tune's; a row that does not parse is run again.
+    fn parse_history(&self, text: &str) -> BTreeMap<(usize, usize), Candidate> {
+        let mut out = BTreeMap::new();
+        if text.lines().next() != Some(self.header().as_str()) {
+            return out;
+        }
+        let (n_d, n_m) = (self.dims.len(), HISTORY_METRICS.len());
+        let width = 3 + n_d + 2 + self.scenarios.len() * (1 + n_m);
+        let rows = text
+            .split_inclusive('\n')
+            .skip(1)
+            .filter_map(|l| l.strip_suffix('\n'));
+        for line in rows {
+            let cells: Vec<&str> = line.split(',').collect();
+            if cells.len() != width || line.contains('"') {
+                continue;
+            }
+            let num = |i: usize| cells[i].parse::<f64>().ok();
+            let (Ok(generation), Ok(index)) = (cells[0].parse(), cells[1].parse()) else {
+                continue;
+            };
+            let Some(values) = (3..3 + n_d).map(num).collect::<Option<Vec<f64>>>() else {
+                continue;
+            };
+            let (Some(bound_penalty), Some(cost)) = (num(3 + n_d), num(4 + n_d)) else {
+                continue;
+            };
+            let scenarios: Option<Vec<(f64, Vec<String>)>> = (0..self.scenarios.len())
+                .map(|k| {
+                    let at = 5 + n_d + k * (1 + n_m);
+                    let metrics = cells[at + 1..at + 1 + n_m].iter().map(|c| c.to_string());
+                    num(at).map(|c| (c, metrics.collect()))
+                })
+                .collect();
+            let Some(scenarios) = scenarios else { continue };
+            let c = Candidate {
+                generation,
+                index,
+                values,
+                bound_penalty,
+                cost,
+                scenarios,
+            };
+            out.insert((generation, index), c);
+        }
+        out
+    }
+
     fn write_history(&self, history: &[Candidate]) -> Result<(), TuneError> {
         let mut text = self.header();
         text.push('\n');
@@ -511,6 +616,29 @@ impl Tune {
         write_atomic(&self.dir.join("best.toml"), text.as_bytes())?;
         Ok(())
     }
+}
+
+/// Splits a generation's candidates into those `cached` holds at the same generation and
+/// index with the same values and penalty (taken out of it) and those to run, with their
+/// indices.
+#[allow(clippy::type_complexity)]
+fn take_cached(
+    cached: &mut BTreeMap<(usize, usize), Candidate>,
+    generation: usize,
+    pending: Vec<(Values, f64)>,
+) -> (Vec<Candidate>, Vec<(usize, Values, f64)>) {
+    let mut done = Vec::new();
+    let mut to_run = Vec::new();
+    for (index, (values, penalty)) in pending.into_iter().enumerate() {
+        let same = |c: &Candidate| {
+            c.bound_penalty == penalty && c.values.iter().copied().eq(values.iter().map(|v| v.1))
+        };
+        match cached.remove(&(generation, index)) {
+            Some(c) if same(&c) => done.push(c),
+            _ => to_run.push((index, values, penalty)),
+        }
+    }
+    (done, to_run)
 }
 
 /// The best cost so far against the evaluations, every candidate a point (log cost axis
