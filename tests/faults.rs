@@ -153,12 +153,17 @@ fn spawn(args: &[&str], out: &Path) -> Child {
 #[test]
 fn signals_at_random_moments_of_a_run_leave_its_files_whole() {
     let dir = TempDir::new("run-signals");
-    for (k, ms) in moments(1, 6, 30, 1500).into_iter().enumerate() {
+    let mut interrupted = 0;
+    // 30 s simulated: about 1.5 s here with the recording
+    for (k, ms) in moments(1, 6, 20, 1200).into_iter().enumerate() {
         let out = dir.path.join(format!("r{k}"));
         let rrd = out.join("pv.rrd");
         std::fs::create_dir_all(&out).unwrap();
         let save = format!("save={}", rrd.display());
-        let child = spawn(&["run", VELOCITY, "--rerun", &save], &out);
+        let child = spawn(
+            &["run", VELOCITY, "--set", "duration_s=30", "--rerun", &save],
+            &out,
+        );
         std::thread::sleep(Duration::from_millis(ms));
         let sig = if k % 2 == 0 { "-INT" } else { "-TERM" };
         signal(&child, sig);
@@ -176,17 +181,22 @@ fn signals_at_random_moments_of_a_run_leave_its_files_whole() {
                 .unwrap();
         assert_eq!(m["interrupted"], code == Some(130), "{when}");
         assert!(rrd.exists(), "{when}: no recording");
+        interrupted += usize::from(code == Some(130));
     }
+    assert!(
+        interrupted >= 3,
+        "{interrupted} of 6 signals came mid-run: the moments are too late"
+    );
 }
 
-/// The sweep of these tests: 24 runs of 0.5 s.
+/// The sweep of these tests: 24 runs of 4 s (about a second on 2 threads here).
 const SWEEP: [&str; 8] = [
     "sweep",
     VELOCITY,
     "--param",
     "gains.lambda=20..200:24",
     "--set",
-    "duration_s=0.5",
+    "duration_s=4",
     "--threads",
     "2",
 ];
@@ -212,7 +222,7 @@ fn signals_at_random_moments_of_a_sweep_then_it_resumes_to_the_same_file() {
     let want = std::fs::read_to_string(reference.join("sweep.csv")).unwrap();
     let out = dir.path.join("interrupted");
     let mut interrupted = 0;
-    for (k, ms) in moments(2, 4, 100, 900).into_iter().enumerate() {
+    for (k, ms) in moments(2, 4, 50, 700).into_iter().enumerate() {
         let child = spawn(&SWEEP, &out);
         std::thread::sleep(Duration::from_millis(ms));
         let sig = if k % 2 == 0 { "-TERM" } else { "-INT" };
@@ -237,8 +247,8 @@ fn signals_at_random_moments_of_a_sweep_then_it_resumes_to_the_same_file() {
     );
 }
 
-/// The tune of these tests: 60 evaluations of two gains.
-const TUNE: [&str; 14] = [
+/// The tune of these tests: 60 evaluations of two gains, the default cost.
+const TUNE: [&str; 12] = [
     "tune",
     VELOCITY,
     "--params",
@@ -251,8 +261,6 @@ const TUNE: [&str; 14] = [
     "3",
     "--threads",
     "2",
-    "--cost",
-    "speed_error_rms_mps + fell",
 ];
 
 /// SIGTERM mid-tune (after its first generation is written): exit 130, `history.csv` and
@@ -327,7 +335,8 @@ fn a_full_disk_fails_a_run_naming_the_file_and_leaves_nothing_half_written() {
 #[test]
 fn an_output_folder_turning_read_only_mid_run_is_reported() {
     let dir = TempDir::tmpfs("ro-run", 16 * 1024);
-    let child = spawn(&["run", VELOCITY, "--set", "duration_s=6"], &dir.path);
+    // 60 s simulated: about 3 s here, the files written at the end
+    let child = spawn(&["run", VELOCITY, "--set", "duration_s=60"], &dir.path);
     std::thread::sleep(Duration::from_millis(300));
     dir.remount("ro");
     let o = child.wait_with_output().unwrap();

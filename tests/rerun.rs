@@ -105,7 +105,8 @@ fn connect_without_a_viewer_warns_once_and_runs_normally() {
     assert!(m["speed_error_max_pct"].as_f64().unwrap() < 2.656);
 }
 
-/// Ctrl-C mid-run still leaves a recording that `rerun rrd verify` accepts.
+/// Ctrl-C mid-run still leaves a recording that `rerun rrd verify` accepts, under its own
+/// name (it was written as `long.rrd.partial`).
 #[test]
 fn an_interrupted_run_leaves_a_valid_recording() {
     let dir = tmp("sigint");
@@ -125,9 +126,11 @@ fn an_interrupted_run_leaves_a_valid_recording() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // let it run a little, then interrupt it as Ctrl-C would
+    // let it run a little, then interrupt it as Ctrl-C would; the recording is written
+    // under its partial name until it is finished
+    let partial = dir.join("long.rrd.partial");
     let start = Instant::now();
-    while !rrd.exists() && start.elapsed() < Duration::from_secs(30) {
+    while !partial.exists() && start.elapsed() < Duration::from_secs(30) {
         std::thread::sleep(Duration::from_millis(50));
     }
     std::thread::sleep(Duration::from_millis(1500));
@@ -139,6 +142,7 @@ fn an_interrupted_run_leaves_a_valid_recording() {
         .success());
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(130), "interrupted runs exit 130");
+    assert!(!partial.exists(), "the finished recording took its name");
     verify(&rrd);
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
