@@ -296,71 +296,13 @@ impl RobotDescription {
     }
 
     fn validate(&self) -> Result<(), DescriptionError> {
-        let check = |what: String, v: f64, lo: f64, hi: f64| {
-            if v.is_finite() && v > lo && v <= hi {
-                Ok(())
-            } else {
-                Err(DescriptionError::Invalid(format!(
-                    "{what} = {v} is out of range: allowed ({lo}, {hi}]"
-                )))
-            }
-        };
         let links = std::iter::once(&self.torso).chain(
             self.legs
                 .iter()
                 .flat_map(|l| [&l.thigh, &l.crus, &l.wheel].into_iter()),
         );
-        let finite_within = |what: String, v: DVec3, bound: f64| {
-            if v.is_finite() && v.abs().max_element() <= bound {
-                Ok(())
-            } else {
-                Err(DescriptionError::Invalid(format!(
-                    "{what} = {v} is out of range: allowed finite, each coordinate within \
-                     +-{bound} m"
-                )))
-            }
-        };
         for l in links {
-            check(format!("link `{}` mass (kg)", l.name), l.mass_kg, 0.0, 1e4)?;
-            // every shape's size, not only the wheels' radius: rapier's shapes assert their
-            // sizes positive (found by tests/properties.rs: a NaN box or cylinder size
-            // panicked in parry3d)
-            match l.shape {
-                Shape::Box { size_m } => {
-                    for (axis, v) in ["x", "y", "z"].into_iter().zip(size_m.to_array()) {
-                        check(
-                            format!("link `{}` <box size> {axis} (m)", l.name),
-                            v,
-                            0.0,
-                            10.0,
-                        )?;
-                    }
-                }
-                Shape::Cylinder { radius_m, length_m } => {
-                    check(
-                        format!("link `{}` <cylinder radius> (m)", l.name),
-                        radius_m,
-                        0.0,
-                        10.0,
-                    )?;
-                    check(
-                        format!("link `{}` <cylinder length> (m)", l.name),
-                        length_m,
-                        0.0,
-                        10.0,
-                    )?;
-                }
-            }
-            finite_within(
-                format!("link `{}` <inertial><origin xyz>", l.name),
-                l.com_in_link_m,
-                10.0,
-            )?;
-            finite_within(
-                format!("link `{}` <collision><origin xyz>", l.name),
-                l.shape_origin_m,
-                10.0,
-            )?;
+            validate_link(l)?;
         }
         for leg in &self.legs {
             for (joint, at) in [
@@ -368,32 +310,15 @@ impl RobotDescription {
                 ("knee", leg.knee_in_thigh_m),
                 ("wheel", leg.wheel_in_crus_m),
             ] {
-                finite_within(
-                    format!("joint `{joint}` of `{}` <origin xyz>", leg.thigh.name),
-                    at,
-                    10.0,
-                )?;
+                let what = format!("joint `{joint}` of `{}` <origin xyz>", leg.thigh.name);
+                finite_within(what, at, 10.0)?;
             }
-        }
-        for leg in &self.legs {
-            check(
-                format!("thigh length of `{}` (m)", leg.thigh.name),
-                leg.thigh_length_m(),
-                0.0,
-                10.0,
-            )?;
-            check(
-                format!("crus length of `{}` (m)", leg.crus.name),
-                leg.crus_length_m(),
-                0.0,
-                10.0,
-            )?;
-            check(
-                format!("wheel radius of `{}` (m)", leg.wheel.name),
-                leg.wheel_radius_m(),
-                0.0,
-                5.0,
-            )?;
+            let thigh = format!("thigh length of `{}` (m)", leg.thigh.name);
+            check(thigh, leg.thigh_length_m(), 0.0, 10.0)?;
+            let crus = format!("crus length of `{}` (m)", leg.crus.name);
+            check(crus, leg.crus_length_m(), 0.0, 10.0)?;
+            let wheel = format!("wheel radius of `{}` (m)", leg.wheel.name);
+            check(wheel, leg.wheel_radius_m(), 0.0, 5.0)?;
         }
         Ok(())
     }
@@ -431,6 +356,61 @@ fn set_rod_length(link: &mut Link, distal_joint: &mut DVec3, length_m: f64) {
 
 fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
     node.children().find(|n| n.has_tag_name(tag))
+}
+
+/// `v` finite and in (lo, hi], or an error naming `what` and the range.
+fn check(what: String, v: f64, lo: f64, hi: f64) -> Result<(), DescriptionError> {
+    if v.is_finite() && v > lo && v <= hi {
+        Ok(())
+    } else {
+        Err(DescriptionError::Invalid(format!(
+            "{what} = {v} is out of range: allowed ({lo}, {hi}]"
+        )))
+    }
+}
+
+/// `v` finite with each coordinate within +-`bound` m, or an error naming `what`.
+fn finite_within(what: String, v: DVec3, bound: f64) -> Result<(), DescriptionError> {
+    if v.is_finite() && v.abs().max_element() <= bound {
+        Ok(())
+    } else {
+        Err(DescriptionError::Invalid(format!(
+            "{what} = {v} is out of range: allowed finite, each coordinate within +-{bound} m"
+        )))
+    }
+}
+
+/// A link's mass, every shape size (not only the wheels' radius: parry's shapes assert their
+/// sizes positive; found by `tests/properties.rs`, a NaN wheel width panicked in parry3d) and
+/// its origins.
+fn validate_link(l: &Link) -> Result<(), DescriptionError> {
+    let name = &l.name;
+    check(format!("link `{name}` mass (kg)"), l.mass_kg, 0.0, 1e4)?;
+    match l.shape {
+        Shape::Box { size_m } => {
+            for (axis, v) in ["x", "y", "z"].into_iter().zip(size_m.to_array()) {
+                check(format!("link `{name}` <box size> {axis} (m)"), v, 0.0, 10.0)?;
+            }
+        }
+        Shape::Cylinder { radius_m, length_m } => {
+            check(
+                format!("link `{name}` <cylinder radius> (m)"),
+                radius_m,
+                0.0,
+                10.0,
+            )?;
+            check(
+                format!("link `{name}` <cylinder length> (m)"),
+                length_m,
+                0.0,
+                10.0,
+            )?;
+        }
+    }
+    let com = format!("link `{name}` <inertial><origin xyz>");
+    finite_within(com, l.com_in_link_m, 10.0)?;
+    let shape = format!("link `{name}` <collision><origin xyz>");
+    finite_within(shape, l.shape_origin_m, 10.0)
 }
 
 fn parse_f64(s: &str, what: &str) -> Result<f64, DescriptionError> {

@@ -451,6 +451,16 @@ impl Tune {
                 "interrupted before the start point was evaluated".into(),
             ));
         };
+        self.outcome(history, best, interrupted)
+    }
+
+    /// The convergence plot written, and what the tune did.
+    fn outcome(
+        &self,
+        history: Vec<Candidate>,
+        best: Candidate,
+        interrupted: bool,
+    ) -> Result<TuneOutcome, TuneError> {
         let convergence = self.dir.join("convergence.png");
         write_atomic(&convergence, &convergence_png(&history)?)?;
         Ok(TuneOutcome {
