@@ -57,6 +57,9 @@ pub enum Command {
     /// The torso pulled by the mouse: the pointer's travel since the drag began (m, world),
     /// turned into a held force by [`crate::sim::drag_force_n`]; zero to release.
     Drag(DVec3),
+    /// A NaN into a stage at the next tick (fault injection, as an `inject` event: the run
+    /// stops with the divergence shown, until Reset).
+    Inject(crate::fault::Stage),
     /// Replace the scenario (a new file), keeping nothing.
     Load(Box<Scenario>),
     /// Record every tick to this Rerun stream from now on; `None` closes the stream.
@@ -255,6 +258,7 @@ impl Runner {
             Command::Steer(r) => {
                 self.steer_radps = r.clamp(-MAX_YAW_RATE_RADPS, MAX_YAW_RATE_RADPS)
             }
+            Command::Inject(stage) => self.session.inject(stage),
             Command::Load(s) => self.load(*s),
             Command::Stream(t) => self.stream(t.map(|b| *b)),
             Command::Quit => return false,

@@ -42,6 +42,9 @@ pub struct Session {
     /// A force on the torso's CoM from outside the script (N, world): the window's push and
     /// drag. The tick applies it with the script's.
     pub external_push_n: DVec3,
+    /// A NaN to inject at the next tick from outside the script (the window's and the
+    /// soak's fault injection, [`Session::inject`]).
+    inject_next: Option<Stage>,
 }
 
 /// How long the robot stands before t = 0 (s): the wheels settle into the ground contact and
@@ -61,6 +64,7 @@ impl Session {
             sim,
             controller,
             external_push_n: DVec3::ZERO,
+            inject_next: None,
         }
     }
 
@@ -157,11 +161,12 @@ impl Session {
     /// corrupt later (the sensors' reading, the motors' torques, the physics' state after the
     /// sensors read it), when one is due.
     fn disturb(&mut self) -> Option<Stage> {
-        if self.script.is_empty() {
+        if self.script.is_empty() && self.inject_next.is_none() {
             self.sim.set_push(self.external_push_n);
             return None;
         }
-        let due = self.script.tick(self.sim.time_s(), self.sim.ground().mu);
+        let mut due = self.script.tick(self.sim.time_s(), self.sim.ground().mu);
+        due.inject = due.inject.or(self.inject_next.take());
         for (id, v) in due.sets {
             // checked in this order when the scenario was read (`events::validate`); a live
             // change since may refuse it, and then the value stays as it is
@@ -182,6 +187,12 @@ impl Session {
             }
             other => other,
         }
+    }
+
+    /// Writes a NaN into `stage` at the next tick (one of `events::INJECTABLE`; the others do
+    /// nothing), as a scripted `inject` event would: the run then stops with the divergence.
+    pub fn inject(&mut self, stage: Stage) {
+        self.inject_next = Some(stage);
     }
 
     /// The fault of a stage's output found bad, at this tick.

@@ -2,7 +2,8 @@
 //! [`Command`] path, as `live::Stepped` drives it in the window's tests: no drawing, no clock)
 //! for hours of simulated time, with a random action every half second: a registry value
 //! anywhere in its allowed range (its ends included), pushes, drags, friction patches, mu
-//! ramps, speed plans, resets, preset loads and scenario switches, seeded. It counts panics
+//! ramps, speed plans, resets, preset loads, scenario switches and NaNs injected into a stage
+//! of the tick (`Command::Inject`), seeded. It counts panics
 //! (each caught, the runner rebuilt), faults shown and recovered (a fall or a NaN pauses the
 //! run; the soak resets it, as a user would, and after three falls in a row each within a
 //! second of its reset reloads the first scenario, whose values stand the robot), the
@@ -292,7 +293,12 @@ fn action(
             )
         }
         76..=85 => ("plan", vec![Command::Plan(random_plan(rng))]),
-        86..=89 => ("reset", vec![Command::Reset]),
+        86..=88 => ("reset", vec![Command::Reset]),
+        89 => {
+            let stages = crate::events::INJECTABLE;
+            let stage = stages[rng.random_range(0..stages.len())];
+            ("nan", vec![Command::Inject(stage)])
+        }
         90..=94 if !inputs.presets.is_empty() => {
             let p = inputs.presets[rng.random_range(0..inputs.presets.len())].clone();
             ("preset", vec![Command::Preset(p)])
