@@ -739,6 +739,13 @@ mod tests {
         assert_eq!(s.snapshot().state, RunState::Running);
         s.advance(100);
         assert_eq!(s.snapshot().state, RunState::Running);
+        // an injection sent while faulted is dropped by the reset, not fired after it
+        s.advance(500);
+        assert!(matches!(s.snapshot().state, RunState::Faulted(_)));
+        s.send(Command::Inject(crate::fault::Stage::Motors));
+        s.send(Command::Reset);
+        s.advance(100);
+        assert_eq!(s.snapshot().state, RunState::Running);
     }
 
     /// The thread runs and answers commands (its pace is the benchmark's business, not a

@@ -118,6 +118,8 @@ impl Session {
         self.controller = controller;
         self.hardware = Self::hardware_of(&self.scenario);
         self.script = Script::new(&self.scenario.settings.events);
+        // an injection asked for before the reset belongs to the run that ended
+        self.inject_next = None;
     }
 
     /// Makes `changed` settings (already in `scenario.settings`) take effect where the
