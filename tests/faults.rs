@@ -201,13 +201,28 @@ const SWEEP: [&str; 8] = [
     "2",
 ];
 
-fn run_to_end(args: &[&str], out: &Path) -> Output {
-    let o = Command::new(BIN)
+/// `args --out out`, run to its end.
+fn output(args: &[&str], out: &Path) -> Output {
+    Command::new(BIN)
         .args(args)
         .arg("--out")
         .arg(out)
         .output()
-        .unwrap();
+        .unwrap()
+}
+
+/// The command must fail with status 1, its message naming `file` and a full disk.
+fn assert_disk_full(o: &Output, file: &str) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(file) && err.contains("No space left on device"),
+        "{err}"
+    );
+}
+
+fn run_to_end(args: &[&str], out: &Path) -> Output {
+    let o = output(args, out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     o
 }
@@ -312,17 +327,8 @@ fn sigterm_mid_tune_leaves_whole_files_and_the_rerun_resumes() {
 #[test]
 fn a_full_disk_fails_a_run_naming_the_file_and_leaves_nothing_half_written() {
     let dir = TempDir::tmpfs("full-run", 64);
-    let o = Command::new(BIN)
-        .args(["run", VELOCITY, "--set", "duration_s=2", "--out"])
-        .arg(&dir.path)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(
-        err.contains("trace.csv") && err.contains("No space left on device"),
-        "{err}"
-    );
+    let o = output(&["run", VELOCITY, "--set", "duration_s=2"], &dir.path);
+    assert_disk_full(&o, "trace.csv");
     assert_whole(&dir.path, "full disk");
     assert!(
         !dir.path.join("trace.csv").exists(),
@@ -359,18 +365,7 @@ fn a_full_disk_mid_sweep_keeps_whole_rows_and_the_rerun_finishes() {
     let reference = TempDir::new("full-sweep-ref");
     run_to_end(&SWEEP, &reference.path);
     let want = std::fs::read_to_string(reference.path.join("sweep.csv")).unwrap();
-    let o = Command::new(BIN)
-        .args(SWEEP)
-        .arg("--out")
-        .arg(&dir.path)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(
-        err.contains("sweep.csv") && err.contains("No space left on device"),
-        "{err}"
-    );
+    assert_disk_full(&output(&SWEEP, &dir.path), "sweep.csv");
     let partial = std::fs::read_to_string(dir.path.join("sweep.csv")).unwrap_or_default();
     // whole rows only, but the last: a write cut by the full disk is dropped by the rerun
     let kept = partial.rfind('\n').map_or("", |i| &partial[..=i]);

@@ -7,9 +7,9 @@
 //! either something that runs (an accepted scenario, preset or robot is stepped) or an error
 //! that names the field, key or position at fault.
 //!
-//! The cases per input (`CASES`, the README's table) and the seed are fixed, so CI runs the
+//! The cases per input (`CASES`, docs/reliability.md's table) and the seed are fixed, so CI runs the
 //! same cases every time; `WLR_PROPTEST_CASES=N` and `WLR_PROPTEST_SEED=S` run others (the
-//! README's table was filled with 4096 cases a property at seeds 1 to 4). Failure
+//! table there was filled with 4096 cases a property at seeds 1 to 4). Failure
 //! persistence is off: a failure found is kept as a named regression test at the end of
 //! this file.
 
