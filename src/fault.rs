@@ -95,11 +95,6 @@ impl Stage {
     pub fn from_name(name: &str) -> Option<Stage> {
         Stage::ALL.into_iter().find(|s| s.name() == name)
     }
-
-    /// The names, for an error's allowed values.
-    pub fn names() -> String {
-        Stage::ALL.map(|s| s.name()).join(", ")
-    }
 }
 
 /// Where a run first went wrong: the stage, the quantity and its value.
