@@ -209,7 +209,11 @@ impl Runner {
     fn stream(&mut self, t: Option<Telemetry>) {
         if let Some(old) = std::mem::replace(&mut self.telemetry, t) {
             // a viewer that went away must not stall the simulation
-            std::thread::spawn(move || old.finish(Duration::from_secs(2)));
+            std::thread::spawn(move || {
+                if let Err(e) = old.finish(Duration::from_secs(2)) {
+                    eprintln!("warning: {e}");
+                }
+            });
         }
     }
 
@@ -323,15 +327,18 @@ impl Runner {
                 .map_or_else(|| self.session.sim.truth(), |r| r.truth),
             control: self.last.map(|r| r.control),
             streaming: self.telemetry.as_ref().is_some_and(|t| t.is_active()),
-            message: self.message.clone(),
+            message: self
+                .message
+                .clone()
+                .or_else(|| self.telemetry.as_ref().and_then(|t| t.link_note())),
         }
     }
 
     /// Closes the Rerun stream (the thread is ending).
     fn finish(&mut self) {
         if let Some(t) = self.telemetry.take() {
-            if !t.finish(Duration::from_secs(3)) {
-                eprintln!("warning: the Rerun stream did not finish within 3 s (viewer gone?)");
+            if let Err(e) = t.finish(Duration::from_secs(3)) {
+                eprintln!("warning: {e}");
             }
         }
     }

@@ -825,12 +825,16 @@ fn run_scenario(
     for (t, png) in &frames {
         files.push((headless::frame_name(*t), png));
     }
-    for (name, bytes) in files {
-        output::write_atomic(&out.join(&name), bytes)?;
-    }
-    // now wait for the recording
-    if !stream.finish(std::time::Duration::from_secs(10)) {
-        eprintln!("warning: the Rerun stream did not finish within 10 s (viewer gone?)");
+    let written = files
+        .iter()
+        .try_for_each(|(name, bytes)| output::write_atomic(&out.join(name), bytes));
+    // now wait for the recording, also when a file failed: it is finished whole or removed
+    match stream.finish(std::time::Duration::from_secs(10)) {
+        Err(telemetry::TelemetryError::TimedOut(_)) if written.is_ok() => {
+            eprintln!("warning: the Rerun stream did not finish within 10 s (viewer gone?)")
+        }
+        Err(e) if written.is_ok() => return Err(e.into()),
+        _ => written?,
     }
     write_stdout(&headless::summary(m));
     out!("wrote {}", out.display());

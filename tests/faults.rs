@@ -278,11 +278,12 @@ const TUNE: [&str; 12] = [
     "2",
 ];
 
-/// SIGTERM mid-tune (after its first generation is written): exit 130, `history.csv` and
-/// `best.toml` whole, no `.partial`; the rerun takes the evaluations done from the history
-/// and finishes with the files of an uninterrupted tune, byte for byte.
+/// SIGTERM mid-tune (after its first generation is written), then SIGINT and SIGTERM at four
+/// seeded moments of the reruns: exit 130 (0 when a rerun had finished first), `history.csv`
+/// and `best.toml` whole, no `.partial`; the last rerun takes the evaluations done from the
+/// history and finishes with the files of an uninterrupted tune, byte for byte.
 #[test]
-fn sigterm_mid_tune_leaves_whole_files_and_the_rerun_resumes() {
+fn signals_mid_tune_leave_whole_files_and_the_rerun_resumes() {
     let dir = TempDir::new("tune-signal");
     let reference = dir.path.join("reference");
     run_to_end(&TUNE, &reference);
@@ -310,6 +311,30 @@ fn sigterm_mid_tune_leaves_whole_files_and_the_rerun_resumes() {
         best.parse::<toml::Table>().is_ok(),
         "best.toml is not whole: {best}"
     );
+    // each rerun starts from the evaluations done (read back, not run again), so a moment
+    // lands in a later part of the tune each time
+    let mut interrupted = 0;
+    for (k, ms) in moments(3, 4, 30, 600).into_iter().enumerate() {
+        let sig = if k % 2 == 0 { "-INT" } else { "-TERM" };
+        let child = spawn(&TUNE, &out);
+        std::thread::sleep(Duration::from_millis(ms));
+        signal(&child, sig);
+        let o = child.wait_with_output().unwrap();
+        let when = format!("{sig} at {ms} ms of a rerun");
+        interrupted += usize::from(o.status.code() == Some(130));
+        assert!(
+            matches!(o.status.code(), Some(0 | 130)),
+            "{when}: exit {:?}: {}",
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert_whole(&out, &when);
+    }
+    // the whole tune takes about 2 s here, the moments 30 to 600 ms of each rerun
+    assert!(
+        interrupted >= 2,
+        "{interrupted} of 4 signals came mid-tune: the moments are too late"
+    );
     let o = run_to_end(&TUNE, &out);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("evaluations taken from"), "{err}");
@@ -334,6 +359,39 @@ fn a_full_disk_fails_a_run_naming_the_file_and_leaves_nothing_half_written() {
         !dir.path.join("trace.csv").exists(),
         "a trace on a full disk"
     );
+}
+
+/// The disk fills up while the `.rrd` is written (a 256 KB tmpfs holds the recording's first
+/// chunks only): exit 1 naming the recording and the cause, the partial recording removed and
+/// the earlier one at that path left as it was; the run's own files (elsewhere) are whole.
+#[test]
+fn a_full_disk_while_recording_keeps_the_earlier_recording() {
+    let disk = TempDir::tmpfs("full-rrd", 256);
+    let out = TempDir::new("full-rrd-out");
+    let rrd = disk.path.join("pv.rrd");
+    let earlier = b"an earlier recording";
+    std::fs::write(&rrd, earlier).unwrap();
+    let save = format!("save={}", rrd.display());
+    let o = output(
+        &["run", VELOCITY, "--set", "duration_s=10", "--rerun", &save],
+        &out.path,
+    );
+    assert_disk_full(
+        &o,
+        &format!("cannot write the Rerun recording {}", rrd.display()),
+    );
+    assert_eq!(
+        std::fs::read(&rrd).unwrap(),
+        earlier,
+        "the earlier recording"
+    );
+    assert_eq!(
+        files(&disk.path),
+        vec![rrd.clone()],
+        "left on the full disk"
+    );
+    assert_whole(&out.path, "full disk while recording");
+    assert!(out.path.join("trace.csv").exists(), "the trace");
 }
 
 /// The folder turns read-only mid-run (remounted): exit 1 naming the file and the cause,

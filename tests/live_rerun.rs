@@ -4,10 +4,11 @@
 //! settings change kept as an event.
 
 mod rerun_tools;
-use rerun_tools::{venv, verify};
+use rerun_tools::{fake_viewer, venv, verify};
 use std::path::Path;
 use std::process::Command as Process;
-use wlr_studio::live::{Command, Stepped};
+use std::time::{Duration, Instant};
+use wlr_studio::live::{Command, Snapshot, Stepped};
 use wlr_studio::registry;
 use wlr_studio::scenario::Scenario;
 use wlr_studio::telemetry::{Sink, Telemetry};
@@ -93,4 +94,57 @@ fn every_nth_tick_when_asked_and_the_events_still_kept() {
         !texts(&v, "/events").is_empty(),
         "the replanning at 0.68 s is kept"
     );
+}
+
+/// Steps the live runner 100 ticks at a time (with a pause, so that the stream's batches come
+/// by age as in the window) until `done` holds for its snapshot; fails after 20 s.
+fn step_until(sim: &mut Stepped, what: &str, done: impl Fn(&Snapshot) -> bool) -> Snapshot {
+    let start = Instant::now();
+    loop {
+        sim.advance(100);
+        let s = sim.snapshot();
+        if done(&s) {
+            return s;
+        }
+        assert!(start.elapsed() < Duration::from_secs(20), "never {what}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The window's viewer killed and restarted: the window shows the stream stopped (streaming
+/// off, the note saying the viewer closed it), and once a viewer listens on the port again it
+/// streams there (a gRPC stream started in the new viewer), the note gone.
+#[test]
+fn the_window_shows_its_viewer_gone_and_streams_again_when_one_is_back() {
+    let (port, first) = fake_viewer(0, Duration::from_millis(300));
+    let scenario = Scenario::load(
+        Path::new("assets/scenarios/paper_velocity.toml"),
+        &["duration_s=600".to_string()],
+    )
+    .expect("scenario");
+    let mut sim = Stepped::new(scenario.clone());
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let (t, warning) = Telemetry::open(
+        &Sink::Connect(url),
+        &scenario.name,
+        &scenario.description,
+        &scenario.settings,
+        1,
+    )
+    .unwrap();
+    assert!(warning.is_none());
+    sim.send(Command::Stream(Some(Box::new(t))));
+    assert!(sim.snapshot().streaming);
+    let gone = step_until(&mut sim, "saw the viewer gone", |s| !s.streaming);
+    let note = gone.message.unwrap_or_default();
+    assert!(note.contains("closed the stream"), "{note}");
+    assert_eq!(first.join().unwrap(), 1, "the first viewer got the stream");
+    let (_, second) = fake_viewer(port, Duration::from_secs(2));
+    let back = step_until(&mut sim, "streamed again", |s| s.streaming);
+    assert!(back.message.is_none(), "{:?}", back.message);
+    assert!(
+        second.join().unwrap() >= 1,
+        "no gRPC stream reached the new viewer"
+    );
+    sim.finish();
 }

@@ -9,7 +9,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 mod rerun_tools;
-use rerun_tools::{venv, verify};
+use rerun_tools::{fake_viewer, venv, verify};
 
 const BIN: &str = env!("CARGO_BIN_EXE_wlr-studio");
 
@@ -179,26 +179,6 @@ fn an_unwritable_recording_path_fails_early() {
 const DROPPED_WARNING: &str =
     "warning: the Rerun stream is not keeping up (viewer gone?): dropping trace batches";
 
-/// A fake viewer on a free port: accepts connections, never reads, holds them `hold` long,
-/// then closes them and the listener.
-fn fake_viewer(hold: Duration) -> (u16, std::thread::JoinHandle<()>) {
-    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
-    let port = listener.local_addr().unwrap().port();
-    let server = std::thread::spawn(move || {
-        listener.set_nonblocking(true).unwrap();
-        let start = Instant::now();
-        let mut held = Vec::new();
-        while start.elapsed() < hold {
-            if let Ok((s, _)) = listener.accept() {
-                held.push(s);
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        drop(held);
-    });
-    (port, server)
-}
-
 /// `paper_velocity` for `duration_s`, streamed to `connect` (if any); its output and wall time.
 fn timed_run(dir: &Path, duration_s: u32, connect: Option<u16>) -> (Output, Duration) {
     let mut cmd = Command::new(BIN);
@@ -247,11 +227,56 @@ fn streamed_then_quiet(dir: &Path, duration_s: u32, port: u16) -> (String, serde
 #[test]
 fn a_viewer_that_goes_away_mid_run_is_survived() {
     let dir = tmp("gone");
-    let (port, server) = fake_viewer(Duration::from_millis(300));
-    let (_err, m) = streamed_then_quiet(&dir, 7, port);
-    server.join().unwrap();
+    let (port, server) = fake_viewer(0, Duration::from_millis(300));
+    let (err, m) = streamed_then_quiet(&dir, 7, port);
+    assert_eq!(server.join().unwrap(), 1, "one gRPC stream started");
+    assert_eq!(err.matches(CLOSED).count(), 1, "{err}");
+    assert!(!err.contains(RESUMED), "{err}");
     assert_eq!(m["fell"], false);
     assert!(m["speed_error_max_pct"].as_f64().unwrap() < 2.656);
+}
+
+/// What the stream says when its viewer closes it, and when it resumes (`telemetry::writer`).
+const CLOSED: &str = "closed the stream at t =";
+const RESUMED: &str = "the stream resumed at t =";
+
+/// The viewer killed mid-run (the fake one closes its connection and its port) and restarted
+/// on the same port a second later: the run says the stream closed, looks for a viewer every
+/// second, and resumes the stream into the new one (a gRPC stream started there), then
+/// finishes with its normal results. 120 s simulated (about 6 s here while streaming) leaves
+/// the run going well past the restart at about 1.3 s.
+#[test]
+fn a_viewer_killed_and_restarted_mid_run_gets_the_stream_again() {
+    let dir = tmp("restarted");
+    let (port, first) = fake_viewer(0, Duration::from_millis(300));
+    let child = Command::new(BIN)
+        .args(["run", "assets/scenarios/paper_velocity.toml", "--set"])
+        .arg("duration_s=120")
+        .arg("--rerun")
+        .arg(format!("connect=rerun+http://127.0.0.1:{port}/proxy"))
+        .arg("--out")
+        .arg(&*dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    assert_eq!(first.join().unwrap(), 1, "the first viewer got the stream");
+    std::thread::sleep(Duration::from_secs(1));
+    // held 3 s: the run resumes within its 1 s cadence, then the viewer goes away again
+    let (_, second) = fake_viewer(port, Duration::from_secs(3));
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        second.join().unwrap() >= 1,
+        "no gRPC stream reached the restarted viewer: {err}"
+    );
+    assert!(err.contains(CLOSED), "{err}");
+    assert_eq!(err.matches(RESUMED).count(), 1, "{err}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["fell"], false);
+    assert_eq!(m["steps"], 120_000, "every tick simulated");
 }
 
 /// A viewer that stays connected but stops reading (hung, suspended, a dead link): once Rerun's
@@ -262,7 +287,7 @@ fn a_viewer_that_goes_away_mid_run_is_survived() {
 #[test]
 fn a_viewer_that_stops_reading_drops_batches_with_one_warning() {
     let dir = tmp("stalled");
-    let (port, _server) = fake_viewer(Duration::from_secs(600));
+    let (port, _server) = fake_viewer(0, Duration::from_secs(600));
     let (err, m) = streamed_then_quiet(&dir, 300, port);
     assert_eq!(err.matches(DROPPED_WARNING).count(), 1, "{err}");
     assert_eq!(m["fell"], false);

@@ -37,7 +37,7 @@ use crate::registry::{ParamId, Settings};
 use crate::session::TickRecord;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SendError, SyncSender, TrySendError};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use writer::{
     empty_batch, lower_thread_priority, touched_buffer, writer, Batch, Msg, StreamSetup,
@@ -67,6 +67,16 @@ pub enum TelemetryError {
     Spawn(String),
     #[error("Rerun: {0}")]
     Other(String),
+    #[error("the Rerun stream did not finish within {0:?} (viewer gone?)")]
+    TimedOut(Duration),
+}
+
+/// A recording id of its own for each stream: the run's name, the process and the time.
+fn recording_id(name: &str) -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    format!("{name}-{}-{nanos}", std::process::id())
 }
 
 /// The application id of every stream (the viewer keys blueprints by it).
@@ -75,7 +85,7 @@ const APP_ID: &str = "wlr-studio";
 /// The streaming handle the run holds.
 pub struct Telemetry {
     tx: Option<SyncSender<Msg>>,
-    thread: Option<std::thread::JoinHandle<()>>,
+    thread: Option<WriterThread>,
     batch: Batch,
     /// When the batch's first tick was recorded.
     batch_started: Option<Instant>,
@@ -85,6 +95,8 @@ pub struct Telemetry {
     every: u64,
     ticks: u64,
     dropped_warned: Arc<AtomicBool>,
+    /// Set while the viewer is gone (it closed the stream), with what to show of it.
+    link_note: Arc<Mutex<Option<String>>>,
     /// A file waits for its writer when the queue is full (every tick is kept); a viewer's
     /// stream drops instead (the simulation never waits for a viewer).
     blocking: bool,
@@ -120,13 +132,16 @@ fn precheck(sink: &Sink) -> Result<Option<String>, TelemetryError> {
 /// What the stream's thread says once its stream is open, or why it could not open it.
 type Ready = Receiver<Result<(), TelemetryError>>;
 
+/// The stream's thread: how its recording ended.
+type WriterThread = std::thread::JoinHandle<Result<(), TelemetryError>>;
+
 /// Starts the stream's thread at a lower priority: it opens the stream from `setup`, says so
 /// on the returned channel, then writes what arrives on `rx`, handing buffers back on `recycle`.
 fn spawn_writer(
     setup: StreamSetup,
     rx: Receiver<Msg>,
     recycle: SyncSender<Vec<(i64, TickRecord)>>,
-) -> Result<(std::thread::JoinHandle<()>, Ready), TelemetryError> {
+) -> Result<(WriterThread, Ready), TelemetryError> {
     let (ready_tx, ready_rx) = std::sync::mpsc::sync_channel(1);
     let thread = std::thread::Builder::new()
         .name("wlr-rerun".into())
@@ -136,16 +151,15 @@ fn spawn_writer(
                 let _ = recycle.try_send(touched_buffer());
             }
             match setup.open() {
-                Ok(rec) => {
+                Ok(stream) => {
                     let _ = ready_tx.send(Ok(()));
-                    writer(rec, rx, recycle, &setup.sink);
+                    writer(stream, rx, recycle, &setup)
                 }
-                Err(e) => {
-                    if let Err(SendError(Err(e))) = ready_tx.send(Err(e)) {
-                        // nobody waits (a file): the run goes on, unrecorded
-                        eprintln!("warning: {e}: the run goes on without recording");
-                    }
-                }
+                Err(e) => match ready_tx.send(Err(e)) {
+                    // nobody waits (a file): the run goes on, and its end says the recording failed
+                    Err(SendError(Err(e))) => Err(e),
+                    _ => Ok(()),
+                },
             }
         })
         .map_err(|e| TelemetryError::Other(e.to_string()))?;
@@ -175,11 +189,14 @@ impl Telemetry {
         }
         let (tx, rx) = std::sync::mpsc::sync_channel(QUEUE_BATCHES);
         let (recycle_tx, recycled) = std::sync::mpsc::sync_channel(QUEUE_BATCHES);
+        let link_note = Arc::new(Mutex::new(None));
         let setup = StreamSetup {
             sink: sink.clone(),
             name: name.to_string(),
+            recording_id: recording_id(name),
             description: description.clone(),
             settings: settings.clone(),
+            link_note: link_note.clone(),
         };
         let (thread, ready_rx) = spawn_writer(setup, rx, recycle_tx)?;
         let file = matches!(sink, Sink::Save(_));
@@ -203,6 +220,7 @@ impl Telemetry {
                 every: every.max(1),
                 ticks: 0,
                 dropped_warned: Arc::new(AtomicBool::new(false)),
+                link_note,
                 blocking: file,
             },
             None,
@@ -220,6 +238,7 @@ impl Telemetry {
             every: 1,
             ticks: 0,
             dropped_warned: Arc::new(AtomicBool::new(false)),
+            link_note: Arc::new(Mutex::new(None)),
             blocking: false,
         }
     }
@@ -298,9 +317,18 @@ impl Telemetry {
         self.send(msg);
     }
 
-    /// Whether ticks are being recorded.
+    /// Whether ticks are being recorded (false also while the viewer is gone).
     pub fn is_active(&self) -> bool {
-        self.tx.is_some()
+        self.tx.is_some() && self.link_note().is_none()
+    }
+
+    /// While the viewer is gone (it closed the stream, the stream looks for it again): what to
+    /// show of it.
+    pub fn link_note(&self) -> Option<String> {
+        self.link_note
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
     }
 
     /// Whether the batch has waited [`BATCH_MAX_AGE`] (a clock read, about 25 ns, per kept
@@ -355,18 +383,23 @@ impl Telemetry {
 
     /// Closes the stream ([`Telemetry::close`]) and waits for its thread at most `timeout` (a
     /// viewer that went away must not hang the exit; a file is always finished: its writer
-    /// never blocks).
-    pub fn finish(mut self, timeout: Duration) -> bool {
+    /// never blocks). An error when the recording could not be written whole (its partial
+    /// file is then removed, an earlier recording left in place) or the wait timed out.
+    pub fn finish(mut self, timeout: Duration) -> Result<(), TelemetryError> {
         self.close();
         let Some(thread) = self.thread.take() else {
-            return true;
+            return Ok(());
         };
         let (done_tx, done_rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
-            let _ = thread.join();
-            let _ = done_tx.send(());
+            let ended = thread.join().unwrap_or_else(|_| {
+                Err(TelemetryError::Other("the stream's thread panicked".into()))
+            });
+            let _ = done_tx.send(ended);
         });
-        done_rx.recv_timeout(timeout).is_ok()
+        done_rx
+            .recv_timeout(timeout)
+            .unwrap_or(Err(TelemetryError::TimedOut(timeout)))
     }
 }
 

@@ -3,7 +3,7 @@
 //! scheduling priority than the simulation.
 
 use super::blueprint::send_blueprint;
-use super::sink::Sink;
+use super::sink::{viewer_reachable, RrdFile, Sink, ViewerLink};
 use super::statics::{log_statics, settings_markdown};
 use super::{TelemetryError, APP_ID, BATCH_TICKS};
 use crate::model::description::RobotDescription;
@@ -14,6 +14,8 @@ use crate::sim::LINK_NAMES;
 use rerun::log::{Chunk, ChunkId, RowId};
 use rerun::{RecordingStream, TimeColumn};
 use std::sync::mpsc::{Receiver, SyncSender};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 /// A batch of ticks: the kept ticks' records as they came (the stream's thread turns them into
 /// columns, so the simulation's thread only copies each record once), and every event.
@@ -40,42 +42,82 @@ pub(super) fn empty_batch(ticks: Vec<(i64, TickRecord)>) -> Batch {
 pub(super) struct StreamSetup {
     pub sink: Sink,
     pub name: String,
+    /// The recording's id, the same when a viewer's stream is opened again: a viewer that kept
+    /// the first part merges what follows into it.
+    pub recording_id: String,
     pub description: RobotDescription,
     pub settings: Settings,
+    /// While the viewer is gone: what the window shows of it (the stream's [`Relink`] writes
+    /// it, the window's snapshot reads it).
+    pub link_note: Arc<Mutex<Option<String>>>,
+}
+
+/// An open stream: the recording, and our end of its sink.
+pub(super) struct Stream {
+    pub rec: RecordingStream,
+    pub end: End,
+}
+
+/// Our end of a stream's sink: the file we write, or the link to a viewer and its URL.
+pub(super) enum End {
+    File(RrdFile),
+    Viewer(ViewerLink, String),
+}
+
+fn other(e: impl std::fmt::Display) -> TelemetryError {
+    TelemetryError::Other(e.to_string())
 }
 
 impl StreamSetup {
-    /// The recording stream, with the blueprint and the statics (the robot's shapes, the
-    /// ground, the camera, the settings) sent.
-    pub fn open(&self) -> Result<RecordingStream, TelemetryError> {
-        let builder = rerun::RecordingStreamBuilder::new(APP_ID).recording_name(&self.name);
-        let rec = match &self.sink {
+    /// The stream, with the blueprint and the statics (the robot's shapes, the ground, the
+    /// camera, the settings) sent; a viewer's at `url` once spawned.
+    pub fn open(&self) -> Result<Stream, TelemetryError> {
+        match &self.sink {
             Sink::Save(path) => {
-                // an earlier recording is removed rather than truncated: ext4 writes a file
-                // that was truncated and rewritten out at its close, and the run's own files
-                // (`trace.csv`, synced) would then wait for the whole recording to reach disk
                 // written under `NAME.partial` and renamed when finished (`writer`): a run
                 // killed mid-recording leaves the earlier recording, not half of a new one
                 let partial = crate::output::partial_path(path);
+                // an earlier partial file is removed rather than truncated: ext4 writes a
+                // file that was truncated and rewritten out at its close, and the run's own
+                // files (`trace.csv`, synced) would then wait for the whole recording
                 let _ = std::fs::remove_file(&partial);
-                builder.save(&partial).map_err(|e| TelemetryError::File {
+                let file = RrdFile::create(&partial).map_err(|message| TelemetryError::File {
                     path: path.display().to_string(),
-                    message: e.to_string(),
-                })?
+                    message,
+                })?;
+                self.finish_open(End::File(file))
             }
-            Sink::Spawn => builder
-                .spawn()
-                .map_err(|e| TelemetryError::Spawn(first_line(&e.to_string())))?,
-            Sink::Connect(url) => builder
-                .connect_grpc_opts(url.clone())
-                .map_err(|e| TelemetryError::Other(e.to_string()))?,
-        };
+            Sink::Spawn => {
+                let spawned = rerun::spawn(&rerun::SpawnOptions::default())
+                    .map_err(|e| TelemetryError::Spawn(first_line(&e.to_string())))?;
+                self.open_viewer(&format!("rerun+http://127.0.0.1:{}/proxy", spawned.port))
+            }
+            Sink::Connect(url) => self.open_viewer(url),
+        }
+    }
+
+    /// The stream to the viewer at `url` (again, after it closed the last one).
+    pub fn open_viewer(&self, url: &str) -> Result<Stream, TelemetryError> {
+        let link = ViewerLink::new(url).map_err(TelemetryError::Other)?;
+        self.finish_open(End::Viewer(link, url.to_string()))
+    }
+
+    fn finish_open(&self, end: End) -> Result<Stream, TelemetryError> {
+        let rec = rerun::RecordingStreamBuilder::new(APP_ID)
+            .recording_name(&self.name)
+            .recording_id(self.recording_id.clone())
+            .buffered()
+            .map_err(other)?;
+        rec.set_sink(match &end {
+            End::File(file) => Box::new(file.clone()),
+            End::Viewer(link, _) => Box::new(link.clone()),
+        });
         send_blueprint(&rec)?;
         log_statics(&rec, &self.description, &self.settings);
         // the statics wait in Rerun's batcher, behind every trace batch, unless flushed now: a
         // viewer would then show no robot until the end of the file or stream
         let _ = rec.flush_async();
-        Ok(rec)
+        Ok(Stream { rec, end })
     }
 }
 
@@ -118,46 +160,166 @@ fn first_line(s: &str) -> String {
 }
 
 /// The stream's thread: sends each batch (and hands its emptied tick buffer back to
-/// `recycle`) and each settings change, in order, until the queue closes.
+/// `recycle`) and each settings change, in order, until the queue closes; then finishes the
+/// recording. A file that cannot be written ends the stream at once (the error is returned,
+/// the partial file removed); a viewer that closes the stream is looked for again every
+/// [`RELINK_EVERY`] and, when one listens at its URL, the stream resumes there (Rerun's own
+/// client never reconnects).
 pub(super) fn writer(
-    rec: RecordingStream,
+    stream: Stream,
     rx: Receiver<Msg>,
     recycle: SyncSender<Vec<(i64, TickRecord)>>,
-    sink: &Sink,
-) {
+    setup: &StreamSetup,
+) -> Result<(), TelemetryError> {
+    let mut link = Relink::new(stream);
     while let Ok(msg) = rx.recv() {
+        let t_s = match &msg {
+            Msg::Batch(b) => b.ticks.last().map_or(0.0, |(_, r)| r.t_s),
+            Msg::Config(t, ..) => *t,
+        };
+        if !link.check(t_s, setup) {
+            break; // a file that failed: nothing more can be written
+        }
         match msg {
             Msg::Batch(b) => {
-                send_batch(&rec, &b);
+                if let Some(s) = &link.stream {
+                    send_batch(&s.rec, &b);
+                }
                 let mut ticks = b.ticks;
                 ticks.clear();
                 let _ = recycle.try_send(ticks);
             }
             Msg::Config(t, step, cfg, what) => {
-                rec.set_duration_secs("sim_time", t.max(0.0));
-                rec.set_time_sequence("step", step);
-                let _ = rec.log(
-                    "config/changes",
-                    &rerun::TextLog::new(what).with_level(rerun::TextLogLevel::INFO),
-                );
-                let _ = rec.log(
-                    "config/gains",
-                    &rerun::TextDocument::from_markdown(settings_markdown(&cfg)),
-                );
+                if let Some(s) = &link.stream {
+                    log_settings(&s.rec, t, step, &cfg, what);
+                }
+                link.settings = Some((t, step, cfg));
             }
         }
     }
-    // dropping `rec` flushes it; for a file this writes the footer, and the whole file then
-    // takes the recording's name
-    drop(rec);
-    if let Sink::Save(path) = sink {
-        if let Err(e) = std::fs::rename(crate::output::partial_path(path), path) {
-            eprintln!(
-                "warning: the recording could not be renamed to {}: {e}",
-                path.display()
-            );
+    match link.stream {
+        Some(s) => finish(s, &setup.sink),
+        None => Ok(()),
+    }
+}
+
+/// How often a viewer that closed the stream is looked for again (a TCP connect, refused at
+/// once by a machine where nothing listens).
+pub(super) const RELINK_EVERY: Duration = Duration::from_secs(1);
+
+/// The stream, or none while its viewer is gone, and what a resumed stream needs.
+struct Relink {
+    stream: Option<Stream>,
+    /// The viewer's URL (none for a file).
+    url: Option<String>,
+    last_look: Instant,
+    /// The latest settings change, logged again into a resumed stream.
+    settings: Option<(f64, i64, Box<Settings>)>,
+}
+
+impl Relink {
+    fn new(stream: Stream) -> Relink {
+        let url = match &stream.end {
+            End::Viewer(_, url) => Some(url.clone()),
+            End::File(_) => None,
+        };
+        Relink {
+            stream: Some(stream),
+            url,
+            last_look: Instant::now(),
+            settings: None,
         }
     }
+
+    /// Before a message at `t_s`: notices a viewer that closed the stream, and opens it again
+    /// when a viewer listens at its URL. False when a file failed.
+    fn check(&mut self, t_s: f64, setup: &StreamSetup) -> bool {
+        let Some(url) = self.url.clone() else {
+            return !matches!(&self.stream, Some(Stream { end: End::File(f), .. }) if f.error().is_some());
+        };
+        let closed =
+            matches!(&self.stream, Some(Stream { end: End::Viewer(l, _), .. }) if l.is_closed());
+        if closed {
+            let note = format!(
+                "the Rerun viewer at {url} closed the stream at t = {t_s:.2} s: the run goes on, \
+                 and the stream resumes if a viewer listens there again"
+            );
+            eprintln!("warning: {note}");
+            set_note(&setup.link_note, Some(note));
+            // a closed link flushes at once, but nothing Rerun does may stall this thread
+            let old = self.stream.take();
+            std::thread::spawn(move || drop(old));
+            self.last_look = Instant::now();
+        }
+        if self.stream.is_none() && self.last_look.elapsed() >= RELINK_EVERY {
+            self.last_look = Instant::now();
+            if viewer_reachable(&url) {
+                if let Ok(s) = setup.open_viewer(&url) {
+                    if let Some((t, step, cfg)) = &self.settings {
+                        log_settings(
+                            &s.rec,
+                            *t,
+                            *step,
+                            cfg,
+                            "settings when the stream resumed".into(),
+                        );
+                    }
+                    eprintln!(
+                        "note: a Rerun viewer listens at {url} again: the stream resumed at t = \
+                         {t_s:.2} s (what came between is not in it)"
+                    );
+                    set_note(&setup.link_note, None);
+                    self.stream = Some(s);
+                }
+            }
+        }
+        true
+    }
+}
+
+fn set_note(note: &Mutex<Option<String>>, text: Option<String>) {
+    *note.lock().unwrap_or_else(|e| e.into_inner()) = text;
+}
+
+/// A settings change at `t`: an event, and the table replaced.
+fn log_settings(rec: &RecordingStream, t: f64, step: i64, cfg: &Settings, what: String) {
+    rec.set_duration_secs("sim_time", t.max(0.0));
+    rec.set_time_sequence("step", step);
+    let _ = rec.log(
+        "config/changes",
+        &rerun::TextLog::new(what).with_level(rerun::TextLogLevel::INFO),
+    );
+    let _ = rec.log(
+        "config/gains",
+        &rerun::TextDocument::from_markdown(settings_markdown(cfg)),
+    );
+}
+
+/// Ends the stream: a viewer's is flushed by dropping it; a file's footer is written and the
+/// file takes the recording's name only when every byte reached the disk (else the partial
+/// file is removed, an earlier recording left in place, and the error returned).
+fn finish(stream: Stream, sink: &Sink) -> Result<(), TelemetryError> {
+    let Stream { rec, end } = stream;
+    let End::File(file) = end else {
+        drop(rec);
+        return Ok(());
+    };
+    let _ = rec.flush_blocking(); // every chunk reaches the file, or its failure is kept
+    let finished = file.finish();
+    drop(rec);
+    let Sink::Save(path) = sink else {
+        return Ok(());
+    };
+    let partial = crate::output::partial_path(path);
+    let failed = |message: String| TelemetryError::File {
+        path: path.display().to_string(),
+        message,
+    };
+    if let Err(e) = finished {
+        let _ = std::fs::remove_file(&partial);
+        return Err(failed(e));
+    }
+    std::fs::rename(&partial, path).map_err(|e| failed(e.to_string()))
 }
 
 /// `rec.send_columns` for rows already in time order (a batch's ticks are): the same chunk,

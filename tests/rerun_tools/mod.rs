@@ -1,8 +1,10 @@
 //! What the Rerun tests share: the Rerun CLI and Python SDK of the SDK's version, from the venv
-//! `scripts/test-all.sh` makes, and `rerun rrd verify`.
+//! `scripts/test-all.sh` makes, `rerun rrd verify`, and a fake viewer.
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::time::{Duration, Instant};
 
 /// The venv with `rerun-sdk==0.36.3` (`$WLR_RERUN_VENV`, default
 /// `~/.cache/wlr-studio/rerun-venv`).
@@ -33,4 +35,38 @@ pub fn verify(rrd: &Path) {
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr)
     );
+}
+
+/// The first bytes an HTTP/2 client sends (RFC 9113, 3.4): Rerun's gRPC client starting a
+/// stream, as opposed to a bare TCP connect (the studio's probe of whether a viewer listens).
+const HTTP2_PREFACE: &[u8] = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n";
+
+/// A fake viewer on `port` (0: a free one): accepts connections, reads only their first bytes,
+/// holds them `hold` long, then closes them and the listener. The thread returns how many
+/// connections started a gRPC stream (sent the HTTP/2 preface).
+pub fn fake_viewer(port: u16, hold: Duration) -> (u16, std::thread::JoinHandle<usize>) {
+    let listener = std::net::TcpListener::bind(("127.0.0.1", port)).unwrap();
+    let port = listener.local_addr().unwrap().port();
+    let server = std::thread::spawn(move || {
+        listener.set_nonblocking(true).unwrap();
+        let start = Instant::now();
+        let mut held = Vec::new();
+        let mut streams = 0;
+        while start.elapsed() < hold {
+            if let Ok((mut s, _)) = listener.accept() {
+                s.set_nonblocking(false).unwrap();
+                s.set_read_timeout(Some(Duration::from_millis(500)))
+                    .unwrap();
+                let mut first = vec![0; HTTP2_PREFACE.len()];
+                if s.read_exact(&mut first).is_ok() && first == HTTP2_PREFACE {
+                    streams += 1;
+                }
+                held.push(s);
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        drop(held);
+        streams
+    });
+    (port, server)
 }
