@@ -1,7 +1,9 @@
 //! Scripted disturbances: a scenario's `[[events]]`, each at a simulated time, one of a push
-//! on the torso, a ramp of the ground's friction, or a registry value set. Plain data and its
-//! checks; `session::Session` applies them tick by tick, so a run, a sweep, a tune and the
-//! window see the same disturbance at the same tick.
+//! on the torso, a ramp of the ground's friction, a registry value set, a NaN injected, and
+//! what the window's user does (a new speed plan, the friction patches edited, the torso
+//! dragged, the robot steered), so that a window session saved as a scenario replays exactly.
+//! Plain data and its checks; `session::Session` applies them tick by tick, so a run, a
+//! sweep, a tune and the window see the same disturbance at the same tick.
 //!
 //! ```toml
 //! [[events]]
@@ -16,18 +18,36 @@
 //! [[events]]
 //! at_s = 5.0
 //! inject = "estimator"                                 # a NaN there: the run stops, named
+//! [[events]]
+//! at_s = 5.5
+//! plan = [{ to_mps = 1.0, over_s = 2.0 }]              # a new speed plan from now
+//! [[events]]
+//! at_s = 6.0
+//! patches = [{ from_m = 3.0, to_m = 5.0, mu = 0.1 }]   # the friction patches replaced
+//! [[events]]
+//! at_s = 6.5
+//! drag = [40.0, 0.0, 0.0]      # a force held on the torso's CoM (N, world); [0, 0, 0] lets go
+//! [[events]]
+//! at_s = 7.0
+//! steer = 0.5                  # a yaw-rate reference held (rad/s, + left); 0 lets go
 //! ```
 
+use crate::control::trajectory::Segment;
 use crate::fault::Stage;
 use crate::registry::{self, Apply, ParamId, Range, RangeError, Settings};
+use crate::world::FrictionPatch;
 use glam::DVec3;
 use serde::Deserialize;
 
 /// The largest push force (N): about 20 times the paper robot's weight, far past any fall.
 pub const MAX_PUSH_N: f64 = 10_000.0;
 
+/// The largest |yaw-rate reference| a plan's segment or a steer may ask for (rad/s): a turn
+/// of radius 1 m at 5 m/s.
+pub const MAX_YAW_RATE_RADPS: f64 = 5.0;
+
 /// One scripted disturbance.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Event {
     /// When it starts (s, simulated, from the run's t = 0).
     pub at_s: f64,
@@ -35,7 +55,7 @@ pub struct Event {
 }
 
 /// What an event does.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Action {
     /// A force on the torso's CoM (world frame, N) for `for_s`.
     Push { force_n: DVec3, for_s: f64 },
@@ -48,6 +68,16 @@ pub enum Action {
     /// A NaN written into a stage (one of [`INJECTABLE`]): the run stops with a fault naming
     /// that stage (`fault`), which is what the divergence checks' tests ask.
     Inject { stage: Stage },
+    /// A new speed plan from now (the plan restarts from the current reference).
+    Plan { segments: Vec<Segment> },
+    /// The ground's friction patches replaced (the ground's own mu stays as it is).
+    Patches { patches: Vec<FrictionPatch> },
+    /// A force held on the torso's CoM (world frame, N) until the next drag (zero lets go):
+    /// the window's mouse drag, as the force it became.
+    Drag { force_n: DVec3 },
+    /// A yaw-rate reference (rad/s, + turns left) added to the plan's until the next steer
+    /// (zero lets go): the window's steering keys.
+    Steer { yaw_rate_radps: f64 },
 }
 
 /// The stages an `inject` event can write a NaN into: the measured sensors, the estimator's
@@ -66,8 +96,48 @@ impl Event {
         match self.action {
             Action::Push { for_s, .. } => self.at_s + for_s,
             Action::GroundMu { over_s, .. } => self.at_s + over_s,
-            Action::Set { .. } | Action::Inject { .. } => self.at_s,
+            _ => self.at_s,
         }
+    }
+
+    /// The event as the scenario file writes it (one `[[events]]` table).
+    pub fn to_toml(&self) -> toml::Table {
+        let mut t = toml::Table::new();
+        t.insert("at_s".into(), toml::Value::Float(self.at_s));
+        let vec3 = |v: DVec3| toml::Value::try_from(v.to_array()).expect("three floats");
+        let (key, value) = match &self.action {
+            Action::Push { force_n, for_s } => {
+                let mut p = toml::Table::new();
+                p.insert("force_n".into(), vec3(*force_n));
+                p.insert("for_s".into(), toml::Value::Float(*for_s));
+                ("push", toml::Value::Table(p))
+            }
+            Action::GroundMu { to, over_s } => {
+                let mut r = toml::Table::new();
+                r.insert("to".into(), toml::Value::Float(*to));
+                r.insert("over_s".into(), toml::Value::Float(*over_s));
+                ("ground_mu", toml::Value::Table(r))
+            }
+            Action::Set { id, to } => {
+                let mut r = toml::Table::new();
+                r.insert("id".into(), toml::Value::String(id.param().id.into()));
+                r.insert("to".into(), toml::Value::Float(*to));
+                ("set", toml::Value::Table(r))
+            }
+            Action::Inject { stage } => ("inject", toml::Value::String(stage.name().into())),
+            Action::Plan { segments } => (
+                "plan",
+                toml::Value::try_from(segments).expect("segments are plain numbers"),
+            ),
+            Action::Patches { patches } => (
+                "patches",
+                toml::Value::try_from(patches).expect("patches are plain numbers"),
+            ),
+            Action::Drag { force_n } => ("drag", vec3(*force_n)),
+            Action::Steer { yaw_rate_radps } => ("steer", toml::Value::Float(*yaw_rate_radps)),
+        };
+        t.insert(key.into(), value);
+        t
     }
 }
 
@@ -80,6 +150,10 @@ pub struct EventToml {
     ground_mu: Option<RampToml>,
     set: Option<SetToml>,
     inject: Option<String>,
+    plan: Option<Vec<Segment>>,
+    patches: Option<Vec<FrictionPatch>>,
+    drag: Option<[f64; 3]>,
+    steer: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -119,57 +193,109 @@ pub fn from_toml(events: Vec<EventToml>) -> Result<Vec<Event>, RangeError> {
         .into_iter()
         .enumerate()
         .map(|(i, e)| {
-            let actions = [
-                e.push.is_some(),
-                e.ground_mu.is_some(),
-                e.set.is_some(),
-                e.inject.is_some(),
-            ];
-            let action = match (e.push, e.ground_mu, e.set, e.inject) {
-                (Some(p), None, None, None) => Action::Push {
-                    force_n: DVec3::from_array(p.force_n),
-                    for_s: p.for_s,
-                },
-                (None, Some(r), None, None) => Action::GroundMu {
-                    to: r.to,
-                    over_s: r.over_s,
-                },
-                (None, None, None, Some(name)) => {
-                    let stage = Stage::from_name(&name)
-                        .filter(|s| INJECTABLE.contains(s))
-                        .ok_or_else(|| {
-                            bad(
-                                format!("events[{i}].inject"),
-                                format!("\"{name}\""),
-                                &format!("one of {}", INJECTABLE.map(|s| s.name()).join(", ")),
-                            )
-                        })?;
-                    Action::Inject { stage }
-                }
-                (None, None, Some(s), None) => {
-                    let id = registry::lookup(&s.id).ok_or_else(|| {
-                        bad(
-                            format!("events[{i}].set.id"),
-                            format!("\"{}\"", s.id),
-                            "a registry parameter's id (docs/reference.md lists them)",
-                        )
-                    })?;
-                    Action::Set { id, to: s.to }
-                }
-                _ => {
-                    return Err(bad(
-                        format!("events[{i}]"),
-                        format!("{} actions", actions.iter().filter(|a| **a).count()),
-                        "exactly one of push, ground_mu, set, inject",
-                    ))
-                }
-            };
+            let at_s = e.at_s;
+            let mut actions = actions_of(i, e)?;
+            if actions.len() != 1 {
+                return Err(bad(
+                    format!("events[{i}]"),
+                    format!("{} actions", actions.len()),
+                    "exactly one of push, ground_mu, set, inject, plan, patches, drag, steer",
+                ));
+            }
             Ok(Event {
-                at_s: e.at_s,
-                action,
+                at_s,
+                action: actions.remove(0),
             })
         })
         .collect()
+}
+
+/// Every action an event's table names (one, when it is right).
+fn actions_of(i: usize, e: EventToml) -> Result<Vec<Action>, RangeError> {
+    let mut actions = Vec::new();
+    if let Some(p) = e.push {
+        actions.push(Action::Push {
+            force_n: DVec3::from_array(p.force_n),
+            for_s: p.for_s,
+        });
+    }
+    if let Some(r) = e.ground_mu {
+        actions.push(Action::GroundMu {
+            to: r.to,
+            over_s: r.over_s,
+        });
+    }
+    if let Some(name) = e.inject {
+        let stage = Stage::from_name(&name)
+            .filter(|s| INJECTABLE.contains(s))
+            .ok_or_else(|| {
+                bad(
+                    format!("events[{i}].inject"),
+                    format!("\"{name}\""),
+                    &format!("one of {}", INJECTABLE.map(|s| s.name()).join(", ")),
+                )
+            })?;
+        actions.push(Action::Inject { stage });
+    }
+    if let Some(s) = e.set {
+        let id = registry::lookup(&s.id).ok_or_else(|| {
+            bad(
+                format!("events[{i}].set.id"),
+                format!("\"{}\"", s.id),
+                "a registry parameter's id (docs/reference.md lists them)",
+            )
+        })?;
+        actions.push(Action::Set { id, to: s.to });
+    }
+    if let Some(segments) = e.plan {
+        actions.push(Action::Plan { segments });
+    }
+    if let Some(patches) = e.patches {
+        actions.push(Action::Patches { patches });
+    }
+    if let Some(f) = e.drag {
+        actions.push(Action::Drag {
+            force_n: DVec3::from_array(f),
+        });
+    }
+    if let Some(yaw_rate_radps) = e.steer {
+        actions.push(Action::Steer { yaw_rate_radps });
+    }
+    Ok(actions)
+}
+
+/// A speed plan's segments in their ranges (`field` names the list: `reference.segments`).
+pub fn check_segments(field: &str, segments: &[Segment]) -> Result<(), RangeError> {
+    for (i, seg) in segments.iter().enumerate() {
+        Range::closed(-20.0, 20.0).check(&format!("{field}[{i}].to_mps"), seg.to_mps)?;
+        Range::open_min(0.0, 3600.0).check(&format!("{field}[{i}].over_s"), seg.over_s)?;
+        Range::closed(-MAX_YAW_RATE_RADPS, MAX_YAW_RATE_RADPS)
+            .check(&format!("{field}[{i}].yaw_rate_radps"), seg.yaw_rate_radps)?;
+    }
+    Ok(())
+}
+
+/// Friction patches in their ranges (`field` names the list: `ground.patch`).
+pub fn check_patches(field: &str, patches: &[FrictionPatch]) -> Result<(), RangeError> {
+    for (i, p) in patches.iter().enumerate() {
+        Range::open_min(0.0, 10.0).check(&format!("{field}[{i}].mu"), p.mu)?;
+        Range::closed(-1e6, 1e6).check(&format!("{field}[{i}].from_m"), p.from_m)?;
+        Range::closed(p.from_m, 1e6).check(&format!("{field}[{i}].to_m (>= from_m)"), p.to_m)?;
+    }
+    Ok(())
+}
+
+/// A force's size: finite and at most [`MAX_PUSH_N`].
+fn check_force(field: String, force_n: DVec3) -> Result<(), RangeError> {
+    let n = force_n.length();
+    if !n.is_finite() || n > MAX_PUSH_N {
+        return Err(bad(
+            field,
+            format!("{force_n:?}"),
+            &format!("finite, |F| <= {MAX_PUSH_N} N"),
+        ));
+    }
+    Ok(())
 }
 
 /// Every event inside the run and its ranges: a time in [0, duration_s), a push's force
@@ -189,23 +315,33 @@ pub fn validate(s: &Settings) -> Result<(), RangeError> {
                 &format!("[0, duration_s = {d})"),
             ));
         }
-        match e.action {
+        match &e.action {
             Action::Push { force_n, for_s } => {
-                let n = force_n.length();
-                if !n.is_finite() || n > MAX_PUSH_N {
-                    return Err(bad(
-                        f("push.force_n"),
-                        format!("{force_n:?}"),
-                        &format!("finite, |F| <= {MAX_PUSH_N} N"),
-                    ));
-                }
-                Range::open_min(0.0, d - e.at_s).check(&f("push.for_s"), for_s)?;
+                check_force(f("push.force_n"), *force_n)?;
+                Range::open_min(0.0, d - e.at_s).check(&f("push.for_s"), *for_s)?;
             }
             Action::GroundMu { to, over_s } => {
-                ground_range.check(&f("ground_mu.to"), to)?;
-                Range::closed(0.0, 3600.0).check(&f("ground_mu.over_s"), over_s)?;
+                ground_range.check(&f("ground_mu.to"), *to)?;
+                Range::closed(0.0, 3600.0).check(&f("ground_mu.over_s"), *over_s)?;
+            }
+            Action::Plan { segments } => {
+                if segments.is_empty() {
+                    return Err(bad(
+                        f("plan"),
+                        "[]".into(),
+                        "a list of at least one { to_mps, over_s }",
+                    ));
+                }
+                check_segments(&f("plan"), segments)?;
+            }
+            Action::Patches { patches } => check_patches(&f("patches"), patches)?,
+            Action::Drag { force_n } => check_force(f("drag"), *force_n)?,
+            Action::Steer { yaw_rate_radps } => {
+                Range::closed(-MAX_YAW_RATE_RADPS, MAX_YAW_RATE_RADPS)
+                    .check(&f("steer"), *yaw_rate_radps)?
             }
             Action::Set { id, to } => {
+                let (id, to) = (*id, *to);
                 let p = id.param();
                 if p.apply == Apply::Reset {
                     return Err(bad(
@@ -281,6 +417,14 @@ pub struct Due {
     pub sets: Vec<(ParamId, f64)>,
     /// A stage to write a NaN into this tick.
     pub inject: Option<Stage>,
+    /// A speed plan to start now.
+    pub plan: Option<Vec<Segment>>,
+    /// Friction patches to put down now.
+    pub patches: Option<Vec<FrictionPatch>>,
+    /// A held force to change to now (N, world).
+    pub drag_n: Option<DVec3>,
+    /// A held yaw-rate reference to change to now (rad/s).
+    pub steer_radps: Option<f64>,
 }
 
 impl Script {
@@ -291,9 +435,16 @@ impl Script {
         }
     }
 
-    /// Whether there is nothing to play (no events): the tick need not ask.
+    /// Whether there is nothing to play (no events, no push going on): the tick need not ask.
     pub fn is_empty(&self) -> bool {
-        self.events.is_empty()
+        self.events.is_empty() && self.pushes.is_empty()
+    }
+
+    /// A push from outside the script (the window's), starting at `t_s`: it joins the
+    /// scripted ones and ends as they do, so that a window's push saved as an event replays
+    /// on the same ticks.
+    pub fn push_now(&mut self, t_s: f64, force_n: DVec3, for_s: f64) {
+        self.pushes.push((force_n, t_s + for_s));
     }
 
     /// The tick at `t_s`, the ground's mu being `ground_mu` before it: starts the events due
@@ -302,12 +453,12 @@ impl Script {
         let mut due = Due::default();
         // a tick's time is a multiple of dt, summed: a tolerance far below dt
         let eps = 1e-9;
-        while let Some(e) = self.events.get(self.next).copied() {
+        while let Some(e) = self.events.get(self.next) {
             if e.at_s > t_s + eps {
                 break;
             }
             self.next += 1;
-            match e.action {
+            match e.action.clone() {
                 Action::Push { force_n, for_s } => self.pushes.push((force_n, e.at_s + for_s)),
                 Action::GroundMu { to, over_s } => {
                     let from = self.ramp.map_or(ground_mu, |r| ramp_at(r, t_s));
@@ -315,6 +466,10 @@ impl Script {
                 }
                 Action::Set { id, to } => due.sets.push((id, to)),
                 Action::Inject { stage } => due.inject = Some(stage),
+                Action::Plan { segments } => due.plan = Some(segments),
+                Action::Patches { patches } => due.patches = Some(patches),
+                Action::Drag { force_n } => due.drag_n = Some(force_n),
+                Action::Steer { yaw_rate_radps } => due.steer_radps = Some(yaw_rate_radps),
             }
         }
         self.pushes.retain(|&(_, until)| t_s < until - eps);

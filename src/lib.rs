@@ -18,6 +18,7 @@ pub mod output;
 pub mod panels;
 pub mod plot;
 pub mod presets;
+pub mod recording;
 pub mod registry;
 pub mod render;
 pub mod report;

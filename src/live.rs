@@ -15,7 +15,9 @@
 
 use crate::control::trajectory::Segment;
 use crate::control::TickTrace;
+use crate::events::Action;
 use crate::presets::Preset;
+use crate::recording::Recording;
 use crate::registry::{self, ParamId, Settings};
 use crate::scenario::{Scenario, MAX_YAW_RATE_RADPS};
 use crate::session::{Session, TickRecord};
@@ -60,6 +62,9 @@ pub enum Command {
     /// A NaN into a stage at the next tick (fault injection, as an `inject` event: the run
     /// stops with the divergence shown, until Reset).
     Inject(crate::fault::Stage),
+    /// Saves the session since its start (the last reset or load) as a scenario file that
+    /// replays it (`recording`); the result is the message.
+    SaveRecording(std::path::PathBuf),
     /// Replace the scenario (a new file), keeping nothing.
     Load(Box<Scenario>),
     /// Record every tick to this Rerun stream from now on; `None` closes the stream.
@@ -125,10 +130,14 @@ struct Runner {
     session: Session,
     state: RunState,
     speed: f64,
-    push: Option<(DVec3, f64)>,
-    drag: DVec3,
-    /// The steering's yaw-rate reference (rad/s).
+    /// The drag's force (N, world), held on across a reset.
+    drag_n: DVec3,
+    /// The steering's yaw-rate reference (rad/s), held on across a reset.
     steer_radps: f64,
+    /// What the user did since the start, to save as a scenario that replays it.
+    recording: Recording,
+    /// Every tick's record since the start, kept only for tests (`Stepped::keep_trace`).
+    trace: Option<Vec<TickRecord>>,
     last: Option<TickRecord>,
     /// Ticks since the start (or the last reset): every k-th is a plot sample.
     ticks: u64,
@@ -141,12 +150,13 @@ struct Runner {
 impl Runner {
     fn new(scenario: Scenario, feed: Sender<Feed>) -> Self {
         Runner {
+            recording: Recording::start(&scenario.settings, Vec::new()),
             session: Session::new(scenario),
             state: RunState::Running,
             speed: 1.0,
-            push: None,
-            drag: DVec3::ZERO,
+            drag_n: DVec3::ZERO,
             steer_radps: 0.0,
+            trace: None,
             last: None,
             ticks: 0,
             feed,
@@ -169,14 +179,61 @@ impl Runner {
         }
     }
 
-    /// Back to the start with the current settings, running.
+    /// Back to the start with the current settings, running; the drag and the steering held
+    /// go on, and a new recording starts.
     fn reset(&mut self) {
         self.session.reset();
         self.state = RunState::Running;
         self.last = None;
         self.ticks = 0;
-        self.push = None;
+        self.hold(self.drag_n, self.steer_radps);
         let _ = self.feed.send(Feed::Reset);
+    }
+
+    /// Holds the drag's force and the steering from the start, and starts the recording
+    /// with them.
+    fn hold(&mut self, drag_n: DVec3, steer_radps: f64) {
+        self.drag_n = drag_n;
+        self.steer_radps = steer_radps;
+        self.session.external_push_n = drag_n;
+        self.session.steer(steer_radps);
+        let mut held = Vec::new();
+        if drag_n != DVec3::ZERO {
+            held.push(Action::Drag { force_n: drag_n });
+        }
+        if steer_radps != 0.0 {
+            held.push(Action::Steer {
+                yaw_rate_radps: steer_radps,
+            });
+        }
+        self.recording = Recording::start(&self.session.scenario.settings, held);
+        if let Some(t) = &mut self.trace {
+            t.clear();
+        }
+    }
+
+    /// What the user did, recorded as taking effect before the next tick.
+    fn record(&mut self, action: Action) {
+        let t_s = self.session.sim.time_s();
+        self.recording.add(t_s, action);
+    }
+
+    /// Saves the recording as a scenario that replays the session up to now.
+    fn save_recording(&mut self, path: &std::path::Path) {
+        let end_s = self.session.sim.time_s();
+        self.message = Some(
+            match self
+                .recording
+                .save(&self.session.scenario, end_s, path)
+            {
+                Ok(()) => format!(
+                    "saved {}: {} actions over {end_s:.3} s; `wlr-studio run` on it replays this run",
+                    path.display(),
+                    self.recording.len()
+                ),
+                Err(e) => e.to_string(),
+            },
+        );
     }
 
     /// Applies `change` to the settings: what it changed takes effect (and is streamed), or
@@ -189,6 +246,9 @@ impl Runner {
         match change(&mut self.session.scenario.settings) {
             Ok(changed) => {
                 self.message = None;
+                let t_s = self.session.sim.time_s();
+                self.recording
+                    .add_sets(t_s, &self.session.scenario.settings, &changed);
                 self.settings_changed(&before, changed);
             }
             Err(e) => self.message = Some(e),
@@ -199,8 +259,12 @@ impl Runner {
     fn load(&mut self, s: Scenario) {
         let epoch = self.scenario_epoch + 1;
         let telemetry = self.telemetry.take();
+        let trace = self.trace.take();
+        let (drag_n, steer_radps) = (self.drag_n, self.steer_radps);
         *self = Runner::new(s, self.feed.clone());
         self.telemetry = telemetry;
+        self.trace = trace;
+        self.hold(drag_n, steer_radps);
         self.scenario_epoch = epoch;
         let _ = self.feed.send(Feed::Reset);
     }
@@ -243,26 +307,48 @@ impl Runner {
             }
             Command::Preset(p) => self.change_settings(|s| p.apply(s).map_err(|e| e.to_string())),
             Command::Plan(segments) => {
-                let t = self.session.sim.time_s();
-                self.session.scenario.settings.controller.reference.segments = segments.clone();
-                self.session.controller.set_segments(segments, t);
+                self.record(Action::Plan {
+                    segments: segments.clone(),
+                });
+                self.session.set_plan(segments);
             }
             Command::Patches(patches) => {
-                self.session.scenario.settings.ground.patches = patches;
-                let ground = self.settings().ground.clone();
-                self.session.sim.set_ground(ground);
+                self.record(Action::Patches {
+                    patches: patches.clone(),
+                });
+                self.session.set_patches(patches);
             }
             Command::Push {
                 force_n,
                 duration_s,
             } => {
-                self.push = Some((force_n, self.session.sim.time_s() + duration_s));
+                self.record(Action::Push {
+                    force_n,
+                    for_s: duration_s,
+                });
+                self.session.push(force_n, duration_s);
             }
-            Command::Drag(travel_m) => self.drag = crate::sim::drag_force_n(travel_m),
+            Command::Drag(travel_m) => {
+                let force_n = crate::sim::drag_force_n(travel_m);
+                if force_n != self.drag_n {
+                    self.drag_n = force_n;
+                    self.session.external_push_n = force_n;
+                    self.record(Action::Drag { force_n });
+                }
+            }
             Command::Steer(r) => {
-                self.steer_radps = r.clamp(-MAX_YAW_RATE_RADPS, MAX_YAW_RATE_RADPS)
+                let r = r.clamp(-MAX_YAW_RATE_RADPS, MAX_YAW_RATE_RADPS);
+                if r != self.steer_radps {
+                    self.steer_radps = r;
+                    self.session.steer(r);
+                    self.record(Action::Steer { yaw_rate_radps: r });
+                }
             }
-            Command::Inject(stage) => self.session.inject(stage),
+            Command::Inject(stage) => {
+                self.record(Action::Inject { stage });
+                self.session.inject(stage);
+            }
+            Command::SaveRecording(path) => self.save_recording(&path),
             Command::Load(s) => self.load(*s),
             Command::Stream(t) => self.stream(t.map(|b| *b)),
             Command::Quit => return false,
@@ -271,19 +357,11 @@ impl Runner {
     }
 
     fn tick(&mut self) {
-        let t = self.session.sim.time_s();
-        let push = match self.push {
-            Some((f, until)) if t < until => f,
-            Some(_) => {
-                self.push = None;
-                DVec3::ZERO
-            }
-            None => DVec3::ZERO,
-        };
-        self.session.external_push_n = push + self.drag;
-        self.session.controller.set_steer(self.steer_radps);
         let fault = match self.session.step() {
             Ok(rec) => {
+                if let Some(t) = &mut self.trace {
+                    t.push(rec);
+                }
                 if rec.control.replanned {
                     let _ = self.feed.send(Feed::Replan(rec.t_s));
                 }
@@ -542,6 +620,14 @@ impl Stepped {
     /// Closes the Rerun stream, if any, waiting for it.
     pub fn finish(&mut self) {
         self.runner.finish();
+    }
+    /// Keeps every tick's record from now on (and from each reset), for [`Stepped::trace`].
+    pub fn keep_trace(&mut self) {
+        self.runner.trace = Some(Vec::new());
+    }
+    /// The records kept since the start (the last reset or load), with [`Stepped::keep_trace`].
+    pub fn trace(&self) -> &[TickRecord] {
+        self.runner.trace.as_deref().unwrap_or(&[])
     }
 }
 

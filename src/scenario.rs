@@ -295,29 +295,13 @@ impl RobotTable {
     }
 }
 
-/// The largest |yaw-rate reference| a segment may ask for (rad/s): a turn of radius 1 m at
-/// 5 m/s.
-pub const MAX_YAW_RATE_RADPS: f64 = 5.0;
+pub use crate::events::MAX_YAW_RATE_RADPS;
 
 /// What the registry's ranges cannot know: the patches, the plan, and the heights the legs
 /// can reach.
 fn validate_plan(s: &Settings, robot: &RobotDescription) -> Result<(), RangeError> {
-    for (i, p) in s.ground.patches.iter().enumerate() {
-        Range::open_min(0.0, 10.0).check(&format!("ground.patch[{i}].mu"), p.mu)?;
-        Range::closed(-1e6, 1e6).check(&format!("ground.patch[{i}].from_m"), p.from_m)?;
-        Range::closed(p.from_m, 1e6)
-            .check(&format!("ground.patch[{i}].to_m (>= from_m)"), p.to_m)?;
-    }
-    let segments = &s.controller.reference.segments;
-    for (i, seg) in segments.iter().enumerate() {
-        Range::closed(-20.0, 20.0).check(&format!("reference.segments[{i}].to_mps"), seg.to_mps)?;
-        Range::open_min(0.0, 3600.0)
-            .check(&format!("reference.segments[{i}].over_s"), seg.over_s)?;
-        Range::closed(-MAX_YAW_RATE_RADPS, MAX_YAW_RATE_RADPS).check(
-            &format!("reference.segments[{i}].yaw_rate_radps"),
-            seg.yaw_rate_radps,
-        )?;
-    }
+    crate::events::check_patches("ground.patch", &s.ground.patches)?;
+    crate::events::check_segments("reference.segments", &s.controller.reference.segments)?;
     let leg = &robot.legs[0];
     let reach = leg.thigh_length_m() + leg.crus_length_m();
     let rr = leg.wheel_radius_m();

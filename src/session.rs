@@ -6,6 +6,7 @@
 //! step the physics, read the contact forces of that step. Faults (a NaN or a blow-up, named
 //! in the stage where it first appeared; a fall) are returned, never panicked on.
 
+use crate::control::trajectory::Segment;
 use crate::control::{Controller, TickTrace};
 use crate::events::Script;
 use crate::fault::{self, Divergence, Stage};
@@ -15,6 +16,7 @@ use crate::registry::{self, Apply, ParamId};
 use crate::scenario::Scenario;
 use crate::sensors::{Sensors, LEFT, RIGHT};
 use crate::sim::{Sim, SimFault, Truth};
+use crate::world::FrictionPatch;
 use glam::DVec3;
 
 /// The record of one tick.
@@ -39,8 +41,8 @@ pub struct Session {
     pub hardware: Hardware,
     /// The scenario's scripted disturbances, as they play.
     script: Script,
-    /// A force on the torso's CoM from outside the script (N, world): the window's push and
-    /// drag. The tick applies it with the script's.
+    /// A force held on the torso's CoM (N, world): the window's drag, or a `drag` event. The
+    /// tick applies it with the script's pushes.
     pub external_push_n: DVec3,
     /// A NaN to inject at the next tick from outside the script (the window's and the
     /// soak's fault injection, [`Session::inject`]).
@@ -169,6 +171,18 @@ impl Session {
         }
         let mut due = self.script.tick(self.sim.time_s(), self.sim.ground().mu);
         due.inject = due.inject.or(self.inject_next.take());
+        if let Some(segments) = due.plan.take() {
+            self.set_plan(segments);
+        }
+        if let Some(patches) = due.patches.take() {
+            self.set_patches(patches);
+        }
+        if let Some(f) = due.drag_n {
+            self.external_push_n = f;
+        }
+        if let Some(r) = due.steer_radps {
+            self.steer(r);
+        }
         for (id, v) in due.sets {
             // checked in this order when the scenario was read (`events::validate`); a live
             // change since may refuse it, and then the value stays as it is
@@ -189,6 +203,36 @@ impl Session {
             }
             other => other,
         }
+    }
+
+    /// A new speed plan from now (the window's plan editor, a `plan` event): the plan restarts
+    /// from the current reference.
+    pub fn set_plan(&mut self, segments: Vec<Segment>) {
+        let t_s = self.sim.time_s();
+        self.scenario.settings.controller.reference.segments = segments.clone();
+        self.controller.set_segments(segments, t_s);
+    }
+
+    /// The ground's friction patches replaced (the window's patch editor, a `patches` event);
+    /// the ground's own mu stays what it is now, ramped or not.
+    pub fn set_patches(&mut self, patches: Vec<FrictionPatch>) {
+        self.scenario.settings.ground.patches = patches.clone();
+        let mut ground = self.sim.ground().clone();
+        ground.patches = patches;
+        self.sim.set_ground(ground);
+    }
+
+    /// A yaw-rate reference (rad/s, + left) added to the plan's from now (the window's
+    /// steering keys, a `steer` event), within [`crate::events::MAX_YAW_RATE_RADPS`].
+    pub fn steer(&mut self, yaw_rate_radps: f64) {
+        let max = crate::events::MAX_YAW_RATE_RADPS;
+        self.controller.set_steer(yaw_rate_radps.clamp(-max, max));
+    }
+
+    /// A push on the torso's CoM from the next tick for `for_s` (the window's): it plays as a
+    /// scripted push does, on the same ticks.
+    pub fn push(&mut self, force_n: DVec3, for_s: f64) {
+        self.script.push_now(self.sim.time_s(), force_n, for_s);
     }
 
     /// Writes a NaN into `stage` at the next tick (one of `events::INJECTABLE`; the others do

@@ -258,6 +258,11 @@ proptest! {
                         (prop::sample::select(keys()), nasty_value()).prop_map(|(k, v)| format!("set={{id=\"{k}\",to={v}}}")),
                         prop::sample::select(vec!["sensors", "estimator", "torso", "motors", "physics", "limits", ""])
                             .prop_map(|s| format!("inject=\"{s}\"")),
+                        (nasty_value(), nasty_value(), nasty_value()).prop_map(|(v, o, y)| format!("plan=[{{to_mps={v},over_s={o},yaw_rate_radps={y}}}]")),
+                        Just("plan=[]".to_string()),
+                        (nasty_value(), nasty_value(), nasty_value()).prop_map(|(a, b, m)| format!("patches=[{{from_m={a},to_m={b},mu={m}}}]")),
+                        (nasty_value(), nasty_value()).prop_map(|(x, y)| format!("drag=[{x},{y},0.0]")),
+                        nasty_value().prop_map(|r| format!("steer={r}")),
                         nasty_value().prop_map(|v| format!("bogus={v}")),
                     ],
                     0..3,

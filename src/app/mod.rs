@@ -378,6 +378,10 @@ impl WlrApp {
                 }
                 Err(e) => self.st.message = Some(e.to_string()),
             },
+            AppRequest::SaveRecording(p) => {
+                // the live thread holds the recording; its answer is the run's message
+                self.backend.send(Command::SaveRecording(PathBuf::from(p)));
+            }
             AppRequest::Rerun(Some(every)) => {
                 let sink = if crate::telemetry::viewer_reachable(rerun::DEFAULT_CONNECT_URL) {
                     Sink::Connect(rerun::DEFAULT_CONNECT_URL.into())

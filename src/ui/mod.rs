@@ -64,6 +64,8 @@ pub struct UiState {
     pub preset_path: String,
     pub preset_name: Option<String>,
     pub scenario_path: String,
+    /// Where "save run as scenario" writes the session's recording.
+    pub recording_path: String,
     pub history: History,
     /// The plots' history while frozen.
     pub frozen: Option<History>,
@@ -94,6 +96,7 @@ impl UiState {
             preset_path: "assets/presets/paper.toml".into(),
             preset_name: None,
             scenario_path: scenario_path.into(),
+            recording_path: "out/session.toml".into(),
             history: History::default(),
             frozen: None,
             show_help: false,
@@ -124,6 +127,8 @@ pub enum AppRequest {
     SavePreset(String),
     LoadPreset(String),
     LoadScenario(String),
+    /// Save the run since its start (the last reset) as a scenario that replays it.
+    SaveRecording(String),
     /// Stream to Rerun (every N-th tick), or stop.
     Rerun(Option<u64>),
 }
@@ -434,6 +439,17 @@ fn file_rows(ui: &mut Ui, st: &mut UiState, requests: &mut Vec<AppRequest>) {
             .on_hover_text("scenario file");
         if ui.button("open scenario").clicked() {
             requests.push(AppRequest::LoadScenario(st.scenario_path.clone()));
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.add(egui::TextEdit::singleline(&mut st.recording_path).desired_width(170.0))
+            .on_hover_text(
+                "the run since the last reset as a scenario file: its settings then, and every \
+                 push, drag, slider, patch, plan and steer since as [[events]]; \
+                 `wlr-studio run FILE` replays it tick for tick",
+            );
+        if ui.button("save run as scenario").clicked() {
+            requests.push(AppRequest::SaveRecording(st.recording_path.clone()));
         }
     });
 }
