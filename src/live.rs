@@ -236,15 +236,25 @@ impl Runner {
         );
     }
 
-    /// Applies `change` to the settings: what it changed takes effect (and is streamed), or
-    /// its error becomes the message.
+    /// Applies `change` to the settings: what it changed takes effect (and is streamed), or,
+    /// when it fails or leaves settings a scenario file could not hold (a height the legs do
+    /// not reach), nothing changes and the error becomes the message.
     fn change_settings(
         &mut self,
         change: impl FnOnce(&mut Settings) -> Result<Vec<ParamId>, String>,
     ) {
         let before = self.settings().clone();
-        match change(&mut self.session.scenario.settings) {
+        let mut next = before.clone();
+        // the checks a scenario file passes, too: what the window runs, a saved file can say
+        let description = &self.session.scenario.description;
+        let checked = change(&mut next).and_then(|changed| {
+            crate::scenario::check(&next, description)
+                .map(|()| changed)
+                .map_err(|e| e.to_string())
+        });
+        match checked {
             Ok(changed) => {
+                self.session.scenario.settings = next;
                 self.message = None;
                 let t_s = self.session.sim.time_s();
                 self.recording
@@ -628,6 +638,13 @@ impl Stepped {
     /// The records kept since the start (the last reset or load), with [`Stepped::keep_trace`].
     pub fn trace(&self) -> &[TickRecord] {
         self.runner.trace.as_deref().unwrap_or(&[])
+    }
+    /// Hands each record kept since the last call (or the start) to `each`, and forgets it
+    /// (the buffer is kept for the next ticks).
+    pub fn drain_trace(&mut self, mut each: impl FnMut(&TickRecord)) {
+        if let Some(t) = &mut self.runner.trace {
+            t.drain(..).for_each(|r| each(&r));
+        }
     }
 }
 

@@ -17,6 +17,10 @@ use crate::registry::{Apply, ParamId, Settings};
 use crate::scenario::Scenario;
 use std::path::Path;
 
+/// Rounds of writing the values that differ and reading the file back (`scenario_toml`): one
+/// for a value, one more for a default that depends on another value; more never happened.
+const MAX_ROUNDS: usize = 4;
+
 /// A session's record since its start.
 #[derive(Debug, Clone)]
 pub struct Recording {
@@ -94,24 +98,48 @@ impl Recording {
         let mut table: toml::Table = text
             .parse()
             .map_err(|e: toml::de::Error| failed(e.to_string()))?;
-        let file = Scenario::from_str(&text, source, &[]).map_err(|e| failed(e.to_string()))?;
-        for id in ParamId::all() {
-            let (now, then) = (self.start.get(id), file.settings.get(id));
-            if now.to_bits() != then.to_bits() {
-                let p = id.param();
-                put(&mut table, p.id, p.to_toml(now));
-            }
-        }
         let start = &self.start;
-        if start.controller.reference.segments != file.settings.controller.reference.segments {
-            let v = toml::Value::try_from(&start.controller.reference.segments)
-                .map_err(|e| failed(e.to_string()))?;
-            put(&mut table, "reference.segments", v);
-        }
-        if start.ground.patches != file.settings.ground.patches {
-            let v =
-                toml::Value::try_from(&start.ground.patches).map_err(|e| failed(e.to_string()))?;
-            put(&mut table, "ground.patch", v);
+        // the values that differ from what the file gives, until none does: a default can
+        // depend on another value (the realistic sensor profile's noise), so a value equal to
+        // the first file's may differ once another is written
+        for round in 0..=MAX_ROUNDS {
+            let text = toml::to_string(&table).map_err(|e| failed(e.to_string()))?;
+            let file = Scenario::from_str(&text, source, &[]).map_err(|e| failed(e.to_string()))?;
+            let mut differed = false;
+            if round == MAX_ROUNDS {
+                // one more read: whether the last round's values read back
+                differed = ParamId::all()
+                    .any(|id| start.get(id).to_bits() != file.settings.get(id).to_bits());
+                if differed {
+                    return Err(failed(
+                        "its values do not read back the same from a file".into(),
+                    ));
+                }
+                break;
+            }
+            for id in ParamId::all() {
+                let (now, then) = (start.get(id), file.settings.get(id));
+                if now.to_bits() != then.to_bits() {
+                    let p = id.param();
+                    put(&mut table, p.id, p.to_toml(now));
+                    differed = true;
+                }
+            }
+            let plan = &start.controller.reference.segments;
+            if *plan != file.settings.controller.reference.segments {
+                let v = toml::Value::try_from(plan).map_err(|e| failed(e.to_string()))?;
+                put(&mut table, "reference.segments", v);
+                differed = true;
+            }
+            if start.ground.patches != file.settings.ground.patches {
+                let v = toml::Value::try_from(&start.ground.patches)
+                    .map_err(|e| failed(e.to_string()))?;
+                put(&mut table, "ground.patch", v);
+                differed = true;
+            }
+            if !differed {
+                break;
+            }
         }
         if end_s > 0.0 {
             put(&mut table, "duration_s", toml::Value::Float(end_s));

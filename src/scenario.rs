@@ -233,8 +233,7 @@ impl Scenario {
             serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(field_err)?;
         settings.ground.patches = file.ground.patch;
         settings.events = crate::events::from_toml(file.events).map_err(err)?;
-        crate::registry::validate(&settings).map_err(err)?;
-        validate_plan(&settings, &description).map_err(err)?;
+        check(&settings, &description).map_err(err)?;
         Ok(Scenario {
             name: file.name,
             description,
@@ -299,6 +298,15 @@ pub use crate::events::MAX_YAW_RATE_RADPS;
 
 /// What the registry's ranges cannot know: the patches, the plan, and the heights the legs
 /// can reach.
+/// The checks a scenario's settings pass, for this robot: the registry's (ranges, the rules
+/// between values, the events) and the plan's (its segments, the patches, a height the legs
+/// reach). The window's changes pass the same ones (`live`), so that whatever it runs a file
+/// can say.
+pub fn check(s: &Settings, robot: &RobotDescription) -> Result<(), RangeError> {
+    crate::registry::validate(s)?;
+    validate_plan(s, robot)
+}
+
 fn validate_plan(s: &Settings, robot: &RobotDescription) -> Result<(), RangeError> {
     crate::events::check_patches("ground.patch", &s.ground.patches)?;
     crate::events::check_segments("reference.segments", &s.controller.reference.segments)?;

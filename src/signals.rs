@@ -237,3 +237,35 @@ mod tests {
         }
     }
 }
+
+/// A trace's fingerprint: its ticks and a hash (FNV-1a) of every `trace.csv` cell's bits, the
+/// time and each signal of the catalogue, so that two runs can be compared column for column
+/// without keeping either trace (the soak's replays).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Digest {
+    pub ticks: u64,
+    pub hash: u64,
+}
+
+impl Default for Digest {
+    fn default() -> Self {
+        Digest {
+            ticks: 0,
+            hash: 0xcbf2_9ce4_8422_2325,
+        }
+    }
+}
+
+impl Digest {
+    /// Adds one tick's row.
+    pub fn add(&mut self, r: &TickRecord) {
+        self.ticks += 1;
+        let mut h = self.hash;
+        for v in std::iter::once(r.t_s).chain(SIGNALS.iter().map(|s| (s.read)(r))) {
+            for byte in v.to_bits().to_le_bytes() {
+                h = (h ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+        self.hash = h;
+    }
+}

@@ -19,6 +19,8 @@ use crate::live::{Command, RunState, Stepped};
 use crate::presets::Preset;
 use crate::registry::{Kind, ParamId};
 use crate::scenario::Scenario;
+use crate::session::Session;
+use crate::signals::Digest;
 use crate::world::FrictionPatch;
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
@@ -62,6 +64,12 @@ pub struct SoakReport {
     pub worst_tick_ms: f64,
     pub worst_tick_at_s: f64,
     pub worst_tick_after: &'static str,
+    /// The runs between two resets (or loads) saved as scenarios (`recording`) and replayed:
+    /// how many, how many gave the window's trace (its digest) bit for bit, and each that did
+    /// not, with why.
+    pub replays: u64,
+    pub replays_matched: u64,
+    pub replay_failures: Vec<String>,
 }
 
 impl SoakReport {
@@ -81,12 +89,17 @@ impl SoakReport {
             worst_tick_ms: 0.0,
             worst_tick_at_s: 0.0,
             worst_tick_after: "start",
+            replays: 0,
+            replays_matched: 0,
+            replay_failures: Vec::new(),
         }
     }
 
     /// Whether it met its goals: no panic, memory flat within 5 MB after the warm-up.
     pub fn passed(&self) -> bool {
-        self.panics.is_empty() && (self.rss_end_mb - self.rss_after_warm_up_mb) <= 5.0
+        self.panics.is_empty()
+            && (self.rss_end_mb - self.rss_after_warm_up_mb) <= 5.0
+            && self.replay_failures.is_empty()
     }
 
     /// The figures, one per line, with units.
@@ -133,8 +146,15 @@ impl SoakReport {
                 .collect::<Vec<_>>()
                 .join(", ")
         ));
+        v.push(format!(
+            "runs saved as scenarios and replayed: {}, the window's trace bit for bit: {} (goal: all)",
+            self.replays, self.replays_matched
+        ));
         for p in &self.panics {
             v.push(format!("panic: {p}"));
+        }
+        for f in &self.replay_failures {
+            v.push(format!("replay: {f}"));
         }
         v
     }
@@ -325,7 +345,9 @@ pub fn soak(
         .collect();
     let mut s = Soaker {
         inputs,
-        stepped: Stepped::new(inputs.scenarios[0].clone()),
+        stepped: watched(inputs.scenarios[0].clone()),
+        digest: Digest::default(),
+        replay_dir: std::env::temp_dir().join(format!("wlr-soak-{}", std::process::id())),
         report: SoakReport::empty(),
         done_s: 0.0,
         last_action: "start",
@@ -354,6 +376,8 @@ pub fn soak(
             progress(s.done_s);
         }
     }
+    s.check_replay();
+    let _ = std::fs::remove_dir_all(&s.replay_dir);
     let mut report = s.report;
     report.sim_s = s.done_s;
     report.wall_s = started.elapsed().as_secs_f64();
@@ -369,6 +393,10 @@ pub fn soak(
 struct Soaker<'a> {
     inputs: &'a SoakInputs,
     stepped: Stepped,
+    /// The digest of the window's trace since its last reset or load.
+    digest: Digest,
+    /// Where each run is saved as a scenario to be replayed.
+    replay_dir: PathBuf,
     report: SoakReport,
     done_s: f64,
     last_action: &'static str,
@@ -389,16 +417,71 @@ impl Soaker<'_> {
     fn rebuild(&mut self, p: &(dyn std::any::Any + Send)) {
         let text = panic_text(p, self.done_s, self.last_action);
         self.report.panics.push(text);
-        self.stepped = Stepped::new(self.inputs.scenarios[0].clone());
+        self.stepped = watched(self.inputs.scenarios[0].clone());
+        self.digest = Digest::default();
+    }
+
+    /// The run since the last reset or load, saved as a scenario (the window's "save run as
+    /// scenario") and replayed as `run` would: its trace's digest must be the window's.
+    fn check_replay(&mut self) {
+        let window = std::mem::take(&mut self.digest);
+        if window.ticks == 0 {
+            return;
+        }
+        let path = self.replay_dir.join("run.toml");
+        let _ = std::fs::remove_file(&path);
+        self.stepped.send(Command::SaveRecording(path.clone()));
+        self.report.replays += 1;
+        let at = format!("the run ending at {:.3} s of the soak", self.done_s);
+        let said = self.stepped.snapshot().message.unwrap_or_default();
+        if !said.starts_with("saved") {
+            self.report
+                .replay_failures
+                .push(format!("{at}: not saved: {said}"));
+            return;
+        }
+        match Scenario::load(&path, &[]) {
+            Ok(scenario) => {
+                let replayed = replay(scenario);
+                if replayed == window {
+                    self.report.replays_matched += 1;
+                } else {
+                    // kept for a look: `wlr-studio run` on it shows the replay
+                    let kept = std::env::temp_dir().join(format!(
+                        "wlr-soak-replay-{}.toml",
+                        self.report.replay_failures.len() + 1
+                    ));
+                    let _ = std::fs::copy(&path, &kept);
+                    self.report.replay_failures.push(format!(
+                        "{at}: replayed {} ticks, digest {:x}, against the window's {} ticks, {:x} \
+                         (the saved run kept at {})",
+                        replayed.ticks,
+                        replayed.hash,
+                        window.ticks,
+                        window.hash,
+                        kept.display()
+                    ));
+                }
+            }
+            Err(e) => {
+                let saved = self.stepped.snapshot().message.unwrap_or_default();
+                self.report
+                    .replay_failures
+                    .push(format!("{at}: the saved run did not load: {e} ({saved})"));
+            }
+        }
     }
 
     /// One control tick, timed; a fault is counted and reset, as a user would.
     fn tick(&mut self) {
         let dt = self.stepped.session().sim.params().dt_s;
         let t0 = Instant::now();
+        let digest = &mut self.digest;
+        let stepped = &mut self.stepped;
         let ok = std::panic::catch_unwind(AssertUnwindSafe(|| {
-            self.stepped.advance(1);
-            self.stepped.drain();
+            stepped.advance(1);
+            stepped.drain();
+            stepped.drain_trace(|r| digest.add(r));
         }));
         let tick_ms = t0.elapsed().as_secs_f64() * 1e3;
         if let Err(p) = ok {
@@ -413,15 +496,17 @@ impl Soaker<'_> {
         r.ticks += 1;
         self.done_s += dt;
         if let RunState::Faulted(why) = self.stepped.state().clone() {
+            let r = &mut self.report;
             r.faults += 1;
             *r.fault_kinds.entry(fault_kind(&why)).or_default() += 1;
             let quick = self.done_s - self.last_reset_s < REFALL_S;
             self.quick_falls = if quick { self.quick_falls + 1 } else { 0 };
+            self.check_replay();
             if self.quick_falls >= REFALLS_BEFORE_RELOAD {
                 self.quick_falls = 0;
                 let first = self.inputs.scenarios[0].clone();
                 self.stepped.send(Command::Load(Box::new(first)));
-                r.reloads += 1;
+                self.report.reloads += 1;
                 self.last_action = "reload after falls";
             } else {
                 self.stepped.send(Command::Reset);
@@ -435,6 +520,12 @@ impl Soaker<'_> {
     fn act(&mut self, name: &'static str, commands: Vec<Command>) {
         *self.report.actions.entry(name).or_default() += 1;
         self.last_action = name;
+        if commands
+            .iter()
+            .any(|c| matches!(c, Command::Reset | Command::Load(_)))
+        {
+            self.check_replay();
+        }
         let sent = std::panic::catch_unwind(AssertUnwindSafe(|| {
             for c in commands {
                 self.stepped.send(c);
@@ -444,6 +535,32 @@ impl Soaker<'_> {
             self.rebuild(p.as_ref());
         }
     }
+}
+
+/// A runner that keeps its ticks' records for the digest.
+fn watched(scenario: Scenario) -> Stepped {
+    let mut s = Stepped::new(scenario);
+    s.keep_trace();
+    s
+}
+
+/// The digest of `scenario` run as `wlr-studio run` runs it: to its end, a fall or a fault.
+fn replay(scenario: Scenario) -> Digest {
+    let steps = scenario.steps();
+    let mut session = Session::new(scenario);
+    let mut digest = Digest::default();
+    for _ in 0..steps {
+        match session.step() {
+            Ok(rec) => {
+                digest.add(&rec);
+                if session.sim.fall_check().is_err() {
+                    break;
+                }
+            }
+            Err(_) => break,
+        }
+    }
+    digest
 }
 
 fn panic_text(p: &(dyn std::any::Any + Send), at_s: f64, after: &str) -> String {

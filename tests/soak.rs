@@ -1,5 +1,6 @@
 //! `wlr-studio soak`, short: a few simulated minutes of the window's loop under random actions
-//! (every kind drawn), no panic, memory flat, and the same seed the same run. The hour is
+//! (every kind drawn), no panic, memory flat, every run between two resets saved as a scenario
+//! and replayed to the window's trace bit for bit, and the same seed the same run. The hour is
 //! `wlr-studio soak --sim-hours 1` (docs/testing.md; its figures in the README).
 
 use std::process::Command;
@@ -44,9 +45,25 @@ fn three_simulated_minutes_of_random_actions_and_no_panic() {
         );
     }
     assert!(line(&out, "resident memory:").contains("goal: within 5 MB"));
+    // every run between two resets (a fault's or the user's), saved and replayed: as many
+    // matched as were saved, and many were (the falls alone reset it dozens of times)
+    let replays = line(&out, "runs saved as scenarios and replayed:");
+    let numbers: Vec<u64> = replays
+        .split(|c: char| !c.is_ascii_digit())
+        .filter_map(|n| n.parse().ok())
+        .collect();
+    assert!(
+        numbers.len() >= 2 && numbers[0] == numbers[1] && numbers[0] >= 20,
+        "{replays}"
+    );
     // the same seed, the same actions and faults (the timings aside)
     let again = soak("3");
-    for key in ["actions:", "faults shown and recovered:", "panics:"] {
+    for key in [
+        "actions:",
+        "faults shown and recovered:",
+        "panics:",
+        "runs saved as scenarios and replayed:",
+    ] {
         assert_eq!(line(&out, key), line(&again, key), "{key}");
     }
 }

@@ -377,3 +377,61 @@ fn the_arrow_keys_steer_while_held() {
     h.run_steps(2);
     assert_eq!(heading(&h).yaw_rate_ref_radps, -0.5);
 }
+
+/// A session in the window saved with its button ("save run as scenario") and replayed by
+/// `run`: a slider moved, a push, a friction patch added, then saved; the saved file run
+/// headless gives the window's trace, every column of every tick bit for bit.
+#[test]
+fn a_window_session_saved_with_its_button_replays_bit_for_bit() {
+    let dir = std::env::temp_dir().join(format!("wlr-window-recording-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let path = dir.join("session.toml");
+    let mut h = tall_harness();
+    h.run_steps(7);
+    set_slider(&mut h, "gains.lambda", 60.0);
+    h.run_steps(11);
+    h.get_by_label("Disturbances").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Button, "push").click();
+    h.run_steps(13);
+    h.get_by_role_and_label(Role::Button, "add patch").click();
+    h.run_steps(9);
+    h.get_by_label("Presets and files").click();
+    h.run_steps(2);
+    // the path field (its value; the value's text is a second node)
+    let is_field = |n: &egui_kittest::kittest::AccessKitNode<'_>| {
+        n.role() == Role::TextInput && n.value().as_deref() == Some("out/session.toml")
+    };
+    h.get_by(is_field).focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by(is_field).type_text(&path.display().to_string());
+    h.run_steps(1);
+    h.get_by_role_and_label(Role::Button, "save run as scenario")
+        .click();
+    h.run_steps(1);
+    let window = h.state().trace();
+    let saved = std::fs::read_to_string(&path);
+    let _ = std::fs::remove_dir_all(&dir);
+    let saved = saved.expect("the session saved");
+    assert!(
+        saved.contains("push") && saved.contains("patches") && saved.contains("gains.lambda"),
+        "{saved}"
+    );
+    let replay = wlr_studio::headless::simulate(
+        Scenario::from_str(&saved, Path::new("session.toml"), &[]).unwrap(),
+        |_, _| {},
+    );
+    assert!(window.len() > 500, "{} ticks", window.len());
+    let (live, run) = (
+        wlr_studio::headless::trace_csv(&window),
+        wlr_studio::headless::trace_csv(&replay.trace),
+    );
+    assert_eq!(live.lines().count(), run.lines().count(), "the ticks");
+    let columns: Vec<&str> = live.lines().next().unwrap().split(',').collect();
+    for (k, (a, b)) in live.lines().zip(run.lines()).enumerate() {
+        for (c, (x, y)) in a.split(',').zip(b.split(',')).enumerate() {
+            assert_eq!(x, y, "row {k}, column {}", columns[c]);
+        }
+    }
+}

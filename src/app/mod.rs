@@ -37,6 +37,11 @@ pub trait Backend {
     fn stepped(&self) -> bool {
         false
     }
+    /// Every tick's record since the last reset, where the backend keeps them (the stepped
+    /// twin of the tests); none otherwise.
+    fn trace(&self) -> Vec<crate::session::TickRecord> {
+        Vec::new()
+    }
 }
 
 impl Backend for Live {
@@ -84,6 +89,9 @@ impl Backend for SteppedBackend {
     }
     fn stepped(&self) -> bool {
         true
+    }
+    fn trace(&self) -> Vec<crate::session::TickRecord> {
+        self.sim.trace().to_vec()
     }
 }
 
@@ -251,8 +259,11 @@ impl WlrApp {
             }
             Err(e) => (View3d::None, e.to_string()),
         };
+        let mut sim = Box::new(Stepped::new(scenario));
+        // the tests compare what the window ran with a replay of its saved session
+        sim.keep_trace();
         let backend = Box::new(SteppedBackend {
-            sim: Box::new(Stepped::new(scenario)),
+            sim,
             ticks_per_frame,
         });
         Self::with_backend(
@@ -314,6 +325,11 @@ impl WlrApp {
     /// The settings as the simulation has them (tests).
     pub fn running_settings(&self) -> Settings {
         self.backend.settings()
+    }
+
+    /// Every tick's record since the last reset, from the stepped twin (tests); none live.
+    pub fn trace(&self) -> Vec<crate::session::TickRecord> {
+        self.backend.trace()
     }
 
     /// The UI's draft of the settings (tests).
