@@ -16,15 +16,29 @@ height_m = 1.14
 segments = [ { to_mps = 0.5, over_s = 0.3 } ]
 "#;
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("wlr-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+mod tempdir;
+use tempdir::TmpDir;
+
+/// A folder for the test, removed when it drops (the test passed or failed).
+fn tmp(name: &str) -> TmpDir {
+    TmpDir::new("cli", name)
+}
+
+/// A run's output folder, inside the test's folder that it keeps until it drops.
+struct Out {
+    path: PathBuf,
+    _dir: TmpDir,
+}
+
+impl std::ops::Deref for Out {
+    type Target = PathBuf;
+    fn deref(&self) -> &PathBuf {
+        &self.path
+    }
 }
 
 /// Runs `wlr-studio run` on `text` (with extra args) and returns (status, stderr, out dir).
-fn run_text(name: &str, text: &str, extra: &[&str]) -> (i32, String, PathBuf) {
+fn run_text(name: &str, text: &str, extra: &[&str]) -> (i32, String, Out) {
     let dir = tmp(name);
     let file = dir.join("s.toml");
     std::fs::write(&file, text).unwrap();
@@ -40,7 +54,10 @@ fn run_text(name: &str, text: &str, extra: &[&str]) -> (i32, String, PathBuf) {
     (
         o.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&o.stderr).into_owned(),
-        out,
+        Out {
+            path: out,
+            _dir: dir,
+        },
     )
 }
 
@@ -53,7 +70,8 @@ fn assert_refused(name: &str, text: &str, extra: &[&str], must_contain: &[&str])
     }
     assert!(
         !out.exists(),
-        "{name}: wrote {out:?} although the input was bad"
+        "{name}: wrote {:?} although the input was bad",
+        out.path
     );
 }
 

@@ -4,8 +4,10 @@
 //! exits 0 with `fault` and `diverged_in` set in `metrics.json`, and a sweep's rows carry the
 //! same fault.
 
+mod tempdir;
 use std::path::Path;
 use std::process::Command;
+use tempdir::TmpDir;
 use wlr_studio::headless;
 use wlr_studio::scenario::Scenario;
 use wlr_studio::workbench::sweep::split_csv;
@@ -17,20 +19,8 @@ fn inject(stage: &str, at_s: f64) -> String {
     format!("events=[{{at_s={at_s},inject=\"{stage}\"}}]")
 }
 
-/// A folder under the system's temporary one, removed on drop, also when the test fails.
-struct TempDir(std::path::PathBuf);
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let p = std::env::temp_dir().join(format!("wlr-div-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).unwrap();
-        TempDir(p)
-    }
-}
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+fn temp(name: &str) -> TmpDir {
+    TmpDir::new("div", name)
 }
 
 /// Every injectable stage, at 1.0 s of `paper_velocity` (tick 1000 at dt = 1 ms): the fault
@@ -77,26 +67,25 @@ fn a_nan_in_each_stage_is_named_there_at_its_tick() {
 /// in `metrics.json`, the trace written up to the fault.
 #[test]
 fn run_reports_a_divergence_as_a_metric_and_exits_0() {
-    let dir = TempDir::new("run");
+    let dir = temp("run");
     let out = Command::new(BIN)
         .args(["run", VELOCITY, "--set", "duration_s=1.5", "--set"])
         .arg(inject("torso", 0.25))
         .arg("--out")
-        .arg(&dir.0)
+        .arg(&*dir)
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stderr}");
     let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.0.join("metrics.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
     assert_eq!(m["diverged_in"], "torso");
     let fault = m["fault"].as_str().unwrap();
     assert!(
         fault.contains("(torso): desired wrench (N, N m) is NaN"),
         "{fault}"
     );
-    let trace = std::fs::read_to_string(dir.0.join("trace.csv")).unwrap();
+    let trace = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
     assert_eq!(
         trace.lines().count(),
         1 + 250,
@@ -108,7 +97,7 @@ fn run_reports_a_divergence_as_a_metric_and_exits_0() {
 /// and its stage, and the sweep finishes with every row (a divergence is a row's result).
 #[test]
 fn a_sweeps_rows_carry_the_divergence() {
-    let dir = TempDir::new("sweep");
+    let dir = temp("sweep");
     let out = Command::new(BIN)
         .args(["sweep", VELOCITY, "--set", "duration_s=0.5", "--set"])
         .arg(inject("motors", 0.2))
@@ -119,12 +108,12 @@ fn a_sweeps_rows_carry_the_divergence() {
             "2",
             "--out",
         ])
-        .arg(&dir.0)
+        .arg(&*dir)
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stderr}");
-    let csv = std::fs::read_to_string(dir.0.join("sweep.csv")).unwrap();
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     let mut lines = csv.lines().map(split_csv);
     let header = lines.next().unwrap();
     let col = |name: &str| header.iter().position(|c| c == name).unwrap();

@@ -2,6 +2,8 @@
 //! its tick, a scripted push is the same push applied by hand, the disturbance-rejection
 //! metrics answer, and every bad field is refused with its name and range.
 
+mod tempdir;
+
 use glam::DVec3;
 use std::path::Path;
 use std::process::Command;
@@ -151,7 +153,7 @@ fn events_keep_the_files_order_and_are_validated_after_every_value() {
 /// Every bad field: exit 2, its name and range in the message, nothing written.
 #[test]
 fn bad_events_are_refused_with_field_and_range() {
-    let dir = std::env::temp_dir().join(format!("wlr-events-{}", std::process::id()));
+    let dir = tempdir::TmpDir::new("events", "bad");
     for (events, said) in [
         (
             "[{at_s=-1.0,push={force_n=[1.0,0.0,0.0],for_s=0.1}}]",
@@ -217,5 +219,4 @@ fn bad_events_are_refused_with_field_and_range() {
         assert!(err.contains(said), "{events}: expected `{said}` in: {err}");
         assert!(!out.exists(), "{events}: something was written");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -4,6 +4,7 @@
 //! settings change kept as an event.
 
 mod rerun_tools;
+mod tempdir;
 use rerun_tools::{fake_viewer, venv, verify};
 use std::path::Path;
 use std::process::Command as Process;
@@ -16,8 +17,7 @@ use wlr_studio::telemetry::{Sink, Telemetry};
 /// Streams `seconds` of `paper_ice` from the live runner, every `every`-th tick, with a gain
 /// change at 1 s; returns the checker's JSON summary.
 fn stream(seconds: f64, every: u64) -> serde_json::Value {
-    let dir = std::env::temp_dir().join(format!("wlr-live-rerun-{}-{every}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tempdir::TmpDir::new("live-rerun", &every.to_string());
     let rrd = dir.join("live.rrd");
     let scenario =
         Scenario::load(Path::new("assets/scenarios/paper_ice.toml"), &[]).expect("scenario");

@@ -8,10 +8,12 @@
 //! `~/.cache/wlr-studio/ray-venv`). The tests share the machine's one Ray (`ray stop` ends
 //! every cluster here), so they take turns.
 
+mod tempdir;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
+use tempdir::TmpDir;
 
 const BIN: &str = env!("CARGO_BIN_EXE_wlr-studio");
 const VELOCITY: &str = concat!(
@@ -44,25 +46,8 @@ fn ray_cli() -> PathBuf {
     python().with_file_name("ray")
 }
 
-/// A folder removed when the test ends, passed or failed.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let d = std::env::temp_dir().join(format!("wlr-ray-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        TempDir(d)
-    }
-    fn join(&self, p: &str) -> PathBuf {
-        self.0.join(p)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+fn temp(name: &str) -> TmpDir {
+    TmpDir::new("ray", name)
 }
 
 /// A head on 127.0.0.1 with 2 CPUs, stopped (with every Ray process here) when dropped.
@@ -153,7 +138,7 @@ fn sweep(out: &Path, grid: &[String], extra: &[&str]) -> Output {
 fn a_sweep_and_a_tune_on_ray_write_what_they_write_locally() {
     let _turn = RAY.lock().unwrap_or_else(|e| e.into_inner());
     let cluster = Cluster::start(6381);
-    let dir = TempDir::new("same");
+    let dir = temp("same");
     let g = grid("1");
     ok(&sweep(&dir.join("local"), &g, &["--threads", "2"]));
     let remote = format!("ray={}", cluster.address);
@@ -212,7 +197,7 @@ fn a_sweep_and_a_tune_on_ray_write_what_they_write_locally() {
 fn a_failed_task_is_a_failed_row_with_its_message() {
     let _turn = RAY.lock().unwrap_or_else(|e| e.into_inner());
     let cluster = Cluster::start(6382);
-    let dir = TempDir::new("faults");
+    let dir = temp("faults");
     let g = grid("1");
     // the tasks, one made to fail by a bad override, run by the driver on the cluster
     let tasks = dir.join("tasks.jsonl");
@@ -282,7 +267,7 @@ fn a_failed_task_is_a_failed_row_with_its_message() {
 fn a_killed_worker_and_a_killed_run_batch_lose_no_row() {
     let _turn = RAY.lock().unwrap_or_else(|e| e.into_inner());
     let cluster = Cluster::start(6383);
-    let dir = TempDir::new("killed");
+    let dir = temp("killed");
     let g = grid("12");
     ok(&sweep(&dir.join("local"), &g, &[]));
     let remote = format!("ray={}", cluster.address);
@@ -346,7 +331,7 @@ fn kill_one(pattern: &str) -> bool {
 #[test]
 fn ctrl_c_leaves_a_valid_partial_csv_and_no_cluster_is_refused_before_any_run() {
     let _turn = RAY.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = TempDir::new("stop");
+    let dir = temp("stop");
     // nothing listens there: refused, exit 2, nothing written
     let o = sweep(
         &dir.join("none"),

@@ -4,8 +4,10 @@
 //! `run` on the saved file (`headless::simulate`): the two traces are compared column by column,
 //! bit for bit.
 
+mod tempdir;
 use glam::DVec3;
 use std::path::{Path, PathBuf};
+use tempdir::TmpDir;
 use wlr_studio::control::trajectory::Segment;
 use wlr_studio::headless;
 use wlr_studio::live::{Command, Stepped};
@@ -13,22 +15,8 @@ use wlr_studio::registry;
 use wlr_studio::scenario::Scenario;
 use wlr_studio::world::FrictionPatch;
 
-/// A test's folder, removed on drop (also when the test fails).
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let p = std::env::temp_dir().join(format!("wlr-recording-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).unwrap();
-        TempDir(p)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+fn temp(name: &str) -> TmpDir {
+    TmpDir::new("recording", name)
 }
 
 fn window(sets: &[&str]) -> Stepped {
@@ -120,12 +108,12 @@ fn assert_same_columns(live: &str, run: &str) {
 
 #[test]
 fn a_window_session_saved_as_a_scenario_replays_bit_for_bit() {
-    let dir = TempDir::new("session");
+    let dir = temp("session");
     let mut w = window(&["duration_s=20"]);
     play_a_session(&mut w);
     // ticks 437 + 301 + 413 + 250 + 4 * 17 + 123 + 333 + 911 + 101
     assert_eq!(w.trace().len(), 2937, "{:?}", w.state());
-    let text = save_and_compare(&mut w, &dir.0);
+    let text = save_and_compare(&mut w, &dir);
     // the file says what happened: 14 actions (a set, a push, the patches, 4 drags and the
     // release, a steer and its release, the plan, 2 sets, the last push), the last push cut
     // at the end (0.101 s of its 0.5), the duration the session's (its ticks summed: 2.937
@@ -156,7 +144,7 @@ fn a_window_session_saved_as_a_scenario_replays_bit_for_bit() {
 /// reset is in the file's values, not an event), with the drag still held as its first event.
 #[test]
 fn a_reset_starts_the_recording_again_from_the_settings_then() {
-    let dir = TempDir::new("reset");
+    let dir = temp("reset");
     let mut w = window(&["duration_s=20"]);
     w.advance(700);
     w.send(set("gains.lambda", 40.0));
@@ -173,7 +161,7 @@ fn a_reset_starts_the_recording_again_from_the_settings_then() {
     w.advance(640);
     w.send(set("gains.lambda", 90.0));
     w.advance(300);
-    let text = save_and_compare(&mut w, &dir.0);
+    let text = save_and_compare(&mut w, &dir);
     let table: toml::Table = text.parse().unwrap();
     assert_eq!(table["gains"]["kp_pitch"].as_float(), Some(420.0), "{text}");
     assert_eq!(table["gains"]["lambda"].as_float(), Some(40.0), "{text}");

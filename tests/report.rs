@@ -3,16 +3,17 @@
 //! page renders in a real browser (Debian's headless Chromium), not blank. Bad input is
 //! refused with exit 2 before any run.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 const BIN: &str = env!("CARGO_BIN_EXE_wlr-studio");
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("wlr-report-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+mod tempdir;
+use tempdir::TmpDir;
+
+/// A folder for the test, removed when it drops (the test passed or failed).
+fn tmp(name: &str) -> TmpDir {
+    TmpDir::new("report", name)
 }
 
 /// A preset beyond the paper (both feedforwards), so the tuned column differs from the defaults.

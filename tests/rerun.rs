@@ -9,7 +9,9 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 mod rerun_tools;
+mod tempdir;
 use rerun_tools::{fake_viewer, venv, verify};
+use tempdir::TmpDir;
 
 const BIN: &str = env!("CARGO_BIN_EXE_wlr-studio");
 
@@ -27,38 +29,17 @@ fn save_run(dir: &Path) -> PathBuf {
     rrd
 }
 
-/// A test's folder, removed when the test passes (the recordings run to hundreds of MB: the
-/// stalled-viewer test's to 0.7 GB) and kept, with its path printed, when it fails.
-struct TmpDir(PathBuf);
-
-impl std::ops::Deref for TmpDir {
-    type Target = PathBuf;
-    fn deref(&self) -> &PathBuf {
-        &self.0
-    }
-}
-
-impl AsRef<std::ffi::OsStr> for TmpDir {
-    fn as_ref(&self) -> &std::ffi::OsStr {
-        self.0.as_os_str()
-    }
-}
-
-impl Drop for TmpDir {
-    fn drop(&mut self) {
-        if std::thread::panicking() {
-            eprintln!("kept {} for a look", self.0.display());
-        } else {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
-
 fn tmp(name: &str) -> TmpDir {
-    let d = std::env::temp_dir().join(format!("wlr-rerun-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    TmpDir(d)
+    TmpDir::new("rerun", name)
+}
+
+/// Held by the tests that stream for long (a busy core each) and by the real viewer's
+/// screenshot, which they would otherwise starve: on 2 cores under that load the viewer took
+/// its picture before it had drawn the recording (0 torso pixels, twice in a row).
+static BUSY: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn busy() -> std::sync::MutexGuard<'static, ()> {
+    BUSY.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 #[test]
@@ -226,6 +207,7 @@ fn streamed_then_quiet(dir: &Path, duration_s: u32, port: u16) -> (String, serde
 /// most twice the run without streaming plus [`FINISH_BOUND`].
 #[test]
 fn a_viewer_that_goes_away_mid_run_is_survived() {
+    let _busy = busy();
     let dir = tmp("gone");
     let (port, server) = fake_viewer(0, Duration::from_millis(300));
     let (err, m) = streamed_then_quiet(&dir, 7, port);
@@ -247,6 +229,7 @@ const RESUMED: &str = "the stream resumed at t =";
 /// the run going well past the restart at about 1.3 s.
 #[test]
 fn a_viewer_killed_and_restarted_mid_run_gets_the_stream_again() {
+    let _busy = busy();
     let dir = tmp("restarted");
     let (port, first) = fake_viewer(0, Duration::from_millis(300));
     let child = Command::new(BIN)
@@ -286,6 +269,7 @@ fn a_viewer_killed_and_restarted_mid_run_gets_the_stream_again() {
 /// streaming plus [`FINISH_BOUND`]. 300 s simulated leaves margin over the ~160 s needed.
 #[test]
 fn a_viewer_that_stops_reading_drops_batches_with_one_warning() {
+    let _busy = busy();
     let dir = tmp("stalled");
     let (port, _server) = fake_viewer(0, Duration::from_secs(600));
     let (err, m) = streamed_then_quiet(&dir, 300, port);
@@ -299,15 +283,37 @@ fn a_viewer_that_stops_reading_drops_batches_with_one_warning() {
 /// the 3D view (the old whole-ground framing showed a speck of 15 pixels).
 #[test]
 fn the_real_viewer_shows_the_robot_at_a_readable_size() {
+    let _busy = busy();
     let dir = tmp("shot");
     let rrd = save_run(&dir);
     let shot = dir.join("shot.png");
+    // Rerun's `--screenshot-to` takes its picture once the viewer has drawn a few frames,
+    // which on a loaded 2-core machine can come before the recording is shown (the streaming
+    // tests are kept off the cores meanwhile, `busy`): a second viewer is asked before the
+    // check fails. A viewer that never shows the robot fails both.
+    let mut said = String::new();
+    for _ in 0..2 {
+        let o = viewer_screenshot(&dir, &rrd, &shot);
+        if o.status.success() {
+            return;
+        }
+        said = format!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    panic!("rerun_check.py --screenshot failed twice:\n{said}");
+}
+
+/// The real viewer's screenshot of `rrd` (under Xvfb) into `shot`, and the checker's verdict.
+fn viewer_screenshot(dir: &Path, rrd: &Path, shot: &Path) -> Output {
     let mut viewer = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1600x1000x24"])
         .arg(venv().join("bin/rerun"))
-        .arg(&rrd)
+        .arg(rrd)
         .args(["--window-size", "1500x950", "--screenshot-to"])
-        .arg(&shot)
+        .arg(shot)
         .stdout(Stdio::null())
         .stderr(std::fs::File::create(dir.join("viewer.log")).unwrap())
         .spawn()
@@ -327,17 +333,10 @@ fn the_real_viewer_shows_the_robot_at_a_readable_size() {
     // the viewer exits 102 after writing the screenshot
     let log = std::fs::read_to_string(dir.join("viewer.log")).unwrap_or_default();
     assert_eq!(status.code(), Some(102), "{log}");
-    let o = Command::new(venv().join("bin/python"))
+    Command::new(venv().join("bin/python"))
         .arg("tests/rerun_check.py")
         .arg("--screenshot")
-        .arg(&shot)
+        .arg(shot)
         .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "rerun_check.py --screenshot failed (look at {}):\n{}{}",
-        shot.display(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+        .unwrap()
 }

@@ -2,7 +2,7 @@
 //! threads, a rerun that skips the finished rows, Ctrl-C that leaves whole rows, falls marked,
 //! maps drawn, and bad input refused before any run.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 const BIN: &str = env!("CARGO_BIN_EXE_wlr-studio");
@@ -11,11 +11,12 @@ const VELOCITY: &str = concat!(
     "/assets/scenarios/paper_velocity.toml"
 );
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("wlr-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+mod tempdir;
+use tempdir::TmpDir;
+
+/// A folder for the test, removed when it drops (the test passed or failed).
+fn tmp(name: &str) -> TmpDir {
+    TmpDir::new("sweep", name)
 }
 
 fn sweep(out: &Path, args: &[&str]) -> Output {
@@ -286,7 +287,8 @@ fn three_parameters_get_a_map_per_value_of_the_first_and_the_plan_is_swept() {
 
 /// Exit status 2, the message, and no sweep.csv.
 fn assert_refused(name: &str, args: &[&str], must_contain: &str) {
-    let dir = tmp(name).join("out");
+    let folder = tmp(name);
+    let dir = folder.join("out");
     let o = sweep(&dir, args);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{name}: {err}");
@@ -362,7 +364,8 @@ fn bad_input_is_refused_before_any_run() {
         "leave `:N` out",
     );
     // an output folder that cannot be made: its parent is a file
-    let file = tmp("unwritable").join("a-file");
+    let folder = tmp("unwritable");
+    let file = folder.join("a-file");
     std::fs::write(&file, "").unwrap();
     let o = sweep(&file.join("out"), &[p, "gains.lambda=20..200:2"]);
     assert_eq!(o.status.code(), Some(2));
