@@ -210,8 +210,9 @@ fn a_viewer_that_goes_away_mid_run_is_survived() {
     let _busy = busy();
     let dir = tmp("gone");
     let (port, server) = fake_viewer(0, Duration::from_millis(300));
-    let (err, m) = streamed_then_quiet(&dir, 7, port);
-    assert_eq!(server.join().unwrap(), 1, "one gRPC stream started");
+    // 30 s simulated: about 2 s here while streaming, the viewer gone 0.3 s into it
+    let (err, m) = streamed_then_quiet(&dir, 30, port);
+    assert_eq!(server.join().unwrap(), 1, "one gRPC stream started: {err}");
     assert_eq!(err.matches(CLOSED).count(), 1, "{err}");
     assert!(!err.contains(RESUMED), "{err}");
     assert_eq!(m["fell"], false);

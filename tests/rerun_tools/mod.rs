@@ -42,24 +42,29 @@ pub fn verify(rrd: &Path) {
 const HTTP2_PREFACE: &[u8] = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n";
 
 /// A fake viewer on `port` (0: a free one): accepts connections, reads only their first bytes,
-/// holds them `hold` long, then closes them and the listener. The thread returns how many
-/// connections started a gRPC stream (sent the HTTP/2 preface).
+/// holds them until `hold` after the first gRPC stream came (a loaded machine may take a
+/// while to start the run; 30 s at most for it), then closes them and the listener. The thread returns
+/// how many connections started a gRPC stream (sent the HTTP/2 preface).
 pub fn fake_viewer(port: u16, hold: Duration) -> (u16, std::thread::JoinHandle<usize>) {
     let listener = std::net::TcpListener::bind(("127.0.0.1", port)).unwrap();
     let port = listener.local_addr().unwrap().port();
     let server = std::thread::spawn(move || {
         listener.set_nonblocking(true).unwrap();
         let start = Instant::now();
+        let mut first: Option<Instant> = None;
         let mut held = Vec::new();
         let mut streams = 0;
-        while start.elapsed() < hold {
+        while first.map_or(start.elapsed() < Duration::from_secs(30), |f| {
+            f.elapsed() < hold
+        }) {
             if let Ok((mut s, _)) = listener.accept() {
                 s.set_nonblocking(false).unwrap();
                 s.set_read_timeout(Some(Duration::from_millis(500)))
                     .unwrap();
-                let mut first = vec![0; HTTP2_PREFACE.len()];
-                if s.read_exact(&mut first).is_ok() && first == HTTP2_PREFACE {
+                let mut preface = vec![0; HTTP2_PREFACE.len()];
+                if s.read_exact(&mut preface).is_ok() && preface == HTTP2_PREFACE {
                     streams += 1;
+                    first.get_or_insert_with(Instant::now);
                 }
                 held.push(s);
             }
