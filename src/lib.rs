@@ -4,6 +4,7 @@
 //!
 //! See ARCHITECTURE.md for what each module owns and may not import.
 
+pub mod ab;
 pub mod app;
 pub mod bench;
 pub mod control;

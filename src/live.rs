@@ -13,6 +13,7 @@
 //! cannot keep up the real-time factor drops (and is shown) rather than the UI freezing.
 //! Faults (a fall, a NaN) pause the run with the reason; nothing panics.
 
+use crate::ab::Pinned;
 use crate::control::trajectory::Segment;
 use crate::control::TickTrace;
 use crate::events::Action;
@@ -62,6 +63,12 @@ pub enum Command {
     /// A NaN into a stage at the next tick (fault injection, as an `inject` event: the run
     /// stops with the divergence shown, until Reset).
     Inject(crate::fault::Stage),
+    /// Pins the current settings as A: both robots start again from the scenario's start and
+    /// run in lockstep (`ab`), B following the sliders, A keeping these settings. Pinned
+    /// already: A takes the current settings and both start again.
+    PinA,
+    /// Back to one robot (B, as it is now).
+    Unpin,
     /// Saves the session since its start (the last reset or load) as a scenario file that
     /// replays it (`recording`); the result is the message.
     SaveRecording(std::path::PathBuf),
@@ -102,6 +109,21 @@ pub struct Snapshot {
     pub streaming: bool,
     /// The last command's problem, if any (an out-of-range value).
     pub message: Option<String>,
+    /// Robot A, while settings are pinned (`Command::PinA`).
+    pub ab: Option<AbView>,
+}
+
+/// Robot A beside B, for the window: A's latest state, why it stopped, the score of A against
+/// B so far and the settings that differ (shared, not copied, from snapshot to snapshot).
+#[derive(Debug, Clone)]
+pub struct AbView {
+    /// A's engine state after its latest tick (or at rest before the first).
+    pub truth: Truth,
+    pub control: Option<TickTrace>,
+    /// Why A stopped (fell, diverged), while B runs on.
+    pub fault: Option<String>,
+    pub score: Arc<Vec<crate::ab::ScoreRow>>,
+    pub differences: Arc<Vec<crate::ab::Difference>>,
 }
 
 /// What the thread sends the plots, in order.
@@ -109,6 +131,8 @@ pub struct Snapshot {
 pub enum Feed {
     /// A plot sample, [`PLOT_RATE_HZ`] per simulated second.
     Sample(Box<Sample>),
+    /// Robot A's plot sample of the same tick, while pinned.
+    SampleA(Box<Sample>),
     /// The predictor fired (a replanning event) at this time.
     Replan(f64),
     /// The run restarted: clear the history.
@@ -134,6 +158,8 @@ struct Runner {
     drag_n: DVec3,
     /// The steering's yaw-rate reference (rad/s), held on across a reset.
     steer_radps: f64,
+    /// Robot A, while settings are pinned: ticked with B, the same disturbances applied.
+    pinned: Option<Pinned>,
     /// What the user did since the start, to save as a scenario that replays it.
     recording: Recording,
     /// Every tick's record since the start, kept only for tests (`Stepped::keep_trace`).
@@ -152,6 +178,7 @@ impl Runner {
         Runner {
             recording: Recording::start(&scenario.settings, Vec::new()),
             session: Session::new(scenario),
+            pinned: None,
             state: RunState::Running,
             speed: 1.0,
             drag_n: DVec3::ZERO,
@@ -170,9 +197,21 @@ impl Runner {
         &self.session.scenario.settings
     }
 
-    /// Applies `changed` settings (already in the scenario) and logs them to Rerun.
+    /// Applies `changed` settings (already in the scenario) and logs them to Rerun. They are
+    /// B's: A keeps its pinned settings, but the ground is the world's and changes for both.
     fn settings_changed(&mut self, before: &Settings, changed: Vec<ParamId>) {
         self.session.apply_settings(&changed);
+        if let Some(p) = &mut self.pinned {
+            let b = &self.session.scenario.settings;
+            if changed
+                .iter()
+                .any(|id| id.param().apply == registry::Apply::Ground)
+            {
+                p.session.scenario.settings.ground = b.ground.clone();
+                p.session.sim.set_ground(b.ground.clone());
+            }
+            p.compare_settings(b);
+        }
         if let Some(t) = &mut self.telemetry {
             let t_s = self.session.sim.time_s();
             t.settings_changed(t_s, before, &self.session.scenario.settings, &changed);
@@ -183,6 +222,9 @@ impl Runner {
     /// go on, and a new recording starts.
     fn reset(&mut self) {
         self.session.reset();
+        if let Some(p) = &mut self.pinned {
+            p.reset(&self.session.scenario);
+        }
         self.state = RunState::Running;
         self.last = None;
         self.ticks = 0;
@@ -195,8 +237,10 @@ impl Runner {
     fn hold(&mut self, drag_n: DVec3, steer_radps: f64) {
         self.drag_n = drag_n;
         self.steer_radps = steer_radps;
-        self.session.external_push_n = drag_n;
-        self.session.steer(steer_radps);
+        self.each_session(|s| {
+            s.external_push_n = drag_n;
+            s.steer(steer_radps);
+        });
         let mut held = Vec::new();
         if drag_n != DVec3::ZERO {
             held.push(Action::Drag { force_n: drag_n });
@@ -210,6 +254,23 @@ impl Runner {
         if let Some(t) = &mut self.trace {
             t.clear();
         }
+    }
+
+    /// Applies a disturbance or a change of the world to B and, while pinned, to A: both see
+    /// it at the same tick.
+    fn each_session(&mut self, mut f: impl FnMut(&mut Session)) {
+        f(&mut self.session);
+        if let Some(p) = &mut self.pinned {
+            f(&mut p.session);
+        }
+    }
+
+    /// Pins the current settings as A and starts both robots again from the start.
+    fn pin(&mut self) {
+        // A plays the scenario's scripted events with B; the user's actions reach both
+        let a = self.session.scenario.clone();
+        self.pinned = Some(Pinned::new(a, &self.session.scenario));
+        self.reset();
     }
 
     /// What the user did, recorded as taking effect before the next tick.
@@ -320,13 +381,13 @@ impl Runner {
                 self.record(Action::Plan {
                     segments: segments.clone(),
                 });
-                self.session.set_plan(segments);
+                self.each_session(|s| s.set_plan(segments.clone()));
             }
             Command::Patches(patches) => {
                 self.record(Action::Patches {
                     patches: patches.clone(),
                 });
-                self.session.set_patches(patches);
+                self.each_session(|s| s.set_patches(patches.clone()));
             }
             Command::Push {
                 force_n,
@@ -336,13 +397,16 @@ impl Runner {
                     force_n,
                     for_s: duration_s,
                 });
-                self.session.push(force_n, duration_s);
+                self.each_session(|s| s.push(force_n, duration_s));
+                if let Some(p) = &mut self.pinned {
+                    p.push_started(self.session.sim.time_s());
+                }
             }
             Command::Drag(travel_m) => {
                 let force_n = crate::sim::drag_force_n(travel_m);
                 if force_n != self.drag_n {
                     self.drag_n = force_n;
-                    self.session.external_push_n = force_n;
+                    self.each_session(|s| s.external_push_n = force_n);
                     self.record(Action::Drag { force_n });
                 }
             }
@@ -350,14 +414,16 @@ impl Runner {
                 let r = r.clamp(-MAX_YAW_RATE_RADPS, MAX_YAW_RATE_RADPS);
                 if r != self.steer_radps {
                     self.steer_radps = r;
-                    self.session.steer(r);
+                    self.each_session(|s| s.steer(r));
                     self.record(Action::Steer { yaw_rate_radps: r });
                 }
             }
             Command::Inject(stage) => {
                 self.record(Action::Inject { stage });
-                self.session.inject(stage);
+                self.each_session(|s| s.inject(stage));
             }
+            Command::PinA => self.pin(),
+            Command::Unpin => self.pinned = None,
             Command::SaveRecording(path) => self.save_recording(&path),
             Command::Load(s) => self.load(*s),
             Command::Stream(t) => self.stream(t.map(|b| *b)),
@@ -375,9 +441,16 @@ impl Runner {
                 if rec.control.replanned {
                     let _ = self.feed.send(Feed::Replan(rec.t_s));
                 }
+                if let Some(p) = &mut self.pinned {
+                    p.step_with(&rec, self.session.sim.time_s());
+                }
                 let every = (1.0 / (PLOT_RATE_HZ * self.session.sim.params().dt_s)).round();
                 if self.ticks.is_multiple_of((every as u64).max(1)) {
                     let _ = self.feed.send(Feed::Sample(Box::new(Sample::of(&rec))));
+                    let a = self.pinned.as_ref().filter(|p| p.fault.is_none());
+                    if let Some(a) = a.and_then(|p| p.last.as_ref()) {
+                        let _ = self.feed.send(Feed::SampleA(Box::new(Sample::of(a))));
+                    }
                 }
                 self.ticks += 1;
                 if let Some(t) = &mut self.telemetry {
@@ -389,6 +462,9 @@ impl Runner {
             Err(f) => Some(f),
         };
         if let Some(f) = fault {
+            if let Some(p) = &mut self.pinned {
+                p.b_stopped(&f);
+            }
             self.state = RunState::Faulted(f.to_string());
             self.send_pending_trace();
         }
@@ -419,6 +495,13 @@ impl Runner {
                 .message
                 .clone()
                 .or_else(|| self.telemetry.as_ref().and_then(|t| t.link_note())),
+            ab: self.pinned.as_ref().map(|p| AbView {
+                truth: p.last.map_or_else(|| p.session.sim.truth(), |r| r.truth),
+                control: p.last.map(|r| r.control),
+                fault: p.fault.clone(),
+                score: p.score(),
+                differences: p.differences(),
+            }),
         }
     }
 
@@ -626,6 +709,10 @@ impl Stepped {
     }
     pub fn session(&self) -> &Session {
         &self.runner.session
+    }
+    /// Robot A, while settings are pinned.
+    pub fn pinned(&self) -> Option<&Pinned> {
+        self.runner.pinned.as_ref()
     }
     /// Closes the Rerun stream, if any, waiting for it.
     pub fn finish(&mut self) {

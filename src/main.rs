@@ -172,6 +172,14 @@ struct RunArgs {
     #[arg(long, value_name = "N", default_value_t = 1,
           value_parser = clap::value_parser!(u64).range(1..=1000))]
     rerun_every: u64,
+    /// A/B: run A = the scenario with this gain preset beside B = the scenario, from the same
+    /// start, in lockstep; writes DIR/a/ and DIR/b/ (each a run's files), the frames with A as
+    /// a ghost, and the score of A against B.
+    #[arg(long, value_name = "PRESET.toml", conflicts_with = "rerun")]
+    ab: Option<PathBuf>,
+    /// With --ab and --screenshot-at: A's ghost beside B rather than over it.
+    #[arg(long, requires = "ab")]
+    ghost_beside: bool,
 }
 
 #[derive(Args)]
@@ -756,6 +764,14 @@ fn cmd_run(a: RunArgs) -> anyhow::Result<ExitCode> {
         }),
         None => None,
     };
+    if let Some(preset) = &a.ab {
+        let finished = run_ab(scenario, preset, plan.as_ref(), a.out, a.ghost_beside)?;
+        return Ok(if finished {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(130)
+        });
+    }
     let finished = run_scenario(
         scenario,
         plan.as_ref(),
@@ -851,6 +867,79 @@ fn run_scenario(
         eprintln!("interrupted: wrote what was simulated");
     }
     Ok(!m.interrupted)
+}
+
+/// `run --ab PRESET`: A = `b` with the preset's values, B = `b`; the preset read and applied
+/// (a bad one: exit 2, nothing written) before the renderer, the output folders, the two runs
+/// in lockstep and their files. Returns false when Ctrl-C stopped it.
+fn run_ab(
+    b: Scenario,
+    preset: &Path,
+    plan: Option<&headless::ScreenshotPlan>,
+    out: Option<PathBuf>,
+    ghost_beside: bool,
+) -> anyhow::Result<bool> {
+    let p = wlr_studio::presets::Preset::load(preset).map_err(BadInput::from)?;
+    let mut a = b.clone();
+    p.apply(&mut a.settings).map_err(|e| {
+        BadInput::Value(format!(
+            "the preset {} does not apply: {e}",
+            preset.display()
+        ))
+    })?;
+    let differences = wlr_studio::ab::differences(&a.settings, &b.settings);
+    let mut renderer = match plan {
+        Some(p) => Some(render::Headless::new(p.width, p.height)?),
+        None => None,
+    };
+    let out = out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}-ab", b.name)));
+    for dir in [out.join("a"), out.join("b")] {
+        output::prepare_out_dir(&dir)?;
+    }
+    let stop = stop_on_ctrl_c("run");
+    let (ra, rb, frames) = match (plan, renderer.as_mut()) {
+        (Some(p), Some(r)) => {
+            headless::simulate_ab_with_screenshots(a, b, p, r, &stop, ghost_beside)?
+        }
+        _ => {
+            let (ra, rb) = headless::simulate_ab(a, b, &stop, |_, _, _| {});
+            (ra, rb, Vec::new())
+        }
+    };
+    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    for (side, r) in [("a", &ra), ("b", &rb)] {
+        let dir = out.join(side);
+        files.push((
+            dir.join("trace.csv"),
+            headless::trace_csv(&r.trace).into_bytes(),
+        ));
+        let json = serde_json::to_string_pretty(&r.metrics)?;
+        files.push((dir.join("metrics.json"), json.into_bytes()));
+    }
+    for (t, png) in frames.iter() {
+        files.push((out.join(headless::frame_name(*t)), png.clone()));
+    }
+    for (path, bytes) in &files {
+        output::write_atomic(path, bytes)?;
+    }
+    write_stdout(&headless::ab_summary(
+        &ra.metrics,
+        &rb.metrics,
+        &differences,
+    ));
+    out!(
+        "wrote {} (a/: A, with {}; b/: B)",
+        out.display(),
+        preset.display()
+    );
+    if !frames.is_empty() {
+        out!("rendered {} frames, A as the ghost", frames.len());
+    }
+    let interrupted = ra.metrics.interrupted || rb.metrics.interrupted;
+    if interrupted {
+        eprintln!("interrupted: wrote what was simulated");
+    }
+    Ok(!interrupted)
 }
 
 fn cmd_gui(path: String, w: WindowOptions) -> anyhow::Result<ExitCode> {

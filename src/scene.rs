@@ -41,10 +41,23 @@ pub struct Solid {
     pub primitive: Primitive,
     pub world_from_local: Mat4,
     pub color: Rgba,
-    /// Drawn after the opaque solids, blended, without writing depth (friction cones).
-    pub translucent: bool,
+    /// Which pass draws it.
+    pub layer: Layer,
     /// Casts a planar shadow on the ground.
     pub casts_shadow: bool,
+}
+
+/// How a solid is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layer {
+    /// Lit, writing depth.
+    Opaque,
+    /// After the opaque solids and the ghost, blended, without writing depth (friction
+    /// cones).
+    Translucent,
+    /// Robot A of an A/B comparison: after the opaque solids, its own nearest surface only
+    /// (a depth pass of its own first), blended over what is behind it.
+    Ghost,
 }
 
 /// A friction patch on the ground, tinted.
@@ -217,7 +230,7 @@ fn solid(primitive: Primitive, world_from_local: Mat4, color: Rgba) -> Solid {
         primitive,
         world_from_local,
         color,
-        translucent: false,
+        layer: Layer::Opaque,
         casts_shadow: true,
     }
 }
@@ -302,6 +315,50 @@ pub fn build(
         patches: ground_patches(ground),
         sky_color: palette::SKY,
     }
+}
+
+/// The ghost's tint (linear RGB) and opacity: a cool violet, unlike any of the robot's own
+/// colours, at an opacity that keeps B visible through it.
+pub const GHOST_TINT: Rgba = [0.50, 0.25, 0.95, 0.42];
+
+/// How far the ghost is shifted to the side when asked (m, towards the side view's camera,
+/// along the robot's right): beyond the robot's width (0.6 m), so the two do not overlap.
+pub const GHOST_OFFSET_M: f32 = 0.9;
+
+/// Robot A of an A/B comparison, drawn into `scene` as a ghost: its links in
+/// [`GHOST_TINT`] (a quarter of their own colour mixed in, so the links stay told apart), on the ghost layer, casting no shadow,
+/// shifted sideways by [`GHOST_OFFSET_M`] when `offset` is asked for (to the right of B's
+/// heading, towards the side view's camera).
+pub fn add_ghost(
+    scene: &mut Scene,
+    description: &RobotDescription,
+    a: &Truth,
+    heading_rad: f32,
+    offset: bool,
+) {
+    let mut robot = Vec::with_capacity(24);
+    push_robot(&mut robot, description, a);
+    let shift = if offset {
+        let (s, c) = heading_rad.sin_cos();
+        // the robot's right: -y rotated by the heading
+        Vec3::new(s, -c, 0.0) * GHOST_OFFSET_M
+    } else {
+        Vec3::ZERO
+    };
+    let to = Mat4::from_translation(shift);
+    scene.solids.extend(robot.into_iter().map(|s| {
+        let mut color = GHOST_TINT;
+        for (k, c) in color.iter_mut().take(3).enumerate() {
+            *c = 0.75 * *c + 0.25 * s.color[k];
+        }
+        Solid {
+            world_from_local: to * s.world_from_local,
+            color,
+            layer: Layer::Ghost,
+            casts_shadow: false,
+            ..s
+        }
+    }));
 }
 
 /// A link's shape as a primitive and its pose in the link's frame.
@@ -462,7 +519,7 @@ fn friction_cone(f: &FrictionView, w: usize, apex: Vec3) -> Solid {
             Quat::from_rotation_x(std::f32::consts::PI),
         ),
         color: margin_color(ratio, f.mu - f.eps),
-        translucent: true,
+        layer: Layer::Translucent,
         casts_shadow: false,
     }
 }

@@ -56,9 +56,17 @@ pub const SETTLE_S: f64 = 0.3;
 
 impl Session {
     pub fn new(scenario: Scenario) -> Self {
+        let settle = scenario.settings.controller.clone();
+        Self::settled_by(scenario, &settle)
+    }
+
+    /// A session on `scenario` whose robot settles before t = 0 under the controller settings
+    /// `settle` rather than its own: robot A of an A/B pair starts from B's state exactly
+    /// (`ab`), its own controller taking over at t = 0.
+    pub fn settled_by(scenario: Scenario, settle: &crate::control::ControllerConfig) -> Self {
         let config = scenario.settings.controller.clone();
         let ground = scenario.settings.ground.clone();
-        let (sim, controller) = Self::start(&scenario, ground, config);
+        let (sim, controller) = Self::start(&scenario, ground, config, settle);
         Session {
             hardware: Self::hardware_of(&scenario),
             script: Script::new(&scenario.settings.events),
@@ -77,21 +85,23 @@ impl Session {
         Hardware::new(&scenario.description, s.sensors, s.motors, s.sim.dt_s)
     }
 
-    /// The robot standing still at t = 0: built, then held by the controller with a zero
-    /// speed plan for [`SETTLE_S`], then handed to a fresh controller with `config`.
+    /// The robot standing still at t = 0: built at `settle`'s height, then held by a
+    /// controller with `settle`'s settings and a zero speed plan for [`SETTLE_S`], then handed
+    /// to a fresh controller with `config`.
     fn start(
         scenario: &Scenario,
         ground: crate::world::Ground,
         config: crate::control::ControllerConfig,
+        settle: &crate::control::ControllerConfig,
     ) -> (Sim, Controller) {
         let model = RobotModel::from_description(&scenario.description);
         let mut sim = Sim::standing(
             &scenario.description,
             ground,
-            config.reference.height_m,
+            settle.reference.height_m,
             scenario.settings.sim,
         );
-        let mut hold_config = config.clone();
+        let mut hold_config = settle.clone();
         hold_config.reference.segments.clear();
         hold_config.slip.enabled = false;
         let mut hold = Controller::new(model, hold_config);
@@ -113,9 +123,15 @@ impl Session {
     /// simulation keeps `scenario.settings` up to date with every change, so a reset keeps the
     /// edited gains and ground, and applies the values that apply on reset).
     pub fn reset(&mut self) {
+        let settle = self.scenario.settings.controller.clone();
+        self.reset_settled_by(&settle);
+    }
+
+    /// [`Session::reset`], the robot settling under `settle` (see [`Session::settled_by`]).
+    pub fn reset_settled_by(&mut self, settle: &crate::control::ControllerConfig) {
         let config = self.scenario.settings.controller.clone();
         let ground = self.scenario.settings.ground.clone();
-        let (sim, controller) = Self::start(&self.scenario, ground, config);
+        let (sim, controller) = Self::start(&self.scenario, ground, config, settle);
         self.sim = sim;
         self.controller = controller;
         self.hardware = Self::hardware_of(&self.scenario);

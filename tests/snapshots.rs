@@ -122,3 +122,40 @@ fn follow_camera_keeps_the_robot_in_view_in_both_scenarios() {
         }
     }
 }
+
+/// `run --ab`'s frame: B (the paper's gains) with A (a soft boundary layer, a slow lambda) as
+/// a translucent ghost over it, 0.3 s after a push both took at 3 s, then with the ghost
+/// beside B. The frames the command writes, rendered by the same function.
+#[test]
+fn ab_ghost_over_and_beside() {
+    let sets = [
+        "events=[{at_s=3.0,push={force_n=[150.0,0.0,0.0],for_s=0.2}}]",
+        "duration_s=3.31",
+    ];
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let b = Scenario::load(Path::new("assets/scenarios/paper_velocity.toml"), &sets).unwrap();
+    let mut a = b.clone();
+    for (id, v) in [("gains.boundary_layer", 2.0), ("gains.lambda", 40.0)] {
+        wlr_studio::registry::set(&mut a.settings, wlr_studio::registry::id(id), v).unwrap();
+    }
+    let plan = headless::ScreenshotPlan {
+        times_s: vec![3.3],
+        width: W,
+        height: H,
+    };
+    let mut r = renderer();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    for (beside, name) in [(false, "ab_ghost_over"), (true, "ab_ghost_beside")] {
+        let (_, _, frames) = headless::simulate_ab_with_screenshots(
+            a.clone(),
+            b.clone(),
+            &plan,
+            &mut r,
+            &stop,
+            beside,
+        )
+        .unwrap();
+        let img = image::load_from_memory(&frames[0].1).unwrap().to_rgba8();
+        check(name, img.into_raw());
+    }
+}

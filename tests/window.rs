@@ -435,3 +435,80 @@ fn a_window_session_saved_with_its_button_replays_bit_for_bit() {
         }
     }
 }
+
+/// A/B in the window, by its buttons: "pin A", Delta's slider (B only), 3 s: the two robots'
+/// states differ, the table shows both robots' values and the setting that differs, and A is
+/// drawn as the ghost (snapshot); reset restarts both from one state; unpin leaves one robot.
+#[test]
+fn pin_a_change_delta_the_table_shows_both_reset_and_unpin() {
+    let mut h = harness();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Button, "pin A").click();
+    h.run_steps(1);
+    assert!(h.state().snapshot().ab.is_some(), "pinned");
+    set_slider(&mut h, "gains.boundary_layer", 2.0);
+    h.run_steps(3000 / TICKS_PER_FRAME);
+    let v = h.state().snapshot();
+    let ab = v.ab.expect("A shown");
+    assert!(v.t_s >= 3.0, "t = {}", v.t_s);
+    assert_ne!(ab.truth.torso_com_m, v.truth.torso_com_m, "A and B differ");
+    assert_eq!(
+        h.state().running_settings().controller.gains.boundary_layer,
+        2.0
+    );
+    // the table: its rows' names and A's and B's values of Delta in the differences
+    let delta = registry::id("gains.boundary_layer").param();
+    for text in [
+        "chatter_torque_tv_nm_per_s".to_string(),
+        "gains.boundary_layer".to_string(),
+        delta.format(12.0),
+        delta.format(2.0),
+    ] {
+        assert!(
+            h.query_all_by_label(&text).count() >= 1,
+            "no {text:?} in the window"
+        );
+    }
+    let chatter = ab
+        .score
+        .iter()
+        .find(|r| r.metric == wlr_studio::metrics::Metric::ChatterTv)
+        .unwrap();
+    assert!(chatter.a.number().is_some() && chatter.b.number().is_some());
+    h.snapshot("window_ab");
+
+    h.get_by_role_and_label(Role::Button, "reset").click();
+    h.step();
+    let v = h.state().snapshot();
+    assert!(v.t_s <= 0.021, "t = {}", v.t_s);
+    h.get_by_role_and_label(Role::Button, "unpin").click();
+    h.run_steps(1);
+    assert!(h.state().snapshot().ab.is_none(), "one robot");
+}
+
+/// With the same settings pinned, the window's push button reaches both robots on the same
+/// tick: A and B stay the same, bit for bit, through it.
+#[test]
+fn the_push_button_pushes_both_robots_on_the_same_tick() {
+    let mut h = tall_harness();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Button, "pin A").click();
+    h.run_steps(20);
+    h.get_by_label("Disturbances").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Button, "push").click();
+    h.run_steps(60);
+    let v = h.state().snapshot();
+    let ab = v.ab.expect("A shown");
+    assert!(v.t_s > 1.0);
+    assert_eq!(ab.truth, v.truth, "A and B the same after the push");
+    let dev = ab
+        .score
+        .iter()
+        .find(|r| r.metric == wlr_studio::metrics::Metric::PushSpeedDev)
+        .unwrap();
+    assert!(
+        dev.a.number().unwrap() > 0.01,
+        "the push moved them: {dev:?}"
+    );
+}

@@ -478,14 +478,20 @@ impl WlrApp {
             eps: c.eps,
             demanded: c.contact_est,
         });
-        scene::build(
+        let mut scene = scene::build(
             &self.scenario.description,
             &view.truth,
             &self.st.draft.ground,
             friction.as_ref(),
             &Overlays::default(),
             self.camera,
-        )
+        );
+        if let Some(ab) = &view.ab {
+            let heading = scene::follow_heading_rad(&view.truth);
+            let d = &self.scenario.description;
+            scene::add_ghost(&mut scene, d, &ab.truth, heading, self.st.ghost_beside);
+        }
+        scene
     }
 
     /// The central 3D view: the camera's input, the torso's drag, the picture and the run's
@@ -756,6 +762,7 @@ impl WlrApp {
             }
         });
         ui::help_window(ui.ctx(), &mut self.st);
+        ui::score_window(ui.ctx(), view);
         (commands, requests)
     }
 

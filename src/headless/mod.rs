@@ -5,8 +5,10 @@
 mod screenshots;
 mod summary;
 
-pub use screenshots::{frame_name, simulate_with_screenshots, Frame, ScreenshotPlan};
-pub use summary::summary;
+pub use screenshots::{
+    frame_name, simulate_ab_with_screenshots, simulate_with_screenshots, Frame, ScreenshotPlan,
+};
+pub use summary::{ab_summary, summary};
 
 use crate::metrics::{Metrics, MetricsBuilder};
 use crate::scenario::Scenario;
@@ -50,31 +52,116 @@ fn run_loop(
     stop: &AtomicBool,
     mut each: impl FnMut(&Session, &TickRecord),
 ) -> Metrics {
-    let steps = scenario.steps();
-    let mut metrics = MetricsBuilder::new(&scenario);
-    let mut session = Session::new(scenario);
-    let start = std::time::Instant::now();
-    for _ in 0..steps {
-        if stop.load(Ordering::Relaxed) {
-            metrics.interrupted(session.sim.time_s());
-            break;
+    let mut run = Run::new(scenario, None);
+    while let Some(rec) = run.tick(stop) {
+        each(&run.session, &rec);
+    }
+    run.finish()
+}
+
+/// One run as it goes: its session, its metrics, the ticks left.
+struct Run {
+    session: Session,
+    metrics: MetricsBuilder,
+    ticks_left: u64,
+    done: bool,
+    start: std::time::Instant,
+}
+
+impl Run {
+    /// A run of `scenario`, its robot settling before t = 0 under `settle` when given
+    /// ([`Session::settled_by`]), else under its own settings.
+    fn new(scenario: Scenario, settle: Option<&crate::control::ControllerConfig>) -> Self {
+        let metrics = MetricsBuilder::new(&scenario);
+        let ticks_left = scenario.steps();
+        let session = match settle {
+            Some(c) => Session::settled_by(scenario, c),
+            None => Session::new(scenario),
+        };
+        Run {
+            metrics,
+            ticks_left,
+            session,
+            done: false,
+            start: std::time::Instant::now(),
         }
-        match session.step() {
+    }
+
+    /// The next tick's record; none once the run is over (its end, a fault, Ctrl-C). A fall
+    /// found after a tick ends the run after that tick's record.
+    fn tick(&mut self, stop: &AtomicBool) -> Option<TickRecord> {
+        if self.done || self.ticks_left == 0 {
+            return None;
+        }
+        if stop.load(Ordering::Relaxed) {
+            self.metrics.interrupted(self.session.sim.time_s());
+            self.done = true;
+            return None;
+        }
+        self.ticks_left -= 1;
+        match self.session.step() {
             Ok(rec) => {
-                metrics.add(&rec);
-                each(&session, &rec);
-                if let Err(f) = session.sim.fall_check() {
-                    metrics.fault(&f);
-                    break;
+                self.metrics.add(&rec);
+                if let Err(f) = self.session.sim.fall_check() {
+                    self.metrics.fault(&f);
+                    self.done = true;
                 }
+                Some(rec)
             }
             Err(f) => {
-                metrics.fault(&f);
-                break;
+                self.metrics.fault(&f);
+                self.done = true;
+                None
             }
         }
     }
-    metrics.finish(start.elapsed().as_secs_f64())
+
+    fn finish(self) -> Metrics {
+        self.metrics.finish(self.start.elapsed().as_secs_f64())
+    }
+}
+
+/// Two runs side by side (`run --ab`): A on `a`, B on `b`, from the same start (A settles
+/// before t = 0 under B's controller settings, as the window's pinned A does: `ab`), ticked in
+/// lockstep on one clock (A's ticks up to B's time after each of B's). `each` sees B's session
+/// and record and A's latest record after each of B's ticks. A fault ends its own run only; the
+/// other goes on to its end. Returns A's results, then B's.
+pub fn simulate_ab(
+    a: Scenario,
+    b: Scenario,
+    stop: &AtomicBool,
+    mut each: impl FnMut(&Session, &TickRecord, Option<&TickRecord>),
+) -> (RunResult, RunResult) {
+    let settle = b.settings.controller.clone();
+    let mut run_a = Run::new(a, Some(&settle));
+    let mut run_b = Run::new(b, None);
+    let (mut trace_a, mut trace_b) = (Vec::new(), Vec::new());
+    loop {
+        let rec_b = run_b.tick(stop);
+        let b_t_s = rec_b.map(|_| run_b.session.sim.time_s());
+        loop {
+            let dt = run_a.session.sim.params().dt_s;
+            if b_t_s.is_some_and(|t| run_a.session.sim.time_s() > t - 0.5 * dt) {
+                break;
+            }
+            match run_a.tick(stop) {
+                Some(rec) => trace_a.push(rec),
+                None => break,
+            }
+        }
+        match rec_b {
+            Some(rec) => {
+                each(&run_b.session, &rec, trace_a.last());
+                trace_b.push(rec);
+            }
+            None => break,
+        }
+    }
+    let result = |run: Run, trace| RunResult {
+        metrics: run.finish(),
+        trace,
+    };
+    (result(run_a, trace_a), result(run_b, trace_b))
 }
 
 /// The trace as CSV text: a header (`t_s`, then every signal's column), then one row per

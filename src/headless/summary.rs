@@ -35,3 +35,37 @@ pub fn summary(m: &Metrics) -> String {
     }
     s
 }
+
+/// The summary of `run --ab`: the settings that differ (A, B), then A against B over the
+/// score's metrics (`ab::SCORED`), the better value of each marked with `*`.
+pub fn ab_summary(a: &Metrics, b: &Metrics, differences: &[crate::ab::Difference]) -> String {
+    use crate::ab::Side;
+    let mut s = format!("{:<34} {:<20} {}\n", "setting", "A", "B");
+    for d in differences {
+        let p = d.id.param();
+        s.push_str(&format!(
+            "{:<34} {:<20} {}\n",
+            p.id,
+            p.format(d.a),
+            p.format(d.b)
+        ));
+    }
+    if differences.is_empty() {
+        s.push_str("(the same settings)\n");
+    }
+    s.push_str(&format!("\n{:<34} {:<20} {}\n", "metric", "A", "B"));
+    for row in crate::ab::score(a, b) {
+        let def = row.metric.def();
+        let mark = |side| if row.better == Some(side) { " *" } else { "" };
+        let va = format!("{}{}", def.show.value(&row.a), mark(Side::A));
+        let vb = format!("{}{}", def.show.value(&row.b), mark(Side::B));
+        s.push_str(&format!("{:<34} {va:<20} {vb}\n", def.name));
+    }
+    s.push_str("(* the better of the two)\n");
+    for (side, m) in [("A", a), ("B", b)] {
+        if let Some(f) = &m.fault {
+            s.push_str(&format!("{side}: {f}\n"));
+        }
+    }
+    s
+}

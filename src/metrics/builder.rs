@@ -233,6 +233,19 @@ impl MetricsBuilder {
         along(yaw_ref).perp_dot(torso - path)
     }
 
+    /// Makes room for pushes not scripted ahead ([`MetricsBuilder::push_started`]): a live
+    /// run's, whose baseline is then kept as the run goes.
+    pub fn live(mut self) -> Self {
+        self.pushes.keep_recent();
+        self
+    }
+
+    /// A push not in the scenario's events started at `t0_s` (the window's button): it counts
+    /// in the disturbance-rejection metrics as a scripted one would.
+    pub fn push_started(&mut self, t0_s: f64) {
+        self.pushes.start(t0_s);
+    }
+
     /// The run ended in a fault.
     pub fn fault(&mut self, f: &SimFault) {
         let (SimFault::Fell { t_s, .. } | SimFault::Diverged { t_s, .. }) = f;

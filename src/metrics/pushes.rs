@@ -39,6 +39,11 @@ pub struct PushResult {
 pub struct Pushes {
     windows: Vec<Window>,
     dt_s: f64,
+    /// The run's duration (s): the last window ends there.
+    duration_s: f64,
+    /// The errors of the last [`PRE_PUSH_S`], kept once [`Pushes::start`] may be called (a
+    /// live run, whose pushes are not known ahead): a push's baseline when it comes.
+    recent: Option<std::collections::VecDeque<(f64, [f64; 2])>>,
 }
 
 impl Pushes {
@@ -58,15 +63,67 @@ impl Pushes {
                 after: Vec::new(),
             })
             .collect();
-        Pushes { windows, dt_s }
+        Pushes {
+            windows,
+            dt_s,
+            duration_s,
+            recent: None,
+        }
+    }
+
+    /// Keeps the last [`PRE_PUSH_S`] of errors from now, so that pushes not scripted ahead
+    /// (the window's) can be added by [`Pushes::start`] with their baseline; such a run has no
+    /// end (the window runs on past the scenario's duration).
+    pub fn keep_recent(&mut self) {
+        self.recent.get_or_insert_with(Default::default);
+        self.duration_s = f64::INFINITY;
+    }
+
+    /// A push not scripted ahead, starting at `t0_s` (the window's button): its baseline is
+    /// the errors kept over the [`PRE_PUSH_S`] before it ([`Pushes::keep_recent`]; none
+    /// kept: the first tick after it, as for a push at the run's start), and it ends the
+    /// window of the push before it, as a scripted one does.
+    pub fn start(&mut self, t0_s: f64) {
+        let eps = 1e-9;
+        let mut pre = [(f64::INFINITY, f64::NEG_INFINITY, 0.0, 0); 2];
+        for (t, e) in self.recent.iter().flatten() {
+            if *t >= t0_s - PRE_PUSH_S - eps && *t < t0_s - eps {
+                for (p, v) in pre.iter_mut().zip(e) {
+                    *p = (p.0.min(*v), p.1.max(*v), p.2 + v, p.3 + 1);
+                }
+            }
+        }
+        let at = self.windows.partition_point(|w| w.t0_s <= t0_s + eps);
+        let next_s = self.windows.get(at).map_or(self.duration_s, |w| w.t0_s);
+        if at > 0 {
+            let before = &mut self.windows[at - 1];
+            before.until_s = before.until_s.min(t0_s);
+            before.after.retain(|(t, _)| *t < t0_s - eps);
+        }
+        let w = Window {
+            t0_s,
+            until_s: next_s.min(t0_s + SETTLE_WITHIN_S),
+            pre,
+            after: Vec::new(),
+        };
+        self.windows.insert(at, w);
     }
 
     pub fn add(&mut self, r: &TickRecord) {
+        let t = r.t_s;
+        if let Some(recent) = &mut self.recent {
+            recent.push_back((t, [Sig::EPitch.read(r), Sig::ESpeed.read(r)]));
+            while recent
+                .front()
+                .is_some_and(|(t0, _)| *t0 < t - PRE_PUSH_S - 1e-9)
+            {
+                recent.pop_front();
+            }
+        }
         if self.windows.is_empty() {
             return;
         }
         let e = [Sig::EPitch.read(r), Sig::ESpeed.read(r)];
-        let t = r.t_s;
         // ticks are multiples of dt summed: compare with a tolerance far below dt
         let eps = 1e-9;
         for w in &mut self.windows {

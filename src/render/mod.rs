@@ -8,7 +8,7 @@
 pub mod aa;
 pub mod mesh;
 
-use crate::scene::{Primitive, Scene, MAX_PATCHES};
+use crate::scene::{Layer, Primitive, Scene, MAX_PATCHES};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 use wgpu::util::DeviceExt;
@@ -122,6 +122,9 @@ pub fn shadow_matrix(light_dir: Vec3, height: f32) -> Mat4 {
 pub struct Renderer {
     solid: wgpu::RenderPipeline,
     translucent: wgpu::RenderPipeline,
+    /// The ghost's depth (its nearest surface), then its colour there, blended.
+    ghost_depth: wgpu::RenderPipeline,
+    ghost: wgpu::RenderPipeline,
     shadow: wgpu::RenderPipeline,
     ground: wgpu::RenderPipeline,
     /// The sky where nothing opaque was drawn: for a pass that was not cleared to it (the
@@ -160,6 +163,8 @@ impl Renderer {
             fs,
             meshes: true,
             depth_write: true,
+            depth_compare: wgpu::CompareFunction::LessEqual,
+            color_writes: wgpu::ColorWrites::ALL,
             blend: None,
             cull: true,
             stencil: Default::default(),
@@ -170,6 +175,18 @@ impl Renderer {
             blend,
             cull: false,
             ..opaque("translucent", "vs_solid", "fs_solid")
+        });
+        // the ghost: its depth first (no colour), then its colour only where its own nearest
+        // surface is (Equal), so it is one translucent layer, hidden where B is in front
+        let ghost_depth = factory.make(PipelineSpec {
+            color_writes: wgpu::ColorWrites::empty(),
+            ..opaque("ghost depth", "vs_solid", "fs_solid")
+        });
+        let ghost = factory.make(PipelineSpec {
+            depth_write: false,
+            depth_compare: wgpu::CompareFunction::Equal,
+            blend,
+            ..opaque("ghost", "vs_solid", "fs_solid")
         });
         let shadow = factory.make(PipelineSpec {
             depth_write: false,
@@ -205,6 +222,8 @@ impl Renderer {
         Renderer {
             solid,
             translucent,
+            ghost_depth,
+            ghost,
             shadow,
             ground,
             sky,
@@ -267,7 +286,7 @@ impl Renderer {
         }
         let mut sky_due = sky;
         for b in &list.batches {
-            if sky_due && matches!(b.pass, Pass::Shadow | Pass::Translucent) {
+            if sky_due && matches!(b.pass, Pass::Shadow | Pass::GhostDepth | Pass::Translucent) {
                 self.draw_sky(pass);
                 sky_due = false;
             }
@@ -276,6 +295,8 @@ impl Renderer {
                 Pass::Solid => &self.solid,
                 Pass::Shadow => &self.shadow,
                 Pass::Translucent => &self.translucent,
+                Pass::GhostDepth => &self.ghost_depth,
+                Pass::Ghost => &self.ghost,
             };
             pass.set_pipeline(pipeline);
             let m = &self.meshes[b.mesh];
@@ -328,6 +349,7 @@ fn frame_uniform(scene: &Scene, aspect: f32, encode_srgb: bool) -> FrameUniform 
 fn instances_in_passes(scene: &Scene) -> (Vec<Instance>, DrawList) {
     let mut opaque: [Vec<Instance>; MESH_COUNT] = Default::default();
     let mut clear: [Vec<Instance>; MESH_COUNT] = Default::default();
+    let mut ghost: [Vec<Instance>; MESH_COUNT] = Default::default();
     let mut shadow_casters: [Vec<Instance>; MESH_COUNT] = Default::default();
     for s in &scene.solids {
         let model = s.world_from_local * Mat4::from_scale(unit_scale(&s.primitive));
@@ -336,10 +358,10 @@ fn instances_in_passes(scene: &Scene) -> (Vec<Instance>, DrawList) {
             color: s.color,
         };
         let k = mesh_index(&s.primitive);
-        if s.translucent {
-            clear[k].push(inst);
-        } else {
-            opaque[k].push(inst);
+        match s.layer {
+            Layer::Opaque => opaque[k].push(inst),
+            Layer::Translucent => clear[k].push(inst),
+            Layer::Ghost => ghost[k].push(inst),
         }
         if s.casts_shadow {
             shadow_casters[k].push(inst);
@@ -362,6 +384,8 @@ fn instances_in_passes(scene: &Scene) -> (Vec<Instance>, DrawList) {
     for (pass, groups) in [
         (Pass::Solid, &opaque),
         (Pass::Shadow, &shadow_casters),
+        (Pass::GhostDepth, &ghost),
+        (Pass::Ghost, &ghost),
         (Pass::Translucent, &clear),
     ] {
         for (k, g) in groups.iter().enumerate() {
@@ -457,6 +481,8 @@ struct PipelineSpec {
     /// Reads the mesh vertices and instances (the sky reads neither).
     meshes: bool,
     depth_write: bool,
+    depth_compare: wgpu::CompareFunction,
+    color_writes: wgpu::ColorWrites,
     blend: Option<wgpu::BlendState>,
     cull: bool,
     stencil: wgpu::StencilState,
@@ -530,7 +556,7 @@ impl<'a> PipelineFactory<'a> {
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: self.depth_format,
                     depth_write_enabled: Some(spec.depth_write),
-                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                    depth_compare: Some(spec.depth_compare),
                     stencil: spec.stencil,
                     bias: Default::default(),
                 }),
@@ -546,7 +572,7 @@ impl<'a> PipelineFactory<'a> {
                     targets: &[Some(wgpu::ColorTargetState {
                         format: self.color_format,
                         blend: spec.blend,
-                        write_mask: wgpu::ColorWrites::ALL,
+                        write_mask: spec.color_writes,
                     })],
                 }),
                 multiview_mask: None,
@@ -560,6 +586,8 @@ enum Pass {
     Ground,
     Solid,
     Shadow,
+    GhostDepth,
+    Ghost,
     Translucent,
 }
 

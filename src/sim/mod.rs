@@ -443,6 +443,11 @@ impl Sim {
         self.push_n = force_n;
     }
 
+    /// The force on the torso's CoM of the last step (N, world): the pushes and the drag.
+    pub fn push_n(&self) -> DVec3 {
+        self.push_n
+    }
+
     fn body(&self, h: RigidBodyHandle) -> &RigidBody {
         &self.world.bodies[h]
     }

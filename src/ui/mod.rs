@@ -4,6 +4,9 @@
 //! ...); it never steps the simulation itself (egui's demo backend panel, rapier's testbed
 //! `RunMode`).
 
+mod ab;
+pub use ab::score_window;
+
 use crate::control::trajectory::Segment;
 use crate::live::{Command, Feed, RunState, Snapshot, HISTORY_S};
 use crate::panels::{Draw, Panel, PANELS, REPLAN_COLOUR};
@@ -11,13 +14,15 @@ use crate::registry::{self, ids, Apply, Group, Kind, Param, ParamId, Settings, P
 use crate::signals::Sample;
 use crate::world::{FrictionPatch, Profile};
 use egui::{Color32, RichText, Ui};
-use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, VLine};
+use egui_plot::{HLine, Legend, Line, LineStyle, Plot, PlotPoints, VLine};
 use std::collections::VecDeque;
 
 /// The plots' data: samples and replanning times of the last [`HISTORY_S`] seconds.
 #[derive(Debug, Clone, Default)]
 pub struct History {
     pub samples: VecDeque<Sample>,
+    /// Robot A's samples while settings are pinned (drawn dashed beside B's).
+    pub samples_a: VecDeque<Sample>,
     pub replans: VecDeque<f64>,
 }
 
@@ -27,9 +32,11 @@ impl History {
         for f in feed {
             match f {
                 Feed::Sample(s) => self.samples.push_back(*s),
+                Feed::SampleA(s) => self.samples_a.push_back(*s),
                 Feed::Replan(t) => self.replans.push_back(t),
                 Feed::Reset => {
                     self.samples.clear();
+                    self.samples_a.clear();
                     self.replans.clear();
                 }
             }
@@ -43,6 +50,13 @@ impl History {
             .is_some_and(|s| s.t_s < now - HISTORY_S)
         {
             self.samples.pop_front();
+        }
+        while self
+            .samples_a
+            .front()
+            .is_some_and(|s| s.t_s < now - HISTORY_S)
+        {
+            self.samples_a.pop_front();
         }
         while self.replans.front().is_some_and(|&t| t < now - HISTORY_S) {
             self.replans.pop_front();
@@ -77,6 +91,8 @@ pub struct UiState {
     pub rerun_on: bool,
     /// Stream every N-th control tick to Rerun.
     pub rerun_every: u64,
+    /// While A is pinned: its ghost drawn beside B rather than over it.
+    pub ghost_beside: bool,
 }
 
 impl UiState {
@@ -105,6 +121,7 @@ impl UiState {
             steer_radps: 0.0,
             rerun_on: false,
             rerun_every: 1,
+            ghost_beside: false,
         }
     }
 
@@ -481,6 +498,8 @@ pub fn toolbar(
             out.push(Command::Steer(steer));
         }
         ui.separator();
+        ab::controls(ui, st, keys, view, &mut out);
+        ui.separator();
         realistic_toggle(ui, st, keys, &mut out);
         ui.separator();
         rerun_controls(ui, st, requests);
@@ -627,6 +646,12 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("P", "push the torso (Disturbances)"),
     ("N", "realistic / ideal sensors and motors"),
     (
+        "A",
+        "pin the current settings as A (both start again; B follows the sliders)",
+    ),
+    ("U", "unpin A: one robot again"),
+    ("G", "A's ghost beside B or over it"),
+    (
         "Left / Right (held)",
         "steer: turn left / right at 0.5 rad/s",
     ),
@@ -742,9 +767,17 @@ pub fn decimate_min_max(points: &[[f64; 2]], columns: usize) -> Vec<[f64; 2]> {
     out
 }
 
+/// The colour of a plot's `k`-th line: egui_plot's own choice for its `k`-th item (hues a
+/// golden ratio apart), given explicitly while A is pinned so that A's dashed line takes B's.
+fn line_colour(k: usize) -> Color32 {
+    let h = k as f32 * (std::f32::consts::GOLDEN_RATIO - 1.0);
+    egui::ecolor::Hsva::new(h, 0.85, 0.5, 1.0).into()
+}
+
 /// The live plots: speed, height, pitch and heading errors, s with its band, c-hat, |F|/N against the
 /// cone with the replannings (the predictor's and the proactive ones), joint torques. The last seconds, rolling; freeze to
 /// inspect (then drag and zoom).
+/// While A is pinned, each line is B's (solid) with A's beside it (dashed, the same colour).
 pub fn plots(ui: &mut Ui, st: &mut UiState) {
     ui.horizontal(|ui| {
         let mut frozen = st.frozen.is_some();
@@ -777,19 +810,33 @@ pub fn plots(ui: &mut Ui, st: &mut UiState) {
             .x_axis_label("t (s)")
             .show(ui, |p| {
                 let curves = |draw: Draw| panel.curves.iter().filter(move |c| c.draw == draw);
-                for c in curves(Draw::Line) {
-                    let all: Vec<[f64; 2]> = history
-                        .samples
-                        .iter()
-                        .map(|s| [s.t_s, s.get(c.sig) * c.scale])
-                        .filter(|p| p[1].is_finite())
-                        .collect();
-                    let pts: PlotPoints<'static> = if frozen {
-                        all.into()
-                    } else {
-                        decimate_min_max(&all, columns).into()
+                let pinned = !history.samples_a.is_empty();
+                for (k, c) in curves(Draw::Line).enumerate() {
+                    let points = |samples: &VecDeque<Sample>| -> PlotPoints<'static> {
+                        let all: Vec<[f64; 2]> = samples
+                            .iter()
+                            .map(|s| [s.t_s, s.get(c.sig) * c.scale])
+                            .filter(|p| p[1].is_finite())
+                            .collect();
+                        if frozen {
+                            all.into()
+                        } else {
+                            decimate_min_max(&all, columns).into()
+                        }
                     };
-                    p.line(Line::new(c.name(), pts));
+                    let line = Line::new(c.name(), points(&history.samples));
+                    if !pinned {
+                        p.line(line);
+                        continue;
+                    }
+                    // A dashed in B's colour, under B's name: one legend entry for both
+                    let colour = line_colour(k);
+                    p.line(line.color(colour));
+                    p.line(
+                        Line::new(c.name(), points(&history.samples_a))
+                            .color(colour)
+                            .style(LineStyle::dashed_dense()),
+                    );
                 }
                 let Some(last) = last else { return };
                 let colour = |c: [u8; 3]| Color32::from_rgb(c[0], c[1], c[2]);
