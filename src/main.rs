@@ -391,6 +391,10 @@ struct WindowOptions {
     /// bar names their file) are not applied.
     #[arg(long)]
     fresh: bool,
+    /// Start with A pinned: A = the scenario with this gain preset, B = the scenario (the
+    /// window's "pin A" then the sliders back; `scripts/bench-window.sh` times it).
+    #[arg(long, value_name = "PRESET.toml")]
+    ab: Option<PathBuf>,
 }
 
 /// A part of the window `gui --hide` leaves out.
@@ -952,6 +956,10 @@ fn cmd_gui(path: String, w: WindowOptions) -> anyhow::Result<ExitCode> {
         hide_3d: w.hide.contains(&HidePart::View3d),
         hide_plots: w.hide.contains(&HidePart::Plots),
         fresh: w.fresh,
+        ab: match &w.ab {
+            Some(p) => Some(wlr_studio::presets::Preset::load(p).map_err(BadInput::from)?),
+            None => None,
+        },
     };
     let size = (w.size.0 as f32, w.size.1 as f32);
     let code = app::run(scenario, &path, options, size).map_err(anyhow::Error::msg)?;

@@ -2,8 +2,9 @@
 //! [`Command`] path, as `live::Stepped` drives it in the window's tests: no drawing, no clock)
 //! for hours of simulated time, with a random action every half second: a registry value
 //! anywhere in its allowed range (its ends included), pushes, drags, friction patches, mu
-//! ramps, speed plans, resets, preset loads, scenario switches and NaNs injected into a stage
-//! of the tick (`Command::Inject`), seeded. It counts panics
+//! ramps, speed plans, resets, preset loads, scenario switches, A pinned and unpinned (A/B:
+//! two robots in lockstep, the replays checking that B's run is untouched by A) and NaNs
+//! injected into a stage of the tick (`Command::Inject`), seeded. It counts panics
 //! (each caught, the runner rebuilt), faults shown and recovered (a fall or a NaN pauses the
 //! run; the soak resets it, as a user would, and after three falls in a row each within a
 //! second of its reset reloads the first scenario, whose values stand the robot), the
@@ -313,7 +314,9 @@ fn action(
             )
         }
         76..=85 => ("plan", vec![Command::Plan(random_plan(rng))]),
-        86..=88 => ("reset", vec![Command::Reset]),
+        86 => ("pin A", vec![Command::PinA]),
+        87 => ("unpin", vec![Command::Unpin]),
+        88 => ("reset", vec![Command::Reset]),
         89 => {
             let stages = crate::events::INJECTABLE;
             let stage = stages[rng.random_range(0..stages.len())];
@@ -522,7 +525,7 @@ impl Soaker<'_> {
         self.last_action = name;
         if commands
             .iter()
-            .any(|c| matches!(c, Command::Reset | Command::Load(_)))
+            .any(|c| matches!(c, Command::Reset | Command::Load(_) | Command::PinA))
         {
             self.check_replay();
         }

@@ -121,6 +121,8 @@ pub struct GuiOptions {
     pub hide_plots: bool,
     /// Start from the scenario alone, without the last used values (`gui --fresh`).
     pub fresh: bool,
+    /// Start with A pinned: A = the scenario with this preset, B = the scenario (`gui --ab`).
+    pub ab: Option<Preset>,
 }
 
 pub struct WlrApp {
@@ -232,8 +234,15 @@ impl WlrApp {
         } else {
             apply_last_used(scenario, last_used_path().as_deref())
         };
+        let b = Preset::of(&scenario.settings);
         let live = Live::start(scenario)
             .map_err(|e| format!("cannot start the simulation thread: {e}"))?;
+        if let Some(a) = &options.ab {
+            // A's values, pinned; then B's back: both from the start, before its first tick
+            live.send(Command::Preset(a.clone()));
+            live.send(Command::PinA);
+            live.send(Command::Preset(b));
+        }
         let mut app = Self::with_backend(Box::new(live), view3d, adapter, scenario_path, options);
         app.feathering = feathering;
         app.st.message = restored;
@@ -745,13 +754,16 @@ impl WlrApp {
             .show(ui, |ui| {
                 commands.extend(ui::settings_panel(ui, &mut self.st, &mut requests));
             });
-        if !self.options.hide_plots {
+        if !self.options.hide_plots || view.ab.is_some() {
             egui::Panel::right("plots")
                 .frame(bare_panel())
                 .resizable(true)
                 .default_size(380.0)
                 .show(ui, |ui| {
-                    ui::plots(ui, &mut self.st);
+                    ui::score_table(ui, view);
+                    if !self.options.hide_plots {
+                        ui::plots(ui, &mut self.st);
+                    }
                 });
         }
         egui::CentralPanel::no_frame().show(ui, |ui| {
@@ -762,7 +774,6 @@ impl WlrApp {
             }
         });
         ui::help_window(ui.ctx(), &mut self.st);
-        ui::score_window(ui.ctx(), view);
         (commands, requests)
     }
 

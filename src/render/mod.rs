@@ -157,18 +157,7 @@ impl Renderer {
         let stencil = depth_format.has_stencil_aspect();
         let factory = PipelineFactory::new(device, &bgl, color_format, depth_format, sample_count);
         let blend = Some(wgpu::BlendState::ALPHA_BLENDING);
-        let opaque = |label, vs, fs| PipelineSpec {
-            label,
-            vs,
-            fs,
-            meshes: true,
-            depth_write: true,
-            depth_compare: wgpu::CompareFunction::LessEqual,
-            color_writes: wgpu::ColorWrites::ALL,
-            blend: None,
-            cull: true,
-            stencil: Default::default(),
-        };
+        let opaque = PipelineSpec::opaque;
         let solid = factory.make(opaque("solid", "vs_solid", "fs_solid"));
         let translucent = factory.make(PipelineSpec {
             depth_write: false,
@@ -176,18 +165,7 @@ impl Renderer {
             cull: false,
             ..opaque("translucent", "vs_solid", "fs_solid")
         });
-        // the ghost: its depth first (no colour), then its colour only where its own nearest
-        // surface is (Equal), so it is one translucent layer, hidden where B is in front
-        let ghost_depth = factory.make(PipelineSpec {
-            color_writes: wgpu::ColorWrites::empty(),
-            ..opaque("ghost depth", "vs_solid", "fs_solid")
-        });
-        let ghost = factory.make(PipelineSpec {
-            depth_write: false,
-            depth_compare: wgpu::CompareFunction::Equal,
-            blend,
-            ..opaque("ghost", "vs_solid", "fs_solid")
-        });
+        let (ghost_depth, ghost) = ghost_pipelines(&factory);
         let shadow = factory.make(PipelineSpec {
             depth_write: false,
             blend,
@@ -473,6 +451,22 @@ fn shadow_stencil(stencil: bool) -> wgpu::StencilState {
     }
 }
 
+/// The ghost's pipelines: its depth first (no colour), then its colour only where its own
+/// nearest surface is (Equal), blended: one translucent layer, hidden where B is in front.
+fn ghost_pipelines(factory: &PipelineFactory<'_>) -> (wgpu::RenderPipeline, wgpu::RenderPipeline) {
+    let depth = factory.make(PipelineSpec {
+        color_writes: wgpu::ColorWrites::empty(),
+        ..PipelineSpec::opaque("ghost depth", "vs_solid", "fs_solid")
+    });
+    let colour = factory.make(PipelineSpec {
+        depth_write: false,
+        depth_compare: wgpu::CompareFunction::Equal,
+        blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+        ..PipelineSpec::opaque("ghost", "vs_solid", "fs_solid")
+    });
+    (depth, colour)
+}
+
 /// How one of the renderer's pipelines differs from the others.
 struct PipelineSpec {
     label: &'static str,
@@ -486,6 +480,24 @@ struct PipelineSpec {
     blend: Option<wgpu::BlendState>,
     cull: bool,
     stencil: wgpu::StencilState,
+}
+
+impl PipelineSpec {
+    /// Lit solids: meshes, depth written and tested, no blending, back faces culled.
+    fn opaque(label: &'static str, vs: &'static str, fs: &'static str) -> Self {
+        PipelineSpec {
+            label,
+            vs,
+            fs,
+            meshes: true,
+            depth_write: true,
+            depth_compare: wgpu::CompareFunction::LessEqual,
+            color_writes: wgpu::ColorWrites::ALL,
+            blend: None,
+            cull: true,
+            stencil: Default::default(),
+        }
+    }
 }
 
 /// What all of the renderer's pipelines share: the shader, the layout and the targets.

@@ -47,18 +47,24 @@ pub(super) fn controls(
     }
 }
 
-/// The table of A against B while pinned, in a window of its own.
-pub fn score_window(ctx: &egui::Context, view: &Snapshot) {
+/// The table of A against B while pinned, at the top of the plots' panel, collapsible. Not a
+/// floating window: one over the panels cost the window more than half its frame rate on
+/// lavapipe (12.5 to 5.5 frames/s with the plots hidden; its fill and shadow are blended over
+/// a quarter of the screen, docs/benchmarks.md).
+pub fn score_table(ui: &mut Ui, view: &Snapshot) {
     let Some(ab) = &view.ab else {
         return;
     };
-    egui::Window::new("A (ghost) against B")
-        // over the plots' corner at first; a window the user can move off what it covers
-        .pivot(egui::Align2::RIGHT_TOP)
-        .default_pos(ctx.content_rect().right_top() + egui::vec2(-8.0, 40.0))
-        .resizable(false)
-        .collapsible(true)
-        .show(ctx, |ui| table(ui, ab));
+    egui::CollapsingHeader::new("A (ghost) against B")
+        .id_salt("ab-score")
+        .default_open(true)
+        .show(ui, |ui| {
+            // at most two fifths of the panel, scrolled: the plots keep the rest
+            let h = 0.4 * ui.available_height();
+            egui::ScrollArea::vertical()
+                .max_height(h)
+                .show(ui, |ui| table(ui, ab));
+        });
 }
 
 fn table(ui: &mut Ui, ab: &AbView) {
@@ -70,9 +76,7 @@ fn table(ui: &mut Ui, ab: &AbView) {
         .striped(true)
         .num_columns(3)
         .show(ui, |ui| {
-            ui.strong("metric");
-            ui.strong("A");
-            ui.strong("B");
+            header(ui, ["metric", "A (ghost)", "B"]);
             ui.end_row();
             for row in ab.score.iter() {
                 score_row(ui, row);
@@ -88,9 +92,7 @@ fn table(ui: &mut Ui, ab: &AbView) {
         .striped(true)
         .num_columns(3)
         .show(ui, |ui| {
-            ui.strong("parameter");
-            ui.strong("A");
-            ui.strong("B");
+            header(ui, ["parameter", "A (ghost)", "B"]);
             ui.end_row();
             for d in ab.differences.iter() {
                 let p = d.id.param();
@@ -100,6 +102,13 @@ fn table(ui: &mut Ui, ab: &AbView) {
                 ui.end_row();
             }
         });
+}
+
+/// A grid's header row, underlined.
+fn header(ui: &mut Ui, names: [&str; 3]) {
+    for n in names {
+        ui.label(RichText::new(n).underline());
+    }
 }
 
 fn score_row(ui: &mut Ui, row: &ScoreRow) {

@@ -5,7 +5,7 @@
 //! `RunMode`).
 
 mod ab;
-pub use ab::score_window;
+pub use ab::score_table;
 
 use crate::control::trajectory::Segment;
 use crate::live::{Command, Feed, RunState, Snapshot, HISTORY_S};
