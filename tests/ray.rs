@@ -382,15 +382,23 @@ fn ctrl_c_leaves_a_valid_partial_csv_and_no_cluster_is_refused_before_any_run() 
     for l in &lines[1..] {
         assert_eq!(l.split(',').count(), width, "a cut row: {l}");
     }
-    // the driver took its local cluster with it
-    std::thread::sleep(Duration::from_secs(2));
-    let o = Command::new("pgrep")
-        .args(["-f", "raylet"])
-        .output()
-        .unwrap();
+    // the driver took its local cluster with it: its processes gone within 30 s (a worker
+    // was seen to outlive the driver by more than 2 s on a loaded 2-core machine, then exit;
+    // the bound is what a user waits before calling it a leak)
+    let deadline = std::time::Instant::now() + Duration::from_secs(30);
+    let left = loop {
+        let o = Command::new("pgrep")
+            .args(["-f", "raylet"])
+            .output()
+            .unwrap();
+        if o.stdout.is_empty() || std::time::Instant::now() > deadline {
+            break o.stdout;
+        }
+        std::thread::sleep(Duration::from_millis(250));
+    };
     assert!(
-        o.stdout.is_empty(),
-        "Ray still runs: {}",
-        String::from_utf8_lossy(&o.stdout)
+        left.is_empty(),
+        "Ray still runs 30 s after the driver: {}",
+        String::from_utf8_lossy(&left)
     );
 }
