@@ -38,6 +38,7 @@ fn three_simulated_minutes_of_random_actions_and_no_panic() {
     assert!(actions.starts_with("actions: 360 ("), "{actions}");
     for kind in [
         "drag", "mu ramp", "patches", "plan", "preset", "push", "reset", "scenario", "set",
+        "pin A", "unpin",
     ] {
         assert!(
             actions.contains(&format!("{kind} ")),
