@@ -238,10 +238,13 @@ impl WlrApp {
         let live = Live::start(scenario)
             .map_err(|e| format!("cannot start the simulation thread: {e}"))?;
         if let Some(a) = &options.ab {
-            // A's values, pinned; then B's back: both from the start, before its first tick
+            // A's values, pinned; then B's back, and both from the start again, so that both
+            // settle under B's values as a reset does (settled under A's, B's first ticks
+            // carried A's chattering: |F|/N near 2 at t = 0 with ab-sharp.toml)
             live.send(Command::Preset(a.clone()));
             live.send(Command::PinA);
             live.send(Command::Preset(b));
+            live.send(Command::Reset);
         }
         let mut app = Self::with_backend(Box::new(live), view3d, adapter, scenario_path, options);
         app.feathering = feathering;
