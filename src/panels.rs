@@ -53,6 +53,7 @@ pub enum PanelId {
     SpeedError,
     Errors,
     Smc,
+    AdaptiveGain,
     Friction,
     Torques,
 }
@@ -136,16 +137,26 @@ pub static PANELS: &[Panel] = &[
         replans: false,
         rerun: true,
     },
+    // s and c-hat on axes of their own: c-hat near its bound of 120 N would flatten s (a few
+    // m/s^2 inside its band of +-Delta) to a line on a shared axis
     Panel {
         id: PanelId::Smc,
         key: "smc",
-        title: "Sliding variable s and c-hat",
+        title: "Sliding variable s (m/s^2)",
         curves: &[
             c(Sig::S, 1.0, "m/s^2", Line),
-            c(Sig::CHat, 0.1, "10 N", Line),
             level(Sig::DeltaUpper, "+Delta", GREY),
             level(Sig::DeltaLower, "-Delta", GREY),
         ],
+        window: true,
+        replans: false,
+        rerun: true,
+    },
+    Panel {
+        id: PanelId::AdaptiveGain,
+        key: "c_hat",
+        title: "Adaptive gain c-hat (N)",
+        curves: &[c(Sig::CHat, 1.0, "N", Line)],
         window: true,
         replans: false,
         rerun: true,
@@ -207,5 +218,28 @@ mod tests {
         keys.sort();
         keys.dedup();
         assert_eq!(keys.len(), PANELS.len());
+    }
+
+    /// s and c-hat on panels of their own, both in the window and in Rerun: on one axis,
+    /// c-hat's tens of newtons flatten s (a few m/s^2) to a line.
+    #[test]
+    fn s_and_c_hat_have_their_own_axes() {
+        let panel_of = |sig: Sig| {
+            let holds = |p: &&Panel| {
+                p.curves
+                    .iter()
+                    .any(|c| c.sig == sig && c.draw == Draw::Line)
+            };
+            PANELS.iter().find(holds).expect("a panel draws it")
+        };
+        let (s, c_hat) = (panel_of(Sig::S), panel_of(Sig::CHat));
+        assert_ne!(s.id, c_hat.id);
+        for p in [s, c_hat] {
+            assert!(p.window && p.rerun, "{}", p.key);
+            assert!(
+                !p.curves.iter().any(|c| c.sig == Sig::S)
+                    || !p.curves.iter().any(|c| c.sig == Sig::CHat)
+            );
+        }
     }
 }

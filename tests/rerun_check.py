@@ -76,6 +76,8 @@ def check_blueprint(reader, chunks):
                 assert path in scalars, f"view {v['name']!r}: {q!r} is not a logged scalar entity"
                 shown.add(path)
         assert shown, f"view {v['name']!r} shows nothing: {v['queries']}"
+        # s (a few m/s^2) and c-hat (up to 120 N) on one axis would flatten s to a line
+        assert not {"/smc/s", "/smc/c_hat"} <= shown, f"view {v['name']!r}: s and c-hat share an axis"
         print(f"view {v['name']!r}: {len(shown)} logged series")
     spatial = [v for v in views.values() if v["class"] == "3D"]
     assert len(spatial) == 1, f"3D views: {spatial}"

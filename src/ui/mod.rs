@@ -5,16 +5,16 @@
 //! `RunMode`).
 
 mod ab;
+mod plots;
 pub use ab::score_table;
+pub use plots::{decimate_min_max, plots};
 
 use crate::control::trajectory::Segment;
 use crate::live::{Command, Feed, RunState, Snapshot, HISTORY_S};
-use crate::panels::{Draw, Panel, PANELS, REPLAN_COLOUR};
 use crate::registry::{self, ids, Apply, Group, Kind, Param, ParamId, Settings, PARAMS};
 use crate::signals::Sample;
 use crate::world::{FrictionPatch, Profile};
 use egui::{Color32, RichText, Ui};
-use egui_plot::{HLine, Legend, Line, LineStyle, Plot, PlotPoints, VLine};
 use std::collections::VecDeque;
 
 /// The plots' data: samples and replanning times of the last [`HISTORY_S`] seconds.
@@ -728,161 +728,4 @@ pub fn status_bar(
         }
     });
     out
-}
-
-/// `points` (in increasing x) cut to at most two per column of `columns` equal columns
-/// over their x span: each column's minimum and maximum, in their order, so a spike or a
-/// chattering band looks as it would drawn in full. Fewer points than two per column are
-/// returned as they are.
-pub fn decimate_min_max(points: &[[f64; 2]], columns: usize) -> Vec<[f64; 2]> {
-    let columns = columns.max(1);
-    if points.len() <= 2 * columns {
-        return points.to_vec();
-    }
-    let (x0, x1) = (points[0][0], points[points.len() - 1][0]);
-    let span = (x1 - x0).max(f64::MIN_POSITIVE);
-    let column_of = |x: f64| (((x - x0) / span * columns as f64) as usize).min(columns - 1);
-    let mut out = Vec::with_capacity(2 * columns);
-    let mut k = 0;
-    while k < points.len() {
-        let col = column_of(points[k][0]);
-        let (mut lo, mut hi) = (k, k);
-        let mut j = k + 1;
-        while j < points.len() && column_of(points[j][0]) == col {
-            if points[j][1] < points[lo][1] {
-                lo = j;
-            }
-            if points[j][1] > points[hi][1] {
-                hi = j;
-            }
-            j += 1;
-        }
-        let (a, b) = (lo.min(hi), lo.max(hi));
-        out.push(points[a]);
-        if b != a {
-            out.push(points[b]);
-        }
-        k = j;
-    }
-    out
-}
-
-/// The colour of a plot's `k`-th line: egui_plot's own choice for its `k`-th item (hues a
-/// golden ratio apart), given explicitly while A is pinned so that A's dashed line takes B's.
-fn line_colour(k: usize) -> Color32 {
-    let h = k as f32 * (std::f32::consts::GOLDEN_RATIO - 1.0);
-    egui::ecolor::Hsva::new(h, 0.85, 0.5, 1.0).into()
-}
-
-/// The live plots: speed, height, pitch and heading errors, s with its band, c-hat, |F|/N against the
-/// cone with the replannings (the predictor's and the proactive ones), joint torques. The last seconds, rolling; freeze to
-/// inspect (then drag and zoom).
-/// While A is pinned, each line is B's (solid) with A's beside it (dashed, the same colour).
-pub fn plots(ui: &mut Ui, st: &mut UiState) {
-    ui.horizontal(|ui| {
-        let mut frozen = st.frozen.is_some();
-        if ui
-            .checkbox(&mut frozen, "freeze")
-            .on_hover_text("stop the plots to inspect them (drag, zoom)")
-            .changed()
-        {
-            st.frozen = frozen.then(|| st.history.clone());
-        }
-    });
-    let frozen = st.frozen.is_some();
-    let history = st.frozen.as_ref().unwrap_or(&st.history);
-    let panels: Vec<&Panel> = PANELS.iter().filter(|p| p.window).collect();
-    let h = ((ui.available_height() - 30.0) / panels.len() as f32).max(60.0);
-    // rolling, each line is cut to two points (its min and max) per pixel column before it is
-    // tessellated: what a column can show, with fewer triangles (frozen, the user zooms, so
-    // every sample is kept)
-    let columns = (ui.available_width() * ui.ctx().pixels_per_point()).round() as usize;
-    let link = egui::Id::unique("wlr-time-axis");
-    let last = history.samples.back();
-    for panel in panels {
-        Plot::new(panel.key)
-            .height(h)
-            .legend(Legend::default())
-            .link_axis(link, [true, false])
-            .allow_drag(frozen)
-            .allow_zoom(frozen)
-            .allow_scroll(frozen)
-            .x_axis_label("t (s)")
-            .show(ui, |p| {
-                let curves = |draw: Draw| panel.curves.iter().filter(move |c| c.draw == draw);
-                let pinned = !history.samples_a.is_empty();
-                for (k, c) in curves(Draw::Line).enumerate() {
-                    let points = |samples: &VecDeque<Sample>| -> PlotPoints<'static> {
-                        let all: Vec<[f64; 2]> = samples
-                            .iter()
-                            .map(|s| [s.t_s, s.get(c.sig) * c.scale])
-                            .filter(|p| p[1].is_finite())
-                            .collect();
-                        if frozen {
-                            all.into()
-                        } else {
-                            decimate_min_max(&all, columns).into()
-                        }
-                    };
-                    let line = Line::new(c.name(), points(&history.samples));
-                    if !pinned {
-                        p.line(line);
-                        continue;
-                    }
-                    // A dashed in B's colour, under B's name: one legend entry for both
-                    let colour = line_colour(k);
-                    p.line(line.color(colour));
-                    p.line(
-                        Line::new(c.name(), points(&history.samples_a))
-                            .color(colour)
-                            .style(LineStyle::dashed_dense()),
-                    );
-                }
-                let Some(last) = last else { return };
-                let colour = |c: [u8; 3]| Color32::from_rgb(c[0], c[1], c[2]);
-                for c in curves(Draw::Level) {
-                    let line = HLine::new(c.name(), last.get(c.sig) * c.scale);
-                    p.hline(match c.colour {
-                        Some(rgb) => line.color(colour(rgb)),
-                        None => line,
-                    });
-                }
-                if panel.replans {
-                    for &t in &history.replans {
-                        p.vline(VLine::new("replanned", t).color(colour(REPLAN_COLOUR)));
-                    }
-                }
-            });
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn decimation_keeps_each_columns_extremes_in_order() {
-        // 1200 samples of a signal that chatters +-1 each sample around a ramp, with one spike
-        let pts: Vec<[f64; 2]> = (0..1200)
-            .map(|k| {
-                let t = k as f64 * 0.01;
-                let chatter = if k % 2 == 0 { 1.0 } else { -1.0 };
-                let spike = if k == 777 { 50.0 } else { 0.0 };
-                [t, 0.1 * t + chatter + spike]
-            })
-            .collect();
-        let out = decimate_min_max(&pts, 300);
-        assert!(out.len() <= 600, "{} points", out.len());
-        // in time order, a subset of the input
-        assert!(out.windows(2).all(|w| w[0][0] < w[1][0]));
-        assert!(out.iter().all(|p| pts.contains(p)));
-        // the spike and both edges of the chattering band survive
-        assert!(out.iter().any(|p| p[1] > 49.0));
-        let head = &out[..20];
-        assert!(head.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min) < -0.9);
-        assert!(head.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max) > 0.9);
-        // few points: untouched
-        assert_eq!(decimate_min_max(&pts[..500], 300), pts[..500].to_vec());
-        assert!(decimate_min_max(&[], 300).is_empty());
-    }
 }
