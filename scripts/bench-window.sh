@@ -3,8 +3,10 @@
 # where the frame time goes: RUNS (default 3) runs of 8 simulated seconds of the whole window,
 # then of the window with the 3D view, the plots, and both left out (`gui --hide`), then of the
 # window with A/B on (`gui --ab`: A = assets/presets/ab-sharp.toml beside B, the ghost drawn,
-# the plots doubled, the score table shown). Each run prints its medians; the breakdown
-# subtracts the medians of the runs' frame times.
+# the plots doubled, the score table shown), then of the window while a tune runs in the
+# background (`gui --tune`: the tune panel's default, lambda and Delta, 60 evaluations, each run
+# in a fresh folder; the window runs until the tune has finished or 90 simulated seconds).
+# Each run prints its medians; the breakdown subtracts the medians of the runs' frame times.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-3}
@@ -20,16 +22,34 @@ fps_of() { # the median frame rate of RUNS runs with the given extra arguments
   done
   printf '%s\n' "${all[@]}" | sort -n | sed -n "$(( (${#all[@]} + 1) / 2 ))p"
 }
+tune_of() { # the median frame rate during a tune of RUNS runs; each run's tune line on stderr
+  local all=()
+  for _ in $(seq "$runs"); do
+    local out line dir
+    dir=$(mktemp -d)
+    out=$(WLR_STUDIO_STATE=$(mktemp) xvfb-run -a -s "-screen 0 1400x900x24" \
+      ./target/release/wlr-studio gui assets/scenarios/paper_velocity.toml \
+      --quit-after-s 90 --quit-after-tune --size 1280x720 --report \
+      --tune gains.lambda,gains.boundary_layer --tune-budget 60 --tune-out "$dir" 2>/dev/null)
+    rm -rf "$dir"
+    line=$(echo "$out" | grep '^tune:')
+    echo "  with a tune: ${line#tune: }" >&2
+    all+=("$(echo "$line" | sed -E 's/.*meanwhile ([0-9.]+) fps.*/\1/')")
+  done
+  printf '%s\n' "${all[@]}" | sort -n | sed -n "$(( (${#all[@]} + 1) / 2 ))p"
+}
+tune=$(tune_of)
 ab=$(fps_of --ab assets/presets/ab-sharp.toml)
 whole=$(fps_of)
 no3d=$(fps_of --hide 3d)
 noplots=$(fps_of --hide plots)
 neither=$(fps_of --hide 3d,plots)
-awk -v w="$whole" -v a="$no3d" -v p="$noplots" -v n="$neither" -v b="$ab" 'BEGIN {
+awk -v w="$whole" -v a="$no3d" -v p="$noplots" -v n="$neither" -v b="$ab" -v t="$tune" 'BEGIN {
   tw = 1000 / w; ta = 1000 / a; tp = 1000 / p; tn = 1000 / n
   printf "window: %.1f fps, %.1f ms a frame (median of the runs)\n", w, tw
   printf "  3D view   %5.1f ms (the frame less the frame without it)\n", tw - ta
   printf "  plots     %5.1f ms\n", tw - tp
   printf "  the rest  %5.1f ms (panels, toolbar, status, present: the frame without either)\n", tn
   printf "window with A/B on: %.1f fps, %.1f ms a frame (median of the runs; the real-time factor of each run above)\n", b, 1000 / b
+  printf "window during a tune: %.1f fps, %.1f ms a frame (median of the runs; each tune and its real-time factor above)\n", t, 1000 / t
 }'

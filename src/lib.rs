@@ -19,6 +19,7 @@ pub mod output;
 pub mod panels;
 pub mod plot;
 pub mod presets;
+pub mod priority;
 pub mod recording;
 pub mod registry;
 pub mod render;

@@ -395,6 +395,22 @@ struct WindowOptions {
     /// window's "pin A" then the sliders back; `scripts/bench-window.sh` times it).
     #[arg(long, value_name = "PRESET.toml")]
     ab: Option<PathBuf>,
+    /// Start a tune in the background with the window, as its tune panel does: CMA-ES over
+    /// these preset parameters (comma-separated) on the scenario with the window's values
+    /// (`scripts/bench-window.sh` times the window meanwhile).
+    #[arg(long, value_name = "ID,ID,...")]
+    tune: Option<String>,
+    /// The window's tune's evaluations, N in [1, 100000].
+    #[arg(long, value_name = "N", default_value_t = 60,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000))]
+    tune_budget: usize,
+    /// Close the window (with its screenshot) as soon as the tune of --tune has ended, or at
+    /// --quit-after-s if that comes first.
+    #[arg(long, requires_all = ["tune", "quit_after_s"])]
+    quit_after_tune: bool,
+    /// Where the window's tunes write [default: out/window-tune].
+    #[arg(long, value_name = "DIR")]
+    tune_out: Option<PathBuf>,
 }
 
 /// A part of the window `gui --hide` leaves out.
@@ -960,6 +976,20 @@ fn cmd_gui(path: String, w: WindowOptions) -> anyhow::Result<ExitCode> {
             Some(p) => Some(wlr_studio::presets::Preset::load(p).map_err(BadInput::from)?),
             None => None,
         },
+        tune: match &w.tune {
+            Some(ids) => {
+                use wlr_studio::workbench::tune::parse_params;
+                let params = parse_params(ids).map_err(|e| BadInput::Value(e.to_string()))?;
+                Some(wlr_studio::ui::TuneForm {
+                    params,
+                    budget: w.tune_budget,
+                    ..Default::default()
+                })
+            }
+            None => None,
+        },
+        tune_dir: w.tune_out,
+        quit_after_tune: w.quit_after_tune,
     };
     let size = (w.size.0 as f32, w.size.1 as f32);
     let code = app::run(scenario, &path, options, size).map_err(anyhow::Error::msg)?;

@@ -512,3 +512,103 @@ fn the_push_button_pushes_both_robots_on_the_same_tick() {
         "the push moved them: {dev:?}"
     );
 }
+
+/// A tune from the window's panel, as a user starts it: its default form (the sliding mode's
+/// lambda and Delta, 60 evaluations, the default cost) on the current scenario, in the
+/// background. The window keeps drawing frames and the simulation keeps ticking while it runs;
+/// it finishes all 60 with the workbench's files; "apply best" pins the settings before as A
+/// and moves both sliders to the tuned values, which B then runs.
+#[test]
+fn a_tune_from_the_window_finishes_while_it_draws_and_apply_best_moves_the_sliders() {
+    use std::time::{Duration, Instant};
+    use wlr_studio::workbench::background::TuneState;
+    let dir = std::env::temp_dir().join(format!("wlr-window-tune-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut h = tall_harness();
+    h.state_mut().set_tune_dir(dir.clone());
+    h.run_steps(2);
+    h.get_by_label("Tune (in the background)").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Button, "start tune").click();
+    h.run_steps(1);
+    let t_start = h.state().snapshot().t_s;
+    // a 60-run tune takes 10 to 60 s here (its threads at nice 19 beside this test's frames);
+    // 15 minutes is a machine that does not run it at all
+    let deadline = Instant::now() + Duration::from_secs(900);
+    let progress = loop {
+        std::thread::sleep(Duration::from_millis(5));
+        h.step();
+        let p = h.state().tune_progress().expect("a tune started");
+        if p.state != TuneState::Running {
+            break p;
+        }
+        assert!(Instant::now() < deadline, "the tune did not finish: {p:?}");
+    };
+    assert_eq!(progress.state, TuneState::Finished);
+    eprintln!(
+        "tune from the window: {} frames drawn meanwhile, simulated {:.2} s",
+        progress.frames,
+        h.state().snapshot().t_s - t_start
+    );
+    // the window drew while it ran, and the simulation went on
+    assert!(
+        progress.frames >= 10,
+        "{} frames during the tune",
+        progress.frames
+    );
+    let t_end = h.state().snapshot().t_s;
+    assert!(t_end > t_start + 0.2, "simulated {t_start} -> {t_end} s");
+    let history = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    assert_eq!(history.lines().count(), 61, "a header and 60 evaluations");
+    assert!(dir.join("best.toml").exists() && dir.join("convergence.png").exists());
+    let (best_cost, values) = progress.best.expect("a best");
+    let ids: Vec<&str> = values.iter().map(|(id, _)| id.param().id).collect();
+    assert_eq!(ids, ["gains.lambda", "gains.boundary_layer"]);
+    let before = h.state().draft().clone();
+    // the start is evaluation 0 at the sliders' values: the best is no worse
+    let start_cost: f64 = history
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .nth(6)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        best_cost <= start_cost,
+        "best {best_cost}, start {start_cost}"
+    );
+
+    h.get_by_role_and_label(Role::Button, "apply best").click();
+    h.run_steps(2);
+    let v = h.state().snapshot();
+    let ab = v.ab.expect("the settings before pinned as A");
+    for &(id, tuned) in &values {
+        assert_eq!(
+            h.state().draft().get(id),
+            tuned,
+            "{}: the slider",
+            id.param().id
+        );
+        assert_eq!(
+            h.state().running_settings().get(id),
+            tuned,
+            "{}: B runs it",
+            id.param().id
+        );
+        let d = ab.differences.iter().find(|d| d.id == id);
+        if tuned != before.get(id) {
+            let d = d.expect("listed as differing");
+            assert_eq!((d.a, d.b), (before.get(id), tuned));
+        }
+        // the slider's number field shows the tuned value
+        let shown = id.param().format(tuned);
+        assert!(
+            h.query_all_by_label(&shown).count() >= 1,
+            "no {shown:?} in the window"
+        );
+    }
+    assert!(v.t_s <= 0.1, "both start again: t = {}", v.t_s);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -14,6 +14,10 @@ use crate::scenario::Scenario;
 use crate::scene::{self, Camera, FrictionView, Overlays, Scene};
 use crate::telemetry::{Sink, Telemetry};
 use crate::ui::{self, AppRequest, UiState};
+pub use tune::TuneProgress;
+use tune::WindowTune;
+
+mod tune;
 use eframe::egui_wgpu;
 use glam::{DVec3, Vec3};
 use std::path::{Path, PathBuf};
@@ -123,6 +127,12 @@ pub struct GuiOptions {
     pub fresh: bool,
     /// Start with A pinned: A = the scenario with this preset, B = the scenario (`gui --ab`).
     pub ab: Option<Preset>,
+    /// A tune to start with the window (`gui --tune`), as the tune panel would.
+    pub tune: Option<ui::TuneForm>,
+    /// Where the window's tunes write (`gui --tune-out`; default `out/window-tune`).
+    pub tune_dir: Option<PathBuf>,
+    /// With `quit_after_s`: close as soon as the window's tune has ended (`gui --quit-after-tune`).
+    pub quit_after_tune: bool,
 }
 
 pub struct WlrApp {
@@ -130,6 +140,10 @@ pub struct WlrApp {
     st: UiState,
     /// The scenario as loaded (its robot, for drawing), and its load count.
     scenario: Arc<Scenario>,
+    /// The file it was loaded from (what a tune started from the window loads).
+    scenario_file: PathBuf,
+    /// The tune started from the window, running or done.
+    tune: Option<WindowTune>,
     scenario_epoch: u64,
     view3d: View3d,
     camera: Option<Camera>,
@@ -299,6 +313,8 @@ impl WlrApp {
         let mut app = WlrApp {
             st: UiState::new(&backend.settings(), &scenario.settings, scenario_path),
             scenario,
+            scenario_file: PathBuf::from(scenario_path),
+            tune: None,
             scenario_epoch: snapshot.scenario_epoch,
             backend,
             view3d,
@@ -320,6 +336,9 @@ impl WlrApp {
         };
         if let Some(sink) = app.options.rerun.clone() {
             app.open_rerun(&sink, 1);
+        }
+        if let Some(form) = app.options.tune.clone() {
+            app.start_tune(form);
         }
         app
     }
@@ -402,6 +421,7 @@ impl WlrApp {
                 // the panels follow when the simulation reports the new scenario's epoch
                 Ok(s) => {
                     self.backend.send(Command::Load(Box::new(s)));
+                    self.scenario_file = PathBuf::from(&p);
                     self.st.message = Some(format!("opening {p}"));
                 }
                 Err(e) => self.st.message = Some(e.to_string()),
@@ -422,6 +442,9 @@ impl WlrApp {
                 self.backend.send(Command::Stream(None));
                 self.st.message = Some("Rerun stream closed".into());
             }
+            AppRequest::StartTune(form) => self.start_tune(form),
+            AppRequest::CancelTune => self.cancel_tune(),
+            AppRequest::ApplyTuned(values) => self.apply_tuned(values),
         }
     }
 
@@ -737,6 +760,7 @@ impl WlrApp {
         ui: &mut egui::Ui,
         view: &Snapshot,
         fps: Option<f64>,
+        tune: Option<&ui::TuneView>,
     ) -> (Vec<Command>, Vec<AppRequest>) {
         let mut commands = Vec::new();
         let mut requests = Vec::new();
@@ -755,7 +779,7 @@ impl WlrApp {
             .resizable(true)
             .default_size(420.0)
             .show(ui, |ui| {
-                commands.extend(ui::settings_panel(ui, &mut self.st, &mut requests));
+                commands.extend(ui::settings_panel(ui, &mut self.st, tune, &mut requests));
             });
         if !self.options.hide_plots || view.ab.is_some() {
             egui::Panel::right("plots")
@@ -784,7 +808,11 @@ impl WlrApp {
     /// `--screenshot`), then close.
     fn quit_when_due(&mut self, ui: &mut egui::Ui, view: &Snapshot) {
         if let Some(limit) = self.options.quit_after_s {
-            if view.t_s >= limit && !self.screenshot_requested {
+            let tune_ended = self.options.quit_after_tune
+                && self
+                    .tune_progress()
+                    .is_some_and(|t| t.state != crate::workbench::background::TuneState::Running);
+            if (view.t_s >= limit || tune_ended) && !self.screenshot_requested {
                 self.screenshot_requested = true;
                 if self.options.screenshot.is_some() {
                     let (tx, rx) = std::sync::mpsc::channel();
@@ -829,7 +857,8 @@ impl eframe::App for WlrApp {
         self.follow_scenario(&view);
         self.st.history.extend(self.backend.drain());
         let fps = self.record_frame(&view);
-        let (commands, requests) = self.panels(ui, &view, fps);
+        let tune = self.watch_tune(fps, view.real_time_factor);
+        let (commands, requests) = self.panels(ui, &view, fps, tune.as_ref());
         if commands
             .iter()
             .any(|c| matches!(c, Command::Set(..) | Command::Preset(_)))
@@ -872,6 +901,9 @@ impl eframe::App for WlrApp {
             // window's orderly exit: println! would panic here
             use std::io::Write as _;
             let _ = writeln!(std::io::stdout(), "{line}");
+            if let Some(tune) = self.tune_report() {
+                let _ = writeln!(std::io::stdout(), "{tune}");
+            }
         }
     }
 }

@@ -39,10 +39,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SendError, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use writer::{
-    empty_batch, lower_thread_priority, touched_buffer, writer, Batch, Msg, StreamSetup,
-    SPARE_BUFFERS,
-};
+use writer::{empty_batch, touched_buffer, writer, Batch, Msg, StreamSetup, SPARE_BUFFERS};
 
 /// Ticks per column batch at most (2 s at 1 kHz): each batch is one chunk per entity, and
 /// Rerun's file writer spends more on each chunk (its schema, the footer's manifest entry) than
@@ -146,7 +143,7 @@ fn spawn_writer(
     let thread = std::thread::Builder::new()
         .name("wlr-rerun".into())
         .spawn(move || {
-            lower_thread_priority();
+            crate::priority::lower_thread_priority(crate::priority::STREAM);
             for _ in 0..SPARE_BUFFERS {
                 let _ = recycle.try_send(touched_buffer());
             }
@@ -171,7 +168,7 @@ impl Telemetry {
     /// file that cannot be written or a viewer that cannot be spawned is an error.
     ///
     /// The stream is built on its own thread, which first lowers its scheduling priority
-    /// (`lower_thread_priority`): Rerun's threads (its batcher, its file writer) are spawned
+    /// (`crate::priority::lower_thread_priority`): Rerun's threads (its batcher, its file writer) are spawned
     /// from it and inherit the priority, so on a machine with fewer free cores than busy threads
     /// the recording yields to the simulation instead of slowing it down. A file is checked
     /// here (its folder exists, it can be written) and its stream finished on that thread

@@ -137,24 +137,6 @@ pub(super) fn touched_buffer() -> Vec<(i64, TickRecord)> {
     buffer
 }
 
-/// The niceness the stream's thread (and Rerun's threads it spawns) runs at: 10 weighs it about
-/// a tenth of a normal thread when the cores are contended, and changes nothing when one is
-/// free. Its work (about 3 % of a core at 1 kHz in real time) keeps up even so.
-#[cfg(target_os = "linux")]
-const STREAM_NICENESS: libc::c_int = 10;
-
-/// Lowers the calling thread's scheduling priority to [`STREAM_NICENESS`]. On Linux the nice
-/// value is a per-thread attribute (`setpriority(PRIO_PROCESS, 0, ..)` changes the calling
-/// thread only, and threads it spawns inherit it); elsewhere this does nothing. A failure
-/// (a sandbox that forbids it) leaves the priority as it was.
-pub(super) fn lower_thread_priority() {
-    #[cfg(target_os = "linux")]
-    // SAFETY: setpriority takes plain integers and touches no memory of ours
-    unsafe {
-        libc::setpriority(libc::PRIO_PROCESS, 0, STREAM_NICENESS);
-    }
-}
-
 fn first_line(s: &str) -> String {
     s.lines().next().unwrap_or("").to_string()
 }

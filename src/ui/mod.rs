@@ -6,8 +6,10 @@
 
 mod ab;
 mod plots;
+mod tune;
 pub use ab::score_table;
 pub use plots::{decimate_min_max, plots};
+pub use tune::{TuneForm, TuneView};
 
 use crate::control::trajectory::Segment;
 use crate::live::{Command, Feed, RunState, Snapshot, HISTORY_S};
@@ -93,6 +95,8 @@ pub struct UiState {
     pub rerun_every: u64,
     /// While A is pinned: its ghost drawn beside B rather than over it.
     pub ghost_beside: bool,
+    /// The next tune's parameters, budget and cost.
+    pub tune: TuneForm,
 }
 
 impl UiState {
@@ -122,6 +126,7 @@ impl UiState {
             rerun_on: false,
             rerun_every: 1,
             ghost_beside: false,
+            tune: TuneForm::default(),
         }
     }
 
@@ -148,6 +153,11 @@ pub enum AppRequest {
     SaveRecording(String),
     /// Stream to Rerun (every N-th tick), or stop.
     Rerun(Option<u64>),
+    /// Start a tune in the background on the current scenario with the sliders' values.
+    StartTune(TuneForm),
+    CancelTune,
+    /// Pin the current settings as A, then set these values (a tune's best) for B.
+    ApplyTuned(Vec<(ParamId, f64)>),
 }
 
 /// The tooltip of a parameter: what it does, its symbol and equation, its range, when it
@@ -287,10 +297,15 @@ fn group_rows(ui: &mut Ui, st: &mut UiState, group: Group) -> Vec<Command> {
 pub fn settings_panel(
     ui: &mut Ui,
     st: &mut UiState,
+    tune: Option<&TuneView>,
     requests: &mut Vec<AppRequest>,
 ) -> Vec<Command> {
     let mut out = Vec::new();
     egui::ScrollArea::vertical().show(ui, |ui| {
+        // first: one line closed, and what it moves is right below it
+        egui::CollapsingHeader::new("Tune (in the background)")
+            .default_open(tune.is_some())
+            .show(ui, |ui| tune::tune_rows(ui, st, tune, requests));
         ui.heading("Controller");
         for group in Group::ALL {
             // the sensors and motors start closed: the paper's setting needs none of them,

@@ -5,6 +5,7 @@
 //! (`crate::metrics::columns`).
 
 pub mod backend;
+pub mod background;
 pub mod cost;
 pub mod optimiser;
 pub mod sweep;

@@ -25,6 +25,7 @@ use crate::scenario::Scenario;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex};
 
 /// The initial step size in natural-log units: a candidate's values start about a factor
 /// e^0.5 = 1.65 from the start point (one standard deviation).
@@ -159,8 +160,24 @@ pub struct Candidate {
     pub scenarios: Vec<(f64, Vec<String>)>,
 }
 
+/// What a running tune has done so far, shared with whoever watches it (the window's tune
+/// panel, `super::background`): updated as each run and each generation finishes.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TuneWatch {
+    /// Runs finished (a candidate runs every scenario, an earlier tune's taken from its
+    /// history count as finished) and in all.
+    pub runs_done: usize,
+    pub runs_total: usize,
+    /// Each evaluated candidate's cost, in evaluation order (the start's first).
+    pub costs: Vec<f64>,
+    /// The best candidate so far: its cost and its values.
+    pub best: Option<(f64, Values)>,
+}
+
 /// A tune ready to run: every input checked, the output folder writable.
 pub struct Tune {
+    /// Told of the progress, if anyone watches ([`Tune::watched_by`]).
+    watch: Option<Arc<Mutex<TuneWatch>>>,
     scenarios: Vec<Scenario>,
     /// What each scenario's tasks load (a remote backend's runs).
     specs: Vec<BaseSpec>,
@@ -224,6 +241,7 @@ impl Tune {
             })
             .collect();
         let tune = Tune {
+            watch: None,
             scenarios,
             specs,
             emit_tasks: None,
@@ -241,6 +259,20 @@ impl Tune {
         }
         crate::output::prepare_out_dir(dir).map_err(TuneError::Dir)?;
         Ok(tune)
+    }
+
+    /// Reports the progress to `watch` as the tune runs.
+    pub fn watched_by(mut self, watch: Arc<Mutex<TuneWatch>>) -> Self {
+        self.watch = Some(watch);
+        self
+    }
+
+    /// `f` applied to the watch, if anyone watches (a watcher that panicked holding it is
+    /// not told more).
+    fn tell_watch(&self, f: impl FnOnce(&mut TuneWatch)) {
+        if let Some(mut w) = self.watch.as_ref().and_then(|w| w.lock().ok()) {
+            f(&mut w);
+        }
     }
 
     /// Appends every generation's tasks to `path` as they are sent (the file starts empty).
@@ -293,6 +325,12 @@ impl Tune {
             })
             .collect();
         (values, BOUND_PENALTY * dist)
+    }
+
+    /// A candidate's values with their ids.
+    fn values_of(&self, c: &Candidate) -> Values {
+        let ids = self.dims.iter().map(|d| d.id);
+        ids.zip(c.values.iter().copied()).collect()
     }
 
     /// The history's header.
@@ -352,6 +390,7 @@ impl Tune {
                     *best_cost = best_cost.min(partial[c] + prepared[c].2);
                 }
                 progress.inc(&format!("best cost {best_cost:.4}"));
+                self.tell_watch(|w| w.runs_done += 1);
             })
             .map_err(|e| TuneError::Pool(e.to_string()))?;
         let mut out = Vec::new();
@@ -394,6 +433,12 @@ impl Tune {
         let n_s = self.scenarios.len();
         let kept = cached.len().min(self.budget);
         let mut progress = Progress::new("tune", (self.budget * n_s) as u64, (kept * n_s) as u64);
+        self.tell_watch(|w| {
+            *w = TuneWatch {
+                runs_total: self.budget * n_s,
+                ..TuneWatch::default()
+            }
+        });
         let mut shown_best = f64::INFINITY;
         let mut history: Vec<Candidate> = Vec::new();
         let mut best: Option<Candidate> = None;
@@ -411,6 +456,7 @@ impl Tune {
             // what an earlier, interrupted tune of the same spec already ran is taken from
             // its history (the runs are deterministic: the same values give the same costs)
             let (mut done, to_run) = take_cached(&mut cached, generation, pending);
+            let cached_runs = done.len() * n_s;
             done.extend(self.evaluate(
                 generation,
                 to_run,
@@ -430,6 +476,11 @@ impl Tune {
                 opt.tell(&done.iter().map(|c| c.cost).collect::<Vec<_>>());
             }
             history.extend(done);
+            self.tell_watch(|w| {
+                w.runs_done += cached_runs;
+                w.costs = history.iter().map(|c| c.cost).collect();
+                w.best = best.as_ref().map(|b| (b.cost, self.values_of(b)));
+            });
             self.write_history(&history)?;
             if let Some(b) = &best {
                 self.write_best(b, history.len())?;
@@ -466,12 +517,7 @@ impl Tune {
         Ok(TuneOutcome {
             evaluations: history.len(),
             start_cost: history[0].cost,
-            best_values: self
-                .dims
-                .iter()
-                .map(|d| d.id)
-                .zip(best.values.iter().copied())
-                .collect(),
+            best_values: self.values_of(&best),
             best,
             interrupted,
             files: vec![
@@ -602,13 +648,8 @@ impl Tune {
     /// `best.toml`: every preset value of the first scenario (after `--set`) with the best
     /// candidate's values, as a preset.
     fn write_best(&self, best: &Candidate, evaluations: usize) -> Result<(), TuneError> {
-        let values: Values = self
-            .dims
-            .iter()
-            .map(|d| d.id)
-            .zip(best.values.iter().copied())
-            .collect();
-        let s = apply(&self.scenarios[0], &values).map_err(|e| TuneError::Pool(e.to_string()))?;
+        let s = apply(&self.scenarios[0], &self.values_of(best))
+            .map_err(|e| TuneError::Pool(e.to_string()))?;
         let names: Vec<&str> = self.scenarios.iter().map(|s| s.name.as_str()).collect();
         let ids: Vec<&str> = self.dims.iter().map(|d| d.id.param().id).collect();
         let text = format!(
