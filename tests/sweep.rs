@@ -67,6 +67,22 @@ fn a_sweep_does_not_depend_on_the_thread_count() {
     // the grid: lambda slowest, Delta geometric from 3 to 12 (2 values: the ends)
     assert!(lines[1].starts_with("0,25,3,") && lines[2].starts_with("1,25,12,"));
     assert!(lines[6].starts_with("5,100,12,"));
+    // the window's sweep view reads it back: both parameters, their levels, every run, the
+    // metrics as numbers (the flag `fell` as 0)
+    let table = wlr_studio::workbench::sweep::SweepTable::parse(&text).unwrap();
+    assert_eq!(table.rows.len(), 6);
+    assert_eq!(table.levels(0), [25.0, 62.5, 100.0]);
+    assert_eq!(table.levels(1), [3.0, 12.0]);
+    let fell = table.metrics.iter().position(|m| m == "fell").unwrap();
+    let err = table
+        .metrics
+        .iter()
+        .position(|m| m == "speed_error_max_abs_mps")
+        .unwrap();
+    assert!(table
+        .rows
+        .iter()
+        .all(|r| r.1[fell] == Some(0.0) && r.1[err].is_some()));
     for name in [
         "map_speed_error_max_abs_mps.png",
         "map_chatter_torque_tv_nm_per_s.png",

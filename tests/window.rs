@@ -612,3 +612,58 @@ fn a_tune_from_the_window_finishes_while_it_draws_and_apply_best_moves_the_slide
     assert!(v.t_s <= 0.1, "both start again: t = {}", v.t_s);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The sweep view: a `sweep.csv` of a 2 x 2 grid over lambda and Delta opened by its path,
+/// drawn as a map of its cells (their values as the cells' text); a click on one applies that
+/// run's values as B beside the settings before pinned as A, the sliders moved.
+#[test]
+fn a_sweep_cell_clicked_runs_its_values_as_b_beside_a() {
+    // a fixed name: the snapshot shows the path (this test alone uses it)
+    let dir = std::env::temp_dir().join("wlr-window-sweep");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("sweep.csv");
+    // the values unique, so each cell's text names it
+    std::fs::write(
+        &csv,
+        "run,gains.lambda,gains.boundary_layer,fell,speed_error_max_abs_mps\n\
+         0,40,6,false,0.111\n1,40,24,false,0.222\n2,120,6,false,0.333\n3,120,24,true,0.444\n",
+    )
+    .unwrap();
+    let mut h = harness();
+    h.run_steps(2);
+    h.get_by_label("Sweep map").click();
+    h.run_steps(2);
+    let is_field = |n: &egui_kittest::kittest::AccessKitNode<'_>| {
+        n.role() == Role::TextInput && n.value().as_deref() == Some("out/sweep/sweep.csv")
+    };
+    h.get_by(is_field).focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by(is_field).type_text(&csv.display().to_string());
+    h.run_steps(1);
+    h.get_by_role_and_label(Role::Button, "open sweep").click();
+    h.run_steps(2);
+    // every cell shown with its value, the fallen run as "fell"
+    for text in ["0.111", "0.222", "0.333", "fell"] {
+        assert!(h.query_by_label(text).is_some(), "no cell {text:?}");
+    }
+    h.snapshot("window_sweep");
+    let before = h.state().draft().clone();
+    h.get_by_role_and_label(Role::Button, "0.333").click();
+    h.run_steps(2);
+    let _ = std::fs::remove_dir_all(&dir);
+    let v = h.state().snapshot();
+    let ab = v.ab.expect("the settings before pinned as A");
+    let lambda = registry::id("gains.lambda");
+    let delta = registry::id("gains.boundary_layer");
+    assert_eq!(h.state().draft().get(lambda), 120.0);
+    assert_eq!(h.state().draft().get(delta), 6.0);
+    assert_eq!(h.state().running_settings().get(lambda), 120.0);
+    let d = ab
+        .differences
+        .iter()
+        .find(|d| d.id == lambda)
+        .expect("lambda differs");
+    assert_eq!((d.a, d.b), (before.get(lambda), 120.0));
+}

@@ -444,7 +444,25 @@ impl WlrApp {
             }
             AppRequest::StartTune(form) => self.start_tune(form),
             AppRequest::CancelTune => self.cancel_tune(),
-            AppRequest::ApplyTuned(values) => self.apply_tuned(values),
+            AppRequest::ApplyValues(values) => self.apply_values(values),
+            AppRequest::OpenSweep(p) => {
+                let read = std::fs::read_to_string(&p).map_err(|e| e.to_string());
+                let table = read.and_then(|t| {
+                    crate::workbench::sweep::SweepTable::parse(&t).map_err(|e| e.to_string())
+                });
+                self.st.message = Some(match table {
+                    Ok(t) => {
+                        let line = format!(
+                            "opened {p}: {} runs over {} parameters",
+                            t.rows.len(),
+                            t.params.len()
+                        );
+                        self.st.sweep.open(t);
+                        line
+                    }
+                    Err(e) => format!("cannot open {p}: {e}"),
+                });
+            }
         }
     }
 

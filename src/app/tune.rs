@@ -144,9 +144,10 @@ impl WlrApp {
         }
     }
 
-    /// The tuned values for B beside the current settings pinned as A: pin, set, and both
-    /// from the start again (so both settle under B's values, as a reset does).
-    pub(super) fn apply_tuned(&mut self, values: Vec<(ParamId, f64)>) {
+    /// Values (a tune's best, a sweep's cell) for B beside the current settings pinned as A:
+    /// pin, set, and both from the start again (so both settle under B's values, as a reset
+    /// does).
+    pub(super) fn apply_values(&mut self, values: Vec<(ParamId, f64)>) {
         self.backend.send(Command::PinA);
         for (id, v) in &values {
             if let Some(c) = self.st.set(*id, *v) {
@@ -160,7 +161,7 @@ impl WlrApp {
             .map(|(id, v)| format!("{} {}", id.param().id, id.param().format(*v)))
             .collect();
         self.st.message = Some(format!(
-            "the tune's best as B ({}); A: the settings before",
+            "B runs {}; A: the settings before",
             shown.join(", ")
         ));
     }

@@ -6,9 +6,11 @@
 
 mod ab;
 mod plots;
+mod sweep;
 mod tune;
 pub use ab::score_table;
 pub use plots::{decimate_min_max, plots};
+pub use sweep::SweepView;
 pub use tune::{TuneForm, TuneView};
 
 use crate::control::trajectory::Segment;
@@ -97,6 +99,8 @@ pub struct UiState {
     pub ghost_beside: bool,
     /// The next tune's parameters, budget and cost.
     pub tune: TuneForm,
+    /// The sweep opened in the window.
+    pub sweep: SweepView,
 }
 
 impl UiState {
@@ -127,6 +131,10 @@ impl UiState {
             rerun_every: 1,
             ghost_beside: false,
             tune: TuneForm::default(),
+            sweep: SweepView {
+                path: "out/sweep/sweep.csv".into(),
+                ..Default::default()
+            },
         }
     }
 
@@ -156,8 +164,11 @@ pub enum AppRequest {
     /// Start a tune in the background on the current scenario with the sliders' values.
     StartTune(TuneForm),
     CancelTune,
-    /// Pin the current settings as A, then set these values (a tune's best) for B.
-    ApplyTuned(Vec<(ParamId, f64)>),
+    /// Pin the current settings as A, then set these values (a tune's best, a sweep's cell)
+    /// for B.
+    ApplyValues(Vec<(ParamId, f64)>),
+    /// Read a `sweep.csv` into the sweep view.
+    OpenSweep(String),
 }
 
 /// The tooltip of a parameter: what it does, its symbol and equation, its range, when it
@@ -306,6 +317,9 @@ pub fn settings_panel(
         egui::CollapsingHeader::new("Tune (in the background)")
             .default_open(tune.is_some())
             .show(ui, |ui| tune::tune_rows(ui, st, tune, requests));
+        egui::CollapsingHeader::new("Sweep map")
+            .default_open(false)
+            .show(ui, |ui| sweep::sweep_rows(ui, st, requests));
         ui.heading("Controller");
         for group in Group::ALL {
             // the sensors and motors start closed: the paper's setting needs none of them,

@@ -169,7 +169,7 @@ fn progress_rows(ui: &mut Ui, t: &TuneView, out: &mut Vec<AppRequest>) {
             "pin the current settings as A, then set the best values: they run as B beside A",
         );
         if apply.clicked() {
-            out.push(AppRequest::ApplyTuned(values.clone()));
+            out.push(AppRequest::ApplyValues(values.clone()));
         }
     }
     ui.label(
@@ -177,6 +177,15 @@ fn progress_rows(ui: &mut Ui, t: &TuneView, out: &mut Vec<AppRequest>) {
             .small()
             .color(Color32::GRAY),
     );
+}
+
+/// `id value unit, ...` to four figures, for a hover text.
+pub(super) fn describe_values(ids: &[ParamId], values: &[f64]) -> String {
+    let each = ids.iter().zip(values).map(|(id, v)| {
+        let p = id.param();
+        format!("{} {} {}", p.id, four_figures(*v), p.unit)
+    });
+    each.collect::<Vec<_>>().join("\n")
 }
 
 /// `v` to four significant figures (482.2, 21.68, 0.1234): what a glance compares; the exact

@@ -709,6 +709,72 @@ pub fn describe(values: &[(ParamId, f64)]) -> String {
         .join(", ")
 }
 
+/// A `sweep.csv` read back (the window's sweep view): its parameters (the registry ids after
+/// `run`), its metric columns, and each run's values. A flag reads as 0 or 1; an empty, text or
+/// list cell as no value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepTable {
+    pub params: Vec<ParamId>,
+    pub metrics: Vec<String>,
+    /// Per run: its parameters' values and its metrics' (in the columns' order).
+    pub rows: Vec<(Vec<f64>, Vec<Option<f64>>)>,
+}
+
+impl SweepTable {
+    /// Reads `sweep.csv`'s text; a row cut short (a sweep interrupted while writing it) or with
+    /// a parameter that is not a number is left out. No `run` column, no parameter column or no
+    /// row is an error naming what is missing.
+    pub fn parse(text: &str) -> Result<SweepTable, SweepError> {
+        let bad = |m: &str| SweepError::Plan(format!("not a sweep.csv: {m}"));
+        let mut lines = text.lines();
+        let header = split_csv(lines.next().ok_or_else(|| bad("the file is empty"))?);
+        if header.first().map(String::as_str) != Some("run") {
+            return Err(bad("its first column is not `run`"));
+        }
+        let params: Vec<ParamId> = header[1..]
+            .iter()
+            .map_while(|h| registry::lookup(h))
+            .collect();
+        if params.is_empty() {
+            return Err(bad("no registry parameter after `run`"));
+        }
+        let metrics: Vec<String> = header[1 + params.len()..].to_vec();
+        let value = |c: &str| match c {
+            "true" => Some(1.0),
+            "false" => Some(0.0),
+            c => c.parse::<f64>().ok(),
+        };
+        let rows: Vec<(Vec<f64>, Vec<Option<f64>>)> = lines
+            .map(split_csv)
+            .filter(|cells| cells.len() == header.len())
+            .filter_map(|cells| {
+                let values: Option<Vec<f64>> = cells[1..=params.len()]
+                    .iter()
+                    .map(|c| c.parse().ok())
+                    .collect();
+                let m = cells[1 + params.len()..].iter().map(|c| value(c)).collect();
+                Some((values?, m))
+            })
+            .collect();
+        if rows.is_empty() {
+            return Err(bad("no whole row"));
+        }
+        Ok(SweepTable {
+            params,
+            metrics,
+            rows,
+        })
+    }
+
+    /// The distinct values of parameter `k`, in increasing order.
+    pub fn levels(&self, k: usize) -> Vec<f64> {
+        let mut v: Vec<f64> = self.rows.iter().map(|r| r.0[k]).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    }
+}
+
 /// Splits a CSV line at commas outside double quotes (the only quoting the rows use).
 pub fn split_csv(line: &str) -> Vec<String> {
     let mut cells = vec![String::new()];
@@ -740,6 +806,38 @@ mod tests {
 
     fn range(arg: &str) -> SweepRange {
         parse_range(arg).unwrap()
+    }
+
+    /// A sweep's CSV read back: the parameters from the header, flags as 0/1, an empty cell as
+    /// no value, a cut last row left out; a file that is not one says why.
+    #[test]
+    fn a_sweep_csv_reads_back() {
+        let text = "run,gains.lambda,gains.boundary_layer,fell,speed_error_max_abs_mps,note\n\
+                    0,20,2,false,0.5,\"a, b\"\n\
+                    1,40,2,true,,x\n\
+                    2,20,4,false,0.25,y\n\
+                    3,40";
+        let t = SweepTable::parse(text).unwrap();
+        let ids: Vec<&str> = t.params.iter().map(|p| p.param().id).collect();
+        assert_eq!(ids, ["gains.lambda", "gains.boundary_layer"]);
+        assert_eq!(t.metrics, ["fell", "speed_error_max_abs_mps", "note"]);
+        assert_eq!(t.rows.len(), 3);
+        assert_eq!(
+            t.rows[0],
+            (vec![20.0, 2.0], vec![Some(0.0), Some(0.5), None])
+        );
+        assert_eq!(t.rows[1].1, vec![Some(1.0), None, None]);
+        assert_eq!(t.levels(0), [20.0, 40.0]);
+        assert_eq!(t.levels(1), [2.0, 4.0]);
+        for (bad, why) in [
+            ("", "empty"),
+            ("x,gains.lambda\n0,1", "`run`"),
+            ("run,fell\n0,true", "no registry parameter"),
+            ("run,gains.lambda,fell\n", "no whole row"),
+        ] {
+            let e = SweepTable::parse(bad).unwrap_err().to_string();
+            assert!(e.contains(why), "{bad:?}: {e}");
+        }
     }
 
     #[test]
