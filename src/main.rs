@@ -979,7 +979,11 @@ fn cmd_gui(path: String, w: WindowOptions) -> anyhow::Result<ExitCode> {
         tune: match &w.tune {
             Some(ids) => {
                 use wlr_studio::workbench::tune::parse_params;
-                let params = parse_params(ids).map_err(|e| BadInput::Value(e.to_string()))?;
+                // the tuner's message names its own option: here it is --tune
+                let named = |e: wlr_studio::workbench::tune::TuneError| {
+                    BadInput::Value(e.to_string().replacen("--params", "--tune", 1))
+                };
+                let params = parse_params(ids).map_err(named)?;
                 Some(wlr_studio::ui::TuneForm {
                     params,
                     budget: w.tune_budget,

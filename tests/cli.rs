@@ -654,3 +654,28 @@ fn a_preset_applies_and_a_bad_one_is_refused() {
         &["slip.mu", "not a preset value"],
     );
 }
+
+/// The window's tune options are checked before any window opens: an unknown or untunable
+/// parameter, a budget out of range, `--quit-after-tune` without a tune: exit 2, named.
+#[test]
+fn the_windows_tune_options_are_checked_first() {
+    for (args, said) in [
+        (
+            vec!["gui", "--tune", "gains.nosuch"],
+            "--tune: unknown parameter `gains.nosuch`",
+        ),
+        (vec!["gui", "--tune", "sim.dt_s"], "--tune: `sim.dt_s`"),
+        (
+            vec!["gui", "--tune", "gains.lambda", "--tune-budget", "0"],
+            "--tune-budget",
+        ),
+        (
+            vec!["gui", "--quit-after-s", "1", "--quit-after-tune"],
+            "--tune",
+        ),
+    ] {
+        let (code, _, err) = studio(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(said), "{args:?}: {err}");
+    }
+}
