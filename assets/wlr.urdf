@@ -11,8 +11,9 @@
     wheel radius      the wheel's <collision><cylinder radius>
     hip attachment    the <origin> of the hip joints (the paper's bP_i; z_1 = -0.1 m: the torso's bottom face)
     torso size        the torso's <collision><box size>
-  Inertias are derived from the shapes and masses (solid box, solid cylinders); the <inertia>
-  elements below hold those same values so other URDF tools agree, but wlr-studio recomputes them.
+  The <inertia> elements are read as given; they hold the shapes' solid-body tensors (solid box,
+  solid cylinders) at full precision. A scenario's [robot] override of a link's mass or length
+  derives that link's tensor from its shape again.
 -->
 <robot name="wlr">
   <link name="torso">
@@ -20,7 +21,7 @@
       <origin xyz="0 0 0"/>
       <mass value="40.0"/>
       <!-- solid box 0.3 x 0.2 x 0.2 m -->
-      <inertia ixx="0.266667" iyy="0.433333" izz="0.433333" ixy="0" ixz="0" iyz="0"/>
+      <inertia ixx="0.2666666666666667" iyy="0.43333333333333335" izz="0.43333333333333335" ixy="0" ixz="0" iyz="0"/>
     </inertial>
     <visual><geometry><box size="0.3 0.2 0.2"/></geometry></visual>
     <collision><geometry><box size="0.3 0.2 0.2"/></geometry></collision>
@@ -30,7 +31,7 @@
     <inertial>
       <origin xyz="0 0 -0.25"/>
       <mass value="1.0"/>
-      <inertia ixx="0.021058" iyy="0.021058" izz="0.00045" ixy="0" ixz="0" iyz="0"/>
+      <inertia ixx="0.02105833333333333" iyy="0.02105833333333333" izz="0.00045" ixy="0" ixz="0" iyz="0"/>
     </inertial>
     <visual><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.03" length="0.5"/></geometry></visual>
     <collision><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.03" length="0.5"/></geometry></collision>
@@ -39,7 +40,7 @@
     <inertial>
       <origin xyz="0 0 -0.25"/>
       <mass value="1.0"/>
-      <inertia ixx="0.021058" iyy="0.021058" izz="0.00045" ixy="0" ixz="0" iyz="0"/>
+      <inertia ixx="0.02105833333333333" iyy="0.02105833333333333" izz="0.00045" ixy="0" ixz="0" iyz="0"/>
     </inertial>
     <visual><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.03" length="0.5"/></geometry></visual>
     <collision><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.03" length="0.5"/></geometry></collision>
@@ -49,7 +50,7 @@
       <origin xyz="0 0 0"/>
       <mass value="2.0"/>
       <!-- solid cylinder r 0.15 m, width 0.04 m, axis y -->
-      <inertia ixx="0.011517" iyy="0.0225" izz="0.011517" ixy="0" ixz="0" iyz="0"/>
+      <inertia ixx="0.011516666666666666" iyy="0.0225" izz="0.011516666666666666" ixy="0" ixz="0" iyz="0"/>
     </inertial>
     <visual><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="0.15" length="0.04"/></geometry></visual>
     <collision><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="0.15" length="0.04"/></geometry></collision>
@@ -59,7 +60,7 @@
     <inertial>
       <origin xyz="0 0 -0.25"/>
       <mass value="1.0"/>
-      <inertia ixx="0.021058" iyy="0.021058" izz="0.00045" ixy="0" ixz="0" iyz="0"/>
+      <inertia ixx="0.02105833333333333" iyy="0.02105833333333333" izz="0.00045" ixy="0" ixz="0" iyz="0"/>
     </inertial>
     <visual><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.03" length="0.5"/></geometry></visual>
     <collision><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.03" length="0.5"/></geometry></collision>
@@ -68,7 +69,7 @@
     <inertial>
       <origin xyz="0 0 -0.25"/>
       <mass value="1.0"/>
-      <inertia ixx="0.021058" iyy="0.021058" izz="0.00045" ixy="0" ixz="0" iyz="0"/>
+      <inertia ixx="0.02105833333333333" iyy="0.02105833333333333" izz="0.00045" ixy="0" ixz="0" iyz="0"/>
     </inertial>
     <visual><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.03" length="0.5"/></geometry></visual>
     <collision><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.03" length="0.5"/></geometry></collision>
@@ -77,7 +78,7 @@
     <inertial>
       <origin xyz="0 0 0"/>
       <mass value="2.0"/>
-      <inertia ixx="0.011517" iyy="0.0225" izz="0.011517" ixy="0" ixz="0" iyz="0"/>
+      <inertia ixx="0.011516666666666666" iyy="0.0225" izz="0.011516666666666666" ixy="0" ixz="0" iyz="0"/>
     </inertial>
     <visual><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="0.15" length="0.04"/></geometry></visual>
     <collision><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="0.15" length="0.04"/></geometry></collision>

@@ -130,6 +130,63 @@ enum Command {
     /// the departures from the paper, the machine and versions.
     #[command(after_help = EXIT_STATUS, verbatim_doc_comment)]
     Report(ReportArgs),
+    /// Read a URDF as the paper's robot and print what was understood
+    ///
+    /// Merged bodies (name, mass, CoM), the joint roles and how each file angle maps to the
+    /// paper's, the motors' limits, the model's parameters (m_b, I_by, L1, L2, r, z_1, the
+    /// links' masses and CoMs), the total mass and the rest pose. Roles come from the joint
+    /// names or the tree's shape, or --joint; a joint that is none of the six must be locked.
+    #[command(after_help = EXIT_STATUS, verbatim_doc_comment)]
+    Robot(RobotArgs),
+}
+
+#[derive(Args)]
+struct RobotArgs {
+    /// The robot description.
+    #[arg(value_name = "URDF")]
+    urdf: PathBuf,
+    /// A joint's role (repeatable): ROLE one of left_hip, left_knee, left_wheel, right_hip,
+    /// right_knee, right_wheel.
+    #[arg(long = "joint", value_name = "ROLE=NAME", value_parser = joint_role)]
+    joints: Vec<(wlr_studio::model::roles::Role, String)>,
+    /// A joint held at an angle (rad) and merged as a fixed one (repeatable): a hip abduction
+    /// or yaw joint, which the paper's planar leg does not have.
+    #[arg(long = "lock", value_name = "NAME=RAD", value_parser = locked_joint)]
+    locks: Vec<(String, f64)>,
+}
+
+fn joint_role(s: &str) -> Result<(wlr_studio::model::roles::Role, String), String> {
+    let (role, name) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}`: expected ROLE=NAME"))?;
+    Ok((
+        wlr_studio::model::roles::Role::parse(role)?,
+        name.to_string(),
+    ))
+}
+
+fn locked_joint(s: &str) -> Result<(String, f64), String> {
+    let (name, q) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}`: expected NAME=RAD"))?;
+    let q: f64 = q
+        .parse()
+        .map_err(|_| format!("`{q}` is not a number (an angle in rad)"))?;
+    if !q.is_finite() {
+        return Err(format!("{name}={q}: the angle must be finite"));
+    }
+    Ok((name.to_string(), q))
+}
+
+fn cmd_robot(a: RobotArgs) -> anyhow::Result<ExitCode> {
+    use wlr_studio::model::import::{import_file, ImportOptions};
+    let options = ImportOptions {
+        joints: a.joints.into_iter().collect(),
+        locked: a.locks.into_iter().collect(),
+    };
+    let imported = import_file(&a.urdf, &options).map_err(BadInput::from)?;
+    print!("{}", wlr_studio::model::summary::summary(&imported));
+    Ok(ExitCode::SUCCESS)
 }
 
 #[derive(Args)]
@@ -435,6 +492,8 @@ enum BadInput {
     Sweep(#[from] wlr_studio::workbench::sweep::SweepError),
     #[error(transparent)]
     Base(#[from] wlr_studio::workbench::tasks::BaseError),
+    #[error(transparent)]
+    Robot(#[from] wlr_studio::model::description::DescriptionError),
     #[error("{0}")]
     Value(String),
 }
@@ -450,6 +509,7 @@ fn main() -> ExitCode {
         Some(Command::Soak(a)) => cmd_soak(a),
         Some(Command::Gui(a)) => cmd_gui(a.scenario, a.window),
         Some(Command::Report(a)) => cmd_report(a),
+        Some(Command::Robot(a)) => cmd_robot(a),
         None => cmd_gui(DEFAULT_SCENARIO.to_string(), cli.window),
     };
     match result {

@@ -6,9 +6,12 @@
 use crate::control::params::{Range, RangeError};
 use crate::control::trajectory::Segment;
 use crate::model::description::{DescriptionError, RobotDescription, RobotOverrides};
+use crate::model::import::{self, ImportOptions};
+use crate::model::roles::Role;
 use crate::registry::{FieldError, Settings};
 use crate::world::FrictionPatch;
 use serde::Deserialize;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Why a scenario cannot run.
@@ -84,6 +87,12 @@ struct RobotTable {
     thigh_length_m: Option<f64>,
     crus_length_m: Option<f64>,
     wheel_radius_m: Option<f64>,
+    /// Joint roles by name, for a URDF whose names say nothing: `left_hip = "lf0_Joint"`.
+    #[serde(default)]
+    joints: BTreeMap<String, String>,
+    /// Joints held at an angle (rad) and merged as fixed ones: `abad_l = 0.0`.
+    #[serde(default)]
+    locked: BTreeMap<String, f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -143,12 +152,25 @@ fn take_robot(table: &mut toml::Table, path: &Path) -> Result<RobotDescription, 
         .robot
         .validate()
         .map_err(|e| ScenarioError::Range(e, shown.clone()))?;
+    let mut options = ImportOptions {
+        locked: robot.robot.locked.clone(),
+        ..Default::default()
+    };
+    for (key, name) in &robot.robot.joints {
+        let role = Role::parse(key).map_err(|message| ScenarioError::Field {
+            path: shown.clone(),
+            field: format!("robot.joints.{key}"),
+            message,
+        })?;
+        options.joints.insert(role, name.clone());
+    }
     let description = match &robot.urdf {
         Some(u) => {
             let p = path.parent().unwrap_or(Path::new(".")).join(u);
-            RobotDescription::from_urdf_file(&p)?
+            import::import_file(&p, &options)?.description
         }
-        None => RobotDescription::paper(),
+        None if options == ImportOptions::default() => RobotDescription::paper(),
+        None => import::import_str(include_str!("../assets/wlr.urdf"), &options)?.description,
     };
     let r = &robot.robot;
     Ok(description.with_overrides(&RobotOverrides {

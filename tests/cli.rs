@@ -679,3 +679,125 @@ fn the_windows_tune_options_are_checked_first() {
         assert!(err.contains(said), "{args:?}: {err}");
     }
 }
+
+/// The shipped URDF with its joints renamed `j1`..`j6` (names that say nothing of their
+/// role), written to `dir`; with `edit` applied to the text after.
+fn renamed_urdf(dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
+    let mut text = std::fs::read_to_string("assets/wlr.urdf").unwrap();
+    for (i, j) in ["hip_l", "knee_l", "wheel_l", "hip_r", "knee_r", "wheel_r"]
+        .iter()
+        .enumerate()
+    {
+        text = text.replace(
+            &format!("<joint name=\"{j}\""),
+            &format!("<joint name=\"j{}\"", i + 1),
+        );
+    }
+    let path = dir.join("renamed.urdf");
+    std::fs::write(&path, edit(text)).unwrap();
+    path
+}
+
+/// `robot` prints what it understood: the roles by name for the shipped file, from the tree
+/// for names that say nothing, as given with `--joint`; the paper's numbers.
+#[test]
+fn robot_prints_the_roles_and_the_papers_numbers() {
+    let (code, out, err) = studio(&["robot", "assets/wlr.urdf"]);
+    assert_eq!(code, 0, "{err}");
+    for want in [
+        "joint roles (by name)",
+        "right_wheel  wheel_r",
+        "m_b 40.000 kg (torso: the root body); total 48.000 kg",
+        "L2 (thigh) 0.5000 m, L1 (crus) 0.5000 m, r 0.1500 m",
+        "continuous (no usable position limits)",
+    ] {
+        assert!(out.contains(want), "`{want}` not in\n{out}");
+    }
+    let dir = tmp("robot-renamed");
+    let urdf = renamed_urdf(&dir, |t| t);
+    let (code, out, err) = studio(&["robot", urdf.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("joint roles (from the tree"), "{out}");
+    assert!(out.contains("left_knee    j2 "), "{out}");
+    // given roles win: the legs swapped
+    let swapped: Vec<String> = ["left_hip=j4", "left_knee=j5", "left_wheel=j6"]
+        .into_iter()
+        .chain(["right_hip=j1", "right_knee=j2", "right_wheel=j3"])
+        .flat_map(|j| ["--joint".to_string(), j.to_string()])
+        .collect();
+    let mut args = vec!["robot", urdf.to_str().unwrap()];
+    args.extend(swapped.iter().map(String::as_str));
+    let (code, out, err) = studio(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("joint roles (by name)") && out.contains("left_hip     j4 "),
+        "{out}"
+    );
+}
+
+/// A URDF the controller cannot use, or a bad `--joint` / `--lock`, is exit 2 naming the joint.
+#[test]
+fn robot_refuses_what_the_controller_cannot_use() {
+    let dir = tmp("robot-bad");
+    let prismatic = renamed_urdf(&dir, |t| {
+        t.replacen(
+            r#"<joint name="j2" type="revolute">"#,
+            r#"<joint name="j2" type="prismatic">"#,
+            1,
+        )
+    });
+    let cases: [(Vec<&str>, &[&str]); 5] = [
+        (vec!["robot", "assets/nope.urdf"], &["assets/nope.urdf"]),
+        (
+            vec!["robot", "assets/wlr.urdf", "--joint", "tail=x"],
+            &["unknown joint role `tail`", "left_hip"],
+        ),
+        (
+            vec!["robot", "assets/wlr.urdf", "--lock", "knee_l=nan"],
+            &["knee_l", "finite"],
+        ),
+        (
+            vec!["robot", "assets/wlr.urdf", "--lock", "knee_l=0.3"],
+            &["no joint found for left_knee", "--joint ROLE=NAME"],
+        ),
+        (
+            vec!["robot", prismatic.to_str().unwrap()],
+            &["j2", "prismatic"],
+        ),
+    ];
+    for (args, wants) in cases {
+        let (code, out, err) = studio(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            out.is_empty() && !err.contains("panicked"),
+            "{args:?}: {out} {err}"
+        );
+        for w in wants {
+            assert!(err.contains(w), "{args:?}: `{w}` not in {err}");
+        }
+    }
+}
+
+/// A scenario names its URDF's roles in `[robot.joints]`: the renamed shipped robot with
+/// them runs the paper robot's trace bit for bit; a bad role key is refused naming the field.
+#[test]
+fn a_scenarios_joint_roles_give_the_same_robot() {
+    let dir = tmp("robot-scenario");
+    let urdf = renamed_urdf(&dir, |t| t);
+    let roles = "[robot.joints]\nleft_hip = \"j1\"\nleft_knee = \"j2\"\nleft_wheel = \"j3\"\n\
+                 right_hip = \"j4\"\nright_knee = \"j5\"\nright_wheel = \"j6\"\n";
+    let with = format!("urdf = {:?}\n{GOOD}{roles}", urdf.to_str().unwrap());
+    let (code, err, out) = run_text("robot-joints", &with, &[]);
+    assert_eq!(code, 0, "{err}");
+    let (code, err, plain) = run_text("robot-plain", GOOD, &[]);
+    assert_eq!(code, 0, "{err}");
+    let read = |o: &Path| std::fs::read(o.join("trace.csv")).unwrap();
+    assert!(read(&out) == read(&plain), "the traces differ");
+    let bad = format!("{GOOD}[robot.joints]\ntail = \"j1\"\n");
+    assert_refused(
+        "robot-bad-role",
+        &bad,
+        &[],
+        &["robot.joints.tail", "left_hip"],
+    );
+}

@@ -59,7 +59,7 @@ fn rolling_without_slip_matches_the_analytic_acceleration() {
     let d = RobotDescription::paper();
     let m = d.total_mass_kg();
     let r = d.legs[0].wheel_radius_m();
-    let i_w = d.legs[0].wheel.inertia_kgm2.y;
+    let i_w = d.legs[0].wheel.inertia_kgm2.y_axis.y;
     let tau = 5.0;
     // a = 2 tau / (M r + 2 I_wheel / r): two wheels, each tau, rolling without slip
     let expect = 2.0 * tau / (m * r + 2.0 * i_w / r);

@@ -149,7 +149,7 @@ pub fn torso_wrench(
     let mut w_c = Wrench {
         fx_n: 0.0,
         fz_n: g * m_b,
-        ny_nm: torso.inertia_kgm2.y * state.pitch_rate_radps.powi(2)
+        ny_nm: torso.inertia_kgm2.y_axis.y * state.pitch_rate_radps.powi(2)
             + g * m_b * z1 * state.pitch_rad.sin(),
     };
     if gains.accel_feedforward {
@@ -179,7 +179,7 @@ mod tests {
     fn torso() -> TorsoParams {
         TorsoParams {
             mass_kg: 40.0,
-            inertia_kgm2: DVec3::new(0.27, 0.43, 0.43),
+            inertia_kgm2: glam::DMat3::from_diagonal(DVec3::new(0.27, 0.43, 0.43)),
             hips_in_torso_m: [DVec3::new(0.0, 0.15, -0.1), DVec3::new(0.0, -0.15, -0.1)],
             g_mps2: 9.81,
         }

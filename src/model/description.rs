@@ -1,12 +1,16 @@
-//! The robot's description: masses, lengths and radii read from the URDF in `assets/`.
+//! The robot's description: the paper's torso and two legs, with their masses, lengths and
+//! radii, read from a URDF ([`super::import`]; the shipped one is `assets/wlr.urdf`).
 //!
 //! Constant during a run (MuJoCo's `mjModel`, Drake's System structure): the simulation and the
 //! controller's model are both built from one [`RobotDescription`], so an edit of the URDF (or a
 //! scenario's `[robot]` override) changes both.
 //!
-//! Frames: ROS REP-103, x forward, y left, z up; every joint turns about +y.
+//! Frames: ROS REP-103, x forward, y left, z up; every joint turns about +y, and at zero joint
+//! angles each leg hangs straight down (the canonical frames of [`super::import`]).
 
-use glam::DVec3;
+use super::import::ImportOptions;
+use super::urdf::UrdfError;
+use glam::{DMat3, DVec3};
 use std::path::Path;
 
 /// Why a robot description could not be loaded. Each message names the element or field and
@@ -18,8 +22,10 @@ pub enum DescriptionError {
         path: String,
         source: std::io::Error,
     },
-    #[error("robot description {path} is not valid XML: {message}")]
-    Xml { path: String, message: String },
+    #[error("robot description {path}: {source}")]
+    InFile { path: String, source: UrdfError },
+    #[error(transparent)]
+    Urdf(#[from] UrdfError),
     #[error("robot description: {0}")]
     Invalid(String),
 }
@@ -40,9 +46,10 @@ pub struct Link {
     pub mass_kg: f64,
     /// Centre of mass in the link frame (m).
     pub com_in_link_m: DVec3,
-    /// Principal moments of inertia about the CoM, in the link frame (kg m^2), derived from the
-    /// shape and the mass (the URDF's `<inertia>` is not read: see the module docs).
-    pub inertia_kgm2: DVec3,
+    /// The inertia tensor about the CoM, in the link frame (kg m^2): the URDF's `<inertia>`
+    /// as given (merged and turned into this frame), or derived from the shape where a
+    /// scenario's `[robot]` overrides the link's mass or length.
+    pub inertia_kgm2: DMat3,
     pub shape: Shape,
     /// Where the shape sits in the link frame (m).
     pub shape_origin_m: DVec3,
@@ -141,7 +148,7 @@ pub fn cylinder_inertia_z(mass_kg: f64, radius_m: f64, length_m: f64) -> DVec3 {
 
 impl Link {
     fn recompute_inertia(&mut self) {
-        self.inertia_kgm2 = match self.shape {
+        self.inertia_kgm2 = DMat3::from_diagonal(match self.shape {
             Shape::Box { size_m } => box_inertia(self.mass_kg, size_m),
             Shape::Cylinder { radius_m, length_m } => {
                 let i = cylinder_inertia_z(self.mass_kg, radius_m, length_m);
@@ -151,24 +158,14 @@ impl Link {
                     i
                 }
             }
-        };
+        });
     }
 }
 
 impl RobotDescription {
-    /// Loads the URDF at `path`.
+    /// Loads the URDF at `path` with the default [`ImportOptions`].
     pub fn from_urdf_file(path: &Path) -> Result<Self, DescriptionError> {
-        let text = std::fs::read_to_string(path).map_err(|source| DescriptionError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
-        Self::from_urdf_str(&text).map_err(|e| match e {
-            DescriptionError::Xml { message, .. } => DescriptionError::Xml {
-                path: path.display().to_string(),
-                message,
-            },
-            other => other,
-        })
+        Ok(super::import::import_file(path, &ImportOptions::default())?.description)
     }
 
     /// The robot that ships in `assets/wlr.urdf` (compiled in, so tests and the benchmark need
@@ -178,92 +175,18 @@ impl RobotDescription {
             .expect("assets/wlr.urdf is valid (checked by a test)")
     }
 
-    /// Parses URDF text. Needs links `torso`, `thigh_{l,r}`, `crus_{l,r}`, `wheel_{l,r}` and
-    /// joints `hip_{l,r}`, `knee_{l,r}`, `wheel_{l,r}`.
+    /// Reads URDF text (any wheel biped: [`super::import`]) with the roles found by name or
+    /// from the tree and no joint locked.
     pub fn from_urdf_str(text: &str) -> Result<Self, DescriptionError> {
-        let doc = roxmltree::Document::parse(text).map_err(|e| DescriptionError::Xml {
-            path: "<string>".into(),
-            message: e.to_string(),
-        })?;
-        let root = doc.root_element();
-        let link = |name: &str| -> Result<Link, DescriptionError> {
-            let node = root
-                .children()
-                .find(|n| n.has_tag_name("link") && n.attribute("name") == Some(name))
-                .ok_or_else(|| DescriptionError::Invalid(format!("link `{name}` is missing")))?;
-            parse_link(name, node)
-        };
-        let joint_origin = |name: &str| -> Result<DVec3, DescriptionError> {
-            let node = root
-                .children()
-                .find(|n| n.has_tag_name("joint") && n.attribute("name") == Some(name))
-                .ok_or_else(|| DescriptionError::Invalid(format!("joint `{name}` is missing")))?;
-            let axis = child(node, "axis")
-                .and_then(|a| a.attribute("xyz"))
-                .map(|s| parse_vec3(s, &format!("joint `{name}` <axis xyz>")))
-                .transpose()?
-                .unwrap_or(DVec3::X);
-            if (axis - DVec3::Y).length() > 1e-9 {
-                return Err(DescriptionError::Invalid(format!(
-                    "joint `{name}` <axis xyz> must be \"0 1 0\" (all joints pitch about +y), got {axis:?}"
-                )));
-            }
-            origin_xyz(node, &format!("joint `{name}`"))
-        };
-        let joint_limit = |name: &str| -> Result<Option<JointLimit>, DescriptionError> {
-            let Some(limit) = root
-                .children()
-                .find(|n| n.has_tag_name("joint") && n.attribute("name") == Some(name))
-                .and_then(|n| child(n, "limit"))
-            else {
-                return Ok(None);
-            };
-            let value = |attr: &str| -> Result<f64, DescriptionError> {
-                let what = format!("joint `{name}` <limit {attr}>");
-                let s = limit
-                    .attribute(attr)
-                    .ok_or_else(|| DescriptionError::Invalid(format!("{what} is missing")))?;
-                let v = parse_f64(s, &what)?;
-                if v.is_finite() && v > 0.0 && v <= 1e6 {
-                    Ok(v)
-                } else {
-                    Err(DescriptionError::Invalid(format!(
-                        "{what} = {v} is out of range: allowed (0, 1e6]"
-                    )))
-                }
-            };
-            Ok(Some(JointLimit {
-                effort_nm: value("effort")?,
-                velocity_radps: value("velocity")?,
-            }))
-        };
-        let leg = |side: &str| -> Result<LegDescription, DescriptionError> {
-            Ok(LegDescription {
-                thigh: link(&format!("thigh_{side}"))?,
-                crus: link(&format!("crus_{side}"))?,
-                wheel: link(&format!("wheel_{side}"))?,
-                hip_in_torso_m: joint_origin(&format!("hip_{side}"))?,
-                knee_in_thigh_m: joint_origin(&format!("knee_{side}"))?,
-                wheel_in_crus_m: joint_origin(&format!("wheel_{side}"))?,
-                limits: [
-                    joint_limit(&format!("hip_{side}"))?,
-                    joint_limit(&format!("knee_{side}"))?,
-                    joint_limit(&format!("wheel_{side}"))?,
-                ],
-            })
-        };
-        let desc = RobotDescription {
-            torso: link("torso")?,
-            legs: [leg("l")?, leg("r")?],
-        };
-        desc.validate()?;
-        Ok(desc)
+        Ok(super::import::import_str(text, &ImportOptions::default())?.description)
     }
 
-    /// Applies a scenario's `[robot]` overrides; inertias follow the new masses and lengths.
+    /// Applies a scenario's `[robot]` overrides; the inertias of the links they change are
+    /// derived from the new masses and shapes (the others stay the file's).
     pub fn with_overrides(mut self, o: &RobotOverrides) -> Result<Self, DescriptionError> {
         if let Some(m) = o.torso_mass_kg {
             self.torso.mass_kg = m;
+            self.torso.recompute_inertia();
         }
         for leg in &mut self.legs {
             if let Some(m) = o.thigh_mass_kg {
@@ -286,16 +209,25 @@ impl RobotDescription {
                     *radius_m = r;
                 }
             }
-            for l in [&mut leg.thigh, &mut leg.crus, &mut leg.wheel] {
-                l.recompute_inertia();
+            let changed = [
+                o.thigh_mass_kg.or(o.thigh_length_m),
+                o.crus_mass_kg.or(o.crus_length_m),
+                o.wheel_mass_kg.or(o.wheel_radius_m),
+            ];
+            for (l, c) in [&mut leg.thigh, &mut leg.crus, &mut leg.wheel]
+                .into_iter()
+                .zip(changed)
+            {
+                if c.is_some() {
+                    l.recompute_inertia();
+                }
             }
         }
-        self.torso.recompute_inertia();
         self.validate()?;
         Ok(self)
     }
 
-    fn validate(&self) -> Result<(), DescriptionError> {
+    pub(crate) fn validate(&self) -> Result<(), DescriptionError> {
         let links = std::iter::once(&self.torso).chain(
             self.legs
                 .iter()
@@ -354,10 +286,6 @@ fn set_rod_length(link: &mut Link, distal_joint: &mut DVec3, length_m: f64) {
     distal_joint.z = -length_m;
 }
 
-fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
-    node.children().find(|n| n.has_tag_name(tag))
-}
-
 /// `v` finite and in (lo, hi], or an error naming `what` and the range.
 fn check(what: String, v: f64, lo: f64, hi: f64) -> Result<(), DescriptionError> {
     if v.is_finite() && v > lo && v <= hi {
@@ -413,89 +341,6 @@ fn validate_link(l: &Link) -> Result<(), DescriptionError> {
     finite_within(shape, l.shape_origin_m, 10.0)
 }
 
-fn parse_f64(s: &str, what: &str) -> Result<f64, DescriptionError> {
-    s.trim()
-        .parse::<f64>()
-        .map_err(|_| DescriptionError::Invalid(format!("{what}: `{s}` is not a number")))
-}
-
-fn parse_vec3(s: &str, what: &str) -> Result<DVec3, DescriptionError> {
-    let v: Vec<f64> = s
-        .split_whitespace()
-        .map(|x| parse_f64(x, what))
-        .collect::<Result<_, _>>()?;
-    match v.as_slice() {
-        [x, y, z] => Ok(DVec3::new(*x, *y, *z)),
-        _ => Err(DescriptionError::Invalid(format!(
-            "{what}: expected three numbers, got `{s}`"
-        ))),
-    }
-}
-
-fn origin_xyz(node: roxmltree::Node, what: &str) -> Result<DVec3, DescriptionError> {
-    match child(node, "origin").and_then(|o| o.attribute("xyz")) {
-        Some(s) => parse_vec3(s, &format!("{what} <origin xyz>")),
-        None => Ok(DVec3::ZERO),
-    }
-}
-
-fn parse_link(name: &str, node: roxmltree::Node) -> Result<Link, DescriptionError> {
-    let what = format!("link `{name}`");
-    let inertial = child(node, "inertial")
-        .ok_or_else(|| DescriptionError::Invalid(format!("{what} has no <inertial>")))?;
-    let mass_kg = child(inertial, "mass")
-        .and_then(|m| m.attribute("value"))
-        .ok_or_else(|| DescriptionError::Invalid(format!("{what} has no <mass value>")))
-        .and_then(|s| parse_f64(s, &format!("{what} <mass value>")))?;
-    let com_in_link_m = origin_xyz(inertial, &format!("{what} <inertial>"))?;
-    let collision = child(node, "collision")
-        .ok_or_else(|| DescriptionError::Invalid(format!("{what} has no <collision>")))?;
-    let geometry = child(collision, "geometry").ok_or_else(|| {
-        DescriptionError::Invalid(format!("{what} <collision> has no <geometry>"))
-    })?;
-    let shape = if let Some(b) = child(geometry, "box") {
-        Shape::Box {
-            size_m: parse_vec3(
-                b.attribute("size").unwrap_or(""),
-                &format!("{what} <box size>"),
-            )?,
-        }
-    } else if let Some(c) = child(geometry, "cylinder") {
-        Shape::Cylinder {
-            radius_m: parse_f64(
-                c.attribute("radius").unwrap_or(""),
-                &format!("{what} <cylinder radius>"),
-            )?,
-            length_m: parse_f64(
-                c.attribute("length").unwrap_or(""),
-                &format!("{what} <cylinder length>"),
-            )?,
-        }
-    } else {
-        return Err(DescriptionError::Invalid(format!(
-            "{what} <collision> must be a <box> or a <cylinder>"
-        )));
-    };
-    let shape_origin_m = origin_xyz(collision, &format!("{what} <collision>"))?;
-    let rpy = child(collision, "origin")
-        .and_then(|o| o.attribute("rpy"))
-        .map(|s| parse_vec3(s, &format!("{what} <collision><origin rpy>")))
-        .transpose()?
-        .unwrap_or(DVec3::ZERO);
-    let shape_axis_y = (rpy.x.abs() - std::f64::consts::FRAC_PI_2).abs() < 1e-3;
-    let mut link = Link {
-        name: name.to_string(),
-        mass_kg,
-        com_in_link_m,
-        inertia_kgm2: DVec3::ZERO,
-        shape,
-        shape_origin_m,
-        shape_axis_y,
-    };
-    link.recompute_inertia();
-    Ok(link)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -520,6 +365,30 @@ mod tests {
         assert_eq!(l.clamp(42.0, 10.0), 42.0);
     }
 
+    /// The shipped URDF's `<inertia>` elements, read as given, are its shapes' solid-body
+    /// tensors to the last bit (written at full precision), so that the loader that reads
+    /// them changed no trace of the paper's robot.
+    #[test]
+    fn the_shipped_inertias_are_the_shapes_exactly() {
+        let d = RobotDescription::paper();
+        let links = std::iter::once(&d.torso).chain(
+            d.legs
+                .iter()
+                .flat_map(|l| [&l.thigh, &l.crus, &l.wheel].into_iter()),
+        );
+        for link in links {
+            let mut derived = link.clone();
+            derived.recompute_inertia();
+            assert_eq!(
+                link.inertia_kgm2,
+                derived.inertia_kgm2,
+                "link `{}`: the file's vs the shape's {:?}",
+                link.name,
+                derived.inertia_kgm2.to_cols_array()
+            );
+        }
+    }
+
     #[test]
     fn shipped_urdf_has_the_papers_numbers() {
         let d = RobotDescription::paper();
@@ -534,7 +403,7 @@ mod tests {
         }
         assert!((d.total_mass_kg() - 48.0).abs() < 1e-12);
         // Wheel: solid cylinder about its axle (y): m r^2 / 2.
-        assert!((d.legs[0].wheel.inertia_kgm2.y - 0.0225).abs() < 1e-12);
+        assert!((d.legs[0].wheel.inertia_kgm2.y_axis.y - 0.0225).abs() < 1e-12);
     }
 
     #[test]
@@ -566,7 +435,7 @@ mod tests {
             .unwrap();
         assert_eq!(d.legs[1].thigh_length_m(), 0.6);
         assert_eq!(d.legs[1].thigh.com_in_link_m.z, -0.3);
-        assert!((d.legs[0].wheel.inertia_kgm2.y - 0.5 * 2.0 * 0.04).abs() < 1e-12);
+        assert!((d.legs[0].wheel.inertia_kgm2.y_axis.y - 0.5 * 2.0 * 0.04).abs() < 1e-12);
     }
 
     #[test]
@@ -577,12 +446,12 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("torso") && e.contains("mass") && e.contains("(0, "),
+            e.contains("link `torso`") && e.contains("mass -4") && e.contains(">= 0"),
             "{e}"
         );
         let e = RobotDescription::from_urdf_str("<robot>")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("XML"), "{e}");
+        assert!(e.contains("does not parse"), "{e}");
     }
 }

@@ -3,8 +3,11 @@
 //! (Eq. 8-11). Pure functions of constant parameters and state; no simulator, renderer or UI.
 
 pub mod description;
+pub mod import;
 pub mod leg;
 pub mod posture;
+pub mod roles;
+pub mod summary;
 pub mod torso;
 pub mod urdf;
 

@@ -1,5 +1,5 @@
 //! A URDF as published or exported from CAD, read with `urdf-rs` and checked, its links joined
-//! by fixed joints merged into rigid bodies (issue 24, step 1; not yet used by the rest).
+//! by fixed joints (and joints locked at an angle) merged into rigid bodies.
 //!
 //! What `urdf-rs` leaves to us, done here: the tree's shape (one root, one parent per link:
 //! a link that is a child twice closes a chain), the inertias' sanity (finite, non-negative
@@ -13,7 +13,7 @@
 //! that leads to it, or the URDF's root link's).
 
 use glam::{DAffine3, DMat3, DQuat, DVec3, EulerRot};
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
 /// Why a URDF cannot be used, naming the link or joint.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -26,6 +26,8 @@ pub enum UrdfError {
     Joint(String, String),
     #[error("the URDF's links form no tree: {0}")]
     Tree(String),
+    #[error("the URDF is not the paper's robot as it stands: {0}")]
+    Model(String),
 }
 
 /// A URDF pose (`xyz`, `rpy`: roll about x, then pitch about y, then yaw about z, all about
@@ -66,10 +68,14 @@ impl MassProperties {
     /// Two bodies rigidly joined, both in the same frame: masses added, the CoM weighted, each
     /// tensor moved to the joint CoM by the parallel-axis theorem, I + m (|d|^2 E - d d^T).
     pub fn plus(&self, other: &MassProperties) -> MassProperties {
-        let mass_kg = self.mass_kg + other.mass_kg;
-        if mass_kg == 0.0 {
-            return MassProperties::ZERO;
+        // one side massless: the other as it is (no rounding from the weighted mean)
+        if other.mass_kg == 0.0 {
+            return *self;
         }
+        if self.mass_kg == 0.0 {
+            return *other;
+        }
+        let mass_kg = self.mass_kg + other.mass_kg;
         let com_m = (self.com_m * self.mass_kg + other.com_m * other.mass_kg) / mass_kg;
         let shifted = |p: &MassProperties| {
             let d = p.com_m - com_m;
@@ -154,10 +160,33 @@ pub struct MergedRobot {
     pub joints: Vec<MovingJoint>,
 }
 
-/// Reads `text` and merges it ([`merge`]).
+/// Parses URDF text.
+pub fn parse(text: &str) -> Result<urdf_rs::Robot, UrdfError> {
+    urdf_rs::read_from_string(text).map_err(|e| UrdfError::Parse(e.to_string()))
+}
+
+/// Reads `text` and merges it ([`merge`]) with no joint locked.
 pub fn read_merged(text: &str) -> Result<MergedRobot, UrdfError> {
-    let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Parse(e.to_string()))?;
-    merge(&robot)
+    merge(&parse(text)?, &BTreeMap::new())
+}
+
+/// Whether `joint` is merged: a fixed joint, or one `locked` at an angle.
+fn is_merged(joint: &urdf_rs::Joint, locked: &BTreeMap<String, f64>) -> bool {
+    joint.joint_type == urdf_rs::JointType::Fixed || locked.contains_key(&joint.name)
+}
+
+/// The child's frame in the parent's: the joint's origin, then (a locked joint) its motion
+/// at the locked value, a turn about the axis (rad) or a slide along it (m).
+fn joint_pose(joint: &urdf_rs::Joint, locked: &BTreeMap<String, f64>) -> DAffine3 {
+    let origin = pose(&joint.origin);
+    let Some(&q) = locked.get(&joint.name) else {
+        return origin;
+    };
+    let axis = DVec3::from_array(joint.axis.xyz.0).normalize_or_zero();
+    match joint.joint_type {
+        urdf_rs::JointType::Prismatic => origin * DAffine3::from_translation(axis * q),
+        _ => origin * DAffine3::from_axis_angle(axis, q),
+    }
 }
 
 /// The links' tree: each link's parent joint and child joints (indices into the file's), and
@@ -221,9 +250,42 @@ fn tree(robot: &urdf_rs::Robot) -> Result<Tree<'_>, UrdfError> {
     })
 }
 
+/// Each locked joint is in the file and held at a finite value.
+fn check_locked(robot: &urdf_rs::Robot, locked: &BTreeMap<String, f64>) -> Result<(), UrdfError> {
+    for (name, q) in locked {
+        let Some(j) = robot.joints.iter().find(|j| &j.name == name) else {
+            let moving: Vec<&str> = robot
+                .joints
+                .iter()
+                .filter(|j| j.joint_type != urdf_rs::JointType::Fixed)
+                .map(|j| j.name.as_str())
+                .collect();
+            return Err(UrdfError::Joint(
+                name.clone(),
+                format!(
+                    "it is locked but not in the file; its moving joints: {}",
+                    moving.join(", ")
+                ),
+            ));
+        };
+        if !q.is_finite() {
+            return Err(UrdfError::Joint(
+                j.name.clone(),
+                format!("locked at {q}: the value must be a finite number"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The links' tree checked (every joint's links known, one parent per link, one root) and
-/// its fixed joints merged.
-pub fn merge(robot: &urdf_rs::Robot) -> Result<MergedRobot, UrdfError> {
+/// its fixed joints merged, with the joints in `locked` (name, angle in rad or travel in m)
+/// held at those values and merged as fixed ones.
+pub fn merge(
+    robot: &urdf_rs::Robot,
+    locked: &BTreeMap<String, f64>,
+) -> Result<MergedRobot, UrdfError> {
+    check_locked(robot, locked)?;
     let Tree {
         index,
         parent_of,
@@ -235,7 +297,7 @@ pub fn merge(robot: &urdf_rs::Robot) -> Result<MergedRobot, UrdfError> {
         joints: Vec::new(),
     };
     // depth first from the root: (link, its body, its pose in the body)
-    let mut stack = vec![(root, None::<(usize, DAffine3, usize)>)];
+    let mut stack = vec![(root, None::<(usize, DAffine3)>)];
     let mut seen = 0;
     while let Some((link, from)) = stack.pop() {
         seen += 1;
@@ -243,9 +305,8 @@ pub fn merge(robot: &urdf_rs::Robot) -> Result<MergedRobot, UrdfError> {
         let own = link_mass(l)?;
         let (body, at) = match from {
             // a fixed joint's child: part of the parent's body
-            Some((body, at, _))
-                if parent_of[link]
-                    .is_some_and(|j| robot.joints[j].joint_type == urdf_rs::JointType::Fixed) =>
+            Some((body, at))
+                if parent_of[link].is_some_and(|j| is_merged(&robot.joints[j], locked)) =>
             {
                 (body, at)
             }
@@ -256,7 +317,7 @@ pub fn merge(robot: &urdf_rs::Robot) -> Result<MergedRobot, UrdfError> {
                     links: Vec::new(),
                     mass: MassProperties::ZERO,
                 });
-                if let (Some((parent_body, at, _)), Some(j)) = (from, parent_of[link]) {
+                if let (Some((parent_body, at)), Some(j)) = (from, parent_of[link]) {
                     merged
                         .joints
                         .push(moving_joint(&robot.joints[j], parent_body, b, at)?);
@@ -270,7 +331,7 @@ pub fn merge(robot: &urdf_rs::Robot) -> Result<MergedRobot, UrdfError> {
         for &j in &children[link] {
             let joint = &robot.joints[j];
             let child = index[joint.child.link.as_str()];
-            stack.push((child, Some((body, at * pose(&joint.origin), j))));
+            stack.push((child, Some((body, at * joint_pose(joint, locked)))));
         }
     }
     if seen != robot.links.len() {

@@ -26,7 +26,7 @@ use crate::model::description::{LegDescription, Link, RobotDescription, Shape};
 use crate::model::posture::balanced_posture;
 use crate::model::{wrap_angle, GRAVITY_MPS2};
 use crate::sensors::{joint_index, Encoder, Imu, Sensors, HIP, KNEE, WHEEL};
-use glam::{DQuat, DVec3, Quat, Vec3};
+use glam::{DMat3, DQuat, DVec3, Quat, Vec3};
 use rapier3d::prelude::*;
 
 pub use crate::world::{FrictionPatch, Ground, SimParams};
@@ -197,14 +197,26 @@ fn link_collider(link: &Link) -> ColliderBuilder {
         .friction_combine_rule(CoefficientCombineRule::Min)
 }
 
+/// A link's mass properties in rapier's: a diagonal tensor as its principal moments in the
+/// link's axes, a full one through rapier's eigen-decomposition (its principal frame).
+fn mass_properties(link: &Link) -> MassProperties {
+    let (com, m, i) = (
+        v3(link.com_in_link_m),
+        link.mass_kg as f32,
+        link.inertia_kgm2,
+    );
+    let diagonal = DVec3::new(i.x_axis.x, i.y_axis.y, i.z_axis.z);
+    if DMat3::from_diagonal(diagonal) == i {
+        MassProperties::new(com, m, v3(diagonal))
+    } else {
+        MassProperties::with_inertia_matrix(com, m, i.as_mat3())
+    }
+}
+
 fn body_for(link: &Link, pos: DVec3, rot: DQuat) -> RigidBodyBuilder {
     RigidBodyBuilder::dynamic()
         .pose(Pose::from_parts(v3(pos), rot.as_quat()))
-        .additional_mass_properties(MassProperties::new(
-            v3(link.com_in_link_m),
-            link.mass_kg as f32,
-            v3(link.inertia_kgm2),
-        ))
+        .additional_mass_properties(mass_properties(link))
         .can_sleep(false)
         .linear_damping(0.0)
         .angular_damping(0.0)
@@ -881,7 +893,7 @@ mod tests {
             name: "l".into(),
             mass_kg: 1.0,
             com_in_link_m: DVec3::ZERO,
-            inertia_kgm2: DVec3::ONE,
+            inertia_kgm2: DMat3::IDENTITY,
             shape,
             shape_origin_m: DVec3::new(0.0, 0.0, -0.25),
             shape_axis_y,
