@@ -153,6 +153,9 @@ struct RobotArgs {
     /// or yaw joint, which the paper's planar leg does not have.
     #[arg(long = "lock", value_name = "NAME=RAD", value_parser = locked_joint)]
     locks: Vec<(String, f64)>,
+    /// A folder holding ROS packages (repeatable): `package://NAME/x` is DIR/NAME/x.
+    #[arg(long = "package-path", value_name = "DIR")]
+    package_paths: Vec<PathBuf>,
 }
 
 fn joint_role(s: &str) -> Result<(wlr_studio::model::roles::Role, String), String> {
@@ -183,6 +186,7 @@ fn cmd_robot(a: RobotArgs) -> anyhow::Result<ExitCode> {
     let options = ImportOptions {
         joints: a.joints.into_iter().collect(),
         locked: a.locks.into_iter().collect(),
+        package_paths: a.package_paths,
     };
     let imported = import_file(&a.urdf, &options).map_err(BadInput::from)?;
     print!("{}", wlr_studio::model::summary::summary(&imported));

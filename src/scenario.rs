@@ -93,6 +93,9 @@ struct RobotTable {
     /// Joints held at an angle (rad) and merged as fixed ones: `abad_l = 0.0`.
     #[serde(default)]
     locked: BTreeMap<String, f64>,
+    /// Folders holding ROS packages for `package://` meshes, relative to the scenario file.
+    #[serde(default)]
+    package_paths: Vec<String>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -152,8 +155,15 @@ fn take_robot(table: &mut toml::Table, path: &Path) -> Result<RobotDescription, 
         .robot
         .validate()
         .map_err(|e| ScenarioError::Range(e, shown.clone()))?;
+    let folder = path.parent().unwrap_or(Path::new("."));
     let mut options = ImportOptions {
         locked: robot.robot.locked.clone(),
+        package_paths: robot
+            .robot
+            .package_paths
+            .iter()
+            .map(|p| folder.join(p))
+            .collect(),
         ..Default::default()
     };
     for (key, name) in &robot.robot.joints {
@@ -165,10 +175,7 @@ fn take_robot(table: &mut toml::Table, path: &Path) -> Result<RobotDescription, 
         options.joints.insert(role, name.clone());
     }
     let description = match &robot.urdf {
-        Some(u) => {
-            let p = path.parent().unwrap_or(Path::new(".")).join(u);
-            import::import_file(&p, &options)?.description
-        }
+        Some(u) => import::import_file(&folder.join(u), &options)?.description,
         None if options == ImportOptions::default() => RobotDescription::paper(),
         None => import::import_str(include_str!("../assets/wlr.urdf"), &options)?.description,
     };
@@ -335,7 +342,7 @@ fn validate_plan(s: &Settings, robot: &RobotDescription) -> Result<(), RangeErro
     let leg = &robot.legs[0];
     let reach = leg.thigh_length_m() + leg.crus_length_m();
     let rr = leg.wheel_radius_m();
-    let z1 = leg.hip_in_torso_m.z;
+    let z1 = robot.z1_m();
     // The torso's CoM must be reachable: between a deep crouch and straight legs.
     Range::open_min(rr + 0.2 * reach - z1, rr + 0.999 * reach - z1)
         .check("reference.height_m", s.controller.reference.height_m)?;

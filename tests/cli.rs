@@ -778,6 +778,39 @@ fn robot_refuses_what_the_controller_cannot_use() {
     }
 }
 
+/// A mesh that is not there is exit 2 naming the link and the places looked in; a
+/// `package://` mesh is found through `--package-path`.
+#[test]
+fn robot_finds_meshes_through_the_package_path() {
+    let dir = tmp("robot-mesh");
+    let urdf = renamed_urdf(&dir, |t| {
+        t.replacen(
+            "<visual><geometry><box size=\"0.3 0.2 0.2\"/></geometry></visual>",
+            "<visual><geometry><mesh filename=\"package://wlr/meshes/torso.stl\"/></geometry></visual>",
+            1,
+        )
+    });
+    let urdf = urdf.to_str().unwrap();
+    let (code, _, err) = studio(&["robot", urdf]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("link `torso`")
+            && err.contains("package://wlr/meshes/torso.stl")
+            && err.contains("--package-path"),
+        "{err}"
+    );
+    let packages = dir.join("share");
+    std::fs::create_dir_all(packages.join("wlr/meshes")).unwrap();
+    std::fs::write(
+        packages.join("wlr/meshes/torso.stl"),
+        b"solid t\nendsolid t\n",
+    )
+    .unwrap();
+    let (code, out, err) = studio(&["robot", urdf, "--package-path", packages.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("meshes: 1 found"), "{out}");
+}
+
 /// A scenario names its URDF's roles in `[robot.joints]`: the renamed shipped robot with
 /// them runs the paper robot's trace bit for bit; a bad role key is refused naming the field.
 #[test]

@@ -158,3 +158,102 @@ fn measured_contact_forces_balance_the_robots_momentum() {
     // compliance moves by fractions of a millimetre; seen here within about 1 N.
     assert!(worst < 0.01 * m * 9.81, "Newton residual {worst} N");
 }
+
+/// The hip and knee torques that hold `d` still at its rest pose for hips at 0.8 (L1 + L2)
+/// above the axles (torso rotation locked, hips and knees on a stiff PD, wheels free), the
+/// left leg's means over the last 0.5 s of 2 s; and the joint angles they hold.
+fn holding_torques(d: &RobotDescription, stiffness: f64, damping: f64) -> ([f64; 2], [f64; 2]) {
+    let leg = &d.legs[0];
+    let reach = leg.crus_length_m() + leg.thigh_length_m();
+    let height = leg.wheel_radius_m() + 0.8 * reach - d.z1_m();
+    let ground = Ground {
+        mu: 1.0,
+        patches: vec![],
+    };
+    let mut sim = Sim::standing(d, ground, height, SimParams::default());
+    sim.hold_torso_upright(true);
+    let q0 = sim.sensors();
+    let (mut sum, mut n) = ([0.0; 2], 0.0);
+    for k in 0..2000 {
+        let s = sim.sensors();
+        let mut tau = [0.0; 6];
+        for j in [0, 1, 3, 4] {
+            tau[j] = stiffness * (q0.encoders[j].angle_rad - s.encoders[j].angle_rad)
+                - damping * s.encoders[j].rate_radps;
+        }
+        sim.set_torques(tau);
+        sim.step().expect("finite");
+        if k >= 1500 {
+            sum[0] += tau[0];
+            sum[1] += tau[1];
+            n += 1.0;
+        }
+    }
+    let s = sim.sensors();
+    (
+        [sum[0] / n, sum[1] / n],
+        [s.encoders[0].angle_rad, s.encoders[1].angle_rad],
+    )
+}
+
+/// The model's statics (Eq. 8-10's G and J, generalised to CoMs off the links' axes) give
+/// the torques with which the simulated robot holds itself, for the paper's robot and for a
+/// robot imported from a CAD-style URDF (tests/fixtures/cad-biped.urdf: z axes in turned
+/// frames, a bent zero pose, CoMs off the links' axes, merged bodies): with the torso's
+/// weight shared by the legs (f_y = m_b g / 2, f_x = 0: no wheel torque), the wheel joint's
+/// balance gives the hip's n_z = -(G_1 + J_21 f_y) and the knee's G_2 + J_22 f_y + n_z.
+#[test]
+fn the_models_statics_hold_the_simulated_robot() {
+    use wlr_studio::model::leg::{self, LegJoints, LinkMass};
+    use wlr_studio::model::RobotModel;
+    let cad = RobotDescription::from_urdf_file(Path::new("tests/fixtures/cad-biped.urdf"))
+        .expect("the fixture imports");
+    for (name, d, stiffness, damping) in [
+        ("paper", RobotDescription::paper(), 1000.0, 50.0),
+        ("cad", cad, 150.0, 1.5),
+    ] {
+        let (measured, [q_hip, q_knee]) = holding_torques(&d, stiffness, damping);
+        let model = RobotModel::from_description(&d);
+        let predict = |p: &leg::LegParams| {
+            let q = LegJoints {
+                th01_rad: std::f64::consts::FRAC_PI_2 - q_hip - q_knee,
+                th2_rad: q_knee,
+                ..Default::default()
+            };
+            let fy = d.torso.mass_kg * 9.81 / 2.0;
+            let (j, g) = (leg::jacobian(p, &q), leg::g_hat(p, &q, 0.0, 0.0).gravity);
+            let n_z = -(g[0] + j[1][0] * fy);
+            [n_z, g[1] + j[1][1] * fy + n_z]
+        };
+        let p = model.legs[0];
+        let [hip, knee] = predict(&p);
+        // The scale of the torques: the robot's weight over its leg's length. Within 2e-4 of
+        // it: rapier's f32 statics and the PD's residual motion (measured: 1.4e-5 for the
+        // paper's robot, 3.5e-5 for the cad one); the rods in place of the cad robot's own
+        // links miss by 2.4e-3 of it (checked below).
+        let scale = d.total_mass_kg() * 9.81 * (p.l1_m + p.l2_m);
+        let tol = 2e-4 * scale;
+        assert!(
+            (measured[0] - hip).abs() < tol && (measured[1] - knee).abs() < tol,
+            "{name}: measured hip {:.4} knee {:.4}, model {hip:.4} {knee:.4} (tol {tol:.4})",
+            measured[0],
+            measured[1]
+        );
+        if name == "cad" {
+            // the paper's rods in place of the links' own mass distribution miss the mark
+            let rods = leg::LegParams {
+                crus: LinkMass::rod(p.l1_m, p.m1_kg),
+                thigh: LinkMass::rod(p.l2_m, p.m2_kg),
+                ..p
+            };
+            let [hip_r, knee_r] = predict(&rods);
+            let miss = (measured[0] - hip_r)
+                .abs()
+                .max((measured[1] - knee_r).abs());
+            assert!(
+                miss > tol,
+                "{name}: rods miss by only {miss:.4} (tol {tol:.4})"
+            );
+        }
+    }
+}

@@ -255,6 +255,17 @@ impl RobotDescription {
         Ok(())
     }
 
+    /// Leg `i`'s hip from the torso's CoM, in the torso frame (m): the paper's bP_i (its
+    /// torso frame is at the CoM; a URDF's root frame need not be).
+    pub fn hip_from_com_m(&self, i: usize) -> DVec3 {
+        self.legs[i].hip_in_torso_m - self.torso.com_in_link_m
+    }
+
+    /// z_1: the left hip's height from the torso's CoM (m), negative below it.
+    pub fn z1_m(&self) -> f64 {
+        self.hip_from_com_m(0).z
+    }
+
     /// Total mass (kg).
     pub fn total_mass_kg(&self) -> f64 {
         self.torso.mass_kg

@@ -25,7 +25,7 @@ use super::roles::{self, FoundBy, Role, Roles};
 use super::urdf::{self, MassProperties, MergedRobot, MovingJoint, UrdfError};
 use glam::{DAffine3, DMat3, DVec3};
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// What the user adds to the file: joint roles (`--joint`, `[robot.joints]`) and joints held
 /// at an angle (`--lock`, `[robot.locked]`).
@@ -34,6 +34,8 @@ pub struct ImportOptions {
     pub joints: BTreeMap<Role, String>,
     /// Joint name, angle (rad; m for a prismatic joint).
     pub locked: BTreeMap<String, f64>,
+    /// Folders holding packages, for `package://` mesh paths (`--package-path`).
+    pub package_paths: Vec<PathBuf>,
 }
 
 /// How a file's joint angle maps to the paper's: `canonical = sign * file + offset`.
@@ -56,6 +58,8 @@ pub struct Imported {
     pub ranges_rad: [[Option<(f64, f64)>; 3]; 2],
     /// The links drawn as stand-ins (no usable collision primitive), by name.
     pub stand_ins: Vec<String>,
+    /// Each mesh the file names, by link, found on disk (empty for a file read from text).
+    pub meshes: Vec<(String, PathBuf)>,
 }
 
 /// Within this of the torso's lateral axis (rad, about 0.06 degrees), a leg joint's axis is
@@ -69,7 +73,15 @@ pub fn import_file(path: &Path, options: &ImportOptions) -> Result<Imported, Des
         path: shown.clone(),
         source,
     })?;
-    import_str(&text, options).map_err(|e| match e {
+    let read = || -> Result<Imported, DescriptionError> {
+        let robot = urdf::parse(&text)?;
+        let meshes = super::meshes::resolve_all(&robot, path, &options.package_paths)?;
+        Ok(Imported {
+            meshes,
+            ..import(&robot, options)?
+        })
+    };
+    read().map_err(|e| match e {
         DescriptionError::Urdf(source) => DescriptionError::InFile {
             path: shown,
             source,
@@ -121,6 +133,7 @@ pub fn import(
         maps: [left.1, right.1],
         ranges_rad: [left.2, right.2],
         stand_ins,
+        meshes: Vec::new(),
     })
 }
 
@@ -578,6 +591,33 @@ mod tests {
         let total = d.total_mass_kg();
         assert!(close(total, 6.5 + 2.0 * (0.8 + 0.6 + 0.6)), "{total}");
         assert!(FRAC_PI_2 > a);
+    }
+
+    /// tests/fixtures/cad-biped.urdf against values worked out by hand from its text: the
+    /// 3-4-5 legs (0.2 m), the tire's radius, the torso's CoM from the base and the battery
+    /// (x (4.2 0.01 - 0.9 0.02) / 5.1, z (4.2 0.04 + 0.9 0.12) / 5.1), z_1, and the links' CoMs
+    /// projected on the legs' directions (thigh (0.6, -0.8), crus (-0.6, -0.8) in x, z) and
+    /// across them.
+    #[test]
+    fn the_cad_fixture_has_its_hand_computed_parameters() {
+        let text = include_str!("../../tests/fixtures/cad-biped.urdf");
+        let d = import_str(text, &ImportOptions::default())
+            .unwrap()
+            .description;
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        let com = d.torso.com_in_link_m;
+        assert!(near(com.x, (4.2 * 0.01 - 0.9 * 0.02) / 5.1), "{com}");
+        assert!(near(com.z, (4.2 * 0.04 + 0.9 * 0.12) / 5.1), "{com}");
+        assert!(near(d.z1_m(), -0.03 - com.z));
+        for leg in &d.legs {
+            assert!(near(leg.thigh_length_m(), 0.2) && near(leg.crus_length_m(), 0.2));
+            assert_eq!(leg.wheel_radius_m(), 0.08);
+            let (t, c) = (leg.thigh.com_in_link_m, leg.crus.com_in_link_m);
+            // thigh CoM (0.05, -0.09) from the hip in x, z: 0.102 along, -0.014 across
+            assert!(near(t.z, -0.102) && near(t.x, -0.014), "thigh {t}");
+            // crus CoM (-0.07, -0.07) from the knee: 0.098 along, -0.014 across
+            assert!(near(c.z, -0.098) && near(c.x, -0.014), "crus {c}");
+        }
     }
 
     /// An abduction joint left free is named with how to lock it; locked, the robot imports

@@ -7,9 +7,18 @@
 //! theta0 + theta1 is the crus' absolute angle and theta0 + theta1 + theta2 the thigh's.
 //! W = (f_x, f_y, n_z) is the wrench the leg applies to the torso at the hip.
 //!
-//! Links are thin uniform rods (centre of mass at mid-length, inertia m L^2 / 12 about it), as
-//! the paper's M(q) assumes; the simulated links are 3 cm cylinders, whose inertia is 1 % larger.
-//! That small model error is left in on purpose: it is the paper's model.
+//! The paper's M, C, G (Eq. 8, 10) and Eq. 11 take the links as thin uniform rods: the centre of
+//! mass at mid-length, the inertia m L^2 / 12 about it. Generalised here (issue 24: a robot
+//! from CAD has CoMs anywhere in its links) to a link of any mass distribution in the leg
+//! plane, [`LinkMass`]: its CoM at a distance d from its proximal joint in the chain (the axle
+//! for the crus, the knee for the thigh) and at an angle delta off the link's axis, and its
+//! inertia J about that joint. Each of the paper's terms keeps its form with L_i replaced by
+//! the rod length 2 d_i in the CoM's moments, theta by theta + delta_i in their angles, and
+//! m_i L_i^2 / 3 by J_i; the paper's rods are the case d = L / 2, delta = 0, J = m L^2 / 3
+//! ([`LinkMass::rod`]), for which the expressions are the paper's operation by operation.
+//! The model takes each link's own J from the robot's description (for the paper's robot its
+//! 3 cm cylinders': 0.27 % above the rods' value; J enters M only, which the controller uses in
+//! G_theta0'' alone, left out: `control::solver`) and the wheel's CoM on its axle.
 
 /// A round-numbered leg for the model's and the controller's unit tests: 0.5 m links, a 2 kg
 /// wheel of 0.15 m, 1 kg links.
@@ -20,9 +29,47 @@ pub(crate) const TEST_LEG: LegParams = LegParams {
     m0_kg: 2.0,
     m1_kg: 1.0,
     m2_kg: 1.0,
+    crus: LinkMass::rod(0.5, 1.0),
+    thigh: LinkMass::rod(0.5, 1.0),
     wheel_radius_m: 0.15,
     g_mps2: 9.81,
 };
+
+/// A leg link's mass distribution in the leg plane, about its proximal joint in the chain
+/// (the axle for the crus, the knee for the thigh).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkMass {
+    /// Twice the CoM's distance d from the proximal joint (m): the length of the uniform rod
+    /// with this CoM (the paper's links: their length).
+    pub rod_m: f64,
+    /// The CoM's angle off the link's axis, counter-clockwise in the leg plane (rad); 0 on it.
+    pub offset_rad: f64,
+    /// The inertia about the proximal joint, about the lateral axis (kg m^2): I_CoM + m d^2.
+    pub about_joint_kgm2: f64,
+}
+
+impl LinkMass {
+    /// The paper's thin uniform rod of `length_m` and `mass_kg`: J = m L^2 / 3.
+    pub const fn rod(length_m: f64, mass_kg: f64) -> Self {
+        LinkMass {
+            rod_m: length_m,
+            offset_rad: 0.0,
+            about_joint_kgm2: length_m * length_m * mass_kg / 3.0,
+        }
+    }
+
+    /// A link whose CoM sits `along_m` from the proximal joint towards the distal one and
+    /// `across_m` to the side (counter-clockwise in the leg plane), with `inertia_com_kgm2`
+    /// about its CoM.
+    pub fn from_com(along_m: f64, across_m: f64, mass_kg: f64, inertia_com_kgm2: f64) -> Self {
+        let d = along_m.hypot(across_m);
+        LinkMass {
+            rod_m: 2.0 * d,
+            offset_rad: across_m.atan2(along_m),
+            about_joint_kgm2: inertia_com_kgm2 + mass_kg * d * d,
+        }
+    }
+}
 
 /// Constant parameters of one leg (the paper's L1, L2, m0, m1, m2, r).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -37,6 +84,10 @@ pub struct LegParams {
     pub m1_kg: f64,
     /// Thigh mass m2 (kg).
     pub m2_kg: f64,
+    /// The crus' mass distribution about the axle.
+    pub crus: LinkMass,
+    /// The thigh's mass distribution about the knee.
+    pub thigh: LinkMass,
     /// Wheel radius r (m).
     pub wheel_radius_m: f64,
     /// Gravity g (m/s^2), positive.
@@ -72,20 +123,24 @@ impl LegJoints {
 /// A 3x3 matrix, row-major.
 pub type Mat3 = [[f64; 3]; 3];
 
-/// Eq. 8's inertia matrix M(q), with the OCR defect fixed (M22 = L2^2 m2 / 3). Row and column 3
-/// (the hip) are zero: the hip joint carries no leg mass beyond it.
+/// Eq. 8's inertia matrix M(q), with the OCR defect fixed (M22 = L2^2 m2 / 3), generalised
+/// ([`LinkMass`]: m_i L_i^2 / 3 is J_i, the thigh's CoM term takes its rod length and offset).
+/// Row and column 3 (the hip) are zero: the hip joint carries no leg mass beyond it.
 pub fn mass_matrix(p: &LegParams, q: &LegJoints) -> Mat3 {
-    let (l1, l2, m1, m2) = (p.l1_m, p.l2_m, p.m1_kg, p.m2_kg);
-    let c2 = q.th2_rad.cos();
-    let m11 = l1 * l1 * m1 / 3.0 + l1 * l1 * m2 + l2 * l2 * m2 / 3.0 + l1 * l2 * m2 * c2;
-    let m12 = l2 * l2 * m2 / 3.0 + l1 * l2 * m2 * c2 / 2.0;
-    let m22 = l2 * l2 * m2 / 3.0;
+    let (l1, m2) = (p.l1_m, p.m2_kg);
+    let (j1, j2) = (p.crus.about_joint_kgm2, p.thigh.about_joint_kgm2);
+    let l2 = p.thigh.rod_m;
+    let c2 = (q.th2_rad + p.thigh.offset_rad).cos();
+    let m11 = j1 + l1 * l1 * m2 + j2 + l1 * l2 * m2 * c2;
+    let m12 = j2 + l1 * l2 * m2 * c2 / 2.0;
+    let m22 = j2;
     [[m11, m12, 0.0], [m12, m22, 0.0], [0.0, 0.0, 0.0]]
 }
 
-/// Eq. 8's Coriolis and centrifugal vector C(q, q'), as docs/paper-notes.md (Eq. 8) reads it.
+/// Eq. 8's Coriolis and centrifugal vector C(q, q'), as docs/paper-notes.md (Eq. 8) reads it,
+/// generalised ([`LinkMass`]: the thigh's rod length and CoM offset).
 pub fn coriolis(p: &LegParams, q: &LegJoints) -> [f64; 3] {
-    let k = p.l1_m * p.l2_m * p.m2_kg * q.th2_rad.sin();
+    let k = p.l1_m * p.thigh.rod_m * p.m2_kg * (q.th2_rad + p.thigh.offset_rad).sin();
     let (d01, d2) = (q.dth01_radps(), q.dth2_radps);
     [
         -k * (q.dth0_radps * d2 + q.dth1_radps * d2) - k * d2 * d2 / 2.0,
@@ -142,21 +197,24 @@ impl GHat {
 }
 
 /// Eq. 10: G-hat for base acceleration `a_mps2` (the wheel axle's forward acceleration) and
-/// wheel angular acceleration `ddth0_radps2`.
+/// wheel angular acceleration `ddth0_radps2`; generalised ([`LinkMass`]: each CoM's moment at
+/// its rod length and offset angle).
 pub fn g_hat(p: &LegParams, q: &LegJoints, a_mps2: f64, ddth0_radps2: f64) -> GHat {
     let (s01, c01) = q.th01_rad.sin_cos();
-    let (s012, c012) = q.th012_rad().sin_cos();
-    let (l1, l2, m1, m2) = (p.l1_m, p.l2_m, p.m1_kg, p.m2_kg);
+    let (s1, c1) = (q.th01_rad + p.crus.offset_rad).sin_cos();
+    let (s2, c2) = (q.th012_rad() + p.thigh.offset_rad).sin_cos();
+    let (l1, m1, m2) = (p.l1_m, p.m1_kg, p.m2_kg);
+    let (r1, r2) = (p.crus.rod_m, p.thigh.rod_m);
     let m = mass_matrix(p, q);
     GHat {
         gravity: [
-            (l1 * m1 * c01 / 2.0 + l1 * m2 * c01 + l2 * m2 * c012 / 2.0) * p.g_mps2,
-            l2 * m2 * c012 / 2.0 * p.g_mps2,
+            (r1 * m1 * c1 / 2.0 + l1 * m2 * c01 + r2 * m2 * c2 / 2.0) * p.g_mps2,
+            r2 * m2 * c2 / 2.0 * p.g_mps2,
             0.0,
         ],
         base_accel: [
-            -(l1 * m1 * s01 / 2.0 + l1 * m2 * s01 + l2 * m2 * s012 / 2.0) * a_mps2,
-            -l2 * m2 * s012 / 2.0 * a_mps2,
+            -(r1 * m1 * s1 / 2.0 + l1 * m2 * s01 + r2 * m2 * s2 / 2.0) * a_mps2,
+            -r2 * m2 * s2 / 2.0 * a_mps2,
             0.0,
         ],
         wheel_accel: [m[0][0] * ddth0_radps2, m[1][0] * ddth0_radps2, 0.0],
@@ -218,7 +276,8 @@ impl ContactForce {
 /// (wheel, crus, thigh), given the leg's wrench on the torso `hip_force_n` = (IF_x, IF_z).
 ///
 /// Departure from the printed equation (docs/paper-notes.md, Eq. 11): summing m_i times each link's CoM
-/// acceleration (crus CoM at L1/2, thigh CoM at L1 + L2/2), the (theta0' + theta1')^2 term
+/// acceleration (crus CoM at L1/2, thigh CoM at L1 + L2/2; generalised to [`LinkMass`]'s
+/// CoMs, the crus' CoM and the knee then at different angles), the (theta0' + theta1')^2 term
 /// carries no "/2" in F or N, the theta2'' term in F carries "/2", and the OCR's "26958" in N
 /// is "+ IF_z". The wheel axle is assumed not to accelerate vertically (flat ground).
 /// `ddth01` is theta0'' + theta1'' and `ddth2` is theta2''.
@@ -231,21 +290,31 @@ pub fn contact_force(
     hip_force_n: [f64; 2],
 ) -> ContactForce {
     let (s01, c01) = q.th01_rad.sin_cos();
-    let (s012, c012) = q.th012_rad().sin_cos();
-    let (l1, l2, m0, m1, m2) = (p.l1_m, p.l2_m, p.m0_kg, p.m1_kg, p.m2_kg);
+    let (s1, c1) = (q.th01_rad + p.crus.offset_rad).sin_cos();
+    let (s2, c2) = (q.th012_rad() + p.thigh.offset_rad).sin_cos();
+    let (l1, m0, m1, m2) = (p.l1_m, p.m0_kg, p.m1_kg, p.m2_kg);
     let (d01, d2) = (q.dth01_radps(), q.dth2_radps);
     let d012 = d01 + d2;
     let dd012 = ddth01_radps2 + ddth2_radps2;
-    // First moments of the crus and thigh masses about the axle, split by link.
-    let k1 = l1 * m1 / 2.0 + l1 * m2; // multiplies the crus angle's derivatives
-    let k2 = l2 * m2 / 2.0; // multiplies the thigh angle's derivatives
+    // First moments about the axle: the crus' CoM, the knee (carrying the thigh's mass), the
+    // thigh's CoM about the knee; each at its own angle. A crus with its CoM on its axis
+    // shares the knee's angle: the two are one term, as the paper groups them (its traces
+    // stay bit for bit).
+    let (k1, k_knee) = if p.crus.offset_rad == 0.0 {
+        (p.crus.rod_m * m1 / 2.0 + l1 * m2, 0.0)
+    } else {
+        (p.crus.rod_m * m1 / 2.0, l1 * m2)
+    };
+    let k2 = p.thigh.rod_m * m2 / 2.0;
     let friction_n = (m0 + m1 + m2) * a_mps2
-        - k1 * (s01 * ddth01_radps2 + c01 * d01 * d01)
-        - k2 * (s012 * dd012 + c012 * d012 * d012)
+        - k1 * (s1 * ddth01_radps2 + c1 * d01 * d01)
+        - k_knee * (s01 * ddth01_radps2 + c01 * d01 * d01)
+        - k2 * (s2 * dd012 + c2 * d012 * d012)
         + hip_force_n[0];
     let normal_n = (m0 + m1 + m2) * p.g_mps2
-        + k1 * (c01 * ddth01_radps2 - s01 * d01 * d01)
-        + k2 * (c012 * dd012 - s012 * d012 * d012)
+        + k1 * (c1 * ddth01_radps2 - s1 * d01 * d01)
+        + k_knee * (c01 * ddth01_radps2 - s01 * d01 * d01)
+        + k2 * (c2 * dd012 - s2 * d012 * d012)
         + hip_force_n[1];
     ContactForce {
         friction_n,
@@ -257,6 +326,12 @@ pub fn contact_force(
 mod tests {
     use super::*;
 
+    /// The crus' and thigh's CoMs (along the link from its proximal joint, across it
+    /// counter-clockwise) and inertias about them: off the links' axes and not at their
+    /// middles, as in a robot from CAD, so that the checks below cover the generalisation.
+    const CRUS_COM: (f64, f64, f64) = (0.22, 0.03, 0.031);
+    const THIGH_COM: (f64, f64, f64) = (0.2, -0.04, 0.017);
+
     fn params() -> LegParams {
         LegParams {
             l1_m: 0.5,
@@ -264,9 +339,29 @@ mod tests {
             m0_kg: 2.0,
             m1_kg: 1.0,
             m2_kg: 1.3,
+            crus: LinkMass::from_com(CRUS_COM.0, CRUS_COM.1, 1.0, CRUS_COM.2),
+            thigh: LinkMass::from_com(THIGH_COM.0, THIGH_COM.1, 1.3, THIGH_COM.2),
             wheel_radius_m: 0.15,
             g_mps2: 9.81,
         }
+    }
+
+    /// A point `along` a link at angle `a` and `across` it (counter-clockwise), and its
+    /// velocity for the link's rate `w`.
+    fn on_link(a: f64, along: f64, across: f64, w: f64) -> ([f64; 2], [f64; 2]) {
+        let (s, c) = a.sin_cos();
+        let pos = [along * c - across * s, along * s + across * c];
+        (pos, [-w * pos[1], w * pos[0]])
+    }
+
+    /// The paper's rods are `LinkMass::rod`: J = m L^2 / 3 is m L^2 / 12 + m (L / 2)^2.
+    #[test]
+    fn a_rod_is_a_link_with_its_com_at_the_middle() {
+        let rod = LinkMass::rod(0.5, 1.2);
+        let com = LinkMass::from_com(0.25, 0.0, 1.2, 1.2 * 0.25 / 12.0);
+        assert_eq!(rod.rod_m, com.rod_m);
+        assert_eq!(rod.offset_rad, com.offset_rad);
+        assert!((rod.about_joint_kgm2 - com.about_joint_kgm2).abs() < 1e-15);
     }
 
     /// A leg motion used by the independent checks: base position, crus angle, knee angle as
@@ -279,30 +374,24 @@ mod tests {
         )
     }
 
-    /// Lagrangian of the crus and thigh as thin rods, written from scratch from positions.
+    /// Lagrangian of the crus and thigh (their CoMs off their axes, their own inertias),
+    /// written from scratch from positions.
     fn lagrangian(p: &LegParams, x: [f64; 3], v: [f64; 3]) -> f64 {
         let (xw, a1, a2r) = (x[0], x[1], x[2]);
         let (vw, w1, w2r) = (v[0], v[1], v[2]);
         let a2 = a1 + a2r;
         let w2 = w1 + w2r;
-        // CoM positions
-        let c1 = [xw + p.l1_m / 2.0 * a1.cos(), p.l1_m / 2.0 * a1.sin()];
-        let c2 = [
-            xw + p.l1_m * a1.cos() + p.l2_m / 2.0 * a2.cos(),
-            p.l1_m * a1.sin() + p.l2_m / 2.0 * a2.sin(),
-        ];
-        let v1 = [
-            vw - p.l1_m / 2.0 * a1.sin() * w1,
-            p.l1_m / 2.0 * a1.cos() * w1,
-        ];
-        let v2 = [
-            vw - p.l1_m * a1.sin() * w1 - p.l2_m / 2.0 * a2.sin() * w2,
-            p.l1_m * a1.cos() * w1 + p.l2_m / 2.0 * a2.cos() * w2,
-        ];
+        let (c1, v1) = on_link(a1, CRUS_COM.0, CRUS_COM.1, w1);
+        let (knee, vk) = on_link(a1, p.l1_m, 0.0, w1);
+        let (c2k, v2k) = on_link(a2, THIGH_COM.0, THIGH_COM.1, w2);
+        let c1 = [xw + c1[0], c1[1]];
+        let v1 = [vw + v1[0], v1[1]];
+        let c2 = [xw + knee[0] + c2k[0], knee[1] + c2k[1]];
+        let v2 = [vw + vk[0] + v2k[0], vk[1] + v2k[1]];
         let t = 0.5 * p.m1_kg * (v1[0] * v1[0] + v1[1] * v1[1])
             + 0.5 * p.m2_kg * (v2[0] * v2[0] + v2[1] * v2[1])
-            + 0.5 * p.m1_kg * p.l1_m * p.l1_m / 12.0 * w1 * w1
-            + 0.5 * p.m2_kg * p.l2_m * p.l2_m / 12.0 * w2 * w2;
+            + 0.5 * CRUS_COM.2 * w1 * w1
+            + 0.5 * THIGH_COM.2 * w2 * w2;
         let u = p.g_mps2 * (p.m1_kg * c1[1] + p.m2_kg * c2[1]);
         t - u
     }
@@ -471,11 +560,11 @@ mod tests {
         let com = |t: f64| {
             let (xw, a1, a2r) = motion(t);
             let a2 = a1 + a2r;
-            let x = p.m0_kg * xw
-                + p.m1_kg * (xw + p.l1_m / 2.0 * a1.cos())
-                + p.m2_kg * (xw + p.l1_m * a1.cos() + p.l2_m / 2.0 * a2.cos());
-            let y = p.m1_kg * p.l1_m / 2.0 * a1.sin()
-                + p.m2_kg * (p.l1_m * a1.sin() + p.l2_m / 2.0 * a2.sin());
+            let (c1, _) = on_link(a1, CRUS_COM.0, CRUS_COM.1, 0.0);
+            let (c2, _) = on_link(a2, THIGH_COM.0, THIGH_COM.1, 0.0);
+            let x =
+                p.m0_kg * xw + p.m1_kg * (xw + c1[0]) + p.m2_kg * (xw + p.l1_m * a1.cos() + c2[0]);
+            let y = p.m1_kg * c1[1] + p.m2_kg * (p.l1_m * a1.sin() + c2[1]);
             [x, y]
         };
         for &t in &[0.2, 1.1, 2.4] {

@@ -5,6 +5,7 @@
 pub mod description;
 pub mod import;
 pub mod leg;
+pub mod meshes;
 pub mod posture;
 pub mod roles;
 pub mod summary;
@@ -12,7 +13,7 @@ pub mod torso;
 pub mod urdf;
 
 pub use description::{JointLimit, RobotDescription, RobotOverrides};
-pub use leg::{LegJoints, LegParams};
+pub use leg::{LegJoints, LegParams, LinkMass};
 pub use torso::TorsoParams;
 
 /// Standard gravity used everywhere (m/s^2).
@@ -33,6 +34,21 @@ pub fn wrap_angle(a_rad: f64) -> f64 {
     }
 }
 
+/// A leg link's mass distribution in the leg plane ([`LinkMass`]) from its description: its
+/// canonical frame has its origin at the distal end of the paper's chain (the knee for the
+/// crus, the hip for the thigh) and z down the link, so the CoM sits `length + z` from the
+/// proximal joint along the link and `-x` across it (counter-clockwise in the leg plane, x
+/// forward and up); the inertia about the lateral axis is the tensor's yy.
+pub fn link_mass(link: &description::Link, length_m: f64) -> LinkMass {
+    let c = link.com_in_link_m;
+    LinkMass::from_com(
+        length_m + c.z,
+        -c.x,
+        link.mass_kg,
+        link.inertia_kgm2.y_axis.y,
+    )
+}
+
 /// The controller's view of the robot: constants derived once from the description.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobotModel {
@@ -47,12 +63,15 @@ impl RobotModel {
     pub fn from_description(d: &RobotDescription) -> Self {
         let legs = std::array::from_fn(|i| {
             let l = &d.legs[i];
+            let (l1, l2) = (l.crus_length_m(), l.thigh_length_m());
             LegParams {
-                l1_m: l.crus_length_m(),
-                l2_m: l.thigh_length_m(),
+                l1_m: l1,
+                l2_m: l2,
                 m0_kg: l.wheel.mass_kg,
                 m1_kg: l.crus.mass_kg,
                 m2_kg: l.thigh.mass_kg,
+                crus: link_mass(&l.crus, l1),
+                thigh: link_mass(&l.thigh, l2),
                 wheel_radius_m: l.wheel_radius_m(),
                 g_mps2: GRAVITY_MPS2,
             }
@@ -61,7 +80,7 @@ impl RobotModel {
             torso: TorsoParams {
                 mass_kg: d.torso.mass_kg,
                 inertia_kgm2: d.torso.inertia_kgm2,
-                hips_in_torso_m: [d.legs[0].hip_in_torso_m, d.legs[1].hip_in_torso_m],
+                hips_in_torso_m: [d.hip_from_com_m(0), d.hip_from_com_m(1)],
                 g_mps2: GRAVITY_MPS2,
             },
             legs,

@@ -79,10 +79,11 @@ fn model_lines(s: &mut String, r: &Imported) {
     );
     let right = &d.legs[1];
     let pair = |a: f64, b: f64| {
-        if (a - b).abs() < 1e-9 {
-            format!("{a:.4}")
+        let (a, b) = (format!("{a:.4}"), format!("{b:.4}"));
+        if a == b {
+            a
         } else {
-            format!("{a:.4} ({b:.4})")
+            format!("{a} ({b})")
         }
     };
     let _ = writeln!(
@@ -94,8 +95,8 @@ fn model_lines(s: &mut String, r: &Imported) {
     );
     let _ = writeln!(
         s,
-        "  z_1 {:.4} m (hips below the torso's CoM), hips {:.4} m apart",
-        leg.hip_in_torso_m.z - d.torso.com_in_link_m.z,
+        "  z_1 {:.4} m (the hips' height from the torso's CoM), hips {:.4} m apart",
+        d.z1_m(),
         (leg.hip_in_torso_m.y - right.hip_in_torso_m.y).abs()
     );
     for (name, link, length) in [
@@ -105,7 +106,7 @@ fn model_lines(s: &mut String, r: &Imported) {
     ] {
         let c = link.com_in_link_m;
         let along = if length > 0.0 {
-            format!(", {:.3} of the way along", -c.z / length)
+            format!(", {:.3} of the way along", -c.z / length + 0.0)
         } else {
             String::new()
         };
@@ -125,7 +126,7 @@ fn rest_lines(s: &mut String, r: &Imported, leg_length_m: f64) {
     let (q, ahead) = balanced_posture(d, hip_height);
     let _ = writeln!(
         s,
-        "rest pose at hips {hip_height:.3} m above the axles ({NOMINAL_HIP_HEIGHT_FRACTION} (L1 + L2)): hip {:.4}, knee {:.4} rad (paper angles), the torso's CoM {:.4} m ahead of the axle",
+        "rest pose at hips {hip_height:.3} m above the axles ({NOMINAL_HIP_HEIGHT_FRACTION} (L1 + L2)): hip {:.4}, knee {:.4} rad (paper angles), the hips {:.4} m ahead of the axles",
         q[0], q[1], ahead
     );
     let file = |k: usize| {
@@ -140,7 +141,30 @@ fn rest_lines(s: &mut String, r: &Imported, leg_length_m: f64) {
         r.joint(Role::LeftKnee).name,
         file(1)
     );
-    let _ = writeln!(s, "  (the model takes each link's CoM on the link's axis: an offset across it is not yet modelled)");
+    let outside: Vec<String> = (0..2)
+        .filter_map(|k| {
+            let (lo, hi) = r.ranges_rad[0][k]?;
+            (q[k] < lo || q[k] > hi).then(|| {
+                format!(
+                    "{} ({:.4} outside [{lo:.4}, {hi:.4}])",
+                    r.joint(Role::ALL[k]).name,
+                    q[k]
+                )
+            })
+        })
+        .collect();
+    let _ = if outside.is_empty() {
+        writeln!(s, "  inside the joints' ranges")
+    } else {
+        writeln!(s, "  OUTSIDE the range of {}", outside.join(", "))
+    };
+    if !r.meshes.is_empty() {
+        let _ = writeln!(
+            s,
+            "meshes: {} found (drawn from a later version; the shapes below stand in)",
+            r.meshes.len()
+        );
+    }
     if !r.stand_ins.is_empty() {
         let _ = writeln!(
             s,

@@ -393,14 +393,16 @@ impl Sim {
     pub fn standing_pose(description: &RobotDescription, torso_height_m: f64) -> InitialPose {
         let leg = &description.legs[0];
         let r = leg.wheel_radius_m();
-        let z1 = leg.hip_in_torso_m.z;
+        let z1 = description.z1_m();
         let hip_height = torso_height_m - r + z1;
         let (angles, dx) = balanced_posture(description, hip_height);
+        // the torso's CoM ahead of the hips (the paper's robot: 0)
+        let torso_ahead_m = -description.hip_from_com_m(0).x;
         let (l1, l2) = (leg.crus_length_m(), leg.thigh_length_m());
         let h = hip_height.min(0.999 * (l1 + l2));
         InitialPose {
             joint_angles_rad: angles,
-            torso_com_m: DVec3::new(dx, 0.0, r + h - z1),
+            torso_com_m: DVec3::new(dx + torso_ahead_m, 0.0, r + h - z1),
         }
     }
 
