@@ -60,17 +60,7 @@ pub fn torso_acceleration(
     force_n: DVec3,
     moment_nm: DVec3,
 ) -> (DVec3, DVec3) {
-    let i = p.inertia_kgm2;
-    let diagonal = DVec3::new(i.x_axis.x, i.y_axis.y, i.z_axis.z);
-    // A diagonal tensor (the paper's torso) goes through `from_diagonal` as it did before the
-    // URDF import: written as the general product the same numbers moved the paper's traces
-    // in their 7th digit (measured: trace.csv of paper_velocity no longer bit-identical).
-    let body = if DMat3::from_diagonal(diagonal) == i {
-        DMat3::from_diagonal(diagonal)
-    } else {
-        i
-    };
-    let i_world = world_from_torso * body * world_from_torso.transpose();
+    let i_world = world_from_torso * p.inertia_kgm2 * world_from_torso.transpose();
     let lin = force_n / p.mass_kg;
     let ang = i_world.inverse() * (moment_nm - angvel_radps.cross(i_world * angvel_radps));
     (lin, ang)
