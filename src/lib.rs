@@ -12,6 +12,7 @@ pub mod events;
 pub mod fault;
 pub mod hardware;
 pub mod headless;
+pub mod init;
 pub mod live;
 pub mod metrics;
 pub mod model;

@@ -138,6 +138,34 @@ enum Command {
     /// names or the tree's shape, or --joint; a joint that is none of the six must be locked.
     #[command(after_help = EXIT_STATUS, verbatim_doc_comment)]
     Robot(RobotArgs),
+    /// Write a ready scenario for a URDF: the robot standing, driving a plan its wheels can
+    /// follow, with gains carried over from the defaults
+    ///
+    /// The scenario names the URDF (relative to itself), its joint roles, locked joints and
+    /// package paths, a nominal height (hips 0.8 (L1 + L2) above the axles), a speed plan (half
+    /// the wheels' top speed, a quarter of the acceleration their torque gives, at most the
+    /// paper's 5 m/s and 2.5 m/s^2, ramps at least the paper's 3 s; --peak-mps to choose) and
+    /// each mass-dependent gain as the default times this robot's plant over the paper robot's
+    /// (m_b, I_by, I_bx or I_z), which keeps each loop's bandwidth and damping ratio (the roll
+    /// stiffness also at least its ratio to gravity's). It is loaded as `run` reads it before
+    /// it is written; an existing file is kept unless --force.
+    #[command(after_help = EXIT_STATUS, verbatim_doc_comment)]
+    Init(InitArgs),
+}
+
+#[derive(Args)]
+struct InitArgs {
+    #[command(flatten)]
+    robot: RobotArgs,
+    /// The scenario to write; its folder must exist.
+    #[arg(long, value_name = "SCENARIO.toml")]
+    out: PathBuf,
+    /// The plan's peak speed (m/s), within 0.8 of the wheels' top speed.
+    #[arg(long, value_name = "MPS")]
+    peak_mps: Option<f64>,
+    /// Replace SCENARIO.toml if it exists.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Args)]
@@ -181,16 +209,46 @@ fn locked_joint(s: &str) -> Result<(String, f64), String> {
     Ok((name.to_string(), q))
 }
 
+impl RobotArgs {
+    fn options(self) -> (PathBuf, wlr_studio::model::import::ImportOptions) {
+        let options = wlr_studio::model::import::ImportOptions {
+            joints: self.joints.into_iter().collect(),
+            locked: self.locks.into_iter().collect(),
+            package_paths: self.package_paths,
+        };
+        (self.urdf, options)
+    }
+}
+
 fn cmd_robot(a: RobotArgs) -> anyhow::Result<ExitCode> {
-    use wlr_studio::model::import::{import_file, ImportOptions};
-    let options = ImportOptions {
-        joints: a.joints.into_iter().collect(),
-        locked: a.locks.into_iter().collect(),
-        package_paths: a.package_paths,
-    };
-    let imported = import_file(&a.urdf, &options).map_err(BadInput::from)?;
+    let (urdf, options) = a.options();
+    let imported =
+        wlr_studio::model::import::import_file(&urdf, &options).map_err(BadInput::from)?;
     print!("{}", wlr_studio::model::summary::summary(&imported));
     Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_init(a: InitArgs) -> anyhow::Result<ExitCode> {
+    use wlr_studio::init::{init, InitError, InitRequest};
+    let (urdf, import) = a.robot.options();
+    let request = InitRequest {
+        urdf,
+        out: a.out,
+        import,
+        peak_mps: a.peak_mps,
+        force: a.force,
+    };
+    match init(&request) {
+        Ok(said) => {
+            println!("{said}");
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(InitError::Robot(e)) => Err(BadInput::from(e).into()),
+        Err(e @ (InitError::Refused(_) | InitError::Check(_))) => {
+            Err(BadInput::Value(e.to_string()).into())
+        }
+        Err(e) => Err(e.into()),
+    }
 }
 
 #[derive(Args)]
@@ -514,6 +572,7 @@ fn main() -> ExitCode {
         Some(Command::Gui(a)) => cmd_gui(a.scenario, a.window),
         Some(Command::Report(a)) => cmd_report(a),
         Some(Command::Robot(a)) => cmd_robot(a),
+        Some(Command::Init(a)) => cmd_init(a),
         None => cmd_gui(DEFAULT_SCENARIO.to_string(), cli.window),
     };
     match result {

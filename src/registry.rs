@@ -477,6 +477,12 @@ pub static PARAMS: &[Param] = &[
         default value(G.kd_roll), eq "beyond the paper", preset true,
         tip "roll rate to a difference of the legs' vertical forces",
         controller.gains.kd_roll),
+    param!("gains.scissor_damping_ns_per_m", Real, Roll, Controller,
+        label "scissor damping", symbol "k_dsc", unit "N s/m",
+        range Range::closed(0.0, 10000.0), bound None, slider (0.0, 100.0), log false,
+        default value(G.scissor_damping_ns_per_m), eq "beyond the paper", preset true,
+        tip "one hip swinging ahead of its axle while the other swings back, damped through each leg's f_x; 0 is the paper's (the mode then grows slowly while standing)",
+        controller.gains.scissor_damping_ns_per_m),
     // heading
     param!("gains.kp_yaw", Real, Heading, Controller,
         label "heading stiffness", symbol "k_pyaw", unit "N m/rad",

@@ -18,6 +18,7 @@
 pub mod estimator;
 pub mod heading;
 pub mod params;
+pub mod scaling;
 pub mod slip;
 pub mod solver;
 pub mod torso;
@@ -372,8 +373,8 @@ fn torso_stage(
     (out, lean_damping_n)
 }
 
-/// The two torque solvers (Eq. 22) on half the wrench each, with the roll correction and the
-/// heading's turn lift and yaw torques added; and Eq. 11's contact force per wheel from the
+/// The two torque solvers (Eq. 22) on half the wrench each, with the roll correction, the
+/// scissor damping and the heading's turn lift and yaw torques added; and Eq. 11's contact force per wheel from the
 /// wrench commanded. Torques in [`crate::sensors::JOINT_NAMES`] order.
 fn leg_stage(
     model: &RobotModel,
@@ -390,11 +391,19 @@ fn leg_stage(
         est.torso.height_m,
     );
     let roll_force_n = roll_correction(model, gains, &est.torso);
+    // None at 0 (the default): the paper's wrench bit for bit
+    let scissor_n = (gains.scissor_damping_ns_per_m > 0.0).then(|| {
+        let joints = [&est.legs[0].joints, &est.legs[1].joints];
+        traction::scissor_damping_n(&model.legs, joints, gains.scissor_damping_ns_per_m)
+    });
     let mut torques = [0.0; 6];
     let mut contact = [ContactForce::default(); 2];
     for (i, leg_est) in est.legs.iter().enumerate() {
         let p = &model.legs[i];
         let mut w_leg = solver::leg_wrench(&torso.w_d, 0.5);
+        if let Some(f) = scissor_n {
+            w_leg[0] += f[i];
+        }
         w_leg[1] += roll_force_n[i] + turn_n[i];
         let tau = solver::leg_torques(p, &leg_est.joints, w_leg, gains.k_g, None);
         torques[joint_index(i, WHEEL)] = tau[0];

@@ -150,6 +150,16 @@ pub struct Gains {
     pub kp_roll: f64,
     /// Roll damping (N m s/rad).
     pub kd_roll: f64,
+    /// Beyond the paper (which sees the legs as one): the scissor mode damped (N s/m), one hip
+    /// swinging ahead of its axle while the other swings back (the torso still, the wheels
+    /// rolling opposite ways). Each leg's f_x gets -this times its hip's rate ahead of the axle
+    /// less the two legs' mean (`traction::scissor_damping_n`); the mean, the lean mode, is
+    /// traction control's. Nothing else acts on the mode: standing, it grows (6 Hz on the
+    /// paper robot scaled to 0.3 of its lengths, doubling every 5 s; on the paper robot
+    /// itself doubling in about 30 s). 0 (the default, which the published figures were
+    /// measured with) is the paper's; `init` writes [`super::traction::SCISSOR_DAMPING_NS_PER_M`]
+    /// scaled to the robot.
+    pub scissor_damping_ns_per_m: f64,
     /// Beyond the paper (which is planar): heading stiffness (N m/rad), the differential
     /// wheel torque per radian of heading error (`control::heading`); without it nothing holds
     /// the yaw and the robot wanders off its line. 0 with `kd_yaw` 0 is the paper's.
@@ -204,6 +214,7 @@ impl Gains {
         torque_limits: true,
         kp_roll: 600.0,
         kd_roll: 40.0,
+        scissor_damping_ns_per_m: 0.0,
         kp_yaw: 400.0,
         kd_yaw: 80.0,
         ki_yaw: 200.0,

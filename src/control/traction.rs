@@ -56,9 +56,53 @@ pub fn lean_damping_n(
     -damping_ns_per_m * rate
 }
 
+/// The scissor damping `init` writes for the paper robot (N s/m; scaled by the torso's mass
+/// for another, `control::scaling`): measured standing for 300 s, the paper robot's torque
+/// chatter 21 N m/s against 571 without (`wlr-studio run assets/scenarios/paper_velocity.toml
+/// --set duration_s=300.0 --set 'reference.segments=[{to_mps=0.0,over_s=1.0}]' --set
+/// gains.scissor_damping_ns_per_m=12.5`); from 5 to 100 the 0.3x-length robot's growing 6 Hz
+/// mode is gone.
+pub const SCISSOR_DAMPING_NS_PER_M: f64 = 12.5;
+
+/// Beyond the paper: each leg's force added to its f_x (N, left, right): -`damping_ns_per_m`
+/// times the rate of its hip's forward offset from its axle less the two legs' mean. They sum
+/// to 0: the lean mode (the mean) is left to [`lean_damping_n`].
+pub fn scissor_damping_n(
+    legs: &[LegParams; 2],
+    joints: [&LegJoints; 2],
+    damping_ns_per_m: f64,
+) -> [f64; 2] {
+    let rate: [f64; 2] =
+        std::array::from_fn(|i| leg::hip_rate_in_wheel_mps(&legs[i], joints[i])[0]);
+    let mean = 0.5 * (rate[0] + rate[1]);
+    std::array::from_fn(|i| -damping_ns_per_m * (rate[i] - mean))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Legs swinging opposite ways get opposite forces, each against its own swing; legs
+    /// swinging together get none (that is the lean mode's).
+    #[test]
+    fn scissor_damping_opposes_only_the_difference() {
+        let p = crate::model::leg::TEST_LEG;
+        let q = |rate: f64| LegJoints {
+            th01_rad: 100f64.to_radians(),
+            th2_rad: -20f64.to_radians(),
+            dth0_radps: rate,
+            dth1_radps: -0.98 * rate,
+            dth2_radps: 0.0,
+        };
+        // as in the lean test below: the crus turning towards forward swings the hip ahead
+        let (a, b) = (q(-5.0), q(5.0));
+        let [fa, fb] = scissor_damping_n(&[p, p], [&a, &b], 10.0);
+        let ahead = leg::hip_rate_in_wheel_mps(&p, &a)[0];
+        assert!(ahead > 0.0 && fa < 0.0 && fb > 0.0, "{ahead} {fa} {fb}");
+        assert!((fa + fb).abs() < 1e-12);
+        assert!((fa + 10.0 * ahead).abs() < 1e-9, "{fa} {ahead}");
+        assert_eq!(scissor_damping_n(&[p, p], [&a, &a], 10.0), [0.0, 0.0]);
+    }
 
     /// The hip swinging ahead of the axle gets f_x lowered, swinging back raised; a leg at rest
     /// gets nothing.

@@ -119,6 +119,23 @@ fn model_lines(s: &mut String, r: &Imported) {
     rest_lines(s, r, l1 + l2);
 }
 
+/// The hip and knee of the left leg whose angle in `q` (paper angles, [`crate::sensors::JOINT_NAMES`]
+/// order) is outside its joint's range, each as "name (angle outside [lo, hi])".
+pub fn outside_ranges(r: &Imported, q: &[f64; 6]) -> Vec<String> {
+    (0..2)
+        .filter_map(|k| {
+            let (lo, hi) = r.ranges_rad[0][k]?;
+            (q[k] < lo || q[k] > hi).then(|| {
+                format!(
+                    "{} ({:.4} outside [{lo:.4}, {hi:.4}])",
+                    r.joint(Role::ALL[k]).name,
+                    q[k]
+                )
+            })
+        })
+        .collect()
+}
+
 /// The rest pose at the nominal hip height, in the paper's and the file's angles.
 fn rest_lines(s: &mut String, r: &Imported, leg_length_m: f64) {
     let d = &r.description;
@@ -141,18 +158,7 @@ fn rest_lines(s: &mut String, r: &Imported, leg_length_m: f64) {
         r.joint(Role::LeftKnee).name,
         file(1)
     );
-    let outside: Vec<String> = (0..2)
-        .filter_map(|k| {
-            let (lo, hi) = r.ranges_rad[0][k]?;
-            (q[k] < lo || q[k] > hi).then(|| {
-                format!(
-                    "{} ({:.4} outside [{lo:.4}, {hi:.4}])",
-                    r.joint(Role::ALL[k]).name,
-                    q[k]
-                )
-            })
-        })
-        .collect();
+    let outside = outside_ranges(r, &q);
     let _ = if outside.is_empty() {
         writeln!(s, "  inside the joints' ranges")
     } else {

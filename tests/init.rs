@@ -1,0 +1,329 @@
+//! `wlr-studio init` as an engineer meets it: a URDF in, a scenario out that `run` takes with
+//! no hand edits and that stands, drives its plan, holds on low friction and keeps its heading;
+//! for the CAD-style fixture and for a family of the paper's robot scaled in lengths and masses.
+//! Bad requests are refused with exit 2 and nothing written.
+//!
+//! `cargo test --release --test init -- --nocapture` prints each robot's metrics (the README's
+//! table of them).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_wlr-studio");
+
+mod tempdir;
+use tempdir::TmpDir;
+
+/// The paper's robot (`assets/wlr.urdf`) with every length times `kl` and every mass times
+/// `km`: the shapes' solid-body tensors follow (times km kl^2), the motors' torques scale
+/// with the gravity torques (km kl), their speeds are kept.
+fn paper_scaled(kl: f64, km: f64) -> String {
+    let boxi = |m: f64, x: f64, y: f64, z: f64| {
+        format!(
+            r#"<inertia ixx="{}" iyy="{}" izz="{}" ixy="0" ixz="0" iyz="0"/>"#,
+            m * (y * y + z * z) / 12.0,
+            m * (x * x + z * z) / 12.0,
+            m * (x * x + y * y) / 12.0
+        )
+    };
+    // a cylinder along z (rods) or y (wheels): (across, across, along)
+    let cyl = |m: f64, r: f64, l: f64, along_y: bool| {
+        let (a, b) = (m * (3.0 * r * r + l * l) / 12.0, m * r * r / 2.0);
+        let (ixx, iyy, izz) = if along_y { (a, b, a) } else { (a, a, b) };
+        format!(r#"<inertia ixx="{ixx}" iyy="{iyy}" izz="{izz}" ixy="0" ixz="0" iyz="0"/>"#)
+    };
+    let (t, mt) = ([0.3 * kl, 0.2 * kl, 0.2 * kl], 40.0 * km);
+    let (rr, lr, mr) = (0.03 * kl, 0.5 * kl, 1.0 * km);
+    let (rw, ww, mw) = (0.15 * kl, 0.04 * kl, 2.0 * km);
+    let effort = 300.0 * km * kl;
+    let rod = |name: &str| {
+        format!(
+            r#"<link name="{name}"><inertial><origin xyz="0 0 {c}"/><mass value="{mr}"/>{i}</inertial>
+  <collision><origin xyz="0 0 {c}"/><geometry><cylinder radius="{rr}" length="{lr}"/></geometry></collision></link>"#,
+            c = -lr / 2.0,
+            i = cyl(mr, rr, lr, false)
+        )
+    };
+    let wheel = |name: &str| {
+        format!(
+            r#"<link name="{name}"><inertial><mass value="{mw}"/>{i}</inertial>
+  <collision><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="{rw}" length="{ww}"/></geometry></collision></link>"#,
+            i = cyl(mw, rw, ww, true)
+        )
+    };
+    let mut s = format!(
+        r#"<?xml version="1.0"?><robot name="wlr_{kl}x_{km}x">
+<link name="torso"><inertial><mass value="{mt}"/>{}</inertial>
+  <collision><geometry><box size="{} {} {}"/></geometry></collision></link>
+"#,
+        boxi(mt, t[0], t[1], t[2]),
+        t[0],
+        t[1],
+        t[2]
+    );
+    for (side, y) in [("l", 1.0), ("r", -1.0)] {
+        s += &rod(&format!("thigh_{side}"));
+        s += &rod(&format!("crus_{side}"));
+        s += &wheel(&format!("wheel_{side}"));
+        s += &format!(
+            r#"
+<joint name="hip_{side}" type="revolute"><parent link="torso"/><child link="thigh_{side}"/>
+  <origin xyz="0 {hy} {hz}"/><axis xyz="0 1 0"/><limit lower="-3.14" upper="3.14" effort="{effort}" velocity="30"/></joint>
+<joint name="knee_{side}" type="revolute"><parent link="thigh_{side}"/><child link="crus_{side}"/>
+  <origin xyz="0 0 {kz}"/><axis xyz="0 1 0"/><limit lower="-3.14" upper="3.14" effort="{effort}" velocity="30"/></joint>
+<joint name="wheel_{side}" type="continuous"><parent link="crus_{side}"/><child link="wheel_{side}"/>
+  <origin xyz="0 {wy} {kz}"/><axis xyz="0 1 0"/><limit effort="{effort}" velocity="60"/></joint>
+"#,
+            hy = y * 0.15 * kl,
+            hz = -0.1 * kl,
+            kz = -lr,
+            wy = y * 0.05 * kl,
+        );
+    }
+    s + "</robot>\n"
+}
+
+type Args = Vec<std::ffi::OsString>;
+
+/// `args` as an argument list: `args!["run", &path]`.
+macro_rules! args {
+    ($($a:expr),* $(,)?) => { vec![$(std::ffi::OsString::from($a)),*] as Args };
+}
+
+fn studio(args: &Args) -> (i32, String, String) {
+    let o = Command::new(BIN).args(args).output().unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// `init URDF --out DIR/robot.toml`: the scenario's path.
+fn init(urdf: &Path, dir: &Path, extra: &[&str]) -> PathBuf {
+    let out = dir.join("robot.toml");
+    let mut args = args!["init", urdf];
+    args.extend(extra.iter().map(|a| a.into()));
+    args.extend(args!["--out", &out]);
+    let (code, said, err) = studio(&args);
+    assert_eq!(code, 0, "init failed: {err}");
+    assert!(said.contains("wrote"), "{said}");
+    out
+}
+
+/// `run SCENARIO --set ...`: its metrics.json.
+fn run(scenario: &Path, dir: &Path, name: &str, sets: &[String]) -> serde_json::Value {
+    let out = dir.join(name);
+    let mut args = args!["run", scenario];
+    for s in sets {
+        args.extend(args!["--set", s]);
+    }
+    args.extend(args!["--out", &out]);
+    let (code, _, err) = studio(&args);
+    assert_eq!(code, 0, "run {name}: {err}");
+    let text = std::fs::read_to_string(out.join("metrics.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn num(m: &serde_json::Value, key: &str) -> f64 {
+    m[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} not a number: {}", m[key]))
+}
+
+/// The issue's must-shows for the robot at `urdf`, from `init` with no hand edits: it stands
+/// 60 s; drives the plan without falling, the speed error within 5 % of the peak; on mu = 0.3
+/// with the predictor on, no wheel slip above 0.05 m/s; the heading held (within 0.5 degree,
+/// and 5 cm of lateral drift, about the wheel's width). Prints one line of the README's table.
+fn must_show(label: &str, urdf: &Path, dir: &Path) {
+    let scenario = init(urdf, dir, &[]);
+    let plan = run(&scenario, dir, "plan", &[]);
+    let icy = run(
+        &scenario,
+        dir,
+        "mu03",
+        &[
+            "ground.mu=0.3".into(),
+            "slip.mu=0.3".into(),
+            "slip.eps=0.06".into(),
+        ],
+    );
+    let stand = run(
+        &scenario,
+        dir,
+        "stand",
+        &[
+            "duration_s=60.0".into(),
+            "reference.segments=[{to_mps=0.0,over_s=1.0}]".into(),
+        ],
+    );
+    for (what, m) in [("plan", &plan), ("mu 0.3", &icy), ("60 s", &stand)] {
+        assert_eq!(m["fell"], false, "{label} fell ({what}): {m}");
+        assert_eq!(m["fault"], serde_json::Value::Null, "{label} ({what}): {m}");
+        assert!(
+            num(m, "heading_error_max_rad") < 0.5f64.to_radians(),
+            "{label} ({what}) heading: {m}"
+        );
+        assert!(
+            num(m, "lateral_drift_max_m") < 0.05,
+            "{label} ({what}) drift: {m}"
+        );
+    }
+    assert!(num(&plan, "speed_error_max_pct") < 5.0, "{label}: {plan}");
+    assert!(
+        num(&icy, "speed_error_max_pct") < 5.0,
+        "{label} on mu 0.3: {icy}"
+    );
+    assert!(
+        num(&icy, "slip_speed_max_mps") < 0.05,
+        "{label} slipped: {icy}"
+    );
+    // standing: the height within 1 cm and the pitch within 0.05 rad all minute
+    let h = num(&stand, "height_error_max_m").max(-num(&stand, "height_error_min_m"));
+    let p = num(&stand, "pitch_error_max_rad").max(-num(&stand, "pitch_error_min_rad"));
+    assert!(h < 0.01 && p < 0.05, "{label} standing: {stand}");
+    eprintln!(
+        "| {label} | {:.1} | {:.2} | {:.2} | {:.2} | {:.4} | {:.4} | {:.1} | {:.3} |",
+        total_mass(&scenario),
+        peak(&scenario),
+        num(&plan, "speed_error_max_pct"),
+        num(&icy, "speed_error_max_pct"),
+        num(&icy, "slip_speed_max_mps"),
+        num(&plan, "heading_error_max_rad").to_degrees(),
+        h * 1000.0,
+        p
+    );
+}
+
+/// The total mass `init` said, read back from the scenario's robot via `robot`.
+fn total_mass(scenario: &Path) -> f64 {
+    let text = std::fs::read_to_string(scenario).unwrap();
+    let urdf = text
+        .lines()
+        .find_map(|l| l.strip_prefix("urdf = "))
+        .unwrap()
+        .trim_matches('"');
+    let path = scenario.parent().unwrap().join(urdf);
+    let (_, said, _) = studio(&args!["robot", &path]);
+    said.lines()
+        .find_map(|l| l.split("total ").nth(1))
+        .and_then(|t| t.trim_end_matches(" kg").parse().ok())
+        .unwrap()
+}
+
+/// The plan's peak speed, from the scenario's segments.
+fn peak(scenario: &Path) -> f64 {
+    let t: toml::Table = std::fs::read_to_string(scenario).unwrap().parse().unwrap();
+    t["reference"]["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["to_mps"].as_float().unwrap())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_cad_fixture_stands_drives_and_holds_from_init() {
+    let dir = TmpDir::new("init", "cad");
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cad-biped.urdf");
+    must_show("CAD fixture", &urdf, &dir);
+}
+
+/// The paper's robot scaled: lengths 0.3x to 2x, masses 0.1x to 3x (the issue's range), the
+/// corners and the middles of each side.
+#[test]
+fn the_scaled_family_stands_drives_and_holds_from_init() {
+    let cases = [
+        (0.3, 0.1),
+        (0.3, 1.0),
+        (0.3, 3.0),
+        (1.0, 0.1),
+        (1.0, 1.0),
+        (1.0, 3.0),
+        (2.0, 0.1),
+        (2.0, 1.0),
+        (2.0, 3.0),
+    ];
+    std::thread::scope(|scope| {
+        for (kl, km) in cases {
+            scope.spawn(move || {
+                let dir = TmpDir::new("init", &format!("family-{kl}-{km}"));
+                let urdf = dir.join("robot.urdf");
+                std::fs::write(&urdf, paper_scaled(kl, km)).unwrap();
+                must_show(&format!("paper x{kl} lengths, x{km} masses"), &urdf, &dir);
+            });
+        }
+    });
+}
+
+#[test]
+fn the_unscaled_family_member_is_the_papers_robot() {
+    // the generator's x1 robot reads as assets/wlr.urdf does: the family's scaling is the
+    // only difference between its members and the paper's robot
+    let dir = TmpDir::new("init", "x1");
+    let urdf = dir.join("robot.urdf");
+    std::fs::write(&urdf, paper_scaled(1.0, 1.0)).unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/wlr.urdf");
+    let strip = |s: String| {
+        s.lines()
+            .skip(2)
+            .map(|l| l.to_string() + "\n")
+            .collect::<String>()
+    };
+    let (_, a, _) = studio(&args!["robot", &urdf]);
+    let (_, b, _) = studio(&args!["robot", &shipped]);
+    // past the body list (the names of the merged bodies' frames match too)
+    assert_eq!(strip(a), strip(b));
+}
+
+#[test]
+fn init_refuses_what_it_cannot_write() {
+    let dir = TmpDir::new("init", "refusals");
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cad-biped.urdf");
+    let out = dir.join("s.toml");
+    let call = |extra: &[&str]| {
+        let mut a = args!["init", &urdf, "--out", &out];
+        a.extend(extra.iter().map(|s| s.into()));
+        studio(&a)
+    };
+    // beyond 0.8 of the wheels' top speed (40 rad/s x 0.08 m = 3.2 m/s)
+    let (code, _, err) = call(&["--peak-mps", "2.6"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--peak-mps = 2.6") && err.contains("(0, 2.560]"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    // a folder that does not exist
+    let nowhere = dir.join("no/such/folder/s.toml");
+    let (code, _, err) = studio(&args!["init", &urdf, "--out", &nowhere]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("does not exist"), "{err}");
+    // an unusable robot: exit 2, its element named, nothing written
+    let bad = dir.join("bad.urdf");
+    let text = std::fs::read_to_string(&urdf).unwrap();
+    std::fs::write(
+        &bad,
+        text.replace(
+            r#"name="l_knee_joint" type="revolute""#,
+            r#"name="l_knee_joint" type="prismatic""#,
+        ),
+    )
+    .unwrap();
+    let (code, _, err) = studio(&args!["init", &bad, "--out", &out]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("l_knee_joint"), "{err}");
+    assert!(!out.exists() && !dir.join("s.toml.part").exists());
+    // written once; a second time only with --force
+    let (code, _, err) = call(&["--peak-mps", "1.0"]);
+    assert_eq!(code, 0, "{err}");
+    let first = std::fs::read_to_string(&out).unwrap();
+    assert!(first.contains("to_mps = 1.000"), "{first}");
+    let (code, _, err) = call(&[]);
+    assert_eq!(code, 2);
+    assert!(err.contains("exists") && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), first);
+    let (code, _, err) = call(&["--force"]);
+    assert_eq!(code, 0, "{err}");
+    assert_ne!(std::fs::read_to_string(&out).unwrap(), first);
+}
