@@ -183,7 +183,7 @@ fn must_show(label: &str, urdf: &Path, dir: &Path) {
     let p = num(&stand, "pitch_error_max_rad").max(-num(&stand, "pitch_error_min_rad"));
     assert!(h < 0.01 && p < 0.05, "{label} standing: {stand}");
     eprintln!(
-        "| {label} | {:.1} | {:.2} | {:.2} | {:.2} | {:.4} | {:.4} | {:.1} | {:.3} |",
+        "| {label} | {:.1} | {:.2} | {:.2} | {:.2} | {:.4} | {:.4} | {:.1} |",
         total_mass(&scenario),
         peak(&scenario),
         num(&plan, "speed_error_max_pct"),
@@ -191,7 +191,6 @@ fn must_show(label: &str, urdf: &Path, dir: &Path) {
         num(&icy, "slip_speed_max_mps"),
         num(&plan, "heading_error_max_rad").to_degrees(),
         h * 1000.0,
-        p
     );
 }
 

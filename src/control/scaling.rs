@@ -29,7 +29,7 @@
 //! Departure: Eq. 17's `s` term, f_x = -(s + c-hat sat(s / Delta)), has a unit coefficient
 //! (1 kg), which the paper does not scale. The reaching dynamics inside the boundary layer,
 //! (1 + c-hat / Delta) s / m_b, therefore gain (1 / m_b) relative to the paper robot's as m_b
-//! falls: at m_b = 5 kg (0.125 x) the loop gain is 1.7 x the paper's 0.275 1/kg, at 40 kg equal.
+//! falls: at m_b = 5 kg (0.125 x) the loop gain is 1.6 x the paper's 0.275 1/kg (0.45), at 40 kg equal.
 //! Scaling the 1 would depart from Eq. 17; the sliding surface (lambda) sets the closed loop's
 //! bandwidth once on it, and that is kept.
 //!
