@@ -326,3 +326,62 @@ fn init_refuses_what_it_cannot_write() {
     assert_eq!(code, 0, "{err}");
     assert_ne!(std::fs::read_to_string(&out).unwrap(), first);
 }
+
+/// What `init` writes is a scenario like any other: `sweep` and `tune` take it unchanged (the
+/// issue's "sweep and tune work on the robot's scenario"), each finding what it finds on the
+/// paper's: a sweep row per cell with its metrics, a tune whose best beats its start.
+#[test]
+fn sweep_and_tune_take_an_init_scenario_unchanged() {
+    let dir = TmpDir::new("init", "workbench");
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cad-biped.urdf");
+    let scenario = init(&urdf, &dir, &[]);
+    // the plan's first 3 s: the ramp up (a sweep cell of the whole plan takes 0.3 s)
+    let (code, _, err) = studio(&args![
+        "sweep",
+        &scenario,
+        "--param",
+        "gains.lambda=40..120:3",
+        "--set",
+        "duration_s=3.0",
+        "--out",
+        dir.join("sweep")
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(dir.join("sweep/sweep.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let fell = header.iter().position(|h| *h == "fell").unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3, "{csv}");
+    assert!(rows.iter().all(|r| r[fell] == "false"), "{csv}");
+    // a tune of lambda from a start 3 times too low
+    let (code, said, err) = studio(&args![
+        "tune",
+        &scenario,
+        "--params",
+        "gains.lambda",
+        "--set",
+        "duration_s=3.0",
+        "--set",
+        "gains.lambda=25",
+        "--budget",
+        "8",
+        "--seed",
+        "1",
+        "--out",
+        dir.join("tune")
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(said.contains("best cost"), "{said}");
+    let history = std::fs::read_to_string(dir.join("tune/history.csv")).unwrap();
+    let mut lines = history.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let cost = header.iter().position(|h| *h == "cost").unwrap();
+    let costs: Vec<f64> = lines
+        .map(|l| l.split(',').nth(cost).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(costs.len(), 8, "{history}");
+    let best = costs[1..].iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(best < costs[0], "no evaluation beat the start: {costs:?}");
+    assert!(dir.join("tune/best.toml").exists());
+}

@@ -146,6 +146,11 @@ fn rest_lines(s: &mut String, r: &Imported, leg_length_m: f64) {
         "rest pose at hips {hip_height:.3} m above the axles ({NOMINAL_HIP_HEIGHT_FRACTION} (L1 + L2)): hip {:.4}, knee {:.4} rad (paper angles), the hips {:.4} m ahead of the axles",
         q[0], q[1], ahead
     );
+    let _ = writeln!(
+        s,
+        "  suggested nominal height (the torso's CoM above the ground, reference.height_m): {:.4} m",
+        hip_height + d.legs[0].wheel_radius_m() - d.z1_m()
+    );
     let file = |k: usize| {
         let m = r.maps[0][k];
         (q[k] - m.offset_rad) * m.sign
