@@ -5,8 +5,12 @@
 # window with A/B on (`gui --ab`: A = assets/presets/ab-sharp.toml beside B, the ghost drawn,
 # the plots doubled, the score table shown), then of the window while a tune runs in the
 # background (`gui --tune`: the tune panel's default, lambda and Delta, 60 evaluations, each run
-# in a fresh folder; the window runs until the tune has finished or 90 simulated seconds).
+# in a fresh folder; the window runs until the tune has finished or 90 simulated seconds), then
+# of the window on wren, the second robot, drawn with its meshes: as shipped (40,596 triangles)
+# and made with four times the detail (scripts/make-wren.py --detail 2.3: 205,932 triangles, the
+# issue's 200k; its scenario from `init`).
 # Each run prints its medians; the breakdown subtracts the medians of the runs' frame times.
+# BENCH=meshes runs only the whole window and the two wren lines.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-3}
@@ -15,7 +19,7 @@ fps_of() { # the median frame rate of RUNS runs with the given extra arguments
   for _ in $(seq "$runs"); do
     local line
     line=$(WLR_STUDIO_STATE=$(mktemp) xvfb-run -a -s "-screen 0 1400x900x24" \
-      ./target/release/wlr-studio gui assets/scenarios/paper_velocity.toml \
+      ./target/release/wlr-studio gui "${SCENARIO:-assets/scenarios/paper_velocity.toml}" \
       --quit-after-s 8 --size 1280x720 --report "$@" 2>/dev/null | grep '^window:')
     echo "  ${*:-whole window}: ${line#window: }" >&2
     all+=("$(echo "$line" | awk '{print $2}')")
@@ -38,9 +42,26 @@ tune_of() { # the median frame rate during a tune of RUNS runs; each run's tune 
   done
   printf '%s\n' "${all[@]}" | sort -n | sed -n "$(( (${#all[@]} + 1) / 2 ))p"
 }
+heavy=$(mktemp -d)
+trap 'rm -rf "$heavy"' EXIT
+python3 scripts/make-wren.py --detail 2.3 --out "$heavy/wren_description" >&2
+./target/release/wlr-studio init "$heavy/wren_description/urdf/wren.urdf" --out "$heavy/wren.toml" >/dev/null
+whole=$(fps_of)
+wren=$(SCENARIO=assets/scenarios/wren.toml fps_of)
+wren200k=$(SCENARIO=$heavy/wren.toml fps_of)
+mesh_lines() {
+  awk -v w="$wren" -v h="$wren200k" 'BEGIN {
+    printf "window on wren (40,596 triangles): %.1f fps, %.1f ms a frame (median of the runs)\n", w, 1000 / w
+    printf "window on wren at 205,932 triangles: %.1f fps, %.1f ms a frame (median of the runs)\n", h, 1000 / h
+  }'
+}
+if [ "${BENCH:-}" = meshes ]; then
+  awk -v w="$whole" 'BEGIN { printf "window: %.1f fps, %.1f ms a frame (median of the runs)\n", w, 1000 / w }'
+  mesh_lines
+  exit 0
+fi
 tune=$(tune_of)
 ab=$(fps_of --ab assets/presets/ab-sharp.toml)
-whole=$(fps_of)
 no3d=$(fps_of --hide 3d)
 noplots=$(fps_of --hide plots)
 neither=$(fps_of --hide 3d,plots)
@@ -53,3 +74,4 @@ awk -v w="$whole" -v a="$no3d" -v p="$noplots" -v n="$neither" -v b="$ab" -v t="
   printf "window with A/B on: %.1f fps, %.1f ms a frame (median of the runs; the real-time factor of each run above)\n", b, 1000 / b
   printf "window during a tune: %.1f fps, %.1f ms a frame (median of the runs; each tune and its real-time factor above)\n", t, 1000 / t
 }'
+mesh_lines

@@ -15,7 +15,8 @@ use crate::model::roles::Role;
 use crate::model::summary::{outside_ranges, NOMINAL_HIP_HEIGHT_FRACTION};
 use crate::scenario::Scenario;
 use std::fmt::Write;
-use std::path::{Component, Path, PathBuf};
+use crate::output::relative_path;
+use std::path::{Path, PathBuf};
 
 /// The plan's peak speed as a share of the wheels' no-load speed (times r): where a DC
 /// motor's torque-speed line leaves half the peak torque to accelerate and balance with.
@@ -145,21 +146,6 @@ pub fn nominal_height_m(d: &RobotDescription) -> (f64, f64) {
     let leg = &d.legs[0];
     let hips = NOMINAL_HIP_HEIGHT_FRACTION * (leg.thigh_length_m() + leg.crus_length_m());
     (hips + leg.wheel_radius_m() - d.z1_m(), hips)
-}
-
-/// `target` relative to the folder `from` (both made absolute first), with `/` separators.
-pub fn relative_path(from: &Path, target: &Path) -> std::io::Result<String> {
-    let (from, target) = (from.canonicalize()?, target.canonicalize()?);
-    let (a, b): (Vec<Component>, Vec<Component>) =
-        (from.components().collect(), target.components().collect());
-    let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
-    let mut parts: Vec<String> = vec!["..".into(); a.len() - common];
-    parts.extend(
-        b[common..]
-            .iter()
-            .map(|c| c.as_os_str().to_string_lossy().into_owned()),
-    );
-    Ok(parts.join("/"))
 }
 
 /// A value with 4 significant digits, as TOML (always with a decimal point).
@@ -402,21 +388,6 @@ mod tests {
         assert!((p.wheel_accel_mps2.unwrap() - 0.8333333333333334).abs() < 1e-12);
         assert_eq!(p.ramp_s, 32.4);
         assert!(p.peak_accel_mps2 <= TORQUE_SHARE * p.wheel_accel_mps2.unwrap() + 1e-12);
-    }
-
-    #[test]
-    fn relative_paths_climb_and_descend() {
-        let base = std::env::temp_dir().join(format!("wlr-init-rel-{}", std::process::id()));
-        let (a, b) = (base.join("x/scenarios"), base.join("y/robots"));
-        std::fs::create_dir_all(&a).unwrap();
-        std::fs::create_dir_all(&b).unwrap();
-        std::fs::write(b.join("r.urdf"), "").unwrap();
-        assert_eq!(
-            relative_path(&a, &b.join("r.urdf")).unwrap(),
-            "../../y/robots/r.urdf"
-        );
-        assert_eq!(relative_path(&b, &b.join("r.urdf")).unwrap(), "r.urdf");
-        std::fs::remove_dir_all(&base).unwrap();
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! a run starts.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 
 /// Why a result could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -58,4 +58,42 @@ pub fn prepare_out_dir(dir: &Path) -> Result<PathBuf, OutputError> {
     std::fs::write(&probe, b"").map_err(OutputError::at(dir))?;
     let _ = std::fs::remove_file(&probe);
     Ok(dir.to_path_buf())
+}
+
+/// `target` relative to the folder `from` (both resolved on disk first), with `/` separators:
+/// how a file written in `from` names `target` (a scenario its robot).
+pub fn relative_path(from: &Path, target: &Path) -> std::io::Result<String> {
+    let (from, target) = (from.canonicalize()?, target.canonicalize()?);
+    let (a, b): (Vec<Component>, Vec<Component>) =
+        (from.components().collect(), target.components().collect());
+    let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let mut parts: Vec<String> = vec!["..".into(); a.len() - common];
+    parts.extend(
+        b[common..]
+            .iter()
+            .map(|c| c.as_os_str().to_string_lossy().into_owned()),
+    );
+    Ok(parts.join("/"))
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn relative_paths_climb_and_descend() {
+        let base = std::env::temp_dir().join(format!("wlr-init-rel-{}", std::process::id()));
+        let (a, b) = (base.join("x/scenarios"), base.join("y/robots"));
+        std::fs::create_dir_all(&a).unwrap();
+        std::fs::create_dir_all(&b).unwrap();
+        std::fs::write(b.join("r.urdf"), "").unwrap();
+        assert_eq!(
+            relative_path(&a, &b.join("r.urdf")).unwrap(),
+            "../../y/robots/r.urdf"
+        );
+        assert_eq!(relative_path(&b, &b.join("r.urdf")).unwrap(), "r.urdf");
+        std::fs::remove_dir_all(&base).unwrap();
+    }
+
 }

@@ -88,7 +88,14 @@ impl Recording {
     /// file it started from, with the values that differed at the start, `duration_s` =
     /// `end_s`, and the user's events before the scenario's own (so that on a tick they share,
     /// the user's come first, as they did live); a push running past the end is cut there.
-    pub fn scenario_toml(&self, scenario: &Scenario, end_s: f64) -> Result<String, RecordingError> {
+    /// `to_dir` is the folder it will be written into: the robot's `urdf` and `[robot]
+    /// package_paths`, relative to the scenario's folder, are rewritten relative to it.
+    pub fn scenario_toml(
+        &self,
+        scenario: &Scenario,
+        end_s: f64,
+        to_dir: &Path,
+    ) -> Result<String, RecordingError> {
         let source = &scenario.source;
         let failed = |message: String| RecordingError::Source {
             path: source.display().to_string(),
@@ -151,6 +158,8 @@ impl Recording {
             .filter(|e| e.at_s < end_s)
             .map(|e| toml::Value::Table(cut_at(e, end_s).to_toml()))
             .collect();
+        let from_dir = source.parent().unwrap_or(Path::new("."));
+        rebase_robot_paths(&mut table, from_dir, to_dir);
         table.remove("events");
         if !events.is_empty() {
             table.insert("events".into(), toml::Value::Array(events));
@@ -166,13 +175,42 @@ impl Recording {
 
     /// Writes [`Recording::scenario_toml`] to `path`, whole or not at all.
     pub fn save(&self, scenario: &Scenario, end_s: f64, path: &Path) -> Result<(), RecordingError> {
-        let text = self.scenario_toml(scenario, end_s)?;
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+        if let Some(dir) = dir {
             // its folder made as an output folder is (`out/` by default)
             crate::output::prepare_out_dir(dir)?;
         }
+        let text = self.scenario_toml(scenario, end_s, dir.unwrap_or(Path::new(".")))?;
         crate::output::write_atomic(path, text.as_bytes())?;
         Ok(())
+    }
+}
+
+/// The scenario's `urdf` and `[robot] package_paths` (relative to `from`, the folder of the
+/// file they were read from) made relative to `to`, the folder of the file being written, so
+/// that it names the same robot from there; absolute paths stay, and a path that cannot be
+/// resolved becomes absolute.
+fn rebase_robot_paths(table: &mut toml::Table, from: &Path, to: &Path) {
+    let rebase = |v: &mut toml::Value| {
+        if let Some(p) = v.as_str().map(Path::new).filter(|p| p.is_relative()) {
+            let target = from.join(p);
+            let rebased = crate::output::relative_path(to, &target).unwrap_or_else(|_| {
+                let absolute = std::path::absolute(&target).unwrap_or(target);
+                absolute.display().to_string()
+            });
+            *v = toml::Value::String(rebased);
+        }
+    };
+    if let Some(u) = table.get_mut("urdf") {
+        rebase(u);
+    }
+    let paths = table
+        .get_mut("robot")
+        .and_then(|r| r.as_table_mut())
+        .and_then(|r| r.get_mut("package_paths"))
+        .and_then(|p| p.as_array_mut());
+    for p in paths.into_iter().flatten() {
+        rebase(p);
     }
 }
 

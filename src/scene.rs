@@ -5,11 +5,13 @@
 //! Frames: world x forward, y left, z up; metres.
 
 use crate::model::description::{RobotDescription, Shape};
+use crate::model::meshes::TriMesh;
 use crate::model::leg::ContactForce;
 use crate::sensors::{LEFT, RIGHT};
 use crate::sim::{leg_link, LegLink, Truth, TORSO_LINK};
 use crate::world::Ground;
 use glam::{Mat4, Quat, Vec3};
+use std::sync::Arc;
 
 /// Linear RGBA in [0, 1].
 pub type Rgba = [f32; 4];
@@ -32,6 +34,11 @@ pub enum Primitive {
     Cone {
         radius: f32,
         height: f32,
+    },
+    /// The scene's mesh `index` ([`Scene::meshes`]), in its own frame and units (a visual's
+    /// scale is in `world_from_local`).
+    Mesh {
+        index: u32,
     },
 }
 
@@ -142,9 +149,28 @@ impl Camera {
     }
 }
 
-/// Where the follow camera looks: above the robot's CoM.
-pub fn follow_target(truth: &Truth) -> Vec3 {
-    Vec3::new(truth.com_m.x as f32, truth.com_m.y as f32, 0.60)
+/// Where the follow camera looks: above the robot's CoM, at 0.6 m for the paper's robot and
+/// in proportion for another ([`robot_scale`]).
+pub fn follow_target(truth: &Truth, scale: f32) -> Vec3 {
+    Vec3::new(truth.com_m.x as f32, truth.com_m.y as f32, 0.60 * scale)
+}
+
+/// The paper robot's leg and wheel, L1 + L2 + r (m): what the follow camera's framing is made
+/// for.
+pub const PAPER_ROBOT_SIZE_M: f64 = 1.15;
+
+/// A robot's size against the paper's: its L1 + L2 + r over [`PAPER_ROBOT_SIZE_M`] (exactly 1
+/// for the paper's robot). The follow camera's distance and height, and the Rerun eye's, are
+/// scaled by it so that another robot fills the picture as the paper's does.
+pub fn robot_scale(description: &RobotDescription) -> f32 {
+    let leg = &description.legs[0];
+    let size = leg.thigh_length_m() + leg.crus_length_m() + leg.wheel_radius_m();
+    let s = size / PAPER_ROBOT_SIZE_M;
+    if (s - 1.0).abs() < 1e-9 {
+        1.0
+    } else {
+        s as f32
+    }
 }
 
 /// The robot's heading (rad, about +z; the torso's z-y-x yaw), which the follow camera turns
@@ -162,6 +188,9 @@ pub struct Scene {
     pub light_color: Vec3,
     pub ambient: Vec3,
     pub solids: Vec<Solid>,
+    /// The triangle meshes the solids' [`Primitive::Mesh`] index, each once (shared with the
+    /// description: nothing is copied per frame).
+    pub meshes: Vec<Arc<TriMesh>>,
     /// Ground colour and the tinted friction patches (at most [`MAX_PATCHES`] are drawn).
     pub ground_color: Rgba,
     pub patches: Vec<GroundPatch>,
@@ -179,6 +208,9 @@ pub struct Overlays {
     pub com: bool,
     /// Newtons per metre of arrow.
     pub force_scale_n_per_m: f32,
+    /// The collision shapes (what the simulation touches) instead of the file's meshes, for a
+    /// robot that has meshes.
+    pub collision_shapes: bool,
 }
 
 impl Default for Overlays {
@@ -188,6 +220,7 @@ impl Default for Overlays {
             friction_cones: true,
             com: true,
             force_scale_n_per_m: 400.0,
+            collision_shapes: false,
         }
     }
 }
@@ -295,18 +328,30 @@ pub fn build(
     camera: Option<Camera>,
 ) -> Scene {
     let mut solids = Vec::with_capacity(48);
-    push_robot(&mut solids, description, truth);
+    let mut meshes = Vec::new();
+    let look = Look {
+        meshes: &mut meshes,
+        collision_shapes: overlays.collision_shapes,
+    };
+    push_robot(&mut solids, look, description, truth);
     push_contact_overlays(&mut solids, truth, friction, overlays);
     if overlays.com {
         push_com(&mut solids, truth);
     }
-    let target = follow_target(truth);
+    let scale = robot_scale(description);
+    let target = follow_target(truth, scale);
+    let follow = || {
+        let mut c = Camera::side_view_of(target, follow_heading_rad(truth));
+        c.distance_m *= scale;
+        c
+    };
     Scene {
-        camera: camera.unwrap_or_else(|| Camera::side_view_of(target, follow_heading_rad(truth))),
+        camera: camera.unwrap_or_else(follow),
         light_dir: Vec3::new(0.35, 0.45, -1.0).normalize(),
         light_color: Vec3::splat(0.85),
         ambient: Vec3::splat(0.32),
         solids,
+        meshes,
         ground_color: if ground.mu < 0.3 {
             palette::ICE
         } else {
@@ -328,16 +373,21 @@ pub const GHOST_OFFSET_M: f32 = 0.9;
 /// Robot A of an A/B comparison, drawn into `scene` as a ghost: its links in
 /// [`ghost_colour`], on the ghost layer, casting no shadow,
 /// shifted sideways by [`GHOST_OFFSET_M`] when `offset` is asked for (to the right of B's
-/// heading, towards the side view's camera).
+/// heading, towards the side view's camera); its meshes, or its collision shapes where
+/// `overlays` shows those (as B is drawn).
 pub fn add_ghost(
     scene: &mut Scene,
     description: &RobotDescription,
     a: &Truth,
-    heading_rad: f32,
-    offset: bool,
+    (heading_rad, offset): (f32, bool),
+    overlays: &Overlays,
 ) {
     let mut robot = Vec::with_capacity(24);
-    push_robot(&mut robot, description, a);
+    let look = Look {
+        meshes: &mut scene.meshes,
+        collision_shapes: overlays.collision_shapes,
+    };
+    push_robot(&mut robot, look, description, a);
     let shift = if offset {
         let (s, c) = heading_rad.sin_cos();
         // the robot's right: -y rotated by the heading
@@ -393,12 +443,60 @@ fn link_local(link: &crate::model::description::Link) -> (Primitive, Mat4) {
     )
 }
 
-/// The torso and both legs' links at their poses in `truth`, each wheel with its spokes.
-fn push_robot(solids: &mut Vec<Solid>, description: &RobotDescription, truth: &Truth) {
+/// How the robot is drawn: the scene's meshes to add to, and whether the collision shapes
+/// are drawn instead of the file's meshes.
+struct Look<'a> {
+    meshes: &'a mut Vec<Arc<TriMesh>>,
+    collision_shapes: bool,
+}
+
+impl Look<'_> {
+    /// A link's visuals at `world` (the link's pose), each mesh added to the scene once;
+    /// false where the link has none or the collision shapes are asked for.
+    fn push_visuals(
+        &mut self,
+        solids: &mut Vec<Solid>,
+        link: &crate::model::description::Link,
+        world: Mat4,
+    ) -> bool {
+        if self.collision_shapes || link.visuals.is_empty() {
+            return false;
+        }
+        for v in &link.visuals {
+            let index = match self.meshes.iter().position(|m| Arc::ptr_eq(m, &v.mesh)) {
+                Some(i) => i,
+                None => {
+                    self.meshes.push(v.mesh.clone());
+                    self.meshes.len() - 1
+                }
+            };
+            let local = Mat4::from(v.link_from_mesh.as_affine3a());
+            solids.push(solid(
+                Primitive::Mesh {
+                    index: index as u32,
+                },
+                world * local,
+                v.rgba,
+            ));
+        }
+        true
+    }
+}
+
+/// The torso and both legs' links at their poses in `truth`: their meshes where the file has
+/// them, else their shapes, each wheel with its spokes.
+fn push_robot(
+    solids: &mut Vec<Solid>,
+    mut look: Look<'_>,
+    description: &RobotDescription,
+    truth: &Truth,
+) {
     let (torso_pos, torso_rot) = truth.link_poses[TORSO_LINK];
     let torso_m = pose_matrix(torso_pos.as_vec3(), torso_rot.as_quat());
-    let (p, local) = link_local(&description.torso);
-    solids.push(solid(p, torso_m * local, palette::TORSO));
+    if !look.push_visuals(solids, &description.torso, torso_m) {
+        let (p, local) = link_local(&description.torso);
+        solids.push(solid(p, torso_m * local, palette::TORSO));
+    }
     for (i, leg) in description.legs.iter().enumerate() {
         for (part, link, color) in [
             (LegLink::Thigh, &leg.thigh, palette::THIGH),
@@ -407,6 +505,9 @@ fn push_robot(solids: &mut Vec<Solid>, description: &RobotDescription, truth: &T
         ] {
             let (pos, rot) = truth.link_poses[leg_link(i, part)];
             let world = pose_matrix(pos.as_vec3(), rot.as_quat());
+            if look.push_visuals(solids, link, world) {
+                continue;
+            }
             let (p, local) = link_local(link);
             solids.push(solid(p, world * local, color));
             if part == LegLink::Wheel {
@@ -414,6 +515,18 @@ fn push_robot(solids: &mut Vec<Solid>, description: &RobotDescription, truth: &T
             }
         }
     }
+}
+
+/// Whether the robot has any meshes to draw (the window offers the collision toggle then).
+pub fn description_has_visuals(description: &RobotDescription) -> bool {
+    std::iter::once(&description.torso)
+        .chain(
+            description
+                .legs
+                .iter()
+                .flat_map(|l| [&l.thigh, &l.crus, &l.wheel]),
+        )
+        .any(|l| !l.visuals.is_empty())
 }
 
 /// Two crossed bars and a hub just outside each face of a wheel at `world`, turning with it.

@@ -194,20 +194,12 @@ fn must_show(label: &str, urdf: &Path, dir: &Path) {
     );
 }
 
-/// The total mass `init` said, read back from the scenario's robot via `robot`.
+/// The total mass of the scenario's robot, as `run` loads it.
 fn total_mass(scenario: &Path) -> f64 {
-    let text = std::fs::read_to_string(scenario).unwrap();
-    let urdf = text
-        .lines()
-        .find_map(|l| l.strip_prefix("urdf = "))
+    wlr_studio::scenario::Scenario::load(scenario, &[])
         .unwrap()
-        .trim_matches('"');
-    let path = scenario.parent().unwrap().join(urdf);
-    let (_, said, _) = studio(&args!["robot", &path]);
-    said.lines()
-        .find_map(|l| l.split("total ").nth(1))
-        .and_then(|t| t.trim_end_matches(" kg").parse().ok())
-        .unwrap()
+        .description
+        .total_mass_kg()
 }
 
 /// The plan's peak speed, from the scenario's segments.
@@ -226,6 +218,32 @@ fn the_cad_fixture_stands_drives_and_holds_from_init() {
     let dir = TmpDir::new("init", "cad");
     let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cad-biped.urdf");
     must_show("CAD fixture", &urdf, &dir);
+}
+
+/// wren, the second robot (assets/robots/wren_description: a CAD-style export with STL
+/// meshes, 8.9 kg, 8 cm wheels, 3 N m wheel motors).
+#[test]
+fn wren_stands_drives_and_holds_from_init() {
+    let dir = TmpDir::new("init", "wren");
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join(WREN);
+    must_show("wren", &urdf, &dir);
+}
+
+const WREN: &str = "assets/robots/wren_description/urdf/wren.urdf";
+
+/// `assets/scenarios/wren.toml` is what `init` writes for wren, unedited: the same robot and
+/// the same settings (`wlr-studio init assets/robots/wren_description/urdf/wren.urdf --out
+/// assets/scenarios/wren.toml --force` writes it again).
+#[test]
+fn the_shipped_wren_scenario_is_inits() {
+    use wlr_studio::scenario::Scenario;
+    let dir = TmpDir::new("init", "wren-shipped");
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join(WREN);
+    let made = Scenario::load(&init(&urdf, &dir, &[]), &[]).unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/wren.toml");
+    let shipped = Scenario::load(&shipped, &[]).unwrap();
+    assert_eq!(made.description, shipped.description);
+    assert!(made.settings == shipped.settings, "the settings differ");
 }
 
 /// The paper's robot scaled: lengths 0.3x to 2x, masses 0.1x to 3x (the issue's range), the
@@ -384,4 +402,32 @@ fn sweep_and_tune_take_an_init_scenario_unchanged() {
     let best = costs[1..].iter().copied().fold(f64::INFINITY, f64::min);
     assert!(best < costs[0], "no evaluation beat the start: {costs:?}");
     assert!(dir.join("tune/best.toml").exists());
+}
+
+/// A run on an imported robot saved as a scenario elsewhere (the window's "save run as
+/// scenario", the soak's replays) names the same robot from its new folder: `urdf` rewritten
+/// relative to where it is written, and `run` takes it. (Saved into another folder with the
+/// path as the source had it, `../robots/...` named nothing from there.)
+#[test]
+fn a_saved_run_of_an_imported_robot_finds_its_robot() {
+    use wlr_studio::recording::Recording;
+    use wlr_studio::scenario::Scenario;
+    let dir = TmpDir::new("init", "saved");
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cad-biped.urdf");
+    let made = dir.join("made");
+    std::fs::create_dir_all(&made).unwrap();
+    let scenario_path = init(&urdf, &made, &[]);
+    let scenario = Scenario::load(&scenario_path, &[]).unwrap();
+    let saved = dir.join("elsewhere/deeper/saved.toml");
+    Recording::start(&scenario.settings, vec![])
+        .save(&scenario, 0.5, &saved)
+        .unwrap();
+    let text = std::fs::read_to_string(&saved).unwrap();
+    let table: toml::Table = text.parse().unwrap();
+    let named = table["urdf"].as_str().unwrap();
+    assert!(named.starts_with("../../"), "{named}");
+    let again = Scenario::load(&saved, &[]).unwrap();
+    assert_eq!(again.description, scenario.description);
+    let m = run(&saved, &dir, "saved-run", &[]);
+    assert_eq!(m["fell"], serde_json::Value::Bool(false), "{m}");
 }

@@ -365,3 +365,23 @@ fn viewer_screenshot(dir: &Path, rrd: &Path, shot: &Path) -> Output {
         .output()
         .unwrap()
 }
+
+/// wren's STL meshes in the stream: each link's logged once as a static `Mesh3D` (40,596
+/// triangles, as `scripts/make-wren.py` says), none of those links also as a shape.
+#[test]
+fn a_robots_meshes_are_logged_once_as_mesh3d() {
+    let dir = tmp("meshes");
+    let rrd = dir.join("wren.rrd");
+    let o = Command::new(BIN)
+        .args(["run", "assets/scenarios/wren.toml", "--set", "duration_s=0.5", "--out"])
+        .arg(&dir)
+        .arg("--rerun")
+        .arg(format!("save={}", rrd.display()))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    verify(&rrd);
+    use std::ffi::OsStr;
+    let args = [OsStr::new("--meshes"), rrd.as_os_str(), OsStr::new("40596")];
+    python_check("tests/rerun_check.py", args);
+}

@@ -15,6 +15,11 @@ usage: python rerun_check.py RECORDING.rrd TRACE.csv
        python rerun_check.py --blueprint RECORDING.rrd
        python rerun_check.py --rows RECORDING.rrd
        python rerun_check.py --screenshot SHOT.png
+       python rerun_check.py --meshes RECORDING.rrd TRIANGLES
+
+`--meshes` checks a robot drawn with its own meshes: each link's meshes logged once, as static
+Mesh3D (vertex positions, normals, triangle indices, an albedo), TRIANGLES of them in all, and
+no shape of a link that has meshes.
 """
 import json
 import csv
@@ -225,6 +230,34 @@ def main_ab(rrd, trace_a, trace_b):
     print(f"A's shapes translucent (alpha {a}), B's opaque")
 
 
+def meshes(rrd, triangles):
+    reader = RrdReader(rrd)
+    chunks = list(reader.stream().to_chunks())
+    found = {}
+    for c in chunks:
+        path = str(c.entity_path)
+        if "/mesh/" not in path:
+            continue
+        batch = c.to_record_batch()
+        names = batch.schema.names
+        assert "Mesh3D:vertex_positions" in names, f"{path}: not a Mesh3D ({names})"
+        for n in ("Mesh3D:vertex_normals", "Mesh3D:triangle_indices", "Mesh3D:albedo_factor"):
+            assert n in names, f"{path}: no {n}"
+        timelines = [n for n in names if n in ("sim_time", "log_time", "log_tick")]
+        assert not timelines, f"{path}: logged on {timelines}, not as static data"
+        tris = batch.column("Mesh3D:triangle_indices").to_pylist()
+        assert len(tris) == 1, f"{path}: logged {len(tris)} times"
+        found[path] = len(tris[0])
+    total = sum(found.values())
+    assert total == triangles, f"{total} triangles in {len(found)} meshes, expected {triangles}"
+    print(f"meshes: {len(found)} static Mesh3D, {total} triangles")
+    links = {p.split("/mesh/")[0] for p in found}
+    paths = {str(c.entity_path) for c in chunks}
+    doubled = [l for l in links if l + "/shape" in paths]
+    assert not doubled, f"links with both meshes and a shape: {doubled}"
+    print(f"links drawn by their meshes: {len(links)}, none also by a shape")
+
+
 def rows(rrd):
     reader = RrdReader(rrd)
     chunks = list(reader.stream().to_chunks())
@@ -273,6 +306,8 @@ if __name__ == "__main__":
         check_screenshot(sys.argv[2])
     elif sys.argv[1] == "--ab":
         main_ab(sys.argv[2], sys.argv[3], sys.argv[4])
+    elif sys.argv[1] == "--meshes":
+        meshes(sys.argv[2], int(sys.argv[3]))
     elif sys.argv[1] == "--rows":
         rows(sys.argv[2])
     elif sys.argv[1] == "--blueprint":

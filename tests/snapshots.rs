@@ -160,3 +160,42 @@ fn ab_ghost_over_and_beside() {
         check(name, img.into_raw());
     }
 }
+
+/// wren, the second robot, drawn with its STL meshes (the file's colours, the camera framing
+/// the smaller robot as it frames the paper's), standing and 3 s into its plan; and the same
+/// standing robot with the collision shapes instead (the window's "collision" toggle).
+#[test]
+fn wren_with_its_meshes_and_its_collision_shapes() {
+    use wlr_studio::scene::{self, Overlays, Primitive};
+    let file = "assets/scenarios/wren.toml";
+    let scenes = scenes_at(file, &[], &[0.0, 3.0]);
+    let meshes = |s: &Scene| {
+        s.solids
+            .iter()
+            .filter(|x| matches!(x.primitive, Primitive::Mesh { .. }))
+            .count()
+    };
+    // 7 torso parts, 2 x (thigh, knee motor, calf, hub, tire); each file once in the scene
+    assert_eq!(meshes(&scenes[0]), 17);
+    assert_eq!(scenes[0].meshes.len(), 11);
+    let mut r = renderer();
+    check("wren_t0", r.render(&scenes[0]).unwrap());
+    check("wren_3s", r.render(&scenes[1]).unwrap());
+    let scenario = Scenario::load(Path::new(file), &[]).unwrap();
+    let description = scenario.description.clone();
+    let ground = scenario.settings.ground.clone();
+    let mut truth = None;
+    let mut scenario = scenario;
+    scenario.settings.duration_s = 0.002;
+    headless::simulate(scenario, |_, rec| {
+        truth.get_or_insert(rec.truth);
+    });
+    let overlays = Overlays {
+        collision_shapes: true,
+        ..Overlays::default()
+    };
+    let shapes = scene::build(&description, &truth.unwrap(), &ground, None, &overlays, None);
+    assert_eq!(meshes(&shapes), 0);
+    assert!(shapes.meshes.is_empty());
+    check("wren_collision", r.render(&shapes).unwrap());
+}

@@ -667,3 +667,26 @@ fn a_sweep_cell_clicked_runs_its_values_as_b_beside_a() {
         .expect("lambda differs");
     assert_eq!((d.a, d.b), (before.get(lambda), 120.0));
 }
+
+/// wren in the window: drawn with its meshes, the toolbar offering the collision view (only
+/// for a robot with meshes), which the checkbox switches to and back.
+#[test]
+fn wren_in_the_window_with_its_meshes_and_the_collision_view() {
+    let wren = Scenario::load(Path::new("assets/scenarios/wren.toml"), &[]).unwrap();
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 720.0))
+        .with_accessibility_check(false)
+        .wgpu()
+        .build_eframe(move |_cc| WlrApp::for_tests(wren.clone(), TICKS_PER_FRAME, (440, 360)));
+    h.run_steps(1);
+    h.snapshot("window_wren");
+    h.get_by_role_and_label(Role::CheckBox, "collision").click();
+    h.run_steps(2);
+    h.snapshot("window_wren_collision");
+    // the paper's robot has no meshes: no such checkbox
+    let mut paper = harness();
+    paper.run_steps(1);
+    assert!(paper
+        .query_by_role_and_label(Role::CheckBox, "collision")
+        .is_none());
+}

@@ -311,7 +311,10 @@ impl WlrApp {
         let scenario = backend.scenario();
         let snapshot = backend.snapshot();
         let mut app = WlrApp {
-            st: UiState::new(&backend.settings(), &scenario.settings, scenario_path),
+            st: UiState {
+                robot_has_meshes: scene::description_has_visuals(&scenario.description),
+                ..UiState::new(&backend.settings(), &scenario.settings, scenario_path)
+            },
             scenario,
             scenario_file: PathBuf::from(scenario_path),
             tune: None,
@@ -475,7 +478,10 @@ impl WlrApp {
         self.scenario = self.backend.scenario();
         let path = self.st.scenario_path.clone();
         let rerun_on = self.st.rerun_on;
-        self.st = UiState::new(&self.scenario.settings, &self.scenario.settings, &path);
+        self.st = UiState {
+            robot_has_meshes: scene::description_has_visuals(&self.scenario.description),
+            ..UiState::new(&self.scenario.settings, &self.scenario.settings, &path)
+        };
         self.st.rerun_on = rerun_on;
         self.st.message = Some(format!("opened {path}"));
         self.camera = None;
@@ -531,18 +537,23 @@ impl WlrApp {
             eps: c.eps,
             demanded: c.contact_est,
         });
+        let overlays = Overlays {
+            collision_shapes: self.st.collision_shapes,
+            ..Overlays::default()
+        };
         let mut scene = scene::build(
             &self.scenario.description,
             &view.truth,
             &self.st.draft.ground,
             friction.as_ref(),
-            &Overlays::default(),
+            &overlays,
             self.camera,
         );
         if let Some(ab) = &view.ab {
             let heading = scene::follow_heading_rad(&view.truth);
             let d = &self.scenario.description;
-            scene::add_ghost(&mut scene, d, &ab.truth, heading, self.st.ghost_beside);
+            let side = (heading, self.st.ghost_beside);
+            scene::add_ghost(&mut scene, d, &ab.truth, side, &overlays);
         }
         scene
     }
@@ -625,7 +636,8 @@ impl WlrApp {
             return None;
         }
         // follow the robot: the target moves with it, plus the user's pan
-        cam.target = scene::follow_target(&view.truth) + self.pan_offset;
+        let scale = scene::robot_scale(&self.scenario.description);
+        cam.target = scene::follow_target(&view.truth, scale) + self.pan_offset;
         Some(*cam)
     }
 

@@ -117,7 +117,9 @@ pub fn simulate_ab_with_screenshots(
             let mut scene = session.scene(rec);
             if let Some(ra) = trace_a.last() {
                 let heading = crate::scene::follow_heading_rad(&rec.truth);
-                crate::scene::add_ghost(&mut scene, &description, &ra.truth, heading, ghost_beside);
+                let side = (heading, ghost_beside);
+                let overlays = crate::scene::Overlays::default();
+                crate::scene::add_ghost(&mut scene, &description, &ra.truth, side, &overlays);
             }
             scene
         });

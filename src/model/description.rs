@@ -9,9 +9,11 @@
 //! angles each leg hangs straight down (the canonical frames of [`super::import`]).
 
 use super::import::ImportOptions;
+use super::meshes::TriMesh;
 use super::urdf::UrdfError;
-use glam::{DMat3, DVec3};
+use glam::{DAffine3, DMat3, DVec3};
 use std::path::Path;
+use std::sync::Arc;
 
 /// Why a robot description could not be loaded. Each message names the element or field and
 /// the allowed range.
@@ -55,6 +57,21 @@ pub struct Link {
     pub shape_origin_m: DVec3,
     /// Whether the shape's axis is turned from z onto y (URDF `rpy="1.5708 0 0"`, the wheels).
     pub shape_axis_y: bool,
+    /// What the file draws for this link (its `<visual>` meshes, merged bodies' included);
+    /// empty where it draws none, and then `shape` is drawn. Drawing only: the simulation and
+    /// the model never read it.
+    pub visuals: Vec<Visual>,
+}
+
+/// One mesh of a link's look: shared with every other link and view that draws the same file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Visual {
+    pub mesh: Arc<TriMesh>,
+    /// The mesh's frame in the link's (canonical) frame, the URDF's `<mesh scale>` included.
+    pub link_from_mesh: DAffine3,
+    /// Linear RGBA: the visual's `<material><color>` (its own or the robot's named material),
+    /// else a neutral grey.
+    pub rgba: [f32; 4],
 }
 
 /// One leg's links and joint offsets, in the order of the paper's chain

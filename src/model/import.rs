@@ -19,13 +19,19 @@
 //! drawn (a rod between the joints, a box about the torso's CoM) until meshes are drawn.
 
 use super::description::{
-    DescriptionError, JointLimit, LegDescription, Link, RobotDescription, Shape,
+    DescriptionError, JointLimit, LegDescription, Link, RobotDescription, Shape, Visual,
 };
+use super::meshes::{MeshLibrary, TriMesh};
 use super::roles::{self, FoundBy, Role, Roles};
 use super::urdf::{self, MassProperties, MergedRobot, MovingJoint, UrdfError};
 use glam::{DAffine3, DMat3, DVec3};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// A visual's mesh from the file name the URDF gives (as written): the mesh, or None where
+/// meshes are not drawn (a robot read from text, with no folder to find them in).
+pub type MeshLoader<'a> = dyn FnMut(&str) -> Result<Option<Arc<TriMesh>>, UrdfError> + 'a;
 
 /// What the user adds to the file: joint roles (`--joint`, `[robot.joints]`) and joints held
 /// at an angle (`--lock`, `[robot.locked]`).
@@ -76,9 +82,21 @@ pub fn import_file(path: &Path, options: &ImportOptions) -> Result<Imported, Des
     let read = || -> Result<Imported, DescriptionError> {
         let robot = urdf::parse(&text)?;
         let meshes = super::meshes::resolve_all(&robot, path, &options.package_paths)?;
+        let mut library = MeshLibrary::default();
+        let mut load = |filename: &str| {
+            let found = super::meshes::candidates(filename, path, &options.package_paths)
+                .into_iter()
+                .find(|p| p.is_file());
+            // resolve_all found every one already
+            let Some(found) = found else { return Ok(None) };
+            let mesh = library
+                .get(&found)
+                .map_err(|e| UrdfError::Model(e.to_string()))?;
+            Ok(Some(mesh))
+        };
         Ok(Imported {
             meshes,
-            ..import(&robot, options)?
+            ..import_drawn(&robot, options, &mut load)?
         })
     };
     read().map_err(|e| match e {
@@ -96,10 +114,19 @@ pub fn import_str(text: &str, options: &ImportOptions) -> Result<Imported, Descr
 }
 
 /// The parsed file as the paper's robot: merged, roles found, each leg checked and turned into
-/// canonical frames, the description validated.
+/// canonical frames, the description validated; no meshes drawn.
 pub fn import(
     robot: &urdf_rs::Robot,
     options: &ImportOptions,
+) -> Result<Imported, DescriptionError> {
+    import_drawn(robot, options, &mut |_| Ok(None))
+}
+
+/// [`import`], each link's visual meshes loaded by `load` and placed in its canonical frame.
+pub fn import_drawn(
+    robot: &urdf_rs::Robot,
+    options: &ImportOptions,
+    load: &mut MeshLoader<'_>,
 ) -> Result<Imported, DescriptionError> {
     let merged = urdf::merge(robot, &options.locked)?;
     let roles = roles::find(&merged, &options.joints)?;
@@ -117,10 +144,11 @@ pub fn import(
     }
     let mut stand_ins = Vec::new();
     let (left, right) = (
-        leg(robot, &merged, &roles, 0, &mut stand_ins)?,
-        leg(robot, &merged, &roles, 1, &mut stand_ins)?,
+        leg(robot, &merged, &roles, 0, &mut stand_ins, load)?,
+        leg(robot, &merged, &roles, 1, &mut stand_ins, load)?,
     );
-    let torso = torso(robot, &merged, [&left.0, &right.0], &mut stand_ins);
+    let mut torso = torso(robot, &merged, [&left.0, &right.0], &mut stand_ins);
+    torso.visuals = visuals(robot, &merged.bodies[0], DAffine3::IDENTITY, load)?;
     let description = RobotDescription {
         torso,
         legs: [left.0, right.0],
@@ -147,6 +175,7 @@ fn leg(
     roles: &Roles,
     i: usize,
     stand_ins: &mut Vec<String>,
+    load: &mut MeshLoader<'_>,
 ) -> Result<LegParts, UrdfError> {
     let joint = |k: usize| &merged.joints[roles.joints[i * 3 + k]];
     let [hip, knee, wheel] = [joint(0), joint(1), joint(2)];
@@ -191,10 +220,13 @@ fn leg(
         rod_shape(robot, b, x, to, &mut link, stand_ins);
         link
     };
-    let thigh = rod(thigh_b, thigh_x, knee_in_thigh_m, stand_ins);
-    let crus = rod(crus_b, crus_x, wheel_in_crus_m, stand_ins);
+    let mut thigh = rod(thigh_b, thigh_x, knee_in_thigh_m, stand_ins);
+    thigh.visuals = visuals(robot, thigh_b, thigh_x, load)?;
+    let mut crus = rod(crus_b, crus_x, wheel_in_crus_m, stand_ins);
+    crus.visuals = visuals(robot, crus_b, crus_x, load)?;
     let mut wheel_link = link_of(wheel_b, wheel_x);
     wheel_shape(robot, wheel_b, wheel_x, wheel, &mut wheel_link)?;
+    wheel_link.visuals = visuals(robot, wheel_b, wheel_x, load)?;
     let offsets = [a_thigh, a_crus - a_thigh, 0.0];
     let maps: [JointMap; 3] = std::array::from_fn(|k| JointMap {
         sign: sign[k],
@@ -292,6 +324,7 @@ fn link_of(b: &urdf::Body, x: DAffine3) -> Link {
         },
         shape_origin_m: DVec3::ZERO,
         shape_axis_y: false,
+        visuals: Vec::new(),
     }
 }
 
@@ -309,6 +342,73 @@ fn collisions<'a>(
             .flat_map(|l| l.collision.iter())
             .map(move |c| (&c.geometry, x * *at * urdf::pose(&c.origin)))
     })
+}
+
+/// Each visual mesh of a body's links, posed in the canonical frame (`x`: the body's frame in
+/// the canonical), with its scale and colour; boxes, cylinders and spheres among the visuals
+/// are not drawn (the collision shapes stand in for a body with no mesh).
+fn visuals(
+    robot: &urdf_rs::Robot,
+    b: &urdf::Body,
+    x: DAffine3,
+    load: &mut MeshLoader<'_>,
+) -> Result<Vec<Visual>, UrdfError> {
+    let mut out = Vec::new();
+    for (name, at) in &b.links {
+        for l in robot.links.iter().filter(|l| &l.name == name) {
+            for v in &l.visual {
+                let urdf_rs::Geometry::Mesh { filename, scale } = &v.geometry else {
+                    continue;
+                };
+                let Some(mesh) = load(filename).map_err(|e| match e {
+                    UrdfError::Model(m) => UrdfError::Link(l.name.clone(), m),
+                    other => other,
+                })?
+                else {
+                    continue;
+                };
+                let scale = scale.as_ref().map_or(DVec3::ONE, |s| DVec3::from_array(s.0));
+                out.push(Visual {
+                    mesh,
+                    link_from_mesh: x * *at * urdf::pose(&v.origin) * DAffine3::from_scale(scale),
+                    rgba: material_rgba(robot, v.material.as_ref()),
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// A visual's colour: its material's `<color rgba>`, or the robot's material of that name,
+/// else a neutral grey; turned from sRGB (as the file's values are meant, and as RViz shows
+/// them) into the renderer's linear RGB.
+pub fn material_rgba(robot: &urdf_rs::Robot, material: Option<&urdf_rs::Material>) -> [f32; 4] {
+    let color = material.and_then(|m| {
+        m.color.clone().or_else(|| {
+            robot
+                .materials
+                .iter()
+                .find(|n| n.name == m.name)
+                .and_then(|n| n.color.clone())
+        })
+    });
+    let Some(c) = color else {
+        return [0.45, 0.46, 0.48, 1.0];
+    };
+    let linear = |v: f64| {
+        let v = v.clamp(0.0, 1.0);
+        (if v <= 0.04045 {
+            v / 12.92
+        } else {
+            ((v + 0.055) / 1.055).powf(2.4)
+        }) as f32
+    };
+    [
+        linear(c.rgba.0[0]),
+        linear(c.rgba.0[1]),
+        linear(c.rgba.0[2]),
+        c.rgba.0[3].clamp(0.0, 1.0) as f32,
+    ]
 }
 
 fn along(v: DVec3, axis: DVec3) -> bool {

@@ -3,9 +3,201 @@
 //! (a folder named NAME among the URDF's ancestors, or holding NAME); `file://` and absolute
 //! paths as they are; relative paths from the URDF's folder. ROS itself is never asked (urdf-rs'
 //! `expand_package_path` calls `rospack`, absent here, and panics).
+//!
+//! And what they hold: STL files (binary or ASCII, read by `mesh-loader`) as [`TriMesh`]es,
+//! each file loaded once and shared ([`MeshLibrary`]) by every link and view that draws it.
 
 use super::urdf::UrdfError;
+use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// A triangle mesh as drawn: one normal per vertex, counter-clockwise front faces, in the
+/// file's own units and frame (the URDF's `<mesh scale>` is applied where it is placed).
+#[derive(Clone)]
+pub struct TriMesh {
+    /// A hash of the geometry: the same file gives the same id in every run (the renderer's
+    /// cache key).
+    pub id: u64,
+    /// Where it was read from, for messages.
+    pub source: String,
+    pub positions: Vec<[f32; 3]>,
+    pub normals: Vec<[f32; 3]>,
+    pub indices: Vec<u32>,
+    /// Smallest and largest corner of its bounding box.
+    pub bounds: ([f32; 3], [f32; 3]),
+}
+
+impl std::fmt::Debug for TriMesh {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "TriMesh({}, {} triangles, id {:016x})",
+            self.source,
+            self.triangles(),
+            self.id
+        )
+    }
+}
+
+/// Meshes compare by their geometry's hash (their id), not vertex by vertex.
+impl PartialEq for TriMesh {
+    fn eq(&self, other: &Self) -> bool {
+        self.id == other.id
+    }
+}
+
+/// Why a mesh file gave no mesh.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("mesh `{path}`: {reason}")]
+pub struct MeshError {
+    pub path: String,
+    pub reason: String,
+}
+
+impl TriMesh {
+    pub fn triangles(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// A mesh of indexed triangles; `normals` per vertex, or None (or any of length under
+    /// 0.5, as STL writers leave them) for each triangle's own from its winding. Each triangle
+    /// gets its own three vertices where normals are computed (flat shading, as CAD exports
+    /// look). Errors: no triangles, an index out of range, a coordinate not finite.
+    pub fn from_triangles(
+        source: &str,
+        positions: &[[f32; 3]],
+        normals: Option<&[[f32; 3]]>,
+        indices: &[u32],
+    ) -> Result<TriMesh, MeshError> {
+        let error = |reason: String| MeshError {
+            path: source.to_string(),
+            reason,
+        };
+        if indices.is_empty() || !indices.len().is_multiple_of(3) {
+            return Err(error(format!(
+                "{} indices: a mesh needs whole triangles, at least one",
+                indices.len()
+            )));
+        }
+        if let Some(&bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+            return Err(error(format!(
+                "index {bad} is past its {} vertices",
+                positions.len()
+            )));
+        }
+        if positions.iter().flatten().any(|c| !c.is_finite()) {
+            return Err(error("a vertex coordinate is not finite".into()));
+        }
+        let given = normals.filter(|n| n.len() == positions.len());
+        let (mut pos, mut nor, mut idx) = (vec![], vec![], vec![]);
+        for t in indices.chunks_exact(3) {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| glam::Vec3::from(positions[i as usize]));
+            let face = (b - a).cross(c - a).normalize_or_zero();
+            for (k, &i) in t.iter().enumerate() {
+                let own = given.map(|n| glam::Vec3::from(n[i as usize]));
+                let n = match own {
+                    Some(n) if n.length() > 0.5 => n.normalize(),
+                    _ => face,
+                };
+                idx.push(pos.len() as u32);
+                pos.push([a, b, c][k].to_array());
+                nor.push(n.to_array());
+            }
+        }
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for p in &pos {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        for v in pos.iter().chain(&nor).flatten() {
+            v.to_bits().hash(&mut h);
+        }
+        Ok(TriMesh {
+            id: h.finish(),
+            source: source.to_string(),
+            positions: pos,
+            normals: nor,
+            indices: idx,
+            bounds: (lo, hi),
+        })
+    }
+
+    /// Binary or ASCII STL from its bytes.
+    pub fn from_stl_bytes(source: &str, bytes: &[u8]) -> Result<TriMesh, MeshError> {
+        let scene = mesh_loader::stl::from_slice(bytes).map_err(|e| MeshError {
+            path: source.to_string(),
+            reason: format!("not a readable STL file: {e}"),
+        })?;
+        let (mut positions, mut normals, mut indices) = (vec![], vec![], vec![]);
+        for m in &scene.meshes {
+            let base = positions.len() as u32;
+            positions.extend_from_slice(&m.vertices);
+            if m.normals.len() == m.vertices.len() {
+                normals.extend_from_slice(&m.normals);
+            } else {
+                normals.extend(std::iter::repeat_n([0.0; 3], m.vertices.len()));
+            }
+            indices.extend(m.faces.iter().flatten().map(|i| base + i));
+        }
+        TriMesh::from_triangles(source, &positions, Some(&normals), &indices)
+    }
+
+    /// An STL file.
+    pub fn load_stl(path: &Path) -> Result<TriMesh, MeshError> {
+        let shown = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| MeshError {
+            path: shown.clone(),
+            reason: format!("cannot be read: {e}"),
+        })?;
+        TriMesh::from_stl_bytes(&shown, &bytes)
+    }
+}
+
+/// Each mesh file loaded once: a second link (or a second robot, the A/B ghost) naming the
+/// same file gets the same [`Arc`].
+#[derive(Debug, Default)]
+pub struct MeshLibrary {
+    loaded: HashMap<PathBuf, Arc<TriMesh>>,
+}
+
+impl MeshLibrary {
+    /// The mesh at `path`, read the first time it is asked for. Only STL is drawn: any
+    /// other extension is an error naming it.
+    pub fn get(&mut self, path: &Path) -> Result<Arc<TriMesh>, MeshError> {
+        if let Some(m) = self.loaded.get(path) {
+            return Ok(m.clone());
+        }
+        let is_stl = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("stl"));
+        if !is_stl {
+            return Err(MeshError {
+                path: path.display().to_string(),
+                reason: "only STL meshes (.stl, binary or ASCII) are drawn; convert it, or \
+                         remove the visual"
+                    .into(),
+            });
+        }
+        let mesh = Arc::new(TriMesh::load_stl(path)?);
+        self.loaded.insert(path.to_path_buf(), mesh.clone());
+        Ok(mesh)
+    }
+
+    /// How many files were read.
+    pub fn len(&self) -> usize {
+        self.loaded.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.loaded.is_empty()
+    }
+}
 
 /// Each mesh the file names (visual and collision), resolved; an error naming the link and
 /// the places looked in for the first that is not found.
@@ -76,6 +268,67 @@ pub fn candidates(filename: &str, urdf_path: &Path, package_paths: &[PathBuf]) -
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One triangle in the z = 0 plane, counter-clockwise seen from +z, as binary STL with a
+    /// zero normal (as many writers leave it).
+    fn binary_triangle() -> Vec<u8> {
+        let mut b = vec![0u8; 80];
+        b.extend(1u32.to_le_bytes());
+        for v in [[0.0f32; 3], [0.0; 3], [1.0, 0.0, 0.0], [0.0, 2.0, 0.0]] {
+            for c in v {
+                b.extend(c.to_le_bytes());
+            }
+        }
+        b.extend([0u8, 0]);
+        b
+    }
+
+    #[test]
+    fn binary_stl_gets_its_normals_from_the_winding() {
+        let m = TriMesh::from_stl_bytes("t.stl", &binary_triangle()).unwrap();
+        assert_eq!(m.triangles(), 1);
+        assert_eq!(m.normals, vec![[0.0, 0.0, 1.0]; 3]);
+        assert_eq!(m.bounds, ([0.0; 3], [1.0, 2.0, 0.0]));
+    }
+
+    #[test]
+    fn ascii_stl_keeps_the_files_normals() {
+        let text = "solid t\n facet normal 0 0 -1\n  outer loop\n   vertex 0 0 0\n   \
+                    vertex 1 0 0\n   vertex 0 1 0\n  endloop\n endfacet\nendsolid t\n";
+        let m = TriMesh::from_stl_bytes("t.stl", text.as_bytes()).unwrap();
+        assert_eq!(m.triangles(), 1);
+        // the file's normal, though the winding says +z
+        assert_eq!(m.normals[0], [0.0, 0.0, -1.0]);
+        // the same geometry as binary STL is another mesh: its normals differ
+        let b = TriMesh::from_stl_bytes("b.stl", &binary_triangle()).unwrap();
+        assert_ne!(m.id, b.id);
+    }
+
+    #[test]
+    fn bad_meshes_are_named() {
+        let e = TriMesh::from_stl_bytes("broken.stl", b"not a mesh").unwrap_err();
+        assert!(e.to_string().contains("broken.stl"), "{e}");
+        let e = TriMesh::from_triangles("m", &[[0.0; 3]], None, &[0, 0, 1]).unwrap_err();
+        assert!(e.reason.contains("past its 1 vertices"), "{e}");
+        let e = TriMesh::from_triangles("m", &[[f32::NAN; 3]; 3], None, &[0, 1, 2]).unwrap_err();
+        assert!(e.reason.contains("not finite"), "{e}");
+        let mut lib = MeshLibrary::default();
+        let e = lib.get(Path::new("/x/part.dae")).unwrap_err();
+        assert!(e.reason.contains("only STL"), "{e}");
+    }
+
+    #[test]
+    fn a_file_is_loaded_once_and_shared() {
+        let dir = std::env::temp_dir().join(format!("wlr-meshes-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.STL");
+        std::fs::write(&path, binary_triangle()).unwrap();
+        let mut lib = MeshLibrary::default();
+        let (a, b) = (lib.get(&path).unwrap(), lib.get(&path).unwrap());
+        assert!(Arc::ptr_eq(&a, &b));
+        assert_eq!(lib.len(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn package_paths_come_before_the_files_own_folders() {

@@ -5,6 +5,19 @@
 use bytemuck::{Pod, Zeroable};
 use std::f32::consts::TAU;
 
+/// A scene's triangle mesh (a robot's STL visual) as vertex and index data.
+pub fn from_tri_mesh(m: &crate::model::meshes::TriMesh) -> MeshData {
+    MeshData {
+        vertices: m
+            .positions
+            .iter()
+            .zip(&m.normals)
+            .map(|(&pos, &normal)| Vertex { pos, normal })
+            .collect(),
+        indices: m.indices.clone(),
+    }
+}
+
 /// Position and normal.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]

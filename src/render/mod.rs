@@ -11,6 +11,7 @@ pub mod mesh;
 use crate::scene::{Layer, Primitive, Scene, MAX_PATCHES};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
+use std::collections::HashMap;
 use wgpu::util::DeviceExt;
 
 const SHADER: &str = include_str!("../../shaders/scene.wgsl");
@@ -77,7 +78,7 @@ struct Mesh {
     count: u32,
 }
 
-/// Meshes in the order of [`mesh_index`].
+/// Meshes in the order of [`mesh_index`]; a scene's own meshes come after them.
 const MESH_COUNT: usize = 5;
 const GROUND_MESH: usize = 4;
 
@@ -87,6 +88,7 @@ fn mesh_index(p: &Primitive) -> usize {
         Primitive::Cylinder { .. } => 1,
         Primitive::Sphere { .. } => 2,
         Primitive::Cone { .. } => 3,
+        Primitive::Mesh { index } => MESH_COUNT + *index as usize,
     }
 }
 
@@ -99,6 +101,7 @@ fn unit_scale(p: &Primitive) -> Vec3 {
         } => Vec3::new(radius, radius, half_length),
         Primitive::Sphere { radius } => Vec3::splat(radius),
         Primitive::Cone { radius, height } => Vec3::new(radius, radius, height),
+        Primitive::Mesh { .. } => Vec3::ONE,
     }
 }
 
@@ -133,6 +136,10 @@ pub struct Renderer {
     uniform: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     meshes: Vec<Mesh>,
+    /// The scenes' own meshes (a robot's STL visuals), uploaded the first time a scene holds
+    /// them, by [`crate::model::meshes::TriMesh::id`]: once per file, however many links,
+    /// robots and frames draw it.
+    scene_meshes: HashMap<u64, Mesh>,
     instances: wgpu::Buffer,
     instance_capacity: usize,
     /// Whether the depth format has a stencil (used to draw each shadow pixel once).
@@ -208,6 +215,7 @@ impl Renderer {
             uniform,
             bind_group,
             meshes,
+            scene_meshes: HashMap::new(),
             instances,
             instance_capacity,
             stencil,
@@ -234,6 +242,11 @@ impl Renderer {
     ) -> DrawList {
         let u = frame_uniform(scene, aspect, self.encode_srgb);
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
+        for m in &scene.meshes {
+            self.scene_meshes
+                .entry(m.id)
+                .or_insert_with(|| upload(device, mesh::from_tri_mesh(m)));
+        }
         let (all, list) = instances_in_passes(scene);
         if all.len() > self.instance_capacity {
             self.instance_capacity = all.len().next_power_of_two();
@@ -277,7 +290,10 @@ impl Renderer {
                 Pass::Ghost => &self.ghost,
             };
             pass.set_pipeline(pipeline);
-            let m = &self.meshes[b.mesh];
+            let m = match b.mesh.checked_sub(MESH_COUNT) {
+                None => &self.meshes[b.mesh],
+                Some(k) => &self.scene_meshes[&list.scene_meshes[k]],
+            };
             pass.set_vertex_buffer(0, m.vertices.slice(..));
             pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..m.count, 0, b.first..b.first + b.count);
@@ -325,10 +341,11 @@ fn frame_uniform(scene: &Scene, aspect: f32, encode_srgb: bool) -> FrameUniform 
 /// The instances of `scene` grouped by pass and mesh (ground, opaque, shadows, translucent)
 /// and the batches drawing them.
 fn instances_in_passes(scene: &Scene) -> (Vec<Instance>, DrawList) {
-    let mut opaque: [Vec<Instance>; MESH_COUNT] = Default::default();
-    let mut clear: [Vec<Instance>; MESH_COUNT] = Default::default();
-    let mut ghost: [Vec<Instance>; MESH_COUNT] = Default::default();
-    let mut shadow_casters: [Vec<Instance>; MESH_COUNT] = Default::default();
+    let n = MESH_COUNT + scene.meshes.len();
+    let mut opaque = vec![Vec::<Instance>::new(); n];
+    let mut clear = vec![Vec::<Instance>::new(); n];
+    let mut ghost = vec![Vec::<Instance>::new(); n];
+    let mut shadow_casters = vec![Vec::<Instance>::new(); n];
     for s in &scene.solids {
         let model = s.world_from_local * Mat4::from_scale(unit_scale(&s.primitive));
         let inst = Instance {
@@ -352,7 +369,10 @@ fn instances_in_passes(scene: &Scene) -> (Vec<Instance>, DrawList) {
         model: ground_model.to_cols_array_2d(),
         color: scene.ground_color,
     }];
-    let mut list = DrawList { batches: vec![] };
+    let mut list = DrawList {
+        batches: vec![],
+        scene_meshes: scene.meshes.iter().map(|m| m.id).collect(),
+    };
     list.batches.push(Batch {
         pass: Pass::Ground,
         mesh: GROUND_MESH,
@@ -614,6 +634,9 @@ struct Batch {
 /// The draws of one frame, in order.
 pub struct DrawList {
     batches: Vec<Batch>,
+    /// The scene's meshes' ids, by their index in the scene (batches past the built-in
+    /// meshes draw these).
+    scene_meshes: Vec<u64>,
 }
 
 /// An off-screen renderer: its own device, a colour and depth target of a fixed size, and a
@@ -834,6 +857,10 @@ pub fn solids_screen_box(scene: &Scene, width: u32, height: u32) -> Option<aa::R
     for s in &scene.solids {
         let (a, b) = match s.primitive {
             Primitive::Cone { .. } => (Vec3::new(-1.0, -1.0, 0.0), Vec3::ONE),
+            Primitive::Mesh { index } => match scene.meshes.get(index as usize) {
+                Some(m) => (Vec3::from(m.bounds.0), Vec3::from(m.bounds.1)),
+                None => continue,
+            },
             _ => (-Vec3::ONE, Vec3::ONE),
         };
         let m = vp * s.world_from_local * Mat4::from_scale(unit_scale(&s.primitive));

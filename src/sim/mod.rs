@@ -899,6 +899,7 @@ mod tests {
             shape,
             shape_origin_m: DVec3::new(0.0, 0.0, -0.25),
             shape_axis_y,
+            visuals: vec![],
         }
     }
 

@@ -55,8 +55,9 @@ pub(super) fn eye_entity(ab: bool) -> String {
 /// path; it pitches with the torso, a few hundredths of a radian in the paper's scenarios),
 /// `EYE_DISTANCE_M` to the robot's right looking along +y (the paper's side view), tilted
 /// `EYE_TILT_RAD` down at a point `EYE_AIM_BELOW_TORSO_M` below the torso (about mid-height of
-/// the 1.3 m robot). The default blueprint's 3D view looks through it; orbiting the view leaves
-/// it.
+/// the 1.3 m robot), each distance times the robot's size against the paper's
+/// ([`crate::scene::robot_scale`]). The default blueprint's 3D view looks through it; orbiting
+/// the view leaves it.
 pub const EYE_ENTITY: &str = "world/robot/torso/eye";
 const EYE_DISTANCE_M: f32 = 3.5;
 const EYE_TILT_RAD: f32 = 0.2;
@@ -146,13 +147,10 @@ pub(super) fn send_blueprint(rec: &RecordingStream, ab: bool) -> Result<(), Tele
 
 /// The follow camera at `path` (an [`eye_entity`]), in the torso's frame: the camera's axes
 /// are right, forward, up (RFU) = the torso's x, y, z before the tilt about x.
-pub(super) fn log_eye(rec: &RecordingStream, path: &str) {
+pub(super) fn log_eye(rec: &RecordingStream, path: &str, scale: f32) {
     let (sin, cos) = (-EYE_TILT_RAD).sin_cos();
-    let eye_in_torso = [
-        0.0,
-        -EYE_DISTANCE_M * cos,
-        -EYE_AIM_BELOW_TORSO_M - EYE_DISTANCE_M * sin,
-    ];
+    let (distance, below) = (EYE_DISTANCE_M * scale, EYE_AIM_BELOW_TORSO_M * scale);
+    let eye_in_torso = [0.0, -distance * cos, -below - distance * sin];
     let _ = rec.log_static(
         path,
         &rerun::Transform3D::from_translation_rotation(

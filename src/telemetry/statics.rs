@@ -67,24 +67,59 @@ fn log_link_shape(rec: &RecordingStream, path: &str, link: &Link, color: rerun::
     };
 }
 
-/// The robot's links as shapes under `prefix` (`world/robot/<link>/shape`), each link's colour
-/// passed through `colour` (the ghost's for A).
+/// A link's meshes as `Mesh3D`s, once (static), at `path/mesh/<k>`: each visual's vertices
+/// and normals put into the link's frame (its placement and scale applied), in its colour
+/// passed through `colour`.
+fn log_link_meshes(rec: &RecordingStream, path: &str, link: &Link, colour: fn(Rgba) -> Rgba) {
+    for (k, v) in link.visuals.iter().enumerate() {
+        let at = v.link_from_mesh.as_affine3a();
+        let normal_from = at.matrix3.inverse().transpose();
+        let positions = v
+            .mesh
+            .positions
+            .iter()
+            .map(|&p| at.transform_point3(p.into()).to_array());
+        let normals = v
+            .mesh
+            .normals
+            .iter()
+            .map(|&n| (normal_from * glam::Vec3A::from(n)).normalize_or_zero().to_array());
+        let triangles = v
+            .mesh
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]]);
+        let _ = rec.log_static(
+            format!("{path}/mesh/{k}"),
+            &rerun::Mesh3D::new(positions)
+                .with_vertex_normals(normals)
+                .with_triangle_indices(triangles)
+                .with_albedo_factor(rgba(colour(v.rgba)).0),
+        );
+    }
+}
+
+/// The robot's links under `prefix`: their meshes where the file has them
+/// (`world/robot/<link>/mesh/<k>`), else their shapes (`world/robot/<link>/shape`), each
+/// link's colour passed through `colour` (the ghost's for A).
 fn log_robot(rec: &RecordingStream, prefix: &str, d: &RobotDescription, colour: fn(Rgba) -> Rgba) {
     use crate::scene::palette;
-    let shape_path = |link: usize| format!("{prefix}world/robot/{}/shape", LINK_NAMES[link]);
-    log_link_shape(
-        rec,
-        &shape_path(TORSO_LINK),
-        &d.torso,
-        rgba(colour(palette::TORSO)),
-    );
+    let log = |index: usize, link: &Link, own: Rgba| {
+        let path = format!("{prefix}world/robot/{}", LINK_NAMES[index]);
+        if link.visuals.is_empty() {
+            log_link_shape(rec, &format!("{path}/shape"), link, rgba(colour(own)));
+        } else {
+            log_link_meshes(rec, &path, link, colour);
+        }
+    };
+    log(TORSO_LINK, &d.torso, palette::TORSO);
     for (i, leg) in d.legs.iter().enumerate() {
         for (part, link, own) in [
             (LegLink::Thigh, &leg.thigh, palette::THIGH),
             (LegLink::Crus, &leg.crus, palette::CRUS),
             (LegLink::Wheel, &leg.wheel, palette::WHEEL),
         ] {
-            log_link_shape(rec, &shape_path(leg_link(i, part)), link, rgba(colour(own)));
+            log(leg_link(i, part), link, own);
         }
     }
 }
@@ -181,7 +216,7 @@ pub(super) fn log_statics(rec: &RecordingStream, d: &RobotDescription, layout: &
             .with_colors([rgb(palette::GROUND)])
             .with_fill_mode(rerun::FillMode::Solid),
     );
-    log_eye(rec, &eye_entity(ab));
+    log_eye(rec, &eye_entity(ab), crate::scene::robot_scale(d));
 }
 
 #[cfg(test)]

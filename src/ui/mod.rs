@@ -97,6 +97,10 @@ pub struct UiState {
     pub rerun_every: u64,
     /// While A is pinned: its ghost drawn beside B rather than over it.
     pub ghost_beside: bool,
+    /// Whether the robot has meshes of its own (then the toolbar offers the collision view).
+    pub robot_has_meshes: bool,
+    /// The collision shapes drawn instead of the robot's meshes.
+    pub collision_shapes: bool,
     /// The next tune's parameters, budget and cost.
     pub tune: TuneForm,
     /// The sweep opened in the window.
@@ -130,6 +134,8 @@ impl UiState {
             rerun_on: false,
             rerun_every: 1,
             ghost_beside: false,
+            robot_has_meshes: false,
+            collision_shapes: false,
             tune: TuneForm::default(),
             sweep: SweepView::at("out/sweep/sweep.csv"),
         }
@@ -528,6 +534,14 @@ pub fn toolbar(
         ui.separator();
         realistic_toggle(ui, st, keys, &mut out);
         ui.separator();
+        if st.robot_has_meshes {
+            ui.checkbox(&mut st.collision_shapes, "collision")
+                .on_hover_text("C: the collision shapes (what the simulation touches) instead of the meshes");
+            if keys.pressed(ui, egui::Key::C) {
+                st.collision_shapes = !st.collision_shapes;
+            }
+            ui.separator();
+        }
         rerun_controls(ui, st, requests);
         if ui.button("help").on_hover_text("H").clicked()
             || keys.pressed(ui, egui::Key::H)
@@ -677,6 +691,7 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ),
     ("U", "unpin A: one robot again"),
     ("G", "A's ghost beside B or over it"),
+    ("C", "the collision shapes or the meshes (a robot with meshes)"),
     (
         "Left / Right (held)",
         "steer: turn left / right at 0.5 rad/s",
