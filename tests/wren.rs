@@ -121,9 +121,10 @@ fn wrens_meshes_are_loaded_once_and_coloured() {
         let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         (l - 1.0).abs() < 1e-5
     }));
-    // rubber (0.08 0.08 0.09 sRGB) on the tire: 0.0070 linear
+    // rubber (0.08 0.08 0.09 sRGB) on the tire: ((0.08 + 0.055) / 1.055)^2.4 = 0.0071944
+    // linear (the sRGB curve's power segment, 0.08 > 0.04045)
     let tire = d.legs[0].wheel.visuals.last().unwrap();
-    assert!((tire.rgba[0] - 0.00699541).abs() < 1e-6, "{:?}", tire.rgba);
+    assert!((tire.rgba[0] - 0.0071944).abs() < 1e-6, "{:?}", tire.rgba);
     // the binary files' zero normals were computed from the winding: unit length
     let base = &d.torso.visuals[0].mesh;
     assert!(base.normals.iter().all(|n| (n[2].abs() + n[0].abs() + n[1].abs()) > 0.99));
