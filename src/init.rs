@@ -13,9 +13,9 @@ use crate::model::import::{ImportOptions, Imported};
 use crate::model::posture::balanced_posture;
 use crate::model::roles::Role;
 use crate::model::summary::{outside_ranges, NOMINAL_HIP_HEIGHT_FRACTION};
+use crate::output::relative_path;
 use crate::scenario::Scenario;
 use std::fmt::Write;
-use crate::output::relative_path;
 use std::path::{Path, PathBuf};
 
 /// The plan's peak speed as a share of the wheels' no-load speed (times r): where a DC

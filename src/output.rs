@@ -76,7 +76,6 @@ pub fn relative_path(from: &Path, target: &Path) -> std::io::Result<String> {
     Ok(parts.join("/"))
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -95,5 +94,4 @@ mod tests {
         assert_eq!(relative_path(&b, &b.join("r.urdf")).unwrap(), "r.urdf");
         std::fs::remove_dir_all(&base).unwrap();
     }
-
 }

@@ -151,19 +151,9 @@ impl Recording {
         if end_s > 0.0 {
             put(&mut table, "duration_s", toml::Value::Float(end_s));
         }
-        let events: Vec<toml::Value> = self
-            .events
-            .iter()
-            .chain(&start.events)
-            .filter(|e| e.at_s < end_s)
-            .map(|e| toml::Value::Table(cut_at(e, end_s).to_toml()))
-            .collect();
+        self.put_events(&mut table, end_s);
         let from_dir = source.parent().unwrap_or(Path::new("."));
         rebase_robot_paths(&mut table, from_dir, to_dir);
-        table.remove("events");
-        if !events.is_empty() {
-            table.insert("events".into(), toml::Value::Array(events));
-        }
         let header = format!(
             "# A window session recorded from {} (0 to {end_s} s, {} actions of the user's).\n\
              # `wlr-studio run THIS_FILE` replays it tick for tick.\n\n",
@@ -171,6 +161,22 @@ impl Recording {
             self.events.len()
         );
         Ok(header + &toml::to_string(&table).map_err(|e| failed(e.to_string()))?)
+    }
+
+    /// The user's events, then the scenario's own, before `end_s` as `[[events]]` (none
+    /// where there are none).
+    fn put_events(&self, table: &mut toml::Table, end_s: f64) {
+        let events: Vec<toml::Value> = self
+            .events
+            .iter()
+            .chain(&self.start.events)
+            .filter(|e| e.at_s < end_s)
+            .map(|e| toml::Value::Table(cut_at(e, end_s).to_toml()))
+            .collect();
+        table.remove("events");
+        if !events.is_empty() {
+            table.insert("events".into(), toml::Value::Array(events));
+        }
     }
 
     /// Writes [`Recording::scenario_toml`] to `path`, whole or not at all.

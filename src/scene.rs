@@ -5,8 +5,8 @@
 //! Frames: world x forward, y left, z up; metres.
 
 use crate::model::description::{RobotDescription, Shape};
-use crate::model::meshes::TriMesh;
 use crate::model::leg::ContactForce;
+use crate::model::meshes::TriMesh;
 use crate::sensors::{LEFT, RIGHT};
 use crate::sim::{leg_link, LegLink, Truth, TORSO_LINK};
 use crate::world::Ground;

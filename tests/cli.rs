@@ -779,7 +779,8 @@ fn robot_refuses_what_the_controller_cannot_use() {
 }
 
 /// A mesh that is not there is exit 2 naming the link and the places looked in; a
-/// `package://` mesh is found through `--package-path`.
+/// `package://` mesh is found through `--package-path`, and a mesh file with no triangle is
+/// exit 2 naming the link.
 #[test]
 fn robot_finds_meshes_through_the_package_path() {
     let dir = tmp("robot-mesh");
@@ -801,14 +802,29 @@ fn robot_finds_meshes_through_the_package_path() {
     );
     let packages = dir.join("share");
     std::fs::create_dir_all(packages.join("wlr/meshes")).unwrap();
+    // an STL with no triangle is refused naming the link and the file
     std::fs::write(
         packages.join("wlr/meshes/torso.stl"),
         b"solid t\nendsolid t\n",
     )
     .unwrap();
+    let (code, _, err) = studio(&["robot", urdf, "--package-path", packages.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("link `torso`") && err.contains("torso.stl"),
+        "{err}"
+    );
+    std::fs::write(
+        packages.join("wlr/meshes/torso.stl"),
+        b"solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\nvertex 0 0.1 0\nendloop\nendfacet\nendsolid t\n",
+    )
+    .unwrap();
     let (code, out, err) = studio(&["robot", urdf, "--package-path", packages.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("meshes: 1 found"), "{out}");
+    assert!(
+        out.contains("meshes: 1 found, 1 drawn, 1 triangles"),
+        "{out}"
+    );
 }
 
 /// A scenario names its URDF's roles in `[robot.joints]`: the renamed shipped robot with

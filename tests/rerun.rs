@@ -373,7 +373,13 @@ fn a_robots_meshes_are_logged_once_as_mesh3d() {
     let dir = tmp("meshes");
     let rrd = dir.join("wren.rrd");
     let o = Command::new(BIN)
-        .args(["run", "assets/scenarios/wren.toml", "--set", "duration_s=0.5", "--out"])
+        .args([
+            "run",
+            "assets/scenarios/wren.toml",
+            "--set",
+            "duration_s=0.5",
+            "--out",
+        ])
         .arg(&dir)
         .arg("--rerun")
         .arg(format!("save={}", rrd.display()))

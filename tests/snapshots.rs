@@ -194,7 +194,14 @@ fn wren_with_its_meshes_and_its_collision_shapes() {
         collision_shapes: true,
         ..Overlays::default()
     };
-    let shapes = scene::build(&description, &truth.unwrap(), &ground, None, &overlays, None);
+    let shapes = scene::build(
+        &description,
+        &truth.unwrap(),
+        &ground,
+        None,
+        &overlays,
+        None,
+    );
     assert_eq!(meshes(&shapes), 0);
     assert!(shapes.meshes.is_empty());
     check("wren_collision", r.render(&shapes).unwrap());

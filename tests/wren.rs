@@ -32,7 +32,10 @@ fn wren_has_its_hand_computed_parameters() {
     let com = d.torso.com_in_link_m;
     let x = (4.2 * 0.01 - 0.9 * 0.02 + 0.08 * 0.115 + 0.01 * 0.03) / m_b;
     let z = (4.2 * 0.04 + 0.9 * 0.12 + 0.2 * 0.116 + 0.08 * 0.06 + 0.01 * 0.124 - 0.6 * 0.03) / m_b;
-    assert!((com.x - x).abs() < 1e-12 && (com.z - z).abs() < 1e-12, "{com}");
+    assert!(
+        (com.x - x).abs() < 1e-12 && (com.z - z).abs() < 1e-12,
+        "{com}"
+    );
     assert!(com.y.abs() < 1e-12, "{com}");
     assert!(near(d.z1_m(), -0.03 - com.z), "{}", d.z1_m());
     let m_leg = 0.45 + 0.2 + 0.3 + 0.35 + 0.15;
@@ -41,14 +44,23 @@ fn wren_has_its_hand_computed_parameters() {
         assert!(near(leg.thigh_length_m(), 0.2) && near(leg.crus_length_m(), 0.2));
         // the tire's cylinder, not the hub's 0.06
         assert_eq!(leg.wheel_radius_m(), 0.08);
-        assert!(near(leg.hip_in_torso_m.y, if i == 0 { 0.12 } else { -0.12 }));
+        assert!(near(
+            leg.hip_in_torso_m.y,
+            if i == 0 { 0.12 } else { -0.12 }
+        ));
         // the thigh (0.45 kg at (0.05, 0.09) in its file frame, y down the leg) with the knee
         // motor (0.2 kg at the knee, (0.12, 0.16)): (0.0465, 0.0725) / 0.65 from the hip,
         // along the link (0.6, 0.8) and across it
         let t = leg.thigh.com_in_link_m;
         assert!(near(leg.thigh.mass_kg, 0.65));
-        assert!((t.z + (0.6 * 0.0465 + 0.8 * 0.0725) / 0.65).abs() < 1e-12, "{t}");
-        assert!((t.x - (0.8 * 0.0465 - 0.6 * 0.0725) / 0.65).abs() < 1e-12, "{t}");
+        assert!(
+            (t.z + (0.6 * 0.0465 + 0.8 * 0.0725) / 0.65).abs() < 1e-12,
+            "{t}"
+        );
+        assert!(
+            (t.x - (0.8 * 0.0465 - 0.6 * 0.0725) / 0.65).abs() < 1e-12,
+            "{t}"
+        );
         // lateral: the file's z (the robot's left) at +-0.01 x 0.45 / 0.65
         let lateral = if i == 0 { 0.0045 } else { -0.0045 } / 0.65;
         assert!((t.y - lateral).abs() < 1e-12, "{t}");
@@ -102,7 +114,10 @@ fn wrens_meshes_are_loaded_once_and_coloured() {
     let counts: Vec<usize> = all.iter().map(|l| l.visuals.len()).collect();
     assert_eq!(counts, [7, 2, 1, 2, 2, 1, 2], "{counts:?}");
     let (left, right) = (&d.legs[0].thigh.visuals[0], &d.legs[1].thigh.visuals[0]);
-    assert!(Arc::ptr_eq(&left.mesh, &right.mesh), "one thigh mesh shared");
+    assert!(
+        Arc::ptr_eq(&left.mesh, &right.mesh),
+        "one thigh mesh shared"
+    );
     let triangles: usize = all
         .iter()
         .flat_map(|l| &l.visuals)
@@ -127,7 +142,10 @@ fn wrens_meshes_are_loaded_once_and_coloured() {
     assert!((tire.rgba[0] - 0.0071944).abs() < 1e-6, "{:?}", tire.rgba);
     // the binary files' zero normals were computed from the winding: unit length
     let base = &d.torso.visuals[0].mesh;
-    assert!(base.normals.iter().all(|n| (n[2].abs() + n[0].abs() + n[1].abs()) > 0.99));
+    assert!(base
+        .normals
+        .iter()
+        .all(|n| (n[2].abs() + n[0].abs() + n[1].abs()) > 0.99));
 }
 
 /// The same file read from text (no folder to find meshes in) draws nothing of its own but
@@ -139,10 +157,12 @@ fn visuals_do_not_change_the_robot() {
     let bare = RobotDescription::from_urdf_str(&text).unwrap();
     assert!(links(&bare).iter().all(|l| l.visuals.is_empty()));
     let mut drawn = d.clone();
-    for l in [&mut drawn.torso]
-        .into_iter()
-        .chain(drawn.legs.iter_mut().flat_map(|l| [&mut l.thigh, &mut l.crus, &mut l.wheel]))
-    {
+    for l in [&mut drawn.torso].into_iter().chain(
+        drawn
+            .legs
+            .iter_mut()
+            .flat_map(|l| [&mut l.thigh, &mut l.crus, &mut l.wheel]),
+    ) {
         l.visuals.clear();
     }
     assert_eq!(drawn, bare);

@@ -16,7 +16,8 @@
 //! Shapes: the wheel's collision cylinder about its axle (the outermost, when a hub and a tire
 //! are merged) is its contact shape and radius; the thigh and crus keep a collision cylinder
 //! along them or an unrotated box, and the torso an unrotated box; otherwise a stand-in is
-//! drawn (a rod between the joints, a box about the torso's CoM) until meshes are drawn.
+//! drawn in the collision view (a rod between the joints, a box about the torso's CoM), and
+//! in place of the meshes where the link has none.
 
 use super::description::{
     DescriptionError, JointLimit, LegDescription, Link, RobotDescription, Shape, Visual,
@@ -367,7 +368,9 @@ fn visuals(
                 else {
                     continue;
                 };
-                let scale = scale.as_ref().map_or(DVec3::ONE, |s| DVec3::from_array(s.0));
+                let scale = scale
+                    .as_ref()
+                    .map_or(DVec3::ONE, |s| DVec3::from_array(s.0));
                 out.push(Visual {
                     mesh,
                     link_from_mesh: x * *at * urdf::pose(&v.origin) * DAffine3::from_scale(scale),

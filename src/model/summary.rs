@@ -170,16 +170,31 @@ fn rest_lines(s: &mut String, r: &Imported, leg_length_m: f64) {
         writeln!(s, "  OUTSIDE the range of {}", outside.join(", "))
     };
     if !r.meshes.is_empty() {
+        let d = &r.description;
+        let links = [
+            &d.torso,
+            &d.legs[0].thigh,
+            &d.legs[0].crus,
+            &d.legs[0].wheel,
+        ];
+        let right = [&d.legs[1].thigh, &d.legs[1].crus, &d.legs[1].wheel];
+        let visuals: Vec<_> = links
+            .iter()
+            .chain(&right)
+            .flat_map(|l| &l.visuals)
+            .collect();
+        let triangles: usize = visuals.iter().map(|v| v.mesh.triangles()).sum();
         let _ = writeln!(
             s,
-            "meshes: {} found (drawn from a later version; the shapes below stand in)",
-            r.meshes.len()
+            "meshes: {} found, {} drawn, {triangles} triangles (the window's `collision` shows the shapes below instead)",
+            r.meshes.len(),
+            visuals.len()
         );
     }
     if !r.stand_ins.is_empty() {
         let _ = writeln!(
             s,
-            "drawn as stand-ins (no box or cylinder collision): {}",
+            "collision view: stand-ins for {} (no box or cylinder collision)",
             r.stand_ins.join(", ")
         );
     }

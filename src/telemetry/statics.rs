@@ -79,16 +79,12 @@ fn log_link_meshes(rec: &RecordingStream, path: &str, link: &Link, colour: fn(Rg
             .positions
             .iter()
             .map(|&p| at.transform_point3(p.into()).to_array());
-        let normals = v
-            .mesh
-            .normals
-            .iter()
-            .map(|&n| (normal_from * glam::Vec3A::from(n)).normalize_or_zero().to_array());
-        let triangles = v
-            .mesh
-            .indices
-            .chunks_exact(3)
-            .map(|t| [t[0], t[1], t[2]]);
+        let normals = v.mesh.normals.iter().map(|&n| {
+            (normal_from * glam::Vec3A::from(n))
+                .normalize_or_zero()
+                .to_array()
+        });
+        let triangles = v.mesh.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]);
         let _ = rec.log_static(
             format!("{path}/mesh/{k}"),
             &rerun::Mesh3D::new(positions)

@@ -536,7 +536,9 @@ pub fn toolbar(
         ui.separator();
         if st.robot_has_meshes {
             ui.checkbox(&mut st.collision_shapes, "collision")
-                .on_hover_text("C: the collision shapes (what the simulation touches) instead of the meshes");
+                .on_hover_text(
+                    "C: the collision shapes (what the simulation touches) instead of the meshes",
+                );
             if keys.pressed(ui, egui::Key::C) {
                 st.collision_shapes = !st.collision_shapes;
             }
@@ -691,7 +693,10 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ),
     ("U", "unpin A: one robot again"),
     ("G", "A's ghost beside B or over it"),
-    ("C", "the collision shapes or the meshes (a robot with meshes)"),
+    (
+        "C",
+        "the collision shapes or the meshes (a robot with meshes)",
+    ),
     (
         "Left / Right (held)",
         "steer: turn left / right at 0.5 rad/s",
