@@ -334,11 +334,11 @@ pub fn build(
         collision_shapes: overlays.collision_shapes,
     };
     push_robot(&mut solids, look, description, truth);
-    push_contact_overlays(&mut solids, truth, friction, overlays);
-    if overlays.com {
-        push_com(&mut solids, truth);
-    }
     let scale = robot_scale(description);
+    push_contact_overlays(&mut solids, truth, friction, overlays, scale);
+    if overlays.com {
+        push_com(&mut solids, truth, scale);
+    }
     let target = follow_target(truth, scale);
     let follow = || {
         let mut c = Camera::side_view_of(target, follow_heading_rad(truth));
@@ -569,12 +569,14 @@ fn push_spokes(
 }
 
 /// At each wheel in contact: its friction cone coloured by the margin, and the contact force's
-/// normal and friction arrows, as `overlays` asks.
+/// normal and friction arrows, as `overlays` asks; sized for the paper's robot and by `scale`
+/// ([`robot_scale`]) for another, so that they keep their size beside it.
 fn push_contact_overlays(
     solids: &mut Vec<Solid>,
     truth: &Truth,
     friction: Option<&FrictionView>,
     overlays: &Overlays,
+    scale: f32,
 ) {
     for (w, c) in truth.contacts.iter().enumerate() {
         if !c.in_contact || c.normal_n <= 0.0 {
@@ -591,9 +593,9 @@ fn push_contact_overlays(
             0.0,
         );
         // overlays sit just outside the wheel's face, so the wheel does not hide them
-        let outward = Vec3::new(0.0, axle.y.signum() as f32 * 0.05, 0.0);
+        let outward = Vec3::new(0.0, axle.y.signum() as f32 * 0.05 * scale, 0.0);
         if let (true, Some(f)) = (overlays.friction_cones, friction) {
-            solids.push(friction_cone(f, w, at + outward));
+            solids.push(friction_cone(f, w, at + outward, scale));
         }
         if overlays.contact_forces {
             let s = 1.0 / overlays.force_scale_n_per_m;
@@ -602,22 +604,23 @@ fn push_contact_overlays(
                 solids,
                 base,
                 Vec3::new(0.0, 0.0, c.normal_n as f32 * s),
-                0.012,
+                0.012 * scale,
                 palette::NORMAL_FORCE,
             );
             arrow(
                 solids,
-                base + Vec3::Z * 0.01,
+                base + Vec3::Z * 0.01 * scale,
                 Vec3::new(c.friction_n as f32 * s, 0.0, 0.0),
-                0.012,
+                0.012 * scale,
                 palette::FRICTION_FORCE,
             );
         }
     }
 }
 
-/// Wheel `w`'s friction cone with its apex at `apex`, coloured by the demanded force's margin.
-fn friction_cone(f: &FrictionView, w: usize, apex: Vec3) -> Solid {
+/// Wheel `w`'s friction cone with its apex at `apex`, coloured by the demanded force's margin,
+/// its height times `scale`.
+fn friction_cone(f: &FrictionView, w: usize, apex: Vec3, scale: f32) -> Solid {
     let d = &f.demanded[w];
     let ratio = if d.normal_n > 0.0 {
         d.friction_n.abs() / d.normal_n
@@ -625,7 +628,7 @@ fn friction_cone(f: &FrictionView, w: usize, apex: Vec3) -> Solid {
         f64::INFINITY
     };
     // tall enough to read on ice, no wider than the wheel on dry ground
-    let h = (0.25 / f.mu as f32).min(0.5);
+    let h = (0.25 / f.mu as f32).min(0.5) * scale;
     Solid {
         primitive: Primitive::Cone {
             radius: h * f.mu as f32,
@@ -643,14 +646,17 @@ fn friction_cone(f: &FrictionView, w: usize, apex: Vec3) -> Solid {
 }
 
 /// The CoM as a sphere beside the robot, its projection on the ground, the support point below
-/// the axles and a plumb line between them.
-fn push_com(solids: &mut Vec<Solid>, truth: &Truth) {
+/// the axles and a plumb line between them; sized for the paper's robot and by `scale` for
+/// another.
+fn push_com(solids: &mut Vec<Solid>, truth: &Truth, scale: f32) {
     let com = truth.com_m.as_vec3();
     // drawn 0.16 m to the robot's right, towards the side view's camera
     let heading = follow_heading_rad(truth);
-    let aside = 0.16 * Vec3::new(heading.sin(), -heading.cos(), 0.0);
+    let aside = 0.16 * scale * Vec3::new(heading.sin(), -heading.cos(), 0.0);
     solids.push(solid(
-        Primitive::Sphere { radius: 0.045 },
+        Primitive::Sphere {
+            radius: 0.045 * scale,
+        },
         Mat4::from_translation(com + aside),
         palette::COM,
     ));
@@ -668,12 +674,12 @@ fn push_com(solids: &mut Vec<Solid>, truth: &Truth) {
         s.casts_shadow = false;
         solids.push(s);
     };
-    flat(com, palette::COM_SHADOW, 0.035);
-    flat(support, palette::SUPPORT, 0.025);
+    flat(com, palette::COM_SHADOW, 0.035 * scale);
+    flat(support, palette::SUPPORT, 0.025 * scale);
     // a thin plumb line from the CoM to the ground
     let mut line = solid(
         Primitive::Cylinder {
-            radius: 0.004,
+            radius: 0.004 * scale,
             half_length: 0.5 * com.z,
         },
         Mat4::from_translation(Vec3::new(com.x, com.y, 0.5 * com.z) + aside),
