@@ -827,6 +827,30 @@ fn robot_finds_meshes_through_the_package_path() {
     );
 }
 
+/// A visual mesh in a format that is not drawn (COLLADA, as many published robots have) does
+/// not refuse the robot: its link is drawn by its shapes, and `robot` names the file.
+#[test]
+fn a_mesh_not_drawn_is_named_not_refused() {
+    let dir = tmp("robot-dae");
+    let urdf = renamed_urdf(&dir, |t| {
+        t.replacen(
+            "<visual><geometry><box size=\"0.3 0.2 0.2\"/></geometry></visual>",
+            "<visual><geometry><mesh filename=\"torso.dae\"/></geometry></visual>",
+            1,
+        )
+    });
+    std::fs::write(dir.join("torso.dae"), b"<COLLADA/>").unwrap();
+    let (code, out, err) = studio(&["robot", urdf.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("meshes: 1 found, 0 drawn, 0 triangles")
+            && out.contains("not drawn (only STL meshes are")
+            && out.contains("torso: ")
+            && out.contains("torso.dae"),
+        "{out}"
+    );
+}
+
 /// A scenario names its URDF's roles in `[robot.joints]`: the renamed shipped robot with
 /// them runs the paper robot's trace bit for bit; a bad role key is refused naming the field.
 #[test]

@@ -90,10 +90,9 @@ pub fn import_file(path: &Path, options: &ImportOptions) -> Result<Imported, Des
                 .find(|p| p.is_file());
             // resolve_all found every one already
             let Some(found) = found else { return Ok(None) };
-            let mesh = library
+            library
                 .get(&found)
-                .map_err(|e| UrdfError::Model(e.to_string()))?;
-            Ok(Some(mesh))
+                .map_err(|e| UrdfError::Model(e.to_string()))
         };
         Ok(Imported {
             meshes,

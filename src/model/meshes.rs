@@ -159,6 +159,13 @@ impl TriMesh {
     }
 }
 
+/// Whether a mesh file is drawn: STL (`.stl`, any case, binary or ASCII). Others (COLLADA,
+/// OBJ) are not read; their links are drawn by their collision shapes, and `robot` lists them.
+pub fn is_drawn(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("stl"))
+}
+
 /// Each mesh file loaded once: a second link (or a second robot, the A/B ghost) naming the
 /// same file gets the same [`Arc`].
 #[derive(Debug, Default)]
@@ -167,26 +174,18 @@ pub struct MeshLibrary {
 }
 
 impl MeshLibrary {
-    /// The mesh at `path`, read the first time it is asked for. Only STL is drawn: any
-    /// other extension is an error naming it.
-    pub fn get(&mut self, path: &Path) -> Result<Arc<TriMesh>, MeshError> {
+    /// The mesh at `path`, read the first time it is asked for; None for a file of a format
+    /// not drawn (only STL is: [`is_drawn`]), whose link is drawn by its shapes instead.
+    pub fn get(&mut self, path: &Path) -> Result<Option<Arc<TriMesh>>, MeshError> {
         if let Some(m) = self.loaded.get(path) {
-            return Ok(m.clone());
+            return Ok(Some(m.clone()));
         }
-        let is_stl = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("stl"));
-        if !is_stl {
-            return Err(MeshError {
-                path: path.display().to_string(),
-                reason: "only STL meshes (.stl, binary or ASCII) are drawn; convert it, or \
-                         remove the visual"
-                    .into(),
-            });
+        if !is_drawn(path) {
+            return Ok(None);
         }
         let mesh = Arc::new(TriMesh::load_stl(path)?);
         self.loaded.insert(path.to_path_buf(), mesh.clone());
-        Ok(mesh)
+        Ok(Some(mesh))
     }
 
     /// How many files were read.
@@ -312,9 +311,11 @@ mod tests {
         assert!(e.reason.contains("past its 1 vertices"), "{e}");
         let e = TriMesh::from_triangles("m", &[[f32::NAN; 3]; 3], None, &[0, 1, 2]).unwrap_err();
         assert!(e.reason.contains("not finite"), "{e}");
+        // a format not drawn is not read (the file need not even exist here)
         let mut lib = MeshLibrary::default();
-        let e = lib.get(Path::new("/x/part.dae")).unwrap_err();
-        assert!(e.reason.contains("only STL"), "{e}");
+        assert_eq!(lib.get(Path::new("/x/part.dae")), Ok(None));
+        assert!(lib.is_empty());
+        assert!(is_drawn(Path::new("a/B.STL")) && !is_drawn(Path::new("a/b.obj")));
     }
 
     #[test]
@@ -324,7 +325,10 @@ mod tests {
         let path = dir.join("t.STL");
         std::fs::write(&path, binary_triangle()).unwrap();
         let mut lib = MeshLibrary::default();
-        let (a, b) = (lib.get(&path).unwrap(), lib.get(&path).unwrap());
+        let (a, b) = (
+            lib.get(&path).unwrap().unwrap(),
+            lib.get(&path).unwrap().unwrap(),
+        );
         assert!(Arc::ptr_eq(&a, &b));
         assert_eq!(lib.len(), 1);
         std::fs::remove_dir_all(&dir).unwrap();

@@ -191,6 +191,19 @@ fn rest_lines(s: &mut String, r: &Imported, leg_length_m: f64) {
             visuals.len()
         );
     }
+    let undrawn: Vec<String> = r
+        .meshes
+        .iter()
+        .filter(|(_, p)| !super::meshes::is_drawn(p))
+        .map(|(link, p)| format!("{link}: {}", p.display()))
+        .collect();
+    if !undrawn.is_empty() {
+        let _ = writeln!(
+            s,
+            "not drawn (only STL meshes are; those links are drawn by their shapes): {}",
+            undrawn.join(", ")
+        );
+    }
     if !r.stand_ins.is_empty() {
         let _ = writeln!(
             s,
