@@ -519,14 +519,7 @@ fn push_robot(
 
 /// Whether the robot has any meshes to draw (the window offers the collision toggle then).
 pub fn description_has_visuals(description: &RobotDescription) -> bool {
-    std::iter::once(&description.torso)
-        .chain(
-            description
-                .legs
-                .iter()
-                .flat_map(|l| [&l.thigh, &l.crus, &l.wheel]),
-        )
-        .any(|l| !l.visuals.is_empty())
+    description.links().any(|l| !l.visuals.is_empty())
 }
 
 /// Two crossed bars and a hub just outside each face of a wheel at `world`, turning with it.

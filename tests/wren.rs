@@ -97,9 +97,7 @@ fn the_rest_pose_puts_the_whole_com_over_the_wheels() {
 }
 
 fn links(d: &RobotDescription) -> Vec<&Link> {
-    std::iter::once(&d.torso)
-        .chain(d.legs.iter().flat_map(|l| [&l.thigh, &l.crus, &l.wheel]))
-        .collect()
+    d.links().collect()
 }
 
 /// Every visual is drawn: binary STL by `package://`, the IMU board's ASCII STL by a relative

@@ -180,6 +180,12 @@ impl Link {
 }
 
 impl RobotDescription {
+    /// Every link: the torso, then each leg's thigh, crus and wheel (left leg first).
+    pub fn links(&self) -> impl Iterator<Item = &Link> {
+        std::iter::once(&self.torso)
+            .chain(self.legs.iter().flat_map(|l| [&l.thigh, &l.crus, &l.wheel]))
+    }
+
     /// Loads the URDF at `path` with the default [`ImportOptions`].
     pub fn from_urdf_file(path: &Path) -> Result<Self, DescriptionError> {
         Ok(super::import::import_file(path, &ImportOptions::default())?.description)
@@ -245,12 +251,7 @@ impl RobotDescription {
     }
 
     pub(crate) fn validate(&self) -> Result<(), DescriptionError> {
-        let links = std::iter::once(&self.torso).chain(
-            self.legs
-                .iter()
-                .flat_map(|l| [&l.thigh, &l.crus, &l.wheel].into_iter()),
-        );
-        for l in links {
+        for l in self.links() {
             validate_link(l)?;
         }
         for leg in &self.legs {
@@ -399,12 +400,7 @@ mod tests {
     #[test]
     fn the_shipped_inertias_are_the_shapes_exactly() {
         let d = RobotDescription::paper();
-        let links = std::iter::once(&d.torso).chain(
-            d.legs
-                .iter()
-                .flat_map(|l| [&l.thigh, &l.crus, &l.wheel].into_iter()),
-        );
-        for link in links {
+        for link in d.links() {
             let mut derived = link.clone();
             derived.recompute_inertia();
             assert_eq!(

@@ -170,19 +170,7 @@ fn rest_lines(s: &mut String, r: &Imported, leg_length_m: f64) {
         writeln!(s, "  OUTSIDE the range of {}", outside.join(", "))
     };
     if !r.meshes.is_empty() {
-        let d = &r.description;
-        let links = [
-            &d.torso,
-            &d.legs[0].thigh,
-            &d.legs[0].crus,
-            &d.legs[0].wheel,
-        ];
-        let right = [&d.legs[1].thigh, &d.legs[1].crus, &d.legs[1].wheel];
-        let visuals: Vec<_> = links
-            .iter()
-            .chain(&right)
-            .flat_map(|l| &l.visuals)
-            .collect();
+        let visuals: Vec<_> = r.description.links().flat_map(|l| &l.visuals).collect();
         let triangles: usize = visuals.iter().map(|v| v.mesh.triangles()).sum();
         let _ = writeln!(
             s,
