@@ -29,6 +29,19 @@ import struct
 HALF_PI = "1.5707963267948966"
 
 
+def grid(n_u, n_v, point):
+    """Two triangles for each cell of an n_u x n_v grid of `point(i, j)` (counter-clockwise
+    where point's u x v points outward)."""
+    tris = []
+    for i in range(n_u):
+        for j in range(n_v):
+            p00, p10 = point(i, j), point(i + 1, j)
+            p11, p01 = point(i + 1, j + 1), point(i, j + 1)
+            tris.append((p00, p10, p11))
+            tris.append((p00, p11, p01))
+    return tris
+
+
 def rounded_box(half, radius, n):
     """Triangles of a box of half extents `half` with edges rounded by `radius`, each face an
     n x n grid (counter-clockwise seen from outside)."""
@@ -51,12 +64,7 @@ def rounded_box(half, radius, n):
                 length = math.sqrt(sum(x * x for x in d)) or 1.0
                 return tuple(c[k] + radius * d[k] / length for k in range(3))
 
-            for a in range(n):
-                for b in range(n):
-                    p00, p10 = point(a, b), point(a + 1, b)
-                    p11, p01 = point(a + 1, b + 1), point(a, b + 1)
-                    tris.append((p00, p10, p11))
-                    tris.append((p00, p11, p01))
+            tris += grid(n, n, point)
     return tris
 
 
@@ -87,14 +95,7 @@ def torus(major, minor, n_major, n_minor):
         r = major + minor * math.cos(b)
         return (r * math.cos(a), r * math.sin(a), minor * math.sin(b))
 
-    tris = []
-    for i in range(n_major):
-        for j in range(n_minor):
-            p00, p10 = point(i, j), point(i + 1, j)
-            p11, p01 = point(i + 1, j + 1), point(i, j + 1)
-            tris.append((p00, p10, p11))
-            tris.append((p00, p11, p01))
-    return tris
+    return grid(n_major, n_minor, point)
 
 
 def moved(tris, rot_z=0.0, offset=(0.0, 0.0, 0.0)):
