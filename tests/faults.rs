@@ -154,14 +154,16 @@ fn spawn(args: &[&str], out: &Path) -> Child {
 fn signals_at_random_moments_of_a_run_leave_its_files_whole() {
     let dir = TempDir::new("run-signals");
     let mut interrupted = 0;
-    // 30 s simulated: about 1.5 s here with the recording
+    // 120 s simulated: 4 s or more here with the recording even on a fast day (30 s once
+    // finished inside the 1.2 s the signals come in, and the run was over before them); a
+    // signal still ends each run, so the test takes no longer
     for (k, ms) in moments(1, 6, 20, 1200).into_iter().enumerate() {
         let out = dir.path.join(format!("r{k}"));
         let rrd = out.join("pv.rrd");
         std::fs::create_dir_all(&out).unwrap();
         let save = format!("save={}", rrd.display());
         let child = spawn(
-            &["run", VELOCITY, "--set", "duration_s=30", "--rerun", &save],
+            &["run", VELOCITY, "--set", "duration_s=120", "--rerun", &save],
             &out,
         );
         std::thread::sleep(Duration::from_millis(ms));
