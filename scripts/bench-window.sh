@@ -8,23 +8,32 @@
 # in a fresh folder; the window runs until the tune has finished or 90 simulated seconds), then
 # of the window on wren, the second robot, drawn with its meshes: as shipped (40,596 triangles)
 # and made with four times the detail (scripts/make-wren.py --detail 2.3: 205,932 triangles, the
-# issue's 200k; its scenario from `init`).
+# issue's 200k; its scenario from `init`), the latter also at the file's full detail
+# (`gui --full-detail`: no levels of detail, render::lod). The four mesh lines (the paper robot,
+# wren, wren at 200k with and without levels of detail) run interleaved, one run of each in
+# turn, so that a machine slowing down weighs on all four alike.
 # Each run prints its medians; the breakdown subtracts the medians of the runs' frame times.
-# BENCH=meshes runs only the whole window and the two wren lines.
+# BENCH=meshes runs only the four interleaved mesh lines.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-3}
+one_run() { # the frame rate of one run with the given extra arguments; its line on stderr
+  local line
+  line=$(WLR_STUDIO_STATE=$(mktemp) xvfb-run -a -s "-screen 0 1400x900x24" \
+    ./target/release/wlr-studio gui "${SCENARIO:-assets/scenarios/paper_velocity.toml}" \
+    --quit-after-s 8 --size 1280x720 --report "$@" 2>/dev/null | grep '^window:')
+  echo "  ${LABEL:-${*:-whole window}}: ${line#window: }" >&2
+  echo "$line" | awk '{print $2}'
+}
+median() { # of the numbers given
+  printf '%s\n' "$@" | sort -n | sed -n "$(( ($# + 1) / 2 ))p"
+}
 fps_of() { # the median frame rate of RUNS runs with the given extra arguments
-  local all=() rtfs=()
+  local all=()
   for _ in $(seq "$runs"); do
-    local line
-    line=$(WLR_STUDIO_STATE=$(mktemp) xvfb-run -a -s "-screen 0 1400x900x24" \
-      ./target/release/wlr-studio gui "${SCENARIO:-assets/scenarios/paper_velocity.toml}" \
-      --quit-after-s 8 --size 1280x720 --report "$@" 2>/dev/null | grep '^window:')
-    echo "  ${*:-whole window}: ${line#window: }" >&2
-    all+=("$(echo "$line" | awk '{print $2}')")
+    all+=("$(one_run "$@")")
   done
-  printf '%s\n' "${all[@]}" | sort -n | sed -n "$(( (${#all[@]} + 1) / 2 ))p"
+  median "${all[@]}"
 }
 tune_of() { # the median frame rate during a tune of RUNS runs; each run's tune line on stderr
   local all=()
@@ -46,17 +55,24 @@ heavy=$(mktemp -d)
 trap 'rm -rf "$heavy"' EXIT
 python3 scripts/make-wren.py --detail 2.3 --out "$heavy/wren_description" >&2
 ./target/release/wlr-studio init "$heavy/wren_description/urdf/wren.urdf" --out "$heavy/wren.toml" >/dev/null
-whole=$(fps_of)
-wren=$(SCENARIO=assets/scenarios/wren.toml fps_of)
-wren200k=$(SCENARIO=$heavy/wren.toml fps_of)
+paper=() wren=() heavy_lod=() heavy_full=()
+for _ in $(seq "$runs"); do
+  paper+=("$(LABEL="paper robot" one_run)")
+  wren+=("$(LABEL="wren" SCENARIO=assets/scenarios/wren.toml one_run)")
+  heavy_lod+=("$(LABEL="wren at 200k" SCENARIO=$heavy/wren.toml one_run)")
+  heavy_full+=("$(LABEL="wren at 200k, --full-detail" SCENARIO=$heavy/wren.toml one_run --full-detail)")
+done
+whole=$(median "${paper[@]}")
 mesh_lines() {
-  awk -v w="$wren" -v h="$wren200k" 'BEGIN {
+  awk -v p="$whole" -v w="$(median "${wren[@]}")" -v h="$(median "${heavy_lod[@]}")" \
+    -v f="$(median "${heavy_full[@]}")" 'BEGIN {
+    printf "window on the paper robot (no meshes): %.1f fps, %.1f ms a frame (median of the runs)\n", p, 1000 / p
     printf "window on wren (40,596 triangles): %.1f fps, %.1f ms a frame (median of the runs)\n", w, 1000 / w
-    printf "window on wren at 205,932 triangles: %.1f fps, %.1f ms a frame (median of the runs)\n", h, 1000 / h
+    printf "window on wren at 205,932 triangles: %.1f fps, %.1f ms a frame (median of the runs), %.2f of the paper robot'"'"'s rate\n", h, 1000 / h, h / p
+    printf "  the same at full detail (--full-detail): %.1f fps, %.1f ms a frame: levels of detail draw it %.2f times as fast\n", f, 1000 / f, h / f
   }'
 }
 if [ "${BENCH:-}" = meshes ]; then
-  awk -v w="$whole" 'BEGIN { printf "window: %.1f fps, %.1f ms a frame (median of the runs)\n", w, 1000 / w }'
   mesh_lines
   exit 0
 fi

@@ -533,6 +533,10 @@ struct WindowOptions {
     /// Where the window's tunes write [default: out/window-tune].
     #[arg(long, value_name = "DIR")]
     tune_out: Option<PathBuf>,
+    /// Draw the robot's meshes at the file's full detail: no coarser levels where their
+    /// triangles are smaller than a pixel (`scripts/bench-window.sh` times both).
+    #[arg(long)]
+    full_detail: bool,
 }
 
 /// A part of the window `gui --hide` leaves out.
@@ -1145,6 +1149,7 @@ fn cmd_gui(path: String, w: WindowOptions) -> anyhow::Result<ExitCode> {
         rerun: w.rerun,
         hide_3d: w.hide.contains(&HidePart::View3d),
         hide_plots: w.hide.contains(&HidePart::Plots),
+        full_detail: w.full_detail,
         fresh: w.fresh,
         ab: match &w.ab {
             Some(p) => Some(wlr_studio::presets::Preset::load(p).map_err(BadInput::from)?),

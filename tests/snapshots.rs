@@ -206,3 +206,49 @@ fn wren_with_its_meshes_and_its_collision_shapes() {
     assert!(shapes.meshes.is_empty());
     check("wren_collision", r.render(&shapes).unwrap());
 }
+
+/// Levels of detail (render::lod) leave the picture as it was: wren drawn with them and at the
+/// file's full detail, standing, at the tests' 640 x 360, where most of its 40,596 triangles
+/// are smaller than a pixel. The coarser levels draw fewer than half the triangles, and the
+/// pixels that change are a small share of the robot's edges: a silhouette moved by under
+/// half a pixel flips at most the pixels along it.
+#[test]
+fn levels_of_detail_leave_the_picture_as_it_was() {
+    let scenes = scenes_at("assets/scenarios/wren.toml", &[], &[0.0]);
+    let mut r = renderer();
+    let with = r.render(&scenes[0]).unwrap();
+    let drawn = r.last_triangles();
+    r.set_lod_tolerance_px(0.0);
+    let full = r.render(&scenes[0]).unwrap();
+    let all = r.last_triangles();
+    // a visible change: a channel moved by more than 40 of 255 (the snapshots' own threshold
+    // of a differing pixel is of that order: kittest.toml)
+    let px = |img: &[u8], x: usize, y: usize| {
+        let i = 4 * (y * W as usize + x);
+        [img[i] as i32, img[i + 1] as i32, img[i + 2] as i32]
+    };
+    let far = |a: [i32; 3], b: [i32; 3]| (0..3).any(|k| (a[k] - b[k]).abs() > 40);
+    let (mut changed, mut edges) = (0usize, 0usize);
+    for y in 1..H as usize - 1 {
+        for x in 1..W as usize - 1 {
+            if far(px(&with, x, y), px(&full, x, y)) {
+                changed += 1;
+            }
+            // an edge pixel of the full picture: one of its neighbours differs visibly
+            let p = px(&full, x, y);
+            if far(p, px(&full, x + 1, y)) || far(p, px(&full, x, y + 1)) {
+                edges += 1;
+            }
+        }
+    }
+    eprintln!(
+        "wren at {W}x{H}: {drawn} of {all} triangles drawn; {changed} pixels changed, \
+         {edges} edge pixels"
+    );
+    assert!(drawn * 2 < all, "{drawn} of {all} triangles");
+    // measured: 77 of 9,714 (under 1 %); 5 % leaves room for another rasteriser's rounding
+    assert!(
+        changed * 20 < edges,
+        "{changed} pixels changed, {edges} on edges"
+    );
+}

@@ -278,18 +278,30 @@ fn a_recoloured_torso_fails_the_window_snapshot() {
     }
 }
 
-/// The real binary in a window under Xvfb for `quit_s` simulated seconds, written to `shot`
-/// before it closes; `extra` are more `gui` options.
+/// The real binary in a window under Xvfb for `quit_s` simulated seconds on the paper's
+/// velocity scenario, written to `shot` before it closes; `extra` are more `gui` options.
 fn real_window(dir: &Path, shot: &Path, quit_s: &str, extra: &[&str]) -> std::process::Output {
+    real_window_on(
+        "assets/scenarios/paper_velocity.toml",
+        dir,
+        shot,
+        quit_s,
+        extra,
+    )
+}
+
+/// [`real_window`] on `scenario`.
+fn real_window_on(
+    scenario: &str,
+    dir: &Path,
+    shot: &Path,
+    quit_s: &str,
+    extra: &[&str],
+) -> std::process::Output {
     std::process::Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1400x900x24"])
         .arg(env!("CARGO_BIN_EXE_wlr-studio"))
-        .args([
-            "gui",
-            "assets/scenarios/paper_velocity.toml",
-            "--quit-after-s",
-            quit_s,
-        ])
+        .args(["gui", scenario, "--quit-after-s", quit_s])
         .args(["--size", "1280x720"])
         .args(extra)
         .arg("--screenshot")
@@ -355,6 +367,38 @@ fn the_real_window_runs_under_xvfb_and_exits_cleanly() {
         "no 3D view, no sky"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The real window draws wren's meshes by their levels of detail (render::lod, picked from
+/// the view's size in pixels): far fewer triangles a frame than with `--full-detail`, which
+/// draws all 40,596 of the file's in the lit pass and again in the shadow pass.
+#[test]
+fn the_real_window_draws_meshes_by_their_levels_of_detail() {
+    let dir = std::env::temp_dir().join(format!("wlr-xvfb-lod-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let shot = dir.join("window.png");
+    let triangles = |extra: &[&str]| -> u64 {
+        let mut args = vec!["--report"];
+        args.extend_from_slice(extra);
+        let o = real_window_on("assets/scenarios/wren.toml", &dir, &shot, "1", &args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let out = String::from_utf8_lossy(&o.stdout).to_string();
+        // "window: ... fps (median), ..., N triangles a frame (the last)"
+        let n = out
+            .split(" triangles a frame")
+            .next()
+            .and_then(|head| head.rsplit(' ').next())
+            .and_then(|n| n.parse().ok());
+        n.unwrap_or_else(|| panic!("no triangle count in: {out}"))
+    };
+    let full = triangles(&["--full-detail"]);
+    let drawn = triangles(&[]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(full >= 2 * 40_596, "{full} triangles at full detail");
+    assert!(
+        drawn * 2 < full,
+        "{drawn} triangles by levels of detail, {full} at full detail"
+    );
 }
 
 /// The arrow keys steer: held, the controller's yaw-rate reference is +-0.5 rad/s and the

@@ -133,6 +133,8 @@ pub struct GuiOptions {
     pub tune_dir: Option<PathBuf>,
     /// With `quit_after_s`: close as soon as the window's tune has ended (`gui --quit-after-tune`).
     pub quit_after_tune: bool,
+    /// Draw meshes at the file's full detail, with no levels of detail (`gui --full-detail`).
+    pub full_detail: bool,
 }
 
 pub struct WlrApp {
@@ -152,6 +154,8 @@ pub struct WlrApp {
     adapter: String,
     /// Whether egui feathers lines and shapes (off on a CPU adapter: [`WlrApp::new`]).
     feathering: bool,
+    /// Triangles the 3D view drew in the last frame, all passes (the `--report` line).
+    triangles_drawn: u64,
     frame_times: std::collections::VecDeque<Instant>,
     fps_samples: Vec<f64>,
     rtf_samples: Vec<f64>,
@@ -176,7 +180,8 @@ struct CallbackResources {
 
 struct SceneCallback {
     scene: Scene,
-    aspect: f32,
+    /// The view's width and height in physical pixels.
+    view_px: [f32; 2],
 }
 
 impl egui_wgpu::CallbackTrait for SceneCallback {
@@ -189,7 +194,7 @@ impl egui_wgpu::CallbackTrait for SceneCallback {
         resources: &mut egui_wgpu::CallbackResources,
     ) -> Vec<wgpu::CommandBuffer> {
         if let Some(r) = resources.get_mut::<CallbackResources>() {
-            r.list = Some(r.renderer.prepare(device, queue, &self.scene, self.aspect));
+            r.list = Some(r.renderer.prepare(device, queue, &self.scene, self.view_px));
         }
         Vec::new()
     }
@@ -223,7 +228,10 @@ impl WlrApp {
         let mut feathering = true;
         let (view3d, adapter) = match &cc.wgpu_render_state {
             Some(rs) => {
-                let renderer = Renderer::new(&rs.device, rs.target_format, WINDOW_DEPTH, 1);
+                let mut renderer = Renderer::new(&rs.device, rs.target_format, WINDOW_DEPTH, 1);
+                if options.full_detail {
+                    renderer.set_lod_tolerance_px(0.0);
+                }
                 rs.renderer
                     .write()
                     .callback_resources
@@ -325,6 +333,7 @@ impl WlrApp {
             camera_heading_rad: 0.0,
             adapter,
             feathering: true,
+            triangles_drawn: 0,
             frame_times: Default::default(),
             fps_samples: Vec::new(),
             rtf_samples: Vec::new(),
@@ -668,13 +677,13 @@ impl WlrApp {
     /// Draws the scene into `rect`: through the paint callback, into an off-screen texture
     /// (tests), or a notice when there is no GPU state.
     fn paint_scene(&mut self, ui: &mut egui::Ui, rect: egui::Rect, scene: Scene) {
-        let aspect = rect.width() / rect.height().max(1.0);
+        let view_px = (rect.size() * ui.ctx().pixels_per_point()).into();
         match &mut self.view3d {
             View3d::Callback => {
                 // the callback draws the sky too (`Renderer::draw_with_sky`)
                 ui.painter().add(egui_wgpu::Callback::new_paint_callback(
                     rect,
-                    SceneCallback { scene, aspect },
+                    SceneCallback { scene, view_px },
                 ));
             }
             View3d::Texture { renderer, texture } => {
@@ -881,7 +890,18 @@ impl WlrApp {
 }
 
 impl eframe::App for WlrApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        if let Some(rs) = frame.wgpu_render_state() {
+            // the last frame's draw list (this frame's is made after this returns)
+            if let Some(r) = rs
+                .renderer
+                .read()
+                .callback_resources
+                .get::<CallbackResources>()
+            {
+                self.triangles_drawn = r.list.as_ref().map_or(0, |l| l.triangles());
+            }
+        }
         self.backend.frame();
         let view = self.backend.snapshot();
         self.follow_scenario(&view);
@@ -918,12 +938,14 @@ impl eframe::App for WlrApp {
         if self.options.report {
             let line = match self.report() {
                 Some((fps, rtf)) => format!(
-                    "window: {fps:.1} fps (median), real-time factor {rtf:.2} (median){}",
+                    "window: {fps:.1} fps (median), real-time factor {rtf:.2} (median){}, \
+                     {} triangles a frame (the last)",
                     if self.feathering {
                         ""
                     } else {
                         ", no feathering (CPU adapter)"
-                    }
+                    },
+                    self.triangles_drawn
                 ),
                 None => "window: too short a run to report".to_string(),
             };

@@ -6,6 +6,7 @@
 //! (lavapipe through Vulkan, llvmpipe through GL).
 
 pub mod aa;
+pub mod lod;
 pub mod mesh;
 
 use crate::scene::{Layer, Primitive, Scene, MAX_PATCHES};
@@ -78,6 +79,16 @@ struct Mesh {
     count: u32,
 }
 
+/// A scene mesh's levels of detail on the GPU, finest first, and their errors in metres.
+struct Levels {
+    meshes: Vec<Mesh>,
+    errors_m: Vec<f32>,
+}
+
+/// The shadow pass allows this many times the lit pass's error: a shadow is a translucent
+/// blob (28 % dark), so an edge a pixel off changes that pixel by a quarter of the darkening.
+const SHADOW_TOLERANCE_FACTOR: f32 = 4.0;
+
 /// Meshes in the order of [`mesh_index`]; a scene's own meshes come after them.
 const MESH_COUNT: usize = 5;
 const GROUND_MESH: usize = 4;
@@ -136,10 +147,12 @@ pub struct Renderer {
     uniform: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     meshes: Vec<Mesh>,
-    /// The scenes' own meshes (a robot's STL visuals), uploaded the first time a scene holds
-    /// them, by [`crate::model::meshes::TriMesh::id`]: once per file, however many links,
-    /// robots and frames draw it.
-    scene_meshes: HashMap<u64, Mesh>,
+    /// The scenes' own meshes (a robot's STL visuals) with their levels of detail, uploaded
+    /// the first time a scene holds them, by [`crate::model::meshes::TriMesh::id`]: once per
+    /// file, however many links, robots and frames draw it.
+    scene_meshes: HashMap<u64, Levels>,
+    /// The error on screen, in pixels, a mesh's level of detail may have ([`lod::pick`]).
+    lod_tolerance_px: f32,
     instances: wgpu::Buffer,
     instance_capacity: usize,
     /// Whether the depth format has a stencil (used to draw each shadow pixel once).
@@ -216,6 +229,7 @@ impl Renderer {
             bind_group,
             meshes,
             scene_meshes: HashMap::new(),
+            lod_tolerance_px: lod::DEFAULT_TOLERANCE_PX,
             instances,
             instance_capacity,
             stencil,
@@ -232,22 +246,47 @@ impl Renderer {
         })
     }
 
-    /// Uploads the frame's data; call before [`Renderer::draw`] in the same submission.
+    /// The error on screen, in pixels, a mesh's level of detail may have (default
+    /// [`lod::DEFAULT_TOLERANCE_PX`]); 0 draws every mesh at the file's full detail.
+    pub fn set_lod_tolerance_px(&mut self, tolerance_px: f32) {
+        self.lod_tolerance_px = tolerance_px.max(0.0);
+    }
+
+    /// Uploads the frame's data for a view of `view_px` (width, height) pixels; call before
+    /// [`Renderer::draw`] in the same submission.
     pub fn prepare(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         scene: &Scene,
-        aspect: f32,
+        view_px: [f32; 2],
     ) -> DrawList {
+        let aspect = view_px[0] / view_px[1].max(1.0);
         let u = frame_uniform(scene, aspect, self.encode_srgb);
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
         for m in &scene.meshes {
             self.scene_meshes
                 .entry(m.id)
-                .or_insert_with(|| upload(device, mesh::from_tri_mesh(m)));
+                .or_insert_with(|| upload_levels(device, m));
         }
-        let (all, list) = instances_in_passes(scene);
+        let detail = Detail {
+            errors_m: scene
+                .meshes
+                .iter()
+                .map(|m| self.scene_meshes[&m.id].errors_m.as_slice())
+                .collect(),
+            eye: scene.camera.eye(),
+            fov_y_rad: scene.camera.fov_y_rad,
+            height_px: view_px[1],
+            tolerance_px: self.lod_tolerance_px,
+        };
+        let (all, mut list) = instances_in_passes(scene, &detail);
+        let triangles = list
+            .batches
+            .iter()
+            .map(|b| u64::from(self.mesh_of(&list, b).count / 3) * u64::from(b.count))
+            .sum();
+        list.triangles = triangles;
         if all.len() > self.instance_capacity {
             self.instance_capacity = all.len().next_power_of_two();
             self.instances = Self::instance_buffer(device, self.instance_capacity);
@@ -290,16 +329,21 @@ impl Renderer {
                 Pass::Ghost => &self.ghost,
             };
             pass.set_pipeline(pipeline);
-            let m = match b.mesh.checked_sub(MESH_COUNT) {
-                None => &self.meshes[b.mesh],
-                Some(k) => &self.scene_meshes[&list.scene_meshes[k]],
-            };
+            let m = self.mesh_of(list, b);
             pass.set_vertex_buffer(0, m.vertices.slice(..));
             pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..m.count, 0, b.first..b.first + b.count);
         }
         if sky_due {
             self.draw_sky(pass);
+        }
+    }
+
+    /// The mesh (and level) batch `b` of `list` draws.
+    fn mesh_of(&self, list: &DrawList, b: &Batch) -> &Mesh {
+        match b.mesh.checked_sub(MESH_COUNT) {
+            None => &self.meshes[b.mesh],
+            Some(k) => &self.scene_meshes[&list.scene_meshes[k]].meshes[b.level],
         }
     }
 
@@ -338,10 +382,55 @@ fn frame_uniform(scene: &Scene, aspect: f32, encode_srgb: bool) -> FrameUniform 
     u
 }
 
-/// The instances of `scene` grouped by pass and mesh (ground, opaque, shadows, translucent)
-/// and the batches drawing them.
-fn instances_in_passes(scene: &Scene) -> (Vec<Instance>, DrawList) {
-    let n = MESH_COUNT + scene.meshes.len();
+/// What picks each mesh instance's level of detail: the scene meshes' levels' errors (by
+/// their index in the scene), the eye, the view's vertical field and height in pixels, and
+/// the tolerance on screen.
+struct Detail<'a> {
+    errors_m: Vec<&'a [f32]>,
+    eye: Vec3,
+    fov_y_rad: f32,
+    height_px: f32,
+    tolerance_px: f32,
+}
+
+impl Detail<'_> {
+    /// The levels of solid `s` in the lit pass and in the shadow pass (0 for the built-in
+    /// shapes): from the size of a pixel at the nearest point of its mesh's bounding sphere.
+    fn levels(&self, scene: &Scene, s: &crate::scene::Solid) -> (usize, usize) {
+        let Primitive::Mesh { index } = s.primitive else {
+            return (0, 0);
+        };
+        let (Some(m), Some(errors)) = (
+            scene.meshes.get(index as usize),
+            self.errors_m.get(index as usize),
+        ) else {
+            return (0, 0);
+        };
+        let (lo, hi) = (Vec3::from(m.bounds.0), Vec3::from(m.bounds.1));
+        let centre = s.world_from_local.transform_point3(0.5 * (lo + hi));
+        let scale = s
+            .world_from_local
+            .to_scale_rotation_translation()
+            .0
+            .max_element();
+        let radius = 0.5 * (hi - lo).length() * scale;
+        let px = lod::pixel_m(
+            (centre - self.eye).length() - radius,
+            self.fov_y_rad,
+            self.height_px,
+        );
+        (
+            lod::pick(errors, px, self.tolerance_px),
+            lod::pick(errors, px, self.tolerance_px * SHADOW_TOLERANCE_FACTOR),
+        )
+    }
+}
+
+/// The instances of `scene` grouped by pass, mesh and level of detail (ground, opaque,
+/// shadows, translucent) and the batches drawing them.
+fn instances_in_passes(scene: &Scene, detail: &Detail<'_>) -> (Vec<Instance>, DrawList) {
+    // one group per mesh and level: slot = mesh * MAX_LEVELS + level
+    let n = (MESH_COUNT + scene.meshes.len()) * lod::MAX_LEVELS;
     let mut opaque = vec![Vec::<Instance>::new(); n];
     let mut clear = vec![Vec::<Instance>::new(); n];
     let mut ghost = vec![Vec::<Instance>::new(); n];
@@ -352,14 +441,15 @@ fn instances_in_passes(scene: &Scene) -> (Vec<Instance>, DrawList) {
             model: model.to_cols_array_2d(),
             color: s.color,
         };
-        let k = mesh_index(&s.primitive);
+        let k = mesh_index(&s.primitive) * lod::MAX_LEVELS;
+        let (lit, shadow) = detail.levels(scene, s);
         match s.layer {
-            Layer::Opaque => opaque[k].push(inst),
-            Layer::Translucent => clear[k].push(inst),
-            Layer::Ghost => ghost[k].push(inst),
+            Layer::Opaque => opaque[k + lit].push(inst),
+            Layer::Translucent => clear[k + lit].push(inst),
+            Layer::Ghost => ghost[k + lit].push(inst),
         }
         if s.casts_shadow {
-            shadow_casters[k].push(inst);
+            shadow_casters[k + shadow].push(inst);
         }
     }
     let ground_model =
@@ -371,11 +461,13 @@ fn instances_in_passes(scene: &Scene) -> (Vec<Instance>, DrawList) {
     }];
     let mut list = DrawList {
         batches: vec![],
+        triangles: 0,
         scene_meshes: scene.meshes.iter().map(|m| m.id).collect(),
     };
     list.batches.push(Batch {
         pass: Pass::Ground,
         mesh: GROUND_MESH,
+        level: 0,
         first: 0,
         count: 1,
     });
@@ -386,13 +478,14 @@ fn instances_in_passes(scene: &Scene) -> (Vec<Instance>, DrawList) {
         (Pass::Ghost, &ghost),
         (Pass::Translucent, &clear),
     ] {
-        for (k, g) in groups.iter().enumerate() {
+        for (slot, g) in groups.iter().enumerate() {
             if g.is_empty() {
                 continue;
             }
             list.batches.push(Batch {
                 pass,
-                mesh: k,
+                mesh: slot / lod::MAX_LEVELS,
+                level: slot % lod::MAX_LEVELS,
                 first: all.len() as u32,
                 count: g.len() as u32,
             });
@@ -432,6 +525,15 @@ fn frame_binding(device: &wgpu::Device) -> (wgpu::BindGroupLayout, wgpu::Buffer,
         }],
     });
     (bgl, uniform, bind_group)
+}
+
+/// A scene mesh's levels of detail ([`lod::levels`]) in GPU buffers.
+fn upload_levels(device: &wgpu::Device, m: &crate::model::meshes::TriMesh) -> Levels {
+    let levels = lod::levels(m);
+    Levels {
+        errors_m: levels.iter().map(|l| l.error_m).collect(),
+        meshes: levels.into_iter().map(|l| upload(device, l.mesh)).collect(),
+    }
 }
 
 /// A mesh's vertices and indices in GPU buffers.
@@ -627,6 +729,8 @@ enum Pass {
 struct Batch {
     pass: Pass,
     mesh: usize,
+    /// The level of detail of a scene mesh (0, the finest, for the built-in shapes).
+    level: usize,
     first: u32,
     count: u32,
 }
@@ -634,9 +738,18 @@ struct Batch {
 /// The draws of one frame, in order.
 pub struct DrawList {
     batches: Vec<Batch>,
+    /// Triangles drawn, all passes (shadows and the ghost's two passes count).
+    triangles: u64,
     /// The scene's meshes' ids, by their index in the scene (batches past the built-in
     /// meshes draw these).
     scene_meshes: Vec<u64>,
+}
+
+impl DrawList {
+    /// Triangles the frame draws, all passes together (a shadow draws its solid again).
+    pub fn triangles(&self) -> u64 {
+        self.triangles
+    }
 }
 
 /// An off-screen renderer: its own device, a colour and depth target of a fixed size, and a
@@ -652,6 +765,8 @@ pub struct Headless {
     output: wgpu::Texture,
     readback: wgpu::Buffer,
     padded_row: u32,
+    /// Triangles the last [`Headless::render`] drew.
+    last_triangles: u64,
 }
 
 /// Colour format off screen: sRGB, as PNG stores it.
@@ -711,6 +826,7 @@ impl Headless {
             output,
             readback,
             padded_row,
+            last_triangles: 0,
         })
     }
 
@@ -739,14 +855,25 @@ impl Headless {
         (self.width, self.height)
     }
 
+    /// Triangles the last [`Headless::render`] drew, all passes together.
+    pub fn last_triangles(&self) -> u64 {
+        self.last_triangles
+    }
+
+    /// See [`Renderer::set_lod_tolerance_px`].
+    pub fn set_lod_tolerance_px(&mut self, tolerance_px: f32) {
+        self.renderer.set_lod_tolerance_px(tolerance_px);
+    }
+
     /// Renders `scene` and returns the image as tightly packed RGBA8 (sRGB), top row first.
     pub fn render(&mut self, scene: &Scene) -> Result<Vec<u8>, RenderError> {
         let list = self.renderer.prepare(
             &self.device,
             &self.queue,
             scene,
-            self.width as f32 / self.height as f32,
+            [self.width as f32, self.height as f32],
         );
+        self.last_triangles = list.triangles();
         let mut enc = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
