@@ -436,6 +436,12 @@ fn link_local(link: &crate::model::description::Link) -> (Primitive, Mat4) {
                 Quat::IDENTITY
             },
         ),
+        Shape::Sphere { radius_m } => (
+            Primitive::Sphere {
+                radius: radius_m as f32,
+            },
+            Quat::IDENTITY,
+        ),
     };
     (
         prim,
@@ -532,6 +538,8 @@ fn push_spokes(
     let half_w = match link.shape {
         Shape::Cylinder { length_m, .. } => (length_m * 0.5) as f32,
         Shape::Box { size_m } => (size_m.y * 0.5) as f32,
+        // a ball has no flat face to carry them: they would float beside it
+        Shape::Sphere { .. } => return,
     };
     for side in [-1.0f32, 1.0] {
         for k in 0..2 {

@@ -220,6 +220,42 @@ fn the_cad_fixture_stands_drives_and_holds_from_init() {
     must_show("CAD fixture", &urdf, &dir);
 }
 
+/// The CAD fixture with ball wheels: each tire's collision cylinder (r 8 cm) replaced by a
+/// sphere of the same radius on the axle, as some wheel bipeds' collision models give them;
+/// the hub's smaller cylinder stays, and the outermost shape, the ball, is the contact.
+#[test]
+fn the_cad_fixture_on_ball_wheels_stands_drives_and_holds_from_init() {
+    let dir = TmpDir::new("init", "cad-ball");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cad-biped.urdf"),
+    )
+    .unwrap();
+    let tire = r#"<cylinder radius="0.08" length="0.035"/>"#;
+    assert_eq!(text.matches(tire).count(), 2);
+    let urdf = dir.join("cad-ball.urdf");
+    std::fs::write(&urdf, text.replace(tire, r#"<sphere radius="0.08"/>"#)).unwrap();
+    let (code, said, err) = studio(&args!["robot", &urdf]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        said.contains("r 0.0800 m (ball wheels: a collision sphere)"),
+        "{said}"
+    );
+    must_show("CAD fixture, ball wheels", &urdf, &dir);
+    let d = wlr_studio::scenario::Scenario::load(&dir.join("robot.toml"), &[])
+        .unwrap()
+        .description;
+    for leg in &d.legs {
+        assert!(
+            matches!(
+                leg.wheel.shape,
+                wlr_studio::model::description::Shape::Sphere { radius_m } if radius_m == 0.08
+            ),
+            "{:?}",
+            leg.wheel.shape
+        );
+    }
+}
+
 /// wren, the second robot (assets/robots/wren_description: a CAD-style export with STL
 /// meshes, 8.9 kg, 8 cm wheels, 3 N m wheel motors).
 #[test]

@@ -252,3 +252,45 @@ fn levels_of_detail_leave_the_picture_as_it_was() {
         "{changed} pixels changed, {edges} on edges"
     );
 }
+
+/// A mesh mirrored by its transform (a URDF's negative `<mesh scale>`: one STL for the left
+/// part and the right) is drawn from outside, as the same mesh unmirrored: a box, symmetric
+/// about its y = 0 plane, mirrored in y is the same box, pixel for pixel. Drawn with the
+/// back faces culled as they are wound, it would show its inside.
+#[test]
+fn a_mirrored_mesh_is_drawn_from_outside() {
+    use glam::{Mat4, Vec3};
+    use std::sync::Arc;
+    use wlr_studio::model::meshes::TriMesh;
+    use wlr_studio::scene::{Layer, Primitive, Solid};
+    let cube = wlr_studio::render::mesh::cube();
+    let positions: Vec<[f32; 3]> = cube.vertices.iter().map(|v| v.pos).collect();
+    let mesh = TriMesh::from_triangles("cube", &positions, None, &cube.indices).unwrap();
+    let mut scene = scenes_at("assets/scenarios/paper_velocity.toml", &[], &[0.0])
+        .pop()
+        .unwrap();
+    scene.meshes = vec![Arc::new(mesh)];
+    let at = scene.camera.target;
+    let picture = |r: &mut Headless, scene: &mut Scene, mirror_y: f32| {
+        scene.solids = vec![Solid {
+            primitive: Primitive::Mesh { index: 0 },
+            world_from_local: Mat4::from_translation(at)
+                * Mat4::from_rotation_z(0.6)
+                * Mat4::from_scale(Vec3::new(0.25, 0.25 * mirror_y, 0.25)),
+            color: [0.8, 0.3, 0.2, 1.0],
+            layer: Layer::Opaque,
+            casts_shadow: true,
+        }];
+        r.render(scene).unwrap()
+    };
+    let mut r = renderer();
+    let plain = picture(&mut r, &mut scene, 1.0);
+    let mirrored = picture(&mut r, &mut scene, -1.0);
+    let differ = plain
+        .chunks_exact(4)
+        .zip(mirrored.chunks_exact(4))
+        .filter(|(a, b)| a.iter().zip(b.iter()).any(|(x, y)| x.abs_diff(*y) > 2))
+        .count();
+    // the same triangles, wound the other way: rounding may differ on an edge pixel or two
+    assert!(differ <= 4, "{differ} pixels differ");
+}

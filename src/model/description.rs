@@ -39,6 +39,8 @@ pub enum Shape {
     Box { size_m: DVec3 },
     /// A cylinder whose axis runs along the link's z after `rpy` (URDF convention).
     Cylinder { radius_m: f64, length_m: f64 },
+    /// A sphere (a ball wheel, as some wheel bipeds' collision models give their tires).
+    Sphere { radius_m: f64 },
 }
 
 /// One rigid link.
@@ -126,7 +128,7 @@ impl LegDescription {
     /// Wheel radius r (m).
     pub fn wheel_radius_m(&self) -> f64 {
         match self.wheel.shape {
-            Shape::Cylinder { radius_m, .. } => radius_m,
+            Shape::Cylinder { radius_m, .. } | Shape::Sphere { radius_m } => radius_m,
             Shape::Box { size_m } => size_m.z / 2.0,
         }
     }
@@ -175,6 +177,7 @@ impl Link {
                     i
                 }
             }
+            Shape::Sphere { radius_m } => DVec3::splat(0.4 * self.mass_kg * radius_m * radius_m),
         });
     }
 }
@@ -228,7 +231,9 @@ impl RobotDescription {
                 set_rod_length(&mut leg.crus, &mut leg.wheel_in_crus_m, l);
             }
             if let Some(r) = o.wheel_radius_m {
-                if let Shape::Cylinder { radius_m, .. } = &mut leg.wheel.shape {
+                if let Shape::Cylinder { radius_m, .. } | Shape::Sphere { radius_m } =
+                    &mut leg.wheel.shape
+                {
                     *radius_m = r;
                 }
             }
@@ -301,6 +306,7 @@ impl RobotDescription {
             Shape::Cylinder { radius_m, length_m } => {
                 DVec3::new(2.0 * radius_m, 2.0 * radius_m, length_m)
             }
+            Shape::Sphere { radius_m } => DVec3::splat(2.0 * radius_m),
         }
     }
 }
@@ -359,6 +365,14 @@ fn validate_link(l: &Link) -> Result<(), DescriptionError> {
             check(
                 format!("link `{name}` <cylinder length> (m)"),
                 length_m,
+                0.0,
+                10.0,
+            )?;
+        }
+        Shape::Sphere { radius_m } => {
+            check(
+                format!("link `{name}` <sphere radius> (m)"),
+                radius_m,
                 0.0,
                 10.0,
             )?;

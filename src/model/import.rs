@@ -418,7 +418,9 @@ fn along(v: DVec3, axis: DVec3) -> bool {
 }
 
 /// The wheel's contact shape: the largest collision cylinder about the axle (its axis along
-/// the canonical y, its centre on the axle), or an error naming the wheel's joint.
+/// the canonical y, its centre on the axle) or sphere centred on the axle (a ball wheel;
+/// of a cylinder and a sphere of one radius, the cylinder), or an error naming the wheel's
+/// joint.
 fn wheel_shape(
     robot: &urdf_rs::Robot,
     b: &urdf::Body,
@@ -427,30 +429,47 @@ fn wheel_shape(
     link: &mut Link,
 ) -> Result<(), UrdfError> {
     let best = collisions(robot, b, x)
-        .filter_map(|(g, at)| match *g {
-            urdf_rs::Geometry::Cylinder { radius, length } => {
-                let axis = at.matrix3 * DVec3::Z;
-                let on_axle = at.translation.x.hypot(at.translation.z) < 1e-6;
-                ((along(axis, DVec3::Y) || along(axis, -DVec3::Y)) && on_axle).then_some((
-                    radius,
-                    length,
-                    at.translation,
-                ))
+        .filter_map(|(g, at)| {
+            let on_axle = at.translation.x.hypot(at.translation.z) < 1e-6;
+            match *g {
+                urdf_rs::Geometry::Cylinder { radius, length } => {
+                    let axis = at.matrix3 * DVec3::Z;
+                    ((along(axis, DVec3::Y) || along(axis, -DVec3::Y)) && on_axle).then_some((
+                        Shape::Cylinder {
+                            radius_m: radius,
+                            length_m: length,
+                        },
+                        at.translation,
+                    ))
+                }
+                urdf_rs::Geometry::Sphere { radius } => {
+                    on_axle.then_some((Shape::Sphere { radius_m: radius }, at.translation))
+                }
+                _ => None,
             }
-            _ => None,
         })
-        .max_by(|a, b| a.0.total_cmp(&b.0));
-    let Some((radius_m, length_m, origin)) = best else {
+        .max_by(|a, b| {
+            let radius = |s: &Shape| match *s {
+                Shape::Cylinder { radius_m, .. } | Shape::Sphere { radius_m } => radius_m,
+                Shape::Box { .. } => 0.0,
+            };
+            let cylinder = |s: &Shape| matches!(s, Shape::Cylinder { .. });
+            radius(&a.0)
+                .total_cmp(&radius(&b.0))
+                .then(cylinder(&a.0).cmp(&cylinder(&b.0)))
+        });
+    let Some((shape, origin)) = best else {
         return Err(UrdfError::Joint(
             joint.name.clone(),
             format!(
-                "its wheel (body `{}`) has no collision cylinder about the axle: the contact \
-                 with the ground needs one (<collision><geometry><cylinder>, its axis along the joint's)",
+                "its wheel (body `{}`) has no collision cylinder about the axle nor sphere on \
+                 it: the contact with the ground needs one (<collision><geometry><cylinder>, \
+                 its axis along the joint's, or <sphere>, centred on the joint's axis)",
                 b.name
             ),
         ));
     };
-    link.shape = Shape::Cylinder { radius_m, length_m };
+    link.shape = shape;
     link.shape_origin_m = origin;
     link.shape_axis_y = true;
     Ok(())
@@ -776,6 +795,21 @@ mod tests {
             e.contains("l_wheel_joint") && e.contains("collision cylinder"),
             "{e}"
         );
+        // a ball tire (r 0.1) on the axle is the wheel; a ball beside the axle is no wheel
+        let tire = r#"<cylinder radius="0.1" length="0.04"/>"#;
+        let ball = cad_robot("revolute", true, false).replace(tire, r#"<sphere radius="0.1"/>"#);
+        let r = import_str(&ball, &o).unwrap();
+        assert_eq!(
+            r.description.legs[0].wheel.shape,
+            Shape::Sphere { radius_m: 0.1 }
+        );
+        let hub = r#"<collision><geometry><cylinder radius="0.05" length="0.03"/></geometry></collision>"#;
+        let beside = ball.replace(hub, "").replace(
+            r#"<collision><geometry><sphere"#,
+            r#"<collision><origin xyz="0.02 0 0"/><geometry><sphere"#,
+        );
+        let e = import_str(&beside, &o).unwrap_err().to_string();
+        assert!(e.contains("l_wheel_joint") && e.contains("sphere"), "{e}");
         // a knee about the forward axis
         let rolled = cad_robot("revolute", true, false).replacen(
             r#"<origin xyz="0.3 0.4 0"/><axis xyz="0 0 1"/>"#,

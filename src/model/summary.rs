@@ -86,12 +86,18 @@ fn model_lines(s: &mut String, r: &Imported) {
             format!("{a} ({b})")
         }
     };
+    let ball = matches!(leg.wheel.shape, super::description::Shape::Sphere { .. });
     let _ = writeln!(
         s,
-        "  L2 (thigh) {} m, L1 (crus) {} m, r {} m",
+        "  L2 (thigh) {} m, L1 (crus) {} m, r {} m{}",
         pair(l2, right.thigh_length_m()),
         pair(l1, right.crus_length_m()),
-        pair(leg.wheel_radius_m(), right.wheel_radius_m())
+        pair(leg.wheel_radius_m(), right.wheel_radius_m()),
+        if ball {
+            " (ball wheels: a collision sphere)"
+        } else {
+            ""
+        }
     );
     let _ = writeln!(
         s,

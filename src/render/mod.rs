@@ -148,9 +148,10 @@ pub struct Renderer {
     bind_group: wgpu::BindGroup,
     meshes: Vec<Mesh>,
     /// The scenes' own meshes (a robot's STL visuals) with their levels of detail, uploaded
-    /// the first time a scene holds them, by [`crate::model::meshes::TriMesh::id`]: once per
-    /// file, however many links, robots and frames draw it.
-    scene_meshes: HashMap<u64, Levels>,
+    /// the first time a scene holds them, by [`crate::model::meshes::TriMesh::id`] and
+    /// whether an instance mirrors it: once per file, however many links, robots and frames
+    /// draw it.
+    scene_meshes: HashMap<(u64, bool), Levels>,
     /// The error on screen, in pixels, a mesh's level of detail may have ([`lod::pick`]).
     lod_tolerance_px: f32,
     instances: wgpu::Buffer,
@@ -266,14 +267,23 @@ impl Renderer {
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
         for m in &scene.meshes {
             self.scene_meshes
-                .entry(m.id)
-                .or_insert_with(|| upload_levels(device, m));
+                .entry((m.id, false))
+                .or_insert_with(|| upload_levels(device, m, false));
+        }
+        for s in &scene.solids {
+            if let (Primitive::Mesh { index }, true) = (s.primitive, mirrors(s)) {
+                if let Some(m) = scene.meshes.get(index as usize) {
+                    self.scene_meshes
+                        .entry((m.id, true))
+                        .or_insert_with(|| upload_levels(device, m, true));
+                }
+            }
         }
         let detail = Detail {
             errors_m: scene
                 .meshes
                 .iter()
-                .map(|m| self.scene_meshes[&m.id].errors_m.as_slice())
+                .map(|m| self.scene_meshes[&(m.id, false)].errors_m.as_slice())
                 .collect(),
             eye: scene.camera.eye(),
             fov_y_rad: scene.camera.fov_y_rad,
@@ -343,7 +353,7 @@ impl Renderer {
     fn mesh_of(&self, list: &DrawList, b: &Batch) -> &Mesh {
         match b.mesh.checked_sub(MESH_COUNT) {
             None => &self.meshes[b.mesh],
-            Some(k) => &self.scene_meshes[&list.scene_meshes[k]].meshes[b.level],
+            Some(k) => &self.scene_meshes[&(list.scene_meshes[k], b.mirrored)].meshes[b.level],
         }
     }
 
@@ -429,8 +439,8 @@ impl Detail<'_> {
 /// The instances of `scene` grouped by pass, mesh and level of detail (ground, opaque,
 /// shadows, translucent) and the batches drawing them.
 fn instances_in_passes(scene: &Scene, detail: &Detail<'_>) -> (Vec<Instance>, DrawList) {
-    // one group per mesh and level: slot = mesh * MAX_LEVELS + level
-    let n = (MESH_COUNT + scene.meshes.len()) * lod::MAX_LEVELS;
+    // one group per mesh, mirroring and level: slot = (2 * mesh + mirrored) * MAX_LEVELS + level
+    let n = 2 * (MESH_COUNT + scene.meshes.len()) * lod::MAX_LEVELS;
     let mut opaque = vec![Vec::<Instance>::new(); n];
     let mut clear = vec![Vec::<Instance>::new(); n];
     let mut ghost = vec![Vec::<Instance>::new(); n];
@@ -441,7 +451,7 @@ fn instances_in_passes(scene: &Scene, detail: &Detail<'_>) -> (Vec<Instance>, Dr
             model: model.to_cols_array_2d(),
             color: s.color,
         };
-        let k = mesh_index(&s.primitive) * lod::MAX_LEVELS;
+        let k = (2 * mesh_index(&s.primitive) + usize::from(mirrors(s))) * lod::MAX_LEVELS;
         let (lit, shadow) = detail.levels(scene, s);
         match s.layer {
             Layer::Opaque => opaque[k + lit].push(inst),
@@ -468,6 +478,7 @@ fn instances_in_passes(scene: &Scene, detail: &Detail<'_>) -> (Vec<Instance>, Dr
         pass: Pass::Ground,
         mesh: GROUND_MESH,
         level: 0,
+        mirrored: false,
         first: 0,
         count: 1,
     });
@@ -484,7 +495,8 @@ fn instances_in_passes(scene: &Scene, detail: &Detail<'_>) -> (Vec<Instance>, Dr
             }
             list.batches.push(Batch {
                 pass,
-                mesh: slot / lod::MAX_LEVELS,
+                mesh: slot / lod::MAX_LEVELS / 2,
+                mirrored: (slot / lod::MAX_LEVELS) % 2 == 1,
                 level: slot % lod::MAX_LEVELS,
                 first: all.len() as u32,
                 count: g.len() as u32,
@@ -527,9 +539,29 @@ fn frame_binding(device: &wgpu::Device) -> (wgpu::BindGroupLayout, wgpu::Buffer,
     (bgl, uniform, bind_group)
 }
 
-/// A scene mesh's levels of detail ([`lod::levels`]) in GPU buffers.
-fn upload_levels(device: &wgpu::Device, m: &crate::model::meshes::TriMesh) -> Levels {
-    let levels = lod::levels(m);
+/// Whether solid `s`'s transform mirrors it (a URDF's negative `<mesh scale>`, as one STL
+/// made the left part and the right): its triangles then face the other way on screen, and
+/// are drawn from a copy wound the other way, so that back faces are still culled.
+fn mirrors(s: &crate::scene::Solid) -> bool {
+    matches!(s.primitive, Primitive::Mesh { .. }) && s.world_from_local.determinant() < 0.0
+}
+
+/// A scene mesh's levels of detail ([`lod::levels`]) in GPU buffers; `mirrored`: each
+/// triangle's second and third vertices swapped (its normals kept: the shader's
+/// inverse-transpose turns them with the mirror).
+fn upload_levels(
+    device: &wgpu::Device,
+    m: &crate::model::meshes::TriMesh,
+    mirrored: bool,
+) -> Levels {
+    let mut levels = lod::levels(m);
+    if mirrored {
+        for l in &mut levels {
+            for t in l.mesh.indices.chunks_exact_mut(3) {
+                t.swap(1, 2);
+            }
+        }
+    }
     Levels {
         errors_m: levels.iter().map(|l| l.error_m).collect(),
         meshes: levels.into_iter().map(|l| upload(device, l.mesh)).collect(),
@@ -731,6 +763,9 @@ struct Batch {
     mesh: usize,
     /// The level of detail of a scene mesh (0, the finest, for the built-in shapes).
     level: usize,
+    /// A scene mesh drawn by instances that mirror it ([`mirrors`]): its triangles wound the
+    /// other way.
+    mirrored: bool,
     first: u32,
     count: u32,
 }

@@ -188,6 +188,7 @@ fn link_collider(link: &Link) -> ColliderBuilder {
                 )
             }
         }
+        Shape::Sphere { radius_m } => ColliderBuilder::ball(radius_m as f32),
     };
     builder
         .translation(v3(link.shape_origin_m))
@@ -854,6 +855,7 @@ fn lowest_point_z_m(link: &Link, pos: DVec3, rot: DQuat) -> f64 {
             let half = (length_m / 2.0 - radius_m).max(0.0);
             centre.z - half * (rot * DVec3::Z).z.abs() - radius_m
         }
+        Shape::Sphere { radius_m } => centre.z - radius_m,
     }
 }
 

@@ -64,6 +64,12 @@ fn log_link_shape(rec: &RecordingStream, path: &str, link: &Link, color: rerun::
                     .with_fill_mode(rerun::FillMode::Solid),
             )
         }
+        Shape::Sphere { radius_m } => rec.log_static(
+            path,
+            &rerun::Ellipsoids3D::from_centers_and_radii([origin], [radius_m as f32])
+                .with_colors([color])
+                .with_fill_mode(rerun::FillMode::Solid),
+        ),
     };
 }
 
@@ -84,7 +90,16 @@ fn log_link_meshes(rec: &RecordingStream, path: &str, link: &Link, colour: fn(Rg
                 .normalize_or_zero()
                 .to_array()
         });
-        let triangles = v.mesh.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]);
+        // a mirroring placement (a negative `<mesh scale>`) turns the triangles inside out:
+        // wound the other way, they face outwards again
+        let mirrored = at.matrix3.determinant() < 0.0;
+        let triangles = v.mesh.indices.chunks_exact(3).map(move |t| {
+            if mirrored {
+                [t[0], t[2], t[1]]
+            } else {
+                [t[0], t[1], t[2]]
+            }
+        });
         let _ = rec.log_static(
             format!("{path}/mesh/{k}"),
             &rerun::Mesh3D::new(positions)
