@@ -3,17 +3,17 @@
 # where the frame time goes: RUNS (default 3) runs of 8 simulated seconds of the whole window,
 # then of the window with the 3D view, the plots, and both left out (`gui --hide`), then of the
 # window with A/B on (`gui --ab`: A = assets/presets/ab-sharp.toml beside B, the ghost drawn,
-# the plots doubled, the score table shown), then of the window while a tune runs in the
+# the plots doubled, the score table shown; interleaved with the whole window's runs), then of the window while a tune runs in the
 # background (`gui --tune`: the tune panel's default, lambda and Delta, 60 evaluations, each run
 # in a fresh folder; the window runs until the tune has finished or 90 simulated seconds), then
 # of the window on wren, the second robot, drawn with its meshes: as shipped (40,596 triangles)
 # and made with four times the detail (scripts/make-wren.py --detail 2.3: 205,932 triangles, the
 # issue's 200k; its scenario from `init`), the latter also at the file's full detail
-# (`gui --full-detail`: no levels of detail, render::lod). The four mesh lines (the paper robot,
-# wren, wren at 200k with and without levels of detail) run interleaved, one run of each in
-# turn, so that a machine slowing down weighs on all four alike.
+# (`gui --full-detail`: no levels of detail, render::lod). The whole window, A/B on, and the
+# three wren lines (wren, wren at 200k with and without levels of detail) run interleaved, one
+# run of each in turn, so that a machine slowing down weighs on all alike.
 # Each run prints its medians; the breakdown subtracts the medians of the runs' frame times.
-# BENCH=meshes runs only the four interleaved mesh lines.
+# BENCH=meshes runs only the paper robot and the three wren lines, interleaved.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-3}
@@ -55,9 +55,12 @@ heavy=$(mktemp -d)
 trap 'rm -rf "$heavy"' EXIT
 python3 scripts/make-wren.py --detail 2.3 --out "$heavy/wren_description" >&2
 ./target/release/wlr-studio init "$heavy/wren_description/urdf/wren.urdf" --out "$heavy/wren.toml" >/dev/null
-paper=() wren=() heavy_lod=() heavy_full=()
+paper=() with_ab=() wren=() heavy_lod=() heavy_full=()
 for _ in $(seq "$runs"); do
   paper+=("$(LABEL="paper robot" one_run)")
+  if [ "${BENCH:-}" != meshes ]; then
+    with_ab+=("$(LABEL="paper robot, A/B on" one_run --ab assets/presets/ab-sharp.toml)")
+  fi
   wren+=("$(LABEL="wren" SCENARIO=assets/scenarios/wren.toml one_run)")
   heavy_lod+=("$(LABEL="wren at 200k" SCENARIO=$heavy/wren.toml one_run)")
   heavy_full+=("$(LABEL="wren at 200k, --full-detail" SCENARIO=$heavy/wren.toml one_run --full-detail)")
@@ -77,7 +80,7 @@ if [ "${BENCH:-}" = meshes ]; then
   exit 0
 fi
 tune=$(tune_of)
-ab=$(fps_of --ab assets/presets/ab-sharp.toml)
+ab=$(median "${with_ab[@]}")
 no3d=$(fps_of --hide 3d)
 noplots=$(fps_of --hide plots)
 neither=$(fps_of --hide 3d,plots)
@@ -87,7 +90,7 @@ awk -v w="$whole" -v a="$no3d" -v p="$noplots" -v n="$neither" -v b="$ab" -v t="
   printf "  3D view   %5.1f ms (the frame less the frame without it)\n", tw - ta
   printf "  plots     %5.1f ms\n", tw - tp
   printf "  the rest  %5.1f ms (panels, toolbar, status, present: the frame without either)\n", tn
-  printf "window with A/B on: %.1f fps, %.1f ms a frame (median of the runs; the real-time factor of each run above)\n", b, 1000 / b
+  printf "window with A/B on: %.1f fps, %.1f ms a frame (median of the runs, run in turn with the whole window'"'"'s: %.2f of its rate; the real-time factor of each run above)\n", b, 1000 / b, b / w
   printf "window during a tune: %.1f fps, %.1f ms a frame (median of the runs; each tune and its real-time factor above)\n", t, 1000 / t
 }'
 mesh_lines
