@@ -5,14 +5,17 @@
 //! by loading it as `run` will before anything is written.
 
 use crate::control::params::Gains;
-use crate::control::scaling::{scaled_gains, scaled_lean_damping, Plants};
+use crate::control::scaling::{
+    scaled_gains, scaled_lean_damping, Plants, Ratio, Ratios, SCALED_GAINS,
+};
 use crate::control::traction::SCISSOR_DAMPING_NS_PER_M;
 use crate::control::trajectory::MAX_JERK_MPS3;
 use crate::model::description::RobotDescription;
+use crate::model::description::{JointLimit, NOMINAL_HIP_HEIGHT_FRACTION};
 use crate::model::import::{ImportOptions, Imported};
 use crate::model::posture::balanced_posture;
 use crate::model::roles::Role;
-use crate::model::summary::{outside_ranges, NOMINAL_HIP_HEIGHT_FRACTION};
+use crate::model::summary::outside_ranges;
 use crate::output::relative_path;
 use crate::scenario::Scenario;
 use std::fmt::Write;
@@ -96,12 +99,11 @@ impl Plan {
 pub fn speed_plan(d: &RobotDescription, peak_mps: Option<f64>) -> Result<Plan, InitError> {
     let leg = &d.legs[0];
     let r = leg.wheel_radius_m();
-    let limit = d.legs.iter().filter_map(|l| l.limits[2]).reduce(|a, b| {
-        crate::model::description::JointLimit {
-            effort_nm: a.effort_nm.min(b.effort_nm),
-            velocity_radps: a.velocity_radps.min(b.velocity_radps),
-        }
-    });
+    let limit = d
+        .legs
+        .iter()
+        .filter_map(|l| l.limits[2])
+        .reduce(JointLimit::weaker);
     let wheel_top_mps = limit.map(|l| l.velocity_radps * r);
     let wheel_accel_mps2 = limit.map(|l| 2.0 * l.effort_nm / (d.total_mass_kg() * r));
     let most = wheel_top_mps.map_or(4.0 * PAPER_PEAK_MPS, |v| MAX_SPEED_SHARE * v);
@@ -140,14 +142,6 @@ pub fn speed_plan(d: &RobotDescription, peak_mps: Option<f64>) -> Result<Plan, I
     })
 }
 
-/// The torso's CoM height (m) for hips [`NOMINAL_HIP_HEIGHT_FRACTION`] of the leg above the
-/// axles (what `Sim::standing_pose` inverts), and the hips' height above the axles.
-pub fn nominal_height_m(d: &RobotDescription) -> (f64, f64) {
-    let leg = &d.legs[0];
-    let hips = NOMINAL_HIP_HEIGHT_FRACTION * (leg.thigh_length_m() + leg.crus_length_m());
-    (hips + leg.wheel_radius_m() - d.z1_m(), hips)
-}
-
 /// A value with 4 significant digits, as TOML (always with a decimal point).
 fn sig4(x: f64) -> String {
     if x == 0.0 || !x.is_finite() {
@@ -168,7 +162,7 @@ pub fn scenario_text(
 ) -> Result<(String, Plan, Vec<String>), InitError> {
     let d = &r.description;
     let plan = speed_plan(d, request.peak_mps)?;
-    let (height_m, hips_m) = nominal_height_m(d);
+    let (height_m, hips_m) = (d.nominal_height_m(), d.nominal_hip_height_m());
     let (q, _) = balanced_posture(d, hips_m);
     let outside = outside_ranges(r, &q);
     let mut s = String::new();
@@ -243,45 +237,28 @@ fn gains_tables(s: &mut String, d: &RobotDescription) {
         ..Gains::DEFAULT
     };
     let g = scaled_gains(&base, &from, &to);
-    let ratio = |what: &str, a: f64, b: f64, unit: &str| {
-        format!("x {what} {} / {} {unit}", sig4(b), sig4(a))
-    };
-    let m = ratio("m_b", from.torso_mass_kg, to.torso_mass_kg, "kg");
-    let pitch = ratio("I_by", from.torso_pitch_kgm2, to.torso_pitch_kgm2, "kg m^2");
-    let roll = ratio("I_bx", from.torso_roll_kgm2, to.torso_roll_kgm2, "kg m^2");
-    let yaw = ratio("I_z", from.yaw_kgm2, to.yaw_kgm2, "kg m^2");
+    let ratios = Ratios { from, to };
     let _ = writeln!(
         s,
         "[gains]\n# each = the default x this robot's plant / the paper robot's (control::scaling); \
          lambda, boundary_layer and the rest keep the defaults"
     );
-    for (key, value, default, why) in [
-        ("c_max", g.c_max, base.c_max, &m),
-        ("c0", g.c0, base.c0, &m),
-        ("adapt_rate", g.adapt_rate, base.adapt_rate, &m),
-        ("kp_z", g.kp_z, base.kp_z, &m),
-        ("kd_z", g.kd_z, base.kd_z, &m),
-        ("kp_pitch", g.kp_pitch, base.kp_pitch, &pitch),
-        ("kd_pitch", g.kd_pitch, base.kd_pitch, &pitch),
-        ("kp_roll", g.kp_roll, base.kp_roll, &roll),
-        ("kd_roll", g.kd_roll, base.kd_roll, &roll),
-        ("kp_yaw", g.kp_yaw, base.kp_yaw, &yaw),
-        ("kd_yaw", g.kd_yaw, base.kd_yaw, &yaw),
-        ("ki_yaw", g.ki_yaw, base.ki_yaw, &yaw),
-        (
-            "scissor_damping_ns_per_m",
-            g.scissor_damping_ns_per_m,
-            base.scissor_damping_ns_per_m,
-            &m,
-        ),
-    ] {
-        let _ = writeln!(s, "{key} = {}  # {default} {why}", sig4(value));
+    for (key, field, ratio) in SCALED_GAINS {
+        let (mut value, mut default) = (g, base);
+        let _ = writeln!(
+            s,
+            "{key} = {}  # {} {}",
+            sig4(*field(&mut value)),
+            *field(&mut default),
+            ratios.describe(ratio, sig4)
+        );
     }
     let lean = crate::control::traction::DEFAULT_LEAN_DAMPING_NS_PER_M;
     let _ = writeln!(
         s,
-        "\n[slip]\nenabled = true\nlean_damping_ns_per_m = {}  # {lean} {m}",
-        sig4(scaled_lean_damping(lean, &from, &to))
+        "\n[slip]\nenabled = true\nlean_damping_ns_per_m = {}  # {lean} {}",
+        sig4(scaled_lean_damping(lean, &from, &to)),
+        ratios.describe(Ratio::TorsoMass, sig4)
     );
 }
 
@@ -330,7 +307,7 @@ pub fn init(request: &InitRequest) -> Result<String, InitError> {
          {:.2} m/s^2, {:.1} s",
         request.out.display(),
         imported.description.total_mass_kg(),
-        nominal_height_m(&imported.description).0,
+        imported.description.nominal_height_m(),
         sig4(plan.peak_mps),
         plan.peak_accel_mps2,
         plan.duration_s()

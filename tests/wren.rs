@@ -77,7 +77,7 @@ fn wren_has_its_hand_computed_parameters() {
 #[test]
 fn the_rest_pose_puts_the_whole_com_over_the_wheels() {
     let d = wren();
-    let (height_m, _) = wlr_studio::init::nominal_height_m(&d);
+    let height_m = d.nominal_height_m();
     let sim = Sim::standing(
         &d,
         Ground {

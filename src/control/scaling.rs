@@ -38,7 +38,6 @@
 
 use super::params::Gains;
 use crate::model::description::{Link, RobotDescription};
-use crate::model::summary::NOMINAL_HIP_HEIGHT_FRACTION;
 
 /// The inertias the gains scale with (see the module's table).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,7 +50,7 @@ pub struct Plants {
     pub torso_roll_kgm2: f64,
     /// G_x (N m/rad): gravity's roll stiffness, g (m_b z_b + m_legs z_hips / 2), the torso's CoM
     /// at `z_b` and the hips at `z_hips` above the ground in the nominal stance (hips
-    /// [`NOMINAL_HIP_HEIGHT_FRACTION`] of the leg above the axles), the legs' CoM halfway up.
+    /// `RobotDescription::nominal_hip_height_m` above the axles), the legs' CoM halfway up.
     pub roll_gravity_nm_per_rad: f64,
     /// I_z (kg m^2): the heading loop's, the whole robot about the vertical through the hips'
     /// midpoint.
@@ -77,9 +76,7 @@ impl Plants {
                 + about_centre(&leg.crus, crus)
                 + about_centre(&leg.wheel, wheel);
         }
-        let leg = &d.legs[0];
-        let z_hips = leg.wheel_radius_m()
-            + NOMINAL_HIP_HEIGHT_FRACTION * (leg.thigh_length_m() + leg.crus_length_m());
+        let z_hips = d.legs[0].wheel_radius_m() + d.nominal_hip_height_m();
         let z_b = z_hips - d.z1_m();
         let legs_kg = d.total_mass_kg() - torso.mass_kg;
         Plants {
@@ -98,37 +95,122 @@ impl Plants {
     }
 }
 
+/// The plant ratio a carried-over gain is multiplied by (the module's table).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ratio {
+    /// m_b: the height, speed and scissor loops.
+    TorsoMass,
+    /// I_by: the pitch loop.
+    TorsoPitch,
+    /// kp_roll's: the larger of I_bx's ratio and G_x's.
+    RollStiffness,
+    /// kd_roll's: I_bx's where that rule won kp_roll's, else sqrt(kp_roll's x I_bx's), which
+    /// keeps the damping ratio.
+    RollDamping,
+    /// I_z: the heading loop.
+    Yaw,
+}
+
+/// A gain's field in [`Gains`].
+pub type GainField = fn(&mut Gains) -> &mut f64;
+
+/// Every gain carried over to another robot: its key in a scenario's `[gains]`, its field, and
+/// the plant ratio it is multiplied by; every other gain keeps its value. The one list that
+/// [`scaled_gains`] applies and `wlr-studio init` writes out with each formula.
+pub const SCALED_GAINS: [(&str, GainField, Ratio); 13] = [
+    ("c_max", |g| &mut g.c_max, Ratio::TorsoMass),
+    ("c0", |g| &mut g.c0, Ratio::TorsoMass),
+    ("adapt_rate", |g| &mut g.adapt_rate, Ratio::TorsoMass),
+    ("kp_z", |g| &mut g.kp_z, Ratio::TorsoMass),
+    ("kd_z", |g| &mut g.kd_z, Ratio::TorsoMass),
+    ("kp_pitch", |g| &mut g.kp_pitch, Ratio::TorsoPitch),
+    ("kd_pitch", |g| &mut g.kd_pitch, Ratio::TorsoPitch),
+    ("kp_roll", |g| &mut g.kp_roll, Ratio::RollStiffness),
+    ("kd_roll", |g| &mut g.kd_roll, Ratio::RollDamping),
+    ("kp_yaw", |g| &mut g.kp_yaw, Ratio::Yaw),
+    ("kd_yaw", |g| &mut g.kd_yaw, Ratio::Yaw),
+    ("ki_yaw", |g| &mut g.ki_yaw, Ratio::Yaw),
+    (
+        "scissor_damping_ns_per_m",
+        |g| &mut g.scissor_damping_ns_per_m,
+        Ratio::TorsoMass,
+    ),
+];
+
+/// The plants of the robot the gains were tuned on (`from`) and of the one they are carried
+/// over to (`to`): each [`Ratio`]'s factor and how it was reached.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ratios {
+    pub from: Plants,
+    pub to: Plants,
+}
+
+impl Ratios {
+    /// Whether gravity's rule gives kp_roll's factor (the inertia's would leave too little
+    /// stiffness: the module's doc).
+    fn gravity_rules_roll(&self) -> bool {
+        self.factor(Ratio::RollStiffness) != self.to.torso_roll_kgm2 / self.from.torso_roll_kgm2
+    }
+
+    /// The factor of `r`: exactly 1 where `from == to`.
+    pub fn factor(&self, r: Ratio) -> f64 {
+        let (a, b) = (&self.from, &self.to);
+        let roll = b.torso_roll_kgm2 / a.torso_roll_kgm2;
+        let roll_kp = roll.max(b.roll_gravity_nm_per_rad / a.roll_gravity_nm_per_rad);
+        match r {
+            Ratio::TorsoMass => b.torso_mass_kg / a.torso_mass_kg,
+            Ratio::TorsoPitch => b.torso_pitch_kgm2 / a.torso_pitch_kgm2,
+            Ratio::RollStiffness => roll_kp,
+            Ratio::RollDamping if roll_kp == roll => roll,
+            Ratio::RollDamping => (roll_kp * roll).sqrt(),
+            Ratio::Yaw => b.yaw_kgm2 / a.yaw_kgm2,
+        }
+    }
+
+    /// How `r`'s factor is reached, for a scenario's comment, its numbers written by `num`:
+    /// "x m_b 8.89 / 40 kg".
+    pub fn describe(&self, r: Ratio, num: fn(f64) -> String) -> String {
+        let (a, b) = (&self.from, &self.to);
+        let ratio = |what: &str, x: f64, y: f64, unit: &str| {
+            format!("x {what} {} / {} {unit}", num(y), num(x))
+        };
+        let inertia = ratio("I_bx", a.torso_roll_kgm2, b.torso_roll_kgm2, "kg m^2");
+        let gravity = || {
+            ratio(
+                "G_x",
+                a.roll_gravity_nm_per_rad,
+                b.roll_gravity_nm_per_rad,
+                "N m/rad (gravity's roll stiffness: its ratio above I_bx's)",
+            )
+        };
+        match r {
+            Ratio::TorsoMass => ratio("m_b", a.torso_mass_kg, b.torso_mass_kg, "kg"),
+            Ratio::TorsoPitch => ratio("I_by", a.torso_pitch_kgm2, b.torso_pitch_kgm2, "kg m^2"),
+            Ratio::RollStiffness if self.gravity_rules_roll() => gravity(),
+            Ratio::RollDamping if self.gravity_rules_roll() => format!(
+                "x sqrt(kp_roll's {} x I_bx's {}): the damping ratio kept",
+                num(self.factor(Ratio::RollStiffness)),
+                num(b.torso_roll_kgm2 / a.torso_roll_kgm2)
+            ),
+            Ratio::RollStiffness | Ratio::RollDamping => inertia,
+            Ratio::Yaw => ratio("I_z", a.yaw_kgm2, b.yaw_kgm2, "kg m^2"),
+        }
+    }
+}
+
 /// `base` (tuned on the robot whose plants are `from`) carried over to the robot whose plants
-/// are `to`: each gain times its plant's ratio (the module's table); the others as they are.
+/// are `to`: each gain of [`SCALED_GAINS`] times its plant's ratio; the others as they are.
 /// `from == to` returns `base` bit for bit.
 pub fn scaled_gains(base: &Gains, from: &Plants, to: &Plants) -> Gains {
-    let mass = to.torso_mass_kg / from.torso_mass_kg;
-    let pitch = to.torso_pitch_kgm2 / from.torso_pitch_kgm2;
-    let roll = to.torso_roll_kgm2 / from.torso_roll_kgm2;
-    // the larger of the two rules for the stiffness; the damping ratio kept
-    let roll_kp = roll.max(to.roll_gravity_nm_per_rad / from.roll_gravity_nm_per_rad);
-    let roll_kd = if roll_kp == roll {
-        roll
-    } else {
-        (roll_kp * roll).sqrt()
+    let ratios = Ratios {
+        from: *from,
+        to: *to,
     };
-    let yaw = to.yaw_kgm2 / from.yaw_kgm2;
-    Gains {
-        c_max: base.c_max * mass,
-        c0: base.c0 * mass,
-        adapt_rate: base.adapt_rate * mass,
-        kp_z: base.kp_z * mass,
-        kd_z: base.kd_z * mass,
-        kp_pitch: base.kp_pitch * pitch,
-        kd_pitch: base.kd_pitch * pitch,
-        kp_roll: base.kp_roll * roll_kp,
-        kd_roll: base.kd_roll * roll_kd,
-        kp_yaw: base.kp_yaw * yaw,
-        kd_yaw: base.kd_yaw * yaw,
-        ki_yaw: base.ki_yaw * yaw,
-        scissor_damping_ns_per_m: base.scissor_damping_ns_per_m * mass,
-        ..*base
+    let mut g = *base;
+    for (_, field, ratio) in SCALED_GAINS {
+        *field(&mut g) *= ratios.factor(ratio);
     }
+    g
 }
 
 /// Traction control's lean damping (N s/m) carried over like the speed loop's forces: times
@@ -222,6 +304,40 @@ mod tests {
         let to = other(0.3);
         let b = scaled_gains(&a, &from, &to);
         assert!((b.kp_roll - 600.0 * 0.3).abs() < 1e-9);
+    }
+
+    /// Each ratio's description (`init` writes it beside each gain) is the formula that gives
+    /// its factor: its numbers, read back, multiply out to the factor, whichever rule wins
+    /// the roll stiffness (gravity's at 0.3, the inertia's at 0.05).
+    #[test]
+    fn each_ratio_says_how_its_factor_is_reached() {
+        let numbers = |text: &str| -> Vec<f64> {
+            text.split(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e' || c == '-'))
+                .filter_map(|w| w.parse().ok())
+                .collect()
+        };
+        for roll_g in [0.05, 0.3] {
+            let r = Ratios {
+                from: Plants::paper(),
+                to: other(roll_g),
+            };
+            for (key, _, ratio) in SCALED_GAINS {
+                let text = r.describe(ratio, |x| format!("{x:e}"));
+                let n = numbers(&text);
+                let from_text = if text.starts_with("x sqrt(") {
+                    (n[0] * n[1]).sqrt()
+                } else {
+                    n[0] / n[1]
+                };
+                let factor = r.factor(ratio);
+                assert!(
+                    (from_text - factor).abs() <= 1e-12 * factor,
+                    "{key} at {roll_g}: {text} gives {from_text}, the factor is {factor}"
+                );
+            }
+            let kp = r.describe(Ratio::RollStiffness, |x| format!("{x}"));
+            assert_eq!(kp.contains("G_x"), roll_g == 0.3, "{kp}");
+        }
     }
 
     #[test]

@@ -103,6 +103,15 @@ pub struct JointLimit {
 }
 
 impl JointLimit {
+    /// The weaker of two motors in each limit: the smaller peak torque and no-load speed (what
+    /// two wheels' motors can do together).
+    pub fn weaker(self, other: JointLimit) -> JointLimit {
+        JointLimit {
+            effort_nm: self.effort_nm.min(other.effort_nm),
+            velocity_radps: self.velocity_radps.min(other.velocity_radps),
+        }
+    }
+
     /// `tau_nm` within what the motor gives at `rate_radps`: the linear torque-speed curve of
     /// a DC motor when driving (torque along the motion: the peak falls from `effort` at rest
     /// to 0 at `velocity`), the full `effort` when braking.
@@ -182,7 +191,24 @@ impl Link {
     }
 }
 
+/// The rest pose's hips above the axles, as a fraction of the leg's length L1 + L2: the legs
+/// bent enough to move both ways (the paper's robot: 0.8 m of 1.0).
+pub const NOMINAL_HIP_HEIGHT_FRACTION: f64 = 0.8;
+
 impl RobotDescription {
+    /// The rest pose's hips above the axles (m): [`NOMINAL_HIP_HEIGHT_FRACTION`] of the left
+    /// leg's L1 + L2.
+    pub fn nominal_hip_height_m(&self) -> f64 {
+        let leg = &self.legs[0];
+        NOMINAL_HIP_HEIGHT_FRACTION * (leg.thigh_length_m() + leg.crus_length_m())
+    }
+
+    /// The torso's CoM above the ground (m) with the hips at [`Self::nominal_hip_height_m`]
+    /// above the axles: the nominal height `init` writes, which `Sim::standing_pose` inverts.
+    pub fn nominal_height_m(&self) -> f64 {
+        self.nominal_hip_height_m() + self.legs[0].wheel_radius_m() - self.z1_m()
+    }
+
     /// Every link: the torso, then each leg's thigh, crus and wheel (left leg first).
     pub fn links(&self) -> impl Iterator<Item = &Link> {
         std::iter::once(&self.torso)

@@ -2,14 +2,11 @@
 //! roles, the model's parameters, limits, the rest pose), for an engineer to check before
 //! tuning.
 
+use super::description::NOMINAL_HIP_HEIGHT_FRACTION;
 use super::import::Imported;
 use super::posture::balanced_posture;
 use super::roles::Role;
 use std::fmt::Write;
-
-/// The rest pose's hips above the axles, as a fraction of the leg's length L1 + L2: the legs
-/// bent enough to move both ways (the paper's robot: 0.8 m of 1.0).
-pub const NOMINAL_HIP_HEIGHT_FRACTION: f64 = 0.8;
 
 /// The summary, one fact a line, in SI units.
 pub fn summary(r: &Imported) -> String {
@@ -122,7 +119,7 @@ fn model_lines(s: &mut String, r: &Imported) {
             link.mass_kg, -c.z + 0.0, c.x + 0.0, link.inertia_kgm2.y_axis.y
         );
     }
-    rest_lines(s, r, l1 + l2);
+    rest_lines(s, r);
 }
 
 /// The hip and knee of the left leg whose angle in `q` (paper angles, [`crate::sensors::JOINT_NAMES`]
@@ -143,9 +140,9 @@ pub fn outside_ranges(r: &Imported, q: &[f64; 6]) -> Vec<String> {
 }
 
 /// The rest pose at the nominal hip height, in the paper's and the file's angles.
-fn rest_lines(s: &mut String, r: &Imported, leg_length_m: f64) {
+fn rest_lines(s: &mut String, r: &Imported) {
     let d = &r.description;
-    let hip_height = NOMINAL_HIP_HEIGHT_FRACTION * leg_length_m;
+    let hip_height = d.nominal_hip_height_m();
     let (q, ahead) = balanced_posture(d, hip_height);
     let _ = writeln!(
         s,
@@ -155,7 +152,7 @@ fn rest_lines(s: &mut String, r: &Imported, leg_length_m: f64) {
     let _ = writeln!(
         s,
         "  suggested nominal height (the torso's CoM above the ground, reference.height_m): {:.4} m",
-        hip_height + d.legs[0].wheel_radius_m() - d.z1_m()
+        d.nominal_height_m()
     );
     let file = |k: usize| {
         let m = r.maps[0][k];
