@@ -6,8 +6,10 @@ cd "$(dirname "$0")/.."
 
 # System packages: lavapipe (software Vulkan) for the renderer and the window with no GPU,
 # Xvfb for a real window with no display, python3-venv for the Rerun tooling, Chromium to
-# render the report (tests/report.rs), procps (pgrep) for the Ray fault tests.
+# render the report (tests/report.rs), procps (pgrep) for the Ray fault tests, a C++ compiler
+# for meshoptimizer (the meshopt crate builds it: render::lod).
 need_apt=()
+command -v c++ >/dev/null 2>&1 || need_apt+=(g++)
 ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || need_apt+=(mesa-vulkan-drivers libvulkan1)
 command -v xvfb-run >/dev/null 2>&1 || need_apt+=(xvfb xauth)
 python3 -m venv --help >/dev/null 2>&1 || need_apt+=(python3-venv)

@@ -25,7 +25,7 @@ const REDUCTION: usize = 4;
 
 /// A mesh coarser than this is not simplified further (a simplified level of a few dozen
 /// triangles saves nothing worth a buffer).
-const MIN_TRIANGLES: usize = 64;
+pub const MIN_TRIANGLES: usize = 64;
 
 /// One level: its triangles (each with its own vertices and its face's normal, flat shaded as
 /// CAD exports look) and the largest distance of its surface from the file's, in metres.
