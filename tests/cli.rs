@@ -821,8 +821,12 @@ fn robot_finds_meshes_through_the_package_path() {
     .unwrap();
     let (code, out, err) = studio(&["robot", urdf, "--package-path", packages.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
+    // beside the mesh, the paper robot's six cylinder visuals (thighs, crura, wheels) are
+    // drawn as triangles too: 32 sides, each a quad and two cap triangles, 128 a cylinder
     assert!(
-        out.contains("meshes: 1 found, 1 drawn, 1 triangles"),
+        out.contains(
+            "meshes: 1 found, 7 visuals drawn (6 of them boxes, cylinders and spheres), 769 triangles"
+        ),
         "{out}"
     );
 }
@@ -843,7 +847,7 @@ fn a_mesh_not_drawn_is_named_not_refused() {
     let (code, out, err) = studio(&["robot", urdf.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     assert!(
-        out.contains("meshes: 1 found, 0 drawn, 0 triangles")
+        out.contains("meshes: 1 found, 0 visuals drawn, 0 triangles")
             && out.contains("not drawn (only STL meshes are")
             && out.contains("torso: ")
             && out.contains("torso.dae"),

@@ -74,6 +74,10 @@ pub struct Visual {
     /// Linear RGBA: the visual's `<material><color>` (its own or the robot's named material),
     /// else a neutral grey.
     pub rgba: [f32; 4],
+    /// A `<box>`, `<cylinder>` or `<sphere>` of the file made into triangles
+    /// ([`super::meshes::TriMesh::of_primitive`]), not a mesh file: drawn beside a robot's
+    /// meshes, left out of a robot with none (its collision shapes are drawn).
+    pub primitive: bool,
 }
 
 /// One leg's links and joint offsets, in the order of the paper's chain

@@ -149,10 +149,11 @@ pub fn import_drawn(
     );
     let mut torso = torso(robot, &merged, [&left.0, &right.0], &mut stand_ins);
     torso.visuals = visuals(robot, &merged.bodies[0], DAffine3::IDENTITY, load)?;
-    let description = RobotDescription {
+    let mut description = RobotDescription {
         torso,
         legs: [left.0, right.0],
     };
+    drop_primitives_without_meshes(&mut description);
     description.validate()?;
     Ok(Imported {
         description,
@@ -344,9 +345,9 @@ fn collisions<'a>(
     })
 }
 
-/// Each visual mesh of a body's links, posed in the canonical frame (`x`: the body's frame in
-/// the canonical), with its scale and colour; boxes, cylinders and spheres among the visuals
-/// are not drawn (the collision shapes stand in for a body with no mesh).
+/// Each visual of a body's links, posed in the canonical frame (`x`: the body's frame in the
+/// canonical), with its scale and colour: its mesh, or its box, cylinder or sphere made into
+/// triangles (kept only where the robot has a mesh: [`drop_primitives_without_meshes`]).
 fn visuals(
     robot: &urdf_rs::Robot,
     b: &urdf::Body,
@@ -357,28 +358,50 @@ fn visuals(
     for (name, at) in &b.links {
         for l in robot.links.iter().filter(|l| &l.name == name) {
             for v in &l.visual {
-                let urdf_rs::Geometry::Mesh { filename, scale } = &v.geometry else {
-                    continue;
+                let (mesh, scale, primitive) = match &v.geometry {
+                    urdf_rs::Geometry::Mesh { filename, scale } => {
+                        let Some(mesh) = load(filename).map_err(|e| match e {
+                            UrdfError::Model(m) => UrdfError::Link(l.name.clone(), m),
+                            other => other,
+                        })?
+                        else {
+                            continue;
+                        };
+                        let scale = scale
+                            .as_ref()
+                            .map_or(DVec3::ONE, |s| DVec3::from_array(s.0));
+                        (mesh, scale, false)
+                    }
+                    g => match TriMesh::of_primitive(g) {
+                        Some(m) => (Arc::new(m), DVec3::ONE, true),
+                        None => continue,
+                    },
                 };
-                let Some(mesh) = load(filename).map_err(|e| match e {
-                    UrdfError::Model(m) => UrdfError::Link(l.name.clone(), m),
-                    other => other,
-                })?
-                else {
-                    continue;
-                };
-                let scale = scale
-                    .as_ref()
-                    .map_or(DVec3::ONE, |s| DVec3::from_array(s.0));
                 out.push(Visual {
                     mesh,
                     link_from_mesh: x * *at * urdf::pose(&v.origin) * DAffine3::from_scale(scale),
                     rgba: material_rgba(robot, v.material.as_ref()),
+                    primitive,
                 });
             }
         }
     }
     Ok(out)
+}
+
+/// A robot with no mesh visual is drawn by its collision shapes (as the paper's robot, whose
+/// visuals are its collision shapes): its box, cylinder and sphere visuals are dropped. Beside
+/// meshes (a CAD export's sensor box, a lidar's cylinder) they are kept and drawn.
+fn drop_primitives_without_meshes(d: &mut RobotDescription) {
+    if d.links().flat_map(|l| &l.visuals).any(|v| !v.primitive) {
+        return;
+    }
+    d.torso.visuals.clear();
+    for leg in &mut d.legs {
+        for link in [&mut leg.thigh, &mut leg.crus, &mut leg.wheel] {
+            link.visuals.clear();
+        }
+    }
 }
 
 /// A visual's colour: its material's `<color rgba>`, or the robot's material of that name,

@@ -128,6 +128,36 @@ impl TriMesh {
         })
     }
 
+    /// A URDF `<box>`, `<cylinder>` (its axis z) or `<sphere>` visual made into triangles,
+    /// centred on its origin: a box of full sides `size_m` with flat faces; a cylinder of
+    /// [`PRIMITIVE_SEGMENTS`] sides, smooth, with flat caps; a sphere of half as many rings as
+    /// segments, smooth. None for a degenerate one (a side or radius not positive and finite:
+    /// a virtual link's 0 x 0 x 0 box) or another geometry (a mesh, a capsule).
+    pub fn of_primitive(g: &urdf_rs::Geometry) -> Option<TriMesh> {
+        let ok = |v: f64| v.is_finite() && v > 0.0;
+        let (p, n, idx, what) = match *g {
+            urdf_rs::Geometry::Box { ref size } if size.0.iter().all(|&v| ok(v)) => {
+                let (p, n, i) = box_triangles(size.0.map(|v| v as f32 / 2.0));
+                (p, n, i, format!("<box size {:?}>", size.0))
+            }
+            urdf_rs::Geometry::Cylinder { radius, length } if ok(radius) && ok(length) => {
+                let (p, n, i) = cylinder_triangles(radius as f32, length as f32 / 2.0);
+                (
+                    p,
+                    n,
+                    i,
+                    format!("<cylinder radius {radius} length {length}>"),
+                )
+            }
+            urdf_rs::Geometry::Sphere { radius } if ok(radius) => {
+                let (p, n, i) = sphere_triangles(radius as f32);
+                (p, n, i, format!("<sphere radius {radius}>"))
+            }
+            _ => return None,
+        };
+        TriMesh::from_triangles(&what, &p, Some(&n), &idx).ok()
+    }
+
     /// Binary or ASCII STL from its bytes.
     pub fn from_stl_bytes(source: &str, bytes: &[u8]) -> Result<TriMesh, MeshError> {
         let scene = mesh_loader::stl::from_slice(bytes).map_err(|e| MeshError {
@@ -264,6 +294,109 @@ pub fn candidates(filename: &str, urdf_path: &Path, package_paths: &[PathBuf]) -
     }
 }
 
+/// The sides of a cylinder visual and the segments of a sphere's ([`TriMesh::of_primitive`]).
+pub const PRIMITIVE_SEGMENTS: usize = 32;
+
+/// Positions, normals and indices of triangles wound counter-clockwise seen from outside.
+type Triangles = (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>);
+
+/// A box of half sides `h`: each face two triangles, the face's normal at its corners.
+fn box_triangles(h: [f32; 3]) -> Triangles {
+    let (mut p, mut n, mut idx) = (vec![], vec![], vec![]);
+    for axis in 0..3 {
+        for sign in [1.0f32, -1.0] {
+            // the face's normal, and two in-plane axes u, w with u x w along it
+            let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);
+            let mut normal = [0.0; 3];
+            normal[axis] = sign;
+            let corner = |a: f32, b: f32| {
+                let mut c = [0.0; 3];
+                c[axis] = sign * h[axis];
+                c[u] = a * h[u];
+                c[w] = sign * b * h[w];
+                c
+            };
+            let base = p.len() as u32;
+            p.extend([
+                corner(-1.0, -1.0),
+                corner(1.0, -1.0),
+                corner(1.0, 1.0),
+                corner(-1.0, 1.0),
+            ]);
+            n.extend([normal; 4]);
+            idx.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+        }
+    }
+    (p, n, idx)
+}
+
+/// A cylinder of `radius` along z from `-half` to `half`.
+fn cylinder_triangles(radius: f32, half: f32) -> Triangles {
+    let (mut p, mut n, mut idx) = (vec![], vec![], vec![]);
+    let at = |k: usize| {
+        let a = std::f32::consts::TAU * k as f32 / PRIMITIVE_SEGMENTS as f32;
+        (a.cos(), a.sin())
+    };
+    for k in 0..PRIMITIVE_SEGMENTS {
+        let ((c0, s0), (c1, s1)) = (at(k), at(k + 1));
+        let base = p.len() as u32;
+        p.extend([
+            [radius * c0, radius * s0, -half],
+            [radius * c1, radius * s1, -half],
+            [radius * c1, radius * s1, half],
+            [radius * c0, radius * s0, half],
+        ]);
+        n.extend([[c0, s0, 0.0], [c1, s1, 0.0], [c1, s1, 0.0], [c0, s0, 0.0]]);
+        idx.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+        for z in [half, -half] {
+            let base = p.len() as u32;
+            let (a, b) = if z > 0.0 {
+                ((c0, s0), (c1, s1))
+            } else {
+                ((c1, s1), (c0, s0))
+            };
+            p.extend([
+                [0.0, 0.0, z],
+                [radius * a.0, radius * a.1, z],
+                [radius * b.0, radius * b.1, z],
+            ]);
+            n.extend([[0.0, 0.0, z.signum()]; 3]);
+            idx.extend([base, base + 1, base + 2]);
+        }
+    }
+    (p, n, idx)
+}
+
+/// A sphere of `radius`: rings from the +z pole to the -z pole.
+fn sphere_triangles(radius: f32) -> Triangles {
+    let (rings, segments) = (PRIMITIVE_SEGMENTS / 2, PRIMITIVE_SEGMENTS);
+    let (mut p, mut n, mut idx) = (vec![], vec![], vec![]);
+    for r in 0..=rings {
+        let phi = std::f32::consts::PI * r as f32 / rings as f32;
+        for k in 0..=segments {
+            let th = std::f32::consts::TAU * k as f32 / segments as f32;
+            let u = [phi.sin() * th.cos(), phi.sin() * th.sin(), phi.cos()];
+            p.push(u.map(|c| c * radius));
+            n.push(u);
+        }
+    }
+    let row = segments as u32 + 1;
+    for r in 0..rings as u32 {
+        for k in 0..segments as u32 {
+            let a = r * row + k;
+            let b = a + row;
+            // the pole rows' degenerate triangles are left out
+            if r > 0 {
+                idx.extend([a, b, a + 1]);
+            }
+            if r + 1 < rings as u32 {
+                idx.extend([a + 1, b, b + 1]);
+            }
+        }
+    }
+    (p, n, idx)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -353,5 +486,60 @@ mod tests {
             candidates("file:///m/c.stl", urdf, &[]),
             [PathBuf::from("/m/c.stl")]
         );
+    }
+
+    /// A box, a cylinder and a sphere visual made into triangles: every triangle wound
+    /// outwards (its winding's normal along its corners' normals), the bounds their sizes;
+    /// a virtual link's 0 x 0 x 0 box and a mesh are none.
+    #[test]
+    fn primitives_are_closed_outward_solids_of_their_sizes() {
+        use urdf_rs::{Geometry, Vec3};
+        let cases = [
+            (
+                Geometry::Box {
+                    size: Vec3([0.2, 0.1, 0.4]),
+                },
+                [0.1, 0.05, 0.2],
+            ),
+            (
+                Geometry::Cylinder {
+                    radius: 0.05,
+                    length: 0.3,
+                },
+                [0.05, 0.05, 0.15],
+            ),
+            (Geometry::Sphere { radius: 0.08 }, [0.08, 0.08, 0.08]),
+        ];
+        for (g, half) in cases {
+            let m = TriMesh::of_primitive(&g).unwrap();
+            for t in m.indices.chunks_exact(3) {
+                let [a, b, c] =
+                    [t[0], t[1], t[2]].map(|i| glam::Vec3::from(m.positions[i as usize]));
+                let wound = (b - a).cross(c - a);
+                let given: glam::Vec3 = t
+                    .iter()
+                    .map(|&i| glam::Vec3::from(m.normals[i as usize]))
+                    .sum();
+                assert!(wound.dot(given) > 0.0, "{}: an inward triangle", m.source);
+            }
+            for (k, h) in half.iter().enumerate() {
+                let (lo, hi) = (m.bounds.0[k], m.bounds.1[k]);
+                assert!(
+                    (hi - h).abs() < 1e-6 && (lo + h).abs() < 1e-6,
+                    "{}: {:?}",
+                    m.source,
+                    m.bounds
+                );
+            }
+        }
+        assert!(TriMesh::of_primitive(&Geometry::Box {
+            size: Vec3([0.0; 3])
+        })
+        .is_none());
+        let mesh = Geometry::Mesh {
+            filename: "a.stl".into(),
+            scale: None,
+        };
+        assert!(TriMesh::of_primitive(&mesh).is_none());
     }
 }

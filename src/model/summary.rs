@@ -175,11 +175,17 @@ fn rest_lines(s: &mut String, r: &Imported) {
     if !r.meshes.is_empty() {
         let visuals: Vec<_> = r.description.links().flat_map(|l| &l.visuals).collect();
         let triangles: usize = visuals.iter().map(|v| v.mesh.triangles()).sum();
+        let primitives = visuals.iter().filter(|v| v.primitive).count();
         let _ = writeln!(
             s,
-            "meshes: {} found, {} drawn, {triangles} triangles (the window's `collision` shows the shapes below instead)",
+            "meshes: {} found, {} visuals drawn{}, {triangles} triangles (the window's `collision` shows the shapes below instead)",
             r.meshes.len(),
-            visuals.len()
+            visuals.len(),
+            if primitives > 0 {
+                format!(" ({primitives} of them boxes, cylinders and spheres)")
+            } else {
+                String::new()
+            }
         );
     }
     let undrawn: Vec<String> = r
