@@ -248,10 +248,12 @@ const CLOSED: &str = "closed the stream at t =";
 const RESUMED: &str = "the stream resumed at t =";
 
 /// The viewer killed mid-run (the fake one closes its connection and its port) and restarted
-/// on the same port a second later: the run says the stream closed, looks for a viewer every
-/// second, and resumes the stream into the new one (a gRPC stream started there), then
-/// finishes with its normal results. 120 s simulated (about 6 s here while streaming) leaves
-/// the run going well past the restart at about 1.3 s.
+/// on the same port half a second later: the run says the stream closed, looks for a viewer
+/// every second, and resumes the stream into the new one (a gRPC stream started there), and
+/// goes on simulating. The run is long (an hour simulated) and ended by SIGTERM once the
+/// restarted viewer has its stream, so that a fast machine cannot finish it before the
+/// restart (a fixed 120 s did: the 2026-12-25 CI's run had simulated 22 s when the first
+/// viewer went, 0.3 s in, and ended before the restarted one was found).
 #[test]
 fn a_viewer_killed_and_restarted_mid_run_gets_the_stream_again() {
     let _busy = busy();
@@ -259,7 +261,7 @@ fn a_viewer_killed_and_restarted_mid_run_gets_the_stream_again() {
     let (port, first) = fake_viewer(0, Duration::from_millis(300));
     let child = Command::new(BIN)
         .args(["run", "assets/scenarios/paper_velocity.toml", "--set"])
-        .arg("duration_s=120")
+        .arg("duration_s=3600")
         .arg("--rerun")
         .arg(format!("connect=rerun+http://127.0.0.1:{port}/proxy"))
         .arg("--out")
@@ -269,14 +271,21 @@ fn a_viewer_killed_and_restarted_mid_run_gets_the_stream_again() {
         .spawn()
         .unwrap();
     assert_eq!(first.join().unwrap(), 1, "the first viewer got the stream");
-    std::thread::sleep(Duration::from_secs(1));
-    // held 3 s: the run resumes within its 1 s cadence, then the viewer goes away again
-    let (_, second) = fake_viewer(port, Duration::from_secs(3));
+    std::thread::sleep(Duration::from_millis(500));
+    // held 0.2 s after its stream came: the run resumes within its 1 s cadence
+    let (_, second) = fake_viewer(port, Duration::from_millis(200));
+    let streams = second.join().unwrap();
+    // then the run is ended as Ctrl-C ends it (what was simulated is written)
+    let killed = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
+    assert_eq!(o.status.code(), Some(130), "interrupted: {err}");
     assert!(
-        second.join().unwrap() >= 1,
+        streams >= 1,
         "no gRPC stream reached the restarted viewer: {err}"
     );
     assert!(err.contains(CLOSED), "{err}");
@@ -284,7 +293,19 @@ fn a_viewer_killed_and_restarted_mid_run_gets_the_stream_again() {
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
     assert_eq!(m["fell"], false);
-    assert_eq!(m["steps"], 120_000, "every tick simulated");
+    assert_eq!(m["interrupted"], true);
+    // the run went on past the restart: the resume's simulated time is in the message
+    let resumed_at: f64 = err
+        .split(RESUMED)
+        .nth(1)
+        .and_then(|t| t.split_whitespace().next())
+        .and_then(|t| t.trim_end_matches(['s', ':', ',']).parse().ok())
+        .unwrap_or_else(|| panic!("no time after {RESUMED:?}: {err}"));
+    let steps = m["steps"].as_f64().unwrap();
+    assert!(
+        steps > resumed_at * 1000.0,
+        "{steps} steps, resumed at {resumed_at} s"
+    );
 }
 
 /// A viewer that stays connected but stops reading (hung, suspended, a dead link): once Rerun's
