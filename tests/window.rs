@@ -734,3 +734,72 @@ fn wren_in_the_window_with_its_meshes_and_the_collision_view() {
         .query_by_role_and_label(Role::CheckBox, "collision")
         .is_none());
 }
+
+/// An egui frame for the shader-switch test below: a label and a two-texel texture (black,
+/// white) stretched over 256 x 24 points with linear filtering, a ramp whose values fall
+/// between 8-bit levels (dithering's input), drawn with `options`.
+fn egui_frame_with(options: egui_wgpu::RendererOptions) -> image::RgbaImage {
+    let ramp = std::cell::OnceCell::new();
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(280.0, 80.0))
+        .with_render_options(options)
+        .wgpu()
+        .build_ui(move |ui| {
+            ui.label("egui-wgpu's switches");
+            let tex = ramp.get_or_init(|| {
+                let img =
+                    egui::ColorImage::new([2, 1], vec![egui::Color32::BLACK, egui::Color32::WHITE]);
+                ui.ctx()
+                    .load_texture("ramp", img, egui::TextureOptions::LINEAR)
+            });
+            ui.image((tex.id(), egui::vec2(256.0, 24.0)));
+        });
+    h.run();
+    h.render().expect("the egui frame renders")
+}
+
+/// The vendored egui-wgpu (vendor/egui-wgpu/WLR_PATCHES.md) fixes its two shader switches,
+/// dithering and predictable texture filtering, as pipeline constants instead of reading them
+/// from a uniform: each must still do what it says. Dithering on moves some of the ramp's
+/// pixels by one 8-bit level and none by more (its noise is under half a level before
+/// rounding), so a constant that never reached the pipeline fails the first assertion.
+/// Predictable filtering (egui_kittest's, hence every window snapshot's) and the hardware's
+/// sampler draw the same picture within 2 levels (lavapipe's filter weights are 8-bit; the
+/// manual filter's are f32), and both draw the label (pixels far from the panel's colour).
+#[test]
+fn the_vendored_egui_wgpu_shader_switches_keep_their_meaning() {
+    let opts = |dithering, predictable_texture_filtering| egui_wgpu::RendererOptions {
+        dithering,
+        predictable_texture_filtering,
+        ..egui_wgpu::RendererOptions::PREDICTABLE
+    };
+    let diff = |a: &image::RgbaImage, b: &image::RgbaImage| {
+        assert_eq!(a.dimensions(), b.dimensions());
+        let per_px: Vec<u8> = a
+            .pixels()
+            .zip(b.pixels())
+            .map(|(p, q)| (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap())
+            .collect();
+        (
+            per_px.iter().filter(|d| **d > 0).count(),
+            *per_px.iter().max().unwrap(),
+        )
+    };
+    let plain = egui_frame_with(opts(false, true));
+    let (changed, most) = diff(&plain, &egui_frame_with(opts(true, true)));
+    assert!(
+        changed > 100,
+        "dithering changed {changed} pixels: its constant did not apply"
+    );
+    assert!(most <= 1, "dithering moved a pixel by {most} levels");
+    let (_, most) = diff(&plain, &egui_frame_with(opts(false, false)));
+    assert!(
+        most <= 2,
+        "the hardware's filter and the predictable one differ by {most} levels"
+    );
+    let panel = *plain.get_pixel(279, 0);
+    let text = (plain.pixels().take(280 * 20))
+        .filter(|p| (0..3).any(|c| p[c].abs_diff(panel[c]) > 60))
+        .count();
+    assert!(text > 50, "{text} pixels of text where the label is");
+}
