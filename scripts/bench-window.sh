@@ -14,13 +14,15 @@
 # run of each in turn, so that a machine slowing down weighs on all alike.
 # Each run prints its medians; the breakdown subtracts the medians of the runs' frame times.
 # BENCH=meshes runs only the paper robot and the three wren lines, interleaved.
+# BASELINE=BINARY adds the paper robot and A/B on drawn by another build of wlr-studio (one run
+# of each in the same rounds, in turn with this build's) and the ratios of the medians.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-3}
 one_run() { # the frame rate of one run with the given extra arguments; its line on stderr
   local line
   line=$(WLR_STUDIO_STATE=$(mktemp) xvfb-run -a -s "-screen 0 1400x900x24" \
-    ./target/release/wlr-studio gui "${SCENARIO:-assets/scenarios/paper_velocity.toml}" \
+    "${BIN:-./target/release/wlr-studio}" gui "${SCENARIO:-assets/scenarios/paper_velocity.toml}" \
     --quit-after-s 8 --size 1280x720 --report "$@" 2>/dev/null | grep '^window:')
   echo "  ${LABEL:-${*:-whole window}}: ${line#window: }" >&2
   echo "$line" | awk '{print $2}'
@@ -55,11 +57,15 @@ heavy=$(mktemp -d)
 trap 'rm -rf "$heavy"' EXIT
 python3 scripts/make-wren.py --detail 2.3 --out "$heavy/wren_description" >&2
 ./target/release/wlr-studio init "$heavy/wren_description/urdf/wren.urdf" --out "$heavy/wren.toml" >/dev/null
-paper=() with_ab=() wren=() heavy_lod=() heavy_full=()
+paper=() with_ab=() wren=() heavy_lod=() heavy_full=() base_paper=() base_ab=()
 for _ in $(seq "$runs"); do
   paper+=("$(LABEL="paper robot" one_run)")
   if [ "${BENCH:-}" != meshes ]; then
     with_ab+=("$(LABEL="paper robot, A/B on" one_run --ab assets/presets/ab-sharp.toml)")
+  fi
+  if [ -n "${BASELINE:-}" ]; then
+    base_paper+=("$(BIN=$BASELINE LABEL="baseline: paper robot" one_run)")
+    base_ab+=("$(BIN=$BASELINE LABEL="baseline: paper robot, A/B on" one_run --ab assets/presets/ab-sharp.toml)")
   fi
   wren+=("$(LABEL="wren" SCENARIO=assets/scenarios/wren.toml one_run)")
   heavy_lod+=("$(LABEL="wren at 200k" SCENARIO=$heavy/wren.toml one_run)")
@@ -75,8 +81,17 @@ mesh_lines() {
     printf "  the same at full detail (--full-detail): %.1f fps, %.1f ms a frame: levels of detail draw it %.2f times as fast\n", f, 1000 / f, h / f
   }'
 }
+baseline_lines() {
+  [ -n "${BASELINE:-}" ] || return 0
+  awk -v p="$whole" -v a="$(median "${with_ab[@]:-0}")" -v bp="$(median "${base_paper[@]}")" \
+    -v ba="$(median "${base_ab[@]}")" -v bin="$BASELINE" 'BEGIN {
+    printf "baseline %s, in the same rounds: the paper robot %.1f fps, this build %.1f (%.2fx)\n", bin, bp, p, p / bp
+    if (a > 0) printf "  A/B on: baseline %.1f fps, this build %.1f (%.2fx)\n", ba, a, a / ba
+  }'
+}
 if [ "${BENCH:-}" = meshes ]; then
   mesh_lines
+  baseline_lines
   exit 0
 fi
 tune=$(tune_of)
@@ -94,3 +109,4 @@ awk -v w="$whole" -v a="$no3d" -v p="$noplots" -v n="$neither" -v b="$ab" -v t="
   printf "window during a tune: %.1f fps, %.1f ms a frame (median of the runs; each tune and its real-time factor above)\n", t, 1000 / t
 }'
 mesh_lines
+baseline_lines

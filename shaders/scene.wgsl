@@ -11,8 +11,7 @@ struct Frame {
     ambient: vec4<f32>,
     ground_color: vec4<f32>,
     sky_color: vec4<f32>,
-    // x: number of patches, y: the ground's lighting factor, z: 1 to encode sRGB here
-    // (a non-sRGB target)
+    // x: number of patches, y: the ground's lighting factor (z, w unused)
     counts: vec4<f32>,
     // each: from_x, to_x, and its colour in the next array
     patch_range: array<vec4<f32>, 8>,
@@ -20,6 +19,11 @@ struct Frame {
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
+
+// Whether to encode sRGB here (a non-sRGB target, as eframe's window): fixed per pipeline, as
+// a constant rather than a uniform, since a software rasteriser (llvmpipe) runs both sides of
+// a uniform branch for every fragment (docs/tech-notes.md, section 2).
+override ENCODE_SRGB: bool = false;
 
 struct Instance {
     @location(2) m0: vec4<f32>,
@@ -68,7 +72,7 @@ fn shade(base: vec3<f32>, n_in: vec3<f32>, world: vec3<f32>) -> vec3<f32> {
 
 // Linear to the target's encoding: the hardware does it for an sRGB target.
 fn out_color(c: vec3<f32>, a: f32) -> vec4<f32> {
-    if (frame.counts.z > 0.5) {
+    if (ENCODE_SRGB) {
         let lo = c * 12.92;
         let hi = 1.055 * pow(max(c, vec3<f32>(0.0)), vec3<f32>(1.0 / 2.4)) - 0.055;
         return vec4<f32>(select(hi, lo, c <= vec3<f32>(0.0031308)), a);

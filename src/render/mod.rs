@@ -158,8 +158,6 @@ pub struct Renderer {
     instance_capacity: usize,
     /// Whether the depth format has a stencil (used to draw each shadow pixel once).
     stencil: bool,
-    /// Whether the shaders must encode sRGB themselves (a non-sRGB target, as eframe's).
-    encode_srgb: bool,
 }
 
 /// The depth format off screen: with a stencil, so overlapping shadows darken once.
@@ -234,7 +232,6 @@ impl Renderer {
             instances,
             instance_capacity,
             stencil,
-            encode_srgb: !color_format.is_srgb(),
         }
     }
 
@@ -263,7 +260,7 @@ impl Renderer {
         view_px: [f32; 2],
     ) -> DrawList {
         let aspect = view_px[0] / view_px[1].max(1.0);
-        let u = frame_uniform(scene, aspect, self.encode_srgb);
+        let u = frame_uniform(scene, aspect);
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
         for m in &scene.meshes {
             self.scene_meshes
@@ -364,7 +361,7 @@ impl Renderer {
 }
 
 /// The frame's uniform block for `scene` in an image of `aspect` = width / height.
-fn frame_uniform(scene: &Scene, aspect: f32, encode_srgb: bool) -> FrameUniform {
+fn frame_uniform(scene: &Scene, aspect: f32) -> FrameUniform {
     let eye = scene.camera.eye();
     let mut u = FrameUniform {
         clip_from_world: scene.camera.view_proj(aspect).to_cols_array_2d(),
@@ -379,7 +376,7 @@ fn frame_uniform(scene: &Scene, aspect: f32, encode_srgb: bool) -> FrameUniform 
             scene.patches.len().min(MAX_PATCHES) as f32,
             // the flat ground's lighting: ambient plus the sun on a +z normal
             scene.ambient.x + scene.light_color.x * (-scene.light_dir.z).max(0.0),
-            if encode_srgb { 1.0 } else { 0.0 },
+            0.0,
             0.0,
         ],
         patch_range: [[0.0; 4]; MAX_PATCHES],
@@ -734,7 +731,14 @@ impl<'a> PipelineFactory<'a> {
                 fragment: Some(wgpu::FragmentState {
                     module: &self.shader,
                     entry_point: Some(spec.fs),
-                    compilation_options: Default::default(),
+                    // a non-sRGB target (eframe's window) gets the encoding in the shader
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &[(
+                            "ENCODE_SRGB",
+                            f64::from(u8::from(!self.color_format.is_srgb())),
+                        )],
+                        ..Default::default()
+                    },
                     targets: &[Some(wgpu::ColorTargetState {
                         format: self.color_format,
                         blend: spec.blend,
