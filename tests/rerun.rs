@@ -233,9 +233,11 @@ fn streamed_then_quiet(dir: &Path, duration_s: u32, port: u16) -> (String, serde
 fn a_viewer_that_goes_away_mid_run_is_survived() {
     let _busy = busy();
     let dir = tmp("gone");
-    let (port, server) = fake_viewer(0, Duration::from_millis(300));
-    // 30 s simulated: about 2 s here while streaming, the viewer gone 0.3 s into it
-    let (err, m) = streamed_then_quiet(&dir, 30, port);
+    let (port, server) = fake_viewer(0, Duration::from_millis(100));
+    // 120 s simulated, the viewer gone 0.1 s into it: about 8 s here while streaming on a slow
+    // day, 1.7 s on a fast one (70 s simulated a second). 30 s gone at 0.3 s left a fast
+    // machine 0.1 s to spare before the run ended with the viewer still there.
+    let (err, m) = streamed_then_quiet(&dir, 120, port);
     assert_eq!(server.join().unwrap(), 1, "one gRPC stream started: {err}");
     assert_eq!(err.matches(CLOSED).count(), 1, "{err}");
     assert!(!err.contains(RESUMED), "{err}");

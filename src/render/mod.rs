@@ -212,7 +212,7 @@ impl Renderer {
             mesh::ground_quad(),
         ]
         .into_iter()
-        .map(|m| upload(device, m))
+        .map(|m| upload(device, &m.vertices, &m.indices))
         .collect();
         let instance_capacity = 256;
         let instances = Self::instance_buffer(device, instance_capacity);
@@ -262,20 +262,7 @@ impl Renderer {
         let aspect = view_px[0] / view_px[1].max(1.0);
         let u = frame_uniform(scene, aspect);
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
-        for m in &scene.meshes {
-            self.scene_meshes
-                .entry((m.id, false))
-                .or_insert_with(|| upload_levels(device, m, false));
-        }
-        for s in &scene.solids {
-            if let (Primitive::Mesh { index }, true) = (s.primitive, mirrors(s)) {
-                if let Some(m) = scene.meshes.get(index as usize) {
-                    self.scene_meshes
-                        .entry((m.id, true))
-                        .or_insert_with(|| upload_levels(device, m, true));
-                }
-            }
-        }
+        self.upload_meshes(device, scene);
         let detail = Detail {
             errors_m: scene
                 .meshes
@@ -351,6 +338,32 @@ impl Renderer {
         match b.mesh.checked_sub(MESH_COUNT) {
             None => &self.meshes[b.mesh],
             Some(k) => &self.scene_meshes[&(list.scene_meshes[k], b.mirrored)].meshes[b.level],
+        }
+    }
+
+    /// Uploads the scene's meshes not uploaded yet, each with its levels of detail, and a
+    /// copy wound the other way for a mesh that a solid draws mirrored; a mesh's levels are
+    /// made once for both windings.
+    fn upload_meshes(&mut self, device: &wgpu::Device, scene: &Scene) {
+        for (i, m) in scene.meshes.iter().enumerate() {
+            let plain = !self.scene_meshes.contains_key(&(m.id, false));
+            let mirrored = !self.scene_meshes.contains_key(&(m.id, true))
+                && scene
+                    .solids
+                    .iter()
+                    .any(|s| s.primitive == Primitive::Mesh { index: i as u32 } && mirrors(s));
+            if !plain && !mirrored {
+                continue;
+            }
+            let levels = lod::levels(m);
+            if mirrored {
+                let wound = upload_levels(device, &levels, true);
+                self.scene_meshes.insert((m.id, true), wound);
+            }
+            if plain {
+                let levels = upload_levels(device, &levels, false);
+                self.scene_meshes.insert((m.id, false), levels);
+            }
         }
     }
 
@@ -546,39 +559,38 @@ fn mirrors(s: &crate::scene::Solid) -> bool {
 /// A scene mesh's levels of detail ([`lod::levels`]) in GPU buffers; `mirrored`: each
 /// triangle's second and third vertices swapped (its normals kept: the shader's
 /// inverse-transpose turns them with the mirror).
-fn upload_levels(
-    device: &wgpu::Device,
-    m: &crate::model::meshes::TriMesh,
-    mirrored: bool,
-) -> Levels {
-    let mut levels = lod::levels(m);
-    if mirrored {
-        for l in &mut levels {
-            for t in l.mesh.indices.chunks_exact_mut(3) {
-                t.swap(1, 2);
-            }
-        }
-    }
+fn upload_levels(device: &wgpu::Device, levels: &[lod::Level], mirrored: bool) -> Levels {
     Levels {
         errors_m: levels.iter().map(|l| l.error_m).collect(),
-        meshes: levels.into_iter().map(|l| upload(device, l.mesh)).collect(),
+        meshes: (levels.iter())
+            .map(|l| {
+                if !mirrored {
+                    return upload(device, &l.mesh.vertices, &l.mesh.indices);
+                }
+                let mut wound = l.mesh.indices.clone();
+                for t in wound.chunks_exact_mut(3) {
+                    t.swap(1, 2);
+                }
+                upload(device, &l.mesh.vertices, &wound)
+            })
+            .collect(),
     }
 }
 
 /// A mesh's vertices and indices in GPU buffers.
-fn upload(device: &wgpu::Device, m: mesh::MeshData) -> Mesh {
+fn upload(device: &wgpu::Device, vertices: &[mesh::Vertex], indices: &[u32]) -> Mesh {
     Mesh {
         vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("vertices"),
-            contents: bytemuck::cast_slice(&m.vertices),
+            contents: bytemuck::cast_slice(vertices),
             usage: wgpu::BufferUsages::VERTEX,
         }),
         indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("indices"),
-            contents: bytemuck::cast_slice(&m.indices),
+            contents: bytemuck::cast_slice(indices),
             usage: wgpu::BufferUsages::INDEX,
         }),
-        count: m.indices.len() as u32,
+        count: indices.len() as u32,
     }
 }
 
