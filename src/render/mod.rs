@@ -341,28 +341,36 @@ impl Renderer {
         }
     }
 
-    /// Uploads the scene's meshes not uploaded yet, each with its levels of detail, and a
-    /// copy wound the other way for a mesh that a solid draws mirrored; a mesh's levels are
-    /// made once for both windings.
+    /// Uploads the scene's meshes not uploaded yet, each with its levels of detail, and for a
+    /// mesh that a solid draws mirrored the same levels wound the other way (their vertex
+    /// buffers shared, their indices rewound); a mesh's levels are made once for both.
     fn upload_meshes(&mut self, device: &wgpu::Device, scene: &Scene) {
-        for (i, m) in scene.meshes.iter().enumerate() {
-            let plain = !self.scene_meshes.contains_key(&(m.id, false));
-            let mirrored = !self.scene_meshes.contains_key(&(m.id, true))
-                && scene
-                    .solids
-                    .iter()
-                    .any(|s| s.primitive == Primitive::Mesh { index: i as u32 } && mirrors(s));
-            if !plain && !mirrored {
+        let mut drawn_mirrored = vec![false; scene.meshes.len()];
+        for s in scene.solids.iter().filter(|s| mirrors(s)) {
+            if let Primitive::Mesh { index } = s.primitive {
+                if let Some(m) = drawn_mirrored.get_mut(index as usize) {
+                    *m = true;
+                }
+            }
+        }
+        for (m, drawn_mirrored) in scene.meshes.iter().zip(drawn_mirrored) {
+            let plain = self.scene_meshes.get(&(m.id, false));
+            let need_mirrored = drawn_mirrored && !self.scene_meshes.contains_key(&(m.id, true));
+            if plain.is_some() && !need_mirrored {
                 continue;
             }
+            // a mesh first drawn mirrored after its plain levels were uploaded: made again
             let levels = lod::levels(m);
-            if mirrored {
-                let wound = upload_levels(device, &levels, true);
+            let plain = match plain {
+                Some(p) => p,
+                None => {
+                    let p = upload_levels(device, &levels);
+                    self.scene_meshes.entry((m.id, false)).or_insert(p)
+                }
+            };
+            if need_mirrored {
+                let wound = mirrored_levels(device, &levels, plain);
                 self.scene_meshes.insert((m.id, true), wound);
-            }
-            if plain {
-                let levels = upload_levels(device, &levels, false);
-                self.scene_meshes.insert((m.id, false), levels);
             }
         }
     }
@@ -556,22 +564,37 @@ fn mirrors(s: &crate::scene::Solid) -> bool {
     matches!(s.primitive, Primitive::Mesh { .. }) && s.world_from_local.determinant() < 0.0
 }
 
-/// A scene mesh's levels of detail ([`lod::levels`]) in GPU buffers; `mirrored`: each
-/// triangle's second and third vertices swapped (its normals kept: the shader's
-/// inverse-transpose turns them with the mirror).
-fn upload_levels(device: &wgpu::Device, levels: &[lod::Level], mirrored: bool) -> Levels {
+/// A scene mesh's levels of detail ([`lod::levels`]) in GPU buffers.
+fn upload_levels(device: &wgpu::Device, levels: &[lod::Level]) -> Levels {
     Levels {
         errors_m: levels.iter().map(|l| l.error_m).collect(),
         meshes: (levels.iter())
-            .map(|l| {
-                if !mirrored {
-                    return upload(device, &l.mesh.vertices, &l.mesh.indices);
-                }
+            .map(|l| upload(device, &l.mesh.vertices, &l.mesh.indices))
+            .collect(),
+    }
+}
+
+/// `levels` (uploaded as `plain`) for a mirroring transform: each triangle's second and third
+/// vertices swapped, on `plain`'s vertex buffers (its normals kept: the shader's
+/// inverse-transpose turns them with the mirror).
+fn mirrored_levels(device: &wgpu::Device, levels: &[lod::Level], plain: &Levels) -> Levels {
+    Levels {
+        errors_m: plain.errors_m.clone(),
+        meshes: (levels.iter().zip(&plain.meshes))
+            .map(|(l, p)| {
                 let mut wound = l.mesh.indices.clone();
                 for t in wound.chunks_exact_mut(3) {
                     t.swap(1, 2);
                 }
-                upload(device, &l.mesh.vertices, &wound)
+                Mesh {
+                    vertices: p.vertices.clone(),
+                    indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("indices, mirrored"),
+                        contents: bytemuck::cast_slice(&wound),
+                        usage: wgpu::BufferUsages::INDEX,
+                    }),
+                    count: p.count,
+                }
             })
             .collect(),
     }
