@@ -764,8 +764,10 @@ fn egui_frame_with(options: egui_wgpu::RendererOptions) -> image::RgbaImage {
 /// pixels by one 8-bit level and none by more (its noise is under half a level before
 /// rounding), so a constant that never reached the pipeline fails the first assertion.
 /// Predictable filtering (egui_kittest's, hence every window snapshot's) and the hardware's
-/// sampler draw the same picture within 2 levels (lavapipe's filter weights are 8-bit; the
-/// manual filter's are f32), and both draw the label (pixels far from the panel's colour).
+/// sampler draw the same picture within 2 levels (on lavapipe they agree exactly, and
+/// dithering moves 860 pixels; 2 leaves room for a rasteriser whose filter weights are 8-bit
+/// against the manual filter's f32), and both draw the label (pixels far from the panel's
+/// colour).
 #[test]
 fn the_vendored_egui_wgpu_shader_switches_keep_their_meaning() {
     let opts = |dithering, predictable_texture_filtering| egui_wgpu::RendererOptions {
